@@ -1,0 +1,43 @@
+"""tetherdyn: dynamics and deployment stability of tethered aerostats."""
+
+from . import banded, deployment, fem
+from .deployment import (
+    Deployment,
+    concatenate,
+    constant_acceleration,
+    constant_rate,
+    from_table,
+    hold,
+    start_cruise_stop,
+)
+from .errors import InputError, IntegrationError, ScenarioError, TetherdynError
+from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
+from .system import TABLE1, System, table1
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "banded",
+    "deployment",
+    "fem",
+    "System",
+    "TABLE1",
+    "table1",
+    "Deployment",
+    "constant_rate",
+    "constant_acceleration",
+    "start_cruise_stop",
+    "hold",
+    "from_table",
+    "concatenate",
+    "Mesh",
+    "uniform_mesh",
+    "graded_mesh",
+    "Discretization",
+    "discretize",
+    "matrices",
+    "TetherdynError",
+    "InputError",
+    "ScenarioError",
+    "IntegrationError",
+]

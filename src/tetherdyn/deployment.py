@@ -1,0 +1,363 @@
+"""Deployment profiles: tether length ``l(tbar)`` and its derivatives.
+
+A :class:`Deployment` is one piecewise polynomial for the nondimensional length as a
+function of nondimensional time, so ``l``, ``ldot`` and ``lddot`` always come from one
+consistent profile (never a rate integrated separately from a length). Builders take SI
+inputs (m, m/s, m/s^2, s) and a :class:`~tetherdyn.system.System` for the scales:
+
+* :func:`constant_rate` - pay-out (``rate > 0``) or reel-in (``rate < 0``);
+* :func:`constant_acceleration` - from rest (or a given rate) at constant acceleration;
+* :func:`start_cruise_stop` - smooth start, cruise, smooth stop (acceleration
+  continuous, as in the paper's case studies, Figs. 16-17);
+* :func:`hold` - fixed length;
+* :func:`from_table` - a ``time_s,length_m`` CSV table, interpolated by a C2 cubic spline;
+* :func:`concatenate` - segments one after another (e.g. an ascent then a hold).
+
+A profile whose length reaches zero inside its horizon is refused, naming the time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PPoly
+
+from .errors import InputError, require_finite, require_positive
+from .system import System
+from .tables import check_abscissa, read_columns
+
+__all__ = [
+    "Deployment",
+    "constant_rate",
+    "constant_acceleration",
+    "start_cruise_stop",
+    "hold",
+    "from_table",
+    "concatenate",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Deployment:
+    """A length history in nondimensional variables.
+
+    Attributes
+    ----------
+    system:
+        The system whose scales define the nondimensional variables.
+    ppoly:
+        Piecewise polynomial ``l(tbar)``; its breakpoints span the horizon.
+    description:
+        One line saying what the profile is (kept in result attributes).
+    """
+
+    system: System
+    ppoly: PPoly
+    description: str = ""
+    kind: str = field(default="custom")
+
+    def __post_init__(self) -> None:
+        t0, t1 = self.horizon
+        if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+            raise InputError("deployment: the horizon must have positive duration")
+        lmin, tmin = _minimum(self.ppoly, t0, t1)
+        if lmin <= 0.0:
+            ts = self.system.time_to_si(_first_nonpositive(self.ppoly, t0, t1))
+            raise InputError(
+                f"deployment: the tether length reaches zero at t = {ts:.6g} s "
+                f"(inside the horizon of {self.system.time_to_si(t1 - t0):.6g} s)"
+            )
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def horizon(self) -> tuple[float, float]:
+        """Start and end of the profile in nondimensional time."""
+        x = self.ppoly.x
+        return float(x[0]), float(x[-1])
+
+    @property
+    def duration(self) -> float:
+        """Duration in nondimensional time."""
+        t0, t1 = self.horizon
+        return t1 - t0
+
+    @property
+    def duration_s(self) -> float:
+        """Duration [s]."""
+        return self.system.time_to_si(self.duration)
+
+    def check_times(self, t) -> np.ndarray:
+        """Return ``t`` as an array, raising :class:`InputError` if outside the horizon."""
+        t = np.asarray(t, dtype=float)
+        t0, t1 = self.horizon
+        tol = 1e-12 * max(1.0, abs(t1))
+        if t.size and (np.nanmin(t) < t0 - tol or np.nanmax(t) > t1 + tol):
+            raise InputError(
+                f"times from {self.system.time_to_si(float(np.nanmin(t))):.6g} s to "
+                f"{self.system.time_to_si(float(np.nanmax(t))):.6g} s leave the profile's "
+                f"horizon [{self.system.time_to_si(t0):.6g}, {self.system.time_to_si(t1):.6g}] s"
+            )
+        return t
+
+    def state(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(l, ldot, lddot)`` at nondimensional times ``t`` (any shape)."""
+        t = np.asarray(t, dtype=float)
+        return self.ppoly(t), self.ppoly(t, 1), self.ppoly(t, 2)
+
+    def length(self, t) -> np.ndarray:
+        """Nondimensional length ``l`` at nondimensional times ``t``."""
+        return self.ppoly(np.asarray(t, dtype=float))
+
+    def rate(self, t) -> np.ndarray:
+        """Nondimensional rate ``ldot`` at nondimensional times ``t``."""
+        return self.ppoly(np.asarray(t, dtype=float), 1)
+
+    def acceleration(self, t) -> np.ndarray:
+        """Nondimensional acceleration ``lddot`` at nondimensional times ``t``."""
+        return self.ppoly(np.asarray(t, dtype=float), 2)
+
+    def time_at_length(self, l_target: float) -> float | None:
+        """First nondimensional time at which ``l`` equals ``l_target`` (None if never)."""
+        t0, t1 = self.horizon
+        shifted = PPoly(self.ppoly.c.copy(), self.ppoly.x.copy())
+        shifted.c[-1] -= l_target
+        r = shifted.roots(extrapolate=False)
+        r = r[(r >= t0) & (r <= t1)]
+        return float(r.min()) if r.size else None
+
+    def state_si(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(L [m], Ldot [m/s], Lddot [m/s^2])`` at times ``t_s`` [s]."""
+        s = self.system
+        ell, v, a = self.state(s.time_to_nondim(np.asarray(t_s, dtype=float)))
+        return s.length_to_si(ell), s.rate_to_si(v), s.acceleration_to_si(a)
+
+    def minimum_length(self) -> tuple[float, float]:
+        """Smallest nondimensional length over the horizon and the time it occurs."""
+        t0, t1 = self.horizon
+        return _minimum(self.ppoly, t0, t1)
+
+    def as_attrs(self) -> dict[str, object]:
+        """Description of the profile for result attributes."""
+        t0, t1 = self.horizon
+        l0, l1 = self.length([t0, t1])
+        return {
+            "deployment": self.description,
+            "deployment_kind": self.kind,
+            "deployment_duration_s": self.system.time_to_si(t1 - t0),
+            "initial_length_m": self.system.length_to_si(float(l0)),
+            "final_length_m": self.system.length_to_si(float(l1)),
+        }
+
+
+# ------------------------------------------------------------------------ internals
+def _minimum(pp: PPoly, t0: float, t1: float) -> tuple[float, float]:
+    cand = [t0, t1]
+    r = pp.derivative().roots(extrapolate=False)
+    cand.extend(float(x) for x in r if t0 <= x <= t1 and np.isfinite(x))
+    cand_a = np.array(cand)
+    vals = pp(cand_a)
+    k = int(np.argmin(vals))
+    return float(vals[k]), float(cand_a[k])
+
+
+def _first_nonpositive(pp: PPoly, t0: float, t1: float) -> float:
+    if pp(t0) <= 0:
+        return t0
+    r = pp.roots(extrapolate=False)
+    r = r[(r >= t0) & (r <= t1)]
+    return float(r.min()) if r.size else t1
+
+
+def _si_pieces_to_nondim(system: System, c_si: np.ndarray, x_si: np.ndarray) -> PPoly:
+    """Rescale a PPoly for ``L(t)`` [m, s] into one for ``l(tbar)``."""
+    ts, L0 = system.time_scale, system.length_scale
+    k = c_si.shape[0] - 1
+    powers = np.arange(k, -1, -1, dtype=float)  # PPoly stores highest power first
+    c = c_si * (ts**powers)[:, None] / L0
+    return PPoly(c, x_si / ts)
+
+
+def _polys(segments: list[tuple[float, list[float]]], t_start: float = 0.0):
+    """Segments ``(duration_s, coefficients of tau^0, tau^1, ...)`` -> PPoly arrays (SI)."""
+    deg = max(len(c) for _, c in segments) - 1
+    c = np.zeros((deg + 1, len(segments)))
+    x = [t_start]
+    for i, (dur, coef) in enumerate(segments):
+        for p, a in enumerate(coef):
+            c[deg - p, i] = a
+        x.append(x[-1] + dur)
+    return c, np.array(x)
+
+
+def _initial_length(system: System, initial_length: float | None) -> float:
+    if initial_length is None:
+        return system.reference_length
+    return require_positive("initial_length", initial_length, "m")
+
+
+# ------------------------------------------------------------------------- builders
+def constant_rate(
+    system: System, rate: float, duration: float, initial_length: float | None = None
+) -> Deployment:
+    """Constant pay-out (``rate > 0``) or reel-in (``rate < 0``).
+
+    Parameters: ``rate`` [m/s], ``duration`` [s], ``initial_length`` [m] (default ``L0``).
+    """
+    v = require_finite("rate", rate)
+    dur = require_positive("duration", duration, "s")
+    L0 = _initial_length(system, initial_length)
+    c, x = _polys([(dur, [L0, v])])
+    return Deployment(system, _si_pieces_to_nondim(system, c, x),
+                      f"constant rate {v:g} m/s for {dur:g} s from {L0:g} m", "constant_rate")
+
+
+def constant_acceleration(
+    system: System,
+    acceleration: float,
+    duration: float,
+    initial_length: float | None = None,
+    initial_rate: float = 0.0,
+) -> Deployment:
+    """Constant acceleration [m/s^2] for ``duration`` [s], from ``initial_rate`` [m/s]."""
+    a = require_finite("acceleration", acceleration)
+    v0 = require_finite("initial_rate", initial_rate)
+    dur = require_positive("duration", duration, "s")
+    L0 = _initial_length(system, initial_length)
+    c, x = _polys([(dur, [L0, v0, 0.5 * a])])
+    return Deployment(
+        system, _si_pieces_to_nondim(system, c, x),
+        f"constant acceleration {a:g} m/s^2 from {v0:g} m/s for {dur:g} s from {L0:g} m",
+        "constant_acceleration",
+    )
+
+
+def start_cruise_stop(
+    system: System,
+    rate: float,
+    ramp_time: float,
+    target_length: float | None = None,
+    cruise_until: float | None = None,
+    initial_length: float | None = None,
+    hold_time: float = 0.0,
+) -> Deployment:
+    """Smooth start from rest, cruise at ``rate``, smooth stop, optional hold.
+
+    The rate follows a smoothstep ``v (3 s^2 - 2 s^3)`` over ``ramp_time`` [s] at each
+    end, so the acceleration is continuous and zero at rest (the profile of the paper's
+    case studies, Figs. 16c). Give exactly one of ``target_length`` [m] (the length at
+    rest after the stop) or ``cruise_until`` [s] (time at which the stop begins).
+    ``hold_time`` [s] appends a hold at the final length.
+    """
+    v = require_finite("rate", rate)
+    if v == 0.0:
+        raise InputError("start_cruise_stop: rate must be non-zero")
+    T = require_positive("ramp_time", ramp_time, "s")
+    L0 = _initial_length(system, initial_length)
+    ramp_dist = v * T / 2.0
+    if (target_length is None) == (cruise_until is None):
+        raise InputError("start_cruise_stop: give exactly one of target_length or cruise_until")
+    if target_length is not None:
+        Lt = require_positive("target_length", target_length, "m")
+        cruise_dist = (Lt - L0) - 2.0 * ramp_dist
+        if cruise_dist / v < 0:
+            raise InputError(
+                f"start_cruise_stop: target {Lt:g} m is closer to {L0:g} m than the two "
+                f"ramps cover ({2 * abs(ramp_dist):g} m); shorten ramp_time"
+            )
+        cruise_time = cruise_dist / v
+    else:
+        tc = require_positive("cruise_until", cruise_until, "s")
+        cruise_time = tc - T
+        if cruise_time < 0:
+            raise InputError(f"start_cruise_stop: cruise_until {tc:g} s is before the ramp ends")
+    L1 = L0 + ramp_dist
+    L2 = L1 + v * cruise_time
+    segs = [(T, [L0, 0.0, 0.0, v / T**2, -v / (2 * T**3)])]
+    if cruise_time > 0:
+        segs.append((cruise_time, [L1, v]))
+    segs.append((T, [L2, v, 0.0, -v / T**2, v / (2 * T**3)]))
+    if hold_time > 0:
+        segs.append((require_positive("hold_time", hold_time, "s"), [L2 + ramp_dist]))
+    c, x = _polys(segs)
+    return Deployment(
+        system, _si_pieces_to_nondim(system, c, x),
+        f"start-cruise-stop at {v:g} m/s, ramps {T:g} s, from {L0:g} m to "
+        f"{L2 + ramp_dist:g} m" + (f", hold {hold_time:g} s" if hold_time > 0 else ""),
+        "start_cruise_stop",
+    )
+
+
+def hold(system: System, duration: float, length: float | None = None) -> Deployment:
+    """Fixed length [m] for ``duration`` [s] (default length ``L0``)."""
+    dur = require_positive("duration", duration, "s")
+    L = _initial_length(system, length)
+    c, x = _polys([(dur, [L])])
+    return Deployment(system, _si_pieces_to_nondim(system, c, x),
+                      f"hold at {L:g} m for {dur:g} s", "hold")
+
+
+def from_table(
+    system: System,
+    path: str | Path | None = None,
+    *,
+    time: np.ndarray | None = None,
+    length: np.ndarray | None = None,
+) -> Deployment:
+    """Profile from a CSV table with columns ``time_s,length_m`` (or from arrays).
+
+    The length is interpolated by a C2 cubic spline (``not-a-knot`` ends), so rate and
+    acceleration are continuous. Times must be strictly increasing.
+    """
+    if path is not None:
+        time, length = read_columns(path, ("time_s", "length_m"))
+        src = f"table {path}"
+    else:
+        if time is None or length is None:
+            raise InputError("from_table: give a path or both time and length arrays")
+        src = "deployment table"
+    t = np.asarray(time, dtype=float)
+    L = np.asarray(length, dtype=float)
+    check_abscissa(t, "time_s", src)
+    if L.shape != t.shape or not np.all(np.isfinite(L)):
+        raise InputError(f"{src}: length_m must be finite and match time_s in size")
+    if np.any(L <= 0):
+        k = int(np.argmax(L <= 0))
+        raise InputError(f"{src}: length_m must be positive; row {k + 1} has {L[k]:g} m")
+    spline = CubicSpline(t, L)
+    pp = _si_pieces_to_nondim(system, spline.c, spline.x - t[0])
+    return Deployment(system, pp, f"{src} ({t.size} rows, cubic spline)", "table")
+
+
+def concatenate(*profiles: Deployment) -> Deployment:
+    """Join profiles end to end; length and rate must be continuous at each joint."""
+    if not profiles:
+        raise InputError("concatenate: give at least one profile")
+    system = profiles[0].system
+    cs, xs = [], [np.array([0.0])]
+    t_end = 0.0
+    deg = max(p.ppoly.c.shape[0] for p in profiles)
+    prev = None
+    for p in profiles:
+        if p.system != system:
+            raise InputError("concatenate: profiles belong to different systems")
+        t0, t1 = p.horizon
+        if prev is not None:
+            l_prev, v_prev = prev.length(prev.horizon[1]), prev.rate(prev.horizon[1])
+            l_next, v_next = p.length(t0), p.rate(t0)
+            tol = 1e-9 * max(1.0, abs(l_prev))
+            if abs(l_prev - l_next) > tol or abs(v_prev - v_next) > 1e-9 * max(1.0, abs(v_prev)):
+                raise InputError(
+                    f"concatenate: length or rate jumps at t = {system.time_to_si(t_end):.6g} s "
+                    f"({system.length_to_si(l_prev):g} m -> {system.length_to_si(l_next):g} m)"
+                )
+        c = p.ppoly.c
+        if c.shape[0] < deg:
+            c = np.vstack([np.zeros((deg - c.shape[0], c.shape[1])), c])
+        cs.append(c)
+        xs.append(p.ppoly.x[1:] - t0 + t_end)
+        t_end += t1 - t0
+        prev = p
+    pp = PPoly(np.hstack(cs), np.concatenate(xs))
+    return Deployment(system, pp, " then ".join(p.description for p in profiles), "composite")
