@@ -183,6 +183,14 @@ class System:
         """A force [N] on the aerostat -> nondimensional force (divided by ``F``)."""
         return force_n / self.force_scale
 
+    def damping_to_nondim(self, c_n_s_per_m):
+        """Lateral damping coefficient on the aerostat [N s/m] -> nondimensional."""
+        return c_n_s_per_m * self.reference_length / (self.net_lift * self.time_scale)
+
+    def mass_to_nondim(self, mass_kg):
+        """A mass [kg] (e.g. added air mass) -> nondimensional (divided by ``rhoA L0``)."""
+        return mass_kg / (self.tether_mass_per_length * self.reference_length)
+
     def frequency_to_si(self, omega_bar):
         """Nondimensional angular frequency (or eigenvalue) -> rad/s."""
         return omega_bar / self.time_scale
