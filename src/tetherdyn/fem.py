@@ -178,7 +178,8 @@ class Discretization:
 
     Attributes ``mass``, ``transport``, ``stiffness``, ``weight``, ``centrifugal``
     are the integrals of :data:`FORMS`; ``lumped_mass`` is the row-sum lumping of
-    ``mass`` (what the paper used: its ``M`` is diagonal).
+    ``mass`` over all nodes, ``int N_a dz`` on the diagonal (what the paper used: its
+    ``M`` is diagonal).
     """
 
     mesh: Mesh
@@ -200,9 +201,11 @@ def discretize(mesh: Mesh | int) -> Discretization:
     if not isinstance(mesh, Mesh):
         mesh = uniform_mesh(mesh)
     mats = {name: assemble(form, mesh) for name, form in FORMS.items()}
-    m = mats["mass"]
-    lumped = np.zeros_like(m)
-    lumped[1] = m[1] + np.concatenate([m[0, 1:], [0.0]]) + np.concatenate([[0.0], m[2, :-1]])
+    # Row sums of the mass matrix over ALL nodes (the coupling of node 1 to the fixed
+    # base node included), i.e. int N_a dz: the share of the string each node carries.
+    lumped = np.zeros_like(mats["mass"])
+    h = mesh.h
+    lumped[1] = 0.5 * (h + np.concatenate([h[1:], [0.0]]))
     for a in mats.values():
         a.setflags(write=False)
     lumped.setflags(write=False)
