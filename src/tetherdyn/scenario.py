@@ -1,0 +1,893 @@
+"""Scenario files: validated TOML descriptions of a run.
+
+A scenario is a TOML file of *sections* (``[system]``, ``[deployment]``, ``[mesh]``,
+``[integrator]``, ``[initial]``, ``[events]``, ``[output]``, and any section another
+module registers). Each section is a list of :class:`Field` s, every field with a type,
+a unit, a default, its allowed values and a one-line meaning; one schema drives the
+validation, the defaults and the Markdown reference (:func:`schema_markdown`).
+
+Dimensional keys carry their unit in the name (``rate_m_s``, ``duration_s``); the
+paper's nondimensional alternatives end in ``_nondim`` (``rate_nondim`` is ``vt``). Of
+each such pair at most one may be given.
+
+Extending the schema: a module that needs its own section defines it next to the code
+that uses it and registers it once at import::
+
+    from .scenario import Field, Section, register_section
+
+    WIND = register_section(Section(
+        "wind", "Wind on the aerostat.",
+        fields=(Field("speed_m_s", "float", "m/s", 0.0, "steady wind speed"),),
+    ))
+
+and builds its objects from ``scenario["wind"]`` (a read-only mapping of validated
+values with defaults filled in). The module must be imported by ``tetherdyn/__init__.py``
+so that its section is known whenever scenarios are read.
+
+Errors (unknown section or key, with the closest valid name; wrong type or unit; a
+missing required key; both keys of a pair; malformed TOML with file and line) are
+raised as :class:`~tetherdyn.errors.ScenarioError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from . import deployment as _dep
+from .errors import InputError, ScenarioError
+from .fem import Discretization, discretize, graded_mesh, uniform_mesh
+from .system import System, table1
+
+__all__ = [
+    "Field",
+    "Section",
+    "Scenario",
+    "register_section",
+    "sections",
+    "section",
+    "load_scenario",
+    "scenario_from_dict",
+    "schema_markdown",
+    "run_scenario",
+]
+
+FIELD_TYPES = ("float", "int", "bool", "str", "path", "list[float]", "false")
+"""Value types a field may declare; ``"float|false"`` means a number or ``false``."""
+
+_TYPE_WORDS = {
+    "float": "a number",
+    "int": "an integer",
+    "bool": "true or false",
+    "str": "a string",
+    "path": "a file path (string)",
+    "list[float]": "a list of numbers",
+    "false": "false",
+}
+
+
+# ------------------------------------------------------------------------ the schema
+@dataclass(frozen=True)
+class Field:
+    """One key of a scenario section.
+
+    Attributes
+    ----------
+    name:
+        Key name; dimensional keys end with their unit (``rate_m_s``).
+    type:
+        One of :data:`FIELD_TYPES`, or alternatives joined by ``|`` (``"float|false"``).
+        ``path`` values are resolved against the scenario file's folder.
+    unit:
+        SI unit of the value (``"m/s"``), ``"1"`` for nondimensional numbers, ``""``
+        for words, flags and paths.
+    default:
+        Value used when the key is absent (``None``: no value; the key is optional
+        or required through :attr:`Section.requires`).
+    meaning:
+        One line saying what the key is.
+    choices:
+        Allowed values (for words), empty for any.
+    kinds:
+        Values of the section's discriminator (e.g. ``deployment.kind``) for which the
+        key applies; empty for all. Giving a key that does not apply is an error.
+    positive:
+        Numbers must be > 0.
+    """
+
+    name: str
+    type: str
+    unit: str = ""
+    default: Any = None
+    meaning: str = ""
+    choices: tuple = ()
+    kinds: tuple[str, ...] = ()
+    positive: bool = False
+
+    def __post_init__(self) -> None:
+        for t in self.type.split("|"):
+            if t not in FIELD_TYPES:
+                raise ValueError(f"field {self.name}: unknown type {t!r}")
+
+    def describe_type(self) -> str:
+        """The expected type in words, with the unit."""
+        words = " or ".join(_TYPE_WORDS[t] for t in self.type.split("|"))
+        if self.unit and self.unit != "1":
+            words += f" [{self.unit}]"
+        elif self.unit == "1":
+            words += " (nondimensional)"
+        return words
+
+
+@dataclass(frozen=True)
+class Section:
+    """A scenario section: its name, meaning, fields and cross-field rules.
+
+    Attributes
+    ----------
+    name, meaning, fields:
+        Section name (``[name]`` in TOML), one line about it, its :class:`Field` s.
+    required:
+        The section must be present in every scenario.
+    discriminator:
+        Name of the field that selects a variant (``"kind"``), if any.
+    alternatives:
+        Groups of keys of which at most one may be given (an SI key and its
+        nondimensional twin).
+    requires:
+        For each discriminator value (``"*"``: always), groups of keys of which exactly
+        one must be given.
+    check:
+        Optional function of the validated values (a dict) raising
+        :class:`ScenarioError` for any further inconsistency.
+    """
+
+    name: str
+    meaning: str
+    fields: tuple[Field, ...]
+    required: bool = False
+    discriminator: str | None = None
+    alternatives: tuple[tuple[str, ...], ...] = ()
+    requires: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
+    check: Callable[[dict], None] | None = None
+
+    def __post_init__(self) -> None:
+        names = [f.name for f in self.fields]
+        if len(set(names)) != len(names):
+            raise ValueError(f"section {self.name}: duplicate field names")
+        known = set(names)
+        groups = list(self.alternatives) + [g for gs in self.requires.values() for g in gs]
+        for g in groups:
+            for n in g:
+                if n not in known:
+                    raise ValueError(f"section {self.name}: rule names unknown key {n!r}")
+        if self.discriminator is not None and self.discriminator not in known:
+            raise ValueError(f"section {self.name}: no discriminator field {self.discriminator}")
+        object.__setattr__(self, "requires", MappingProxyType(dict(self.requires)))
+
+    def lookup(self, name: str) -> Field:
+        """The field called ``name`` (:class:`ScenarioError` with a suggestion if none)."""
+        for f in self.fields:
+            if f.name == name:
+                return f
+        raise ScenarioError(
+            f"[{self.name}]: unknown key {name!r}"
+            + _suggest(name, [f.name for f in self.fields])
+        )
+
+    def defaults(self) -> dict[str, Any]:
+        """Every key with its default value."""
+        return {f.name: f.default for f in self.fields}
+
+
+_SECTIONS: dict[str, Section] = {}
+
+
+def register_section(section: Section) -> Section:
+    """Add ``section`` to the scenario schema and return it.
+
+    Registering the same object twice is harmless; another section under a name already
+    taken is a programming error (``ValueError``).
+    """
+    if not isinstance(section, Section):
+        raise TypeError("register_section expects a Section")
+    old = _SECTIONS.get(section.name)
+    if old is not None and old != section:
+        raise ValueError(f"scenario section [{section.name}] is already registered")
+    _SECTIONS[section.name] = section
+    return section
+
+
+def sections() -> tuple[Section, ...]:
+    """Every registered section, in registration order."""
+    return tuple(_SECTIONS.values())
+
+
+def section(name: str) -> Section:
+    """The registered section called ``name``."""
+    try:
+        return _SECTIONS[name]
+    except KeyError:
+        raise ScenarioError(f"unknown section [{name}]" + _suggest(name, list(_SECTIONS))) from None
+
+
+def _suggest(name: str, candidates: list[str]) -> str:
+    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.5)
+    if close:
+        return f"; did you mean {close[0]!r}?"
+    return f"; valid: {', '.join(candidates)}" if candidates else ""
+
+
+# ------------------------------------------------------------------------ validation
+def _convert(value: Any, f: Field, where: str, folder: Path) -> Any:
+    """Check ``value`` against the field's type; return it normalised."""
+    for t in f.type.split("|"):
+        if t == "false" and value is False:
+            return False
+        if t == "bool" and isinstance(value, bool):
+            return value
+        if isinstance(value, bool):
+            continue
+        if t == "float" and isinstance(value, int | float):
+            x = float(value)
+            if not math.isfinite(x):
+                raise ScenarioError(f"{where} must be finite, got {value!r}")
+            if f.positive and x <= 0:
+                raise ScenarioError(f"{where} must be positive, got {x:g}"
+                                    + (f" {f.unit}" if f.unit not in ("", "1") else ""))
+            return x
+        if t == "int" and isinstance(value, int):
+            if f.positive and value <= 0:
+                raise ScenarioError(f"{where} must be a positive integer, got {value}")
+            return int(value)
+        if t == "str" and isinstance(value, str):
+            if f.choices and value not in f.choices:
+                raise ScenarioError(
+                    f"{where} = {value!r} is not allowed; choose from "
+                    f"{', '.join(map(str, f.choices))}" + _suggest(value, list(f.choices))
+                )
+            return value
+        if t == "path" and isinstance(value, str) and value:
+            p = Path(value).expanduser()
+            return p if p.is_absolute() else (folder / p)
+        if t == "list[float]" and isinstance(value, list) and all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in value
+        ):
+            return tuple(float(x) for x in value)
+    got = type(value).__name__
+    raise ScenarioError(f"{where} expects {f.describe_type()}, got {value!r} ({got})")
+
+
+def _defaults(sec: Section, folder: Path) -> dict[str, Any]:
+    """The section's defaults, with default paths resolved against ``folder``."""
+    vals = sec.defaults()
+    for f in sec.fields:
+        if "path" in f.type.split("|") and isinstance(f.default, str):
+            vals[f.name] = _convert(f.default, f, f"{sec.name}.{f.name}", folder)
+    return vals
+
+
+def _validate_section(sec: Section, raw: Mapping[str, Any], folder: Path) -> dict[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"[{sec.name}] must be a table of keys, got {raw!r}")
+    values = _defaults(sec, folder)
+    for key, value in raw.items():
+        f = sec.lookup(key)
+        values[key] = _convert(value, f, f"{sec.name}.{key}", folder)
+    given = set(raw)
+    kind = values.get(sec.discriminator) if sec.discriminator else None
+    if sec.discriminator:
+        for key in given:
+            f = sec.lookup(key)
+            if f.kinds and kind not in f.kinds:
+                raise ScenarioError(
+                    f"{sec.name}.{key} does not apply to {sec.discriminator} = {kind!r} "
+                    f"(only to {', '.join(f.kinds)})"
+                )
+    for group in sec.alternatives:
+        both = [k for k in group if k in given]
+        if len(both) > 1:
+            raise ScenarioError(
+                f"[{sec.name}]: give only one of {' or '.join(group)} (got {', '.join(both)})"
+            )
+    for scope in ("*", kind):
+        for group in sec.requires.get(scope, ()) if scope is not None else ():
+            have = [k for k in group if k in given]
+            ctx = "" if scope == "*" else f" for {sec.discriminator} = {kind!r}"
+            if not have:
+                raise ScenarioError(
+                    f"[{sec.name}]: missing {' or '.join(group)}{ctx}"
+                )
+            if len(have) > 1:
+                raise ScenarioError(
+                    f"[{sec.name}]: give exactly one of {', '.join(group)}{ctx} "
+                    f"(got {', '.join(have)})"
+                )
+    if sec.check is not None:
+        sec.check(values)
+    return values
+
+
+# --------------------------------------------------------------------- the scenario
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario: read-only values per section plus builders.
+
+    ``scenario["deployment"]["rate_m_s"]`` is a validated value (defaults filled in,
+    ``None`` when an optional key is absent, paths absolute). ``"wind" in scenario``
+    says whether the section was written in the file. Build objects with
+    :meth:`build_system`, :meth:`build_deployment`, :meth:`build_discretization`,
+    :meth:`build_initial_state` and :meth:`integrator_options`.
+    """
+
+    values: Mapping[str, Mapping[str, Any]]
+    given: Mapping[str, frozenset[str]]
+    raw: Mapping[str, Any]
+    source: str = "<dict>"
+    folder: Path = Path(".")
+
+    def __getitem__(self, name: str) -> Mapping[str, Any]:
+        if name not in self.values:
+            section(name)  # raises with a suggestion for unknown names
+        return self.values[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.given
+
+    def updated(self, changes: Mapping[str, Mapping[str, Any]]) -> Scenario:
+        """A new scenario with some keys replaced (``{"mesh": {"elements": 10}}``).
+
+        The result is validated like a file; paths in ``changes`` are resolved against
+        the original scenario's folder.
+        """
+        raw = {k: dict(v) if isinstance(v, Mapping) else v for k, v in self.raw.items()}
+        for name, keys in changes.items():
+            if not isinstance(keys, Mapping):
+                raise ScenarioError(f"changes to [{name}] must be a mapping of keys")
+            raw.setdefault(name, {}).update(keys)
+        return scenario_from_dict(raw, folder=self.folder, source=self.source)
+
+    # ---------------------------------------------------------------- builders
+    def build_system(self) -> System:
+        """The :class:`~tetherdyn.system.System` of ``[system]``."""
+        try:
+            return _system_from_values(self["system"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [system]: {exc}") from None
+
+    def build_deployment(self, system: System | None = None) -> _dep.Deployment:
+        """The :class:`~tetherdyn.deployment.Deployment` of ``[deployment]``."""
+        s = system if system is not None else self.build_system()
+        v = self["deployment"]
+
+        def pick(si: str, nondim: str | None, to_si: Callable[[float], float] | None):
+            if v.get(si) is not None:
+                return v[si]
+            if nondim is not None and v.get(nondim) is not None:
+                return float(to_si(v[nondim]))
+            return None
+
+        rate = pick("rate_m_s", "rate_nondim", s.rate_to_si)
+        acc = pick("acceleration_m_s2", "acceleration_nondim", s.acceleration_to_si)
+        duration = pick("duration_s", "duration_nondim", s.time_to_si)
+        initial = pick("initial_length_m", "initial_length_nondim", s.length_to_si)
+        target = pick("target_length_m", "target_length_nondim", s.length_to_si)
+        kind = v["kind"]
+        try:
+            if kind == "constant_rate":
+                if duration is None:
+                    start = initial if initial is not None else s.reference_length
+                    if rate == 0 or (target - start) / rate <= 0:
+                        raise InputError(
+                            f"target length {target:g} m cannot be reached from {start:g} m "
+                            f"at {rate:g} m/s"
+                        )
+                    duration = (target - start) / rate
+                return _dep.constant_rate(s, rate, duration, initial_length=initial)
+            if kind == "constant_acceleration":
+                v0 = pick("initial_rate_m_s", "initial_rate_nondim", s.rate_to_si) or 0.0
+                return _dep.constant_acceleration(s, acc, duration, initial_length=initial,
+                                                  initial_rate=v0)
+            if kind == "start_cruise_stop":
+                return _dep.start_cruise_stop(
+                    s, rate,
+                    pick("ramp_time_s", "ramp_time_nondim", s.time_to_si),
+                    target_length=target,
+                    cruise_until=pick("cruise_until_s", "cruise_until_nondim", s.time_to_si),
+                    initial_length=initial,
+                    hold_time=pick("hold_time_s", "hold_time_nondim", s.time_to_si) or 0.0,
+                )
+            if kind == "hold":
+                return _dep.hold(s, duration, length=initial)
+            if kind == "table":
+                return _dep.from_table(s, v["table"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [deployment]: {exc}") from None
+        raise ScenarioError(f"{self.source}: [deployment]: unknown kind {kind!r}")
+
+    def build_discretization(self) -> Discretization:
+        """The :class:`~tetherdyn.fem.Discretization` of ``[mesh]``."""
+        v = self["mesh"]
+        n, ratio = v["elements"], v["grading"]
+        try:
+            mesh = uniform_mesh(n) if ratio == 1.0 else graded_mesh(n, ratio)
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [mesh]: {exc}") from None
+        return discretize(mesh)
+
+    def build_initial_state(
+        self,
+        deployment: _dep.Deployment,
+        disc: Discretization,
+        *,
+        added_mass: float = 0.0,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Initial nodal deflections and velocities ``(q0, v0)`` (nondimensional).
+
+        ``added_mass`` (nondimensional) joins the aerostat in the mode shape.
+        """
+        from . import initial as _init  # noqa: PLC0415 - optional until used
+
+        v = self["initial"]
+        s = deployment.system
+        t0 = deployment.horizon[0]
+        lumped = bool(self["mesh"]["lumped_mass"])
+        kind = v["kind"]
+        try:
+            if kind == "rest":
+                return _init.rest(disc)
+            if kind == "mode":
+                amp = (v["tip_amplitude_nondim"] if v["tip_amplitude_nondim"] is not None
+                       else s.length_to_nondim(v["tip_amplitude_m"]))
+                return _init.mode(deployment, disc, mode=v["mode"], tip_amplitude=amp, t0=t0,
+                                  lumped=lumped, added_mass=added_mass)
+            if kind == "static":
+                force = (v["tip_force_nondim"] if v["tip_force_nondim"] is not None
+                         else s.force_to_nondim(v["tip_force_n"]))
+                return _init.static_deflection(deployment, disc, force, t0=t0)
+            if kind == "file":
+                return _state_from_table(v["file"], s, disc)
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [initial]: {exc}") from None
+        raise ScenarioError(f"{self.source}: [initial]: unknown kind {kind!r}")
+
+    def integrator_options(self, deployment: _dep.Deployment) -> dict[str, Any]:
+        """Keyword arguments for :func:`tetherdyn.integrate.simulate` from ``[integrator]``,
+        ``[events]`` and ``[mesh]`` (``t_span``, ``t_eval``, tolerances, events)."""
+        s = deployment.system
+        v = self["integrator"]
+        ev = self["events"]
+        t0, t1 = deployment.horizon
+        if v["t_end_s"] is not None or v["t_end_nondim"] is not None:
+            t_end = (v["t_end_nondim"] if v["t_end_nondim"] is not None
+                     else t0 + s.time_to_nondim(v["t_end_s"]))
+            if not t0 < t_end <= t1 * (1 + 1e-12):
+                raise ScenarioError(
+                    f"{self.source}: integrator.t_end_s = {s.time_to_si(t_end):g} s is outside "
+                    f"the deployment (0, {s.time_to_si(t1 - t0):g}] s"
+                )
+            t1 = min(t_end, t1)
+        if v["output_interval_s"] is not None:
+            dt_out = s.time_to_nondim(v["output_interval_s"])
+            t_eval = np.arange(t0, t1, dt_out)
+            t_eval = np.append(t_eval, t1) if t1 - t_eval[-1] > 1e-9 * dt_out else t_eval
+        else:
+            t_eval = np.linspace(t0, t1, v["output_points"])
+        opts: dict[str, Any] = {
+            "t_span": (t0, t1),
+            "t_eval": t_eval,
+            "rtol": v["rtol"],
+            "atol": v["atol"],
+            "lumped": bool(self["mesh"]["lumped_mass"]),
+            "slope_limit": ev["slope_limit_rad"] if ev["slope_limit_rad"] is not False else None,
+            "length_floor": (s.length_to_nondim(ev["length_floor_m"])
+                             if ev["length_floor_m"] not in (None, False) else None),
+        }
+        if v["method"] is not None:
+            opts["method"] = v["method"]
+        if v["max_step_s"] is not None:
+            opts["dt"] = s.time_to_nondim(v["max_step_s"])
+        return opts
+
+    def as_attrs(self) -> dict[str, Any]:
+        """Every validated value as ``"section.key"`` (NetCDF-safe: no ``None``)."""
+        out: dict[str, Any] = {"scenario": self.source}
+        for name, vals in self.values.items():
+            for key, x in vals.items():
+                if x is None:
+                    continue
+                if isinstance(x, bool):
+                    x = int(x)
+                elif isinstance(x, Path):
+                    x = str(x)
+                elif isinstance(x, tuple):
+                    x = np.asarray(x, dtype=float)
+                out[f"{name}.{key}"] = x
+        return out
+
+
+_SYSTEM_ARGS = {
+    "tether_mass_per_length": "tether_mass_per_length_kg_m",
+    "aerostat_mass": "aerostat_mass_kg",
+    "buoyancy": "buoyancy_n",
+    "radius": "radius_m",
+    "gravity": "gravity_m_s2",
+    "air_density": "air_density_kg_m3",
+    "reference_length": "reference_length_m",
+}
+
+
+def _system_from_values(v: Mapping[str, Any]) -> System:
+    """:class:`System` from validated ``[system]`` values (preset values fill gaps)."""
+    base = table1() if v["preset"] == "table1" else None
+    kw = {}
+    for arg, key in _SYSTEM_ARGS.items():
+        x = v[key]
+        if x is None and base is not None:
+            x = getattr(base, arg)
+        kw[arg] = x
+    return System(**kw)
+
+
+def _check_system(v: dict) -> None:
+    try:
+        _system_from_values(v)
+    except InputError as exc:
+        raise ScenarioError(f"[system]: {exc}") from None
+
+
+def _state_from_table(path: Path, s: System, disc: Discretization):
+    """Initial state from a CSV ``zeta,deflection_m`` (linear interpolation to the nodes)."""
+    from .tables import check_abscissa, read_columns  # noqa: PLC0415
+
+    zeta, y = read_columns(path, ("zeta", "deflection_m"))
+    check_abscissa(zeta, "zeta", f"table {path}")
+    z = disc.mesh.free_nodes
+    if zeta[0] > 0 or zeta[-1] < 1:
+        raise InputError(f"table {path}: zeta must span [0, 1]")
+    q0 = s.length_to_nondim(np.interp(z, zeta, y))
+    return q0, np.zeros_like(q0)
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any], *, folder: str | Path = ".", source: str = "<dict>"
+) -> Scenario:
+    """Validate a scenario given as a mapping of sections (as read from TOML).
+
+    Relative paths are resolved against ``folder``; ``source`` names the scenario in
+    messages.
+    """
+    import tetherdyn  # noqa: F401, PLC0415 - importing the package registers every section
+
+    folder = Path(folder).resolve()
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{source}: a scenario is a table of sections")
+    values: dict[str, Mapping[str, Any]] = {}
+    given: dict[str, frozenset[str]] = {}
+    for name in data:
+        if name not in _SECTIONS:
+            raise ScenarioError(
+                f"{source}: unknown section [{name}]" + _suggest(name, list(_SECTIONS))
+            )
+    for name, sec in _SECTIONS.items():
+        try:
+            if name in data:
+                vals = _validate_section(sec, data[name], folder)
+                given[name] = frozenset(data[name])
+            elif sec.required:
+                raise ScenarioError(f"missing section [{name}] ({sec.meaning})")
+            else:
+                vals = _defaults(sec, folder)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
+        values[name] = MappingProxyType(vals)
+    return Scenario(values=MappingProxyType(values), given=MappingProxyType(given),
+                    raw=MappingProxyType(dict(data)), source=source, folder=folder)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a TOML scenario file.
+
+    Raises :class:`ScenarioError` for a missing or malformed file (naming the line) and
+    for every schema violation.
+    """
+    p = Path(path)
+    try:
+        text = p.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario {p}: no such file") from None
+    except OSError as exc:
+        raise ScenarioError(f"scenario {p}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ScenarioError(f"scenario {p}: not a UTF-8 text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario {p}: TOML syntax error: {exc}") from None
+    return scenario_from_dict(data, folder=p.resolve().parent, source=str(p))
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    callback: Callable[[float, float], None] | None = None,
+    load=None,
+):
+    """Build everything a scenario describes and integrate it.
+
+    ``load`` is an optional :class:`~tetherdyn.integrate.TipLoad` (its added mass also
+    shapes a modal initial state). Returns the :class:`~tetherdyn.integrate.Solution`.
+    """
+    from .integrate import simulate  # noqa: PLC0415
+
+    system = scenario.build_system()
+    dep = scenario.build_deployment(system)
+    disc = scenario.build_discretization()
+    added = load.added_mass if load is not None else 0.0
+    q0, v0 = scenario.build_initial_state(dep, disc, added_mass=added)
+    return simulate(dep, q0, v0, disc=disc, load=load, callback=callback,
+                    **scenario.integrator_options(dep))
+
+
+# ------------------------------------------------------------------- documentation
+def _fmt_default(f: Field) -> str:
+    d = f.default
+    if d is None:
+        return "—"
+    if isinstance(d, bool):
+        return "`true`" if d else "`false`"
+    if isinstance(d, str):
+        return f'`"{d}"`'
+    return f"`{d:g}`" if isinstance(d, float) else f"`{d}`"
+
+
+def schema_markdown() -> str:
+    """A Markdown reference of every registered section and key."""
+    import tetherdyn  # noqa: F401, PLC0415
+
+    lines = [
+        "# Scenario reference",
+        "",
+        "A scenario is a TOML file with the sections below. Keys ending in a unit "
+        "(`_m`, `_s`, `_m_s`, ...) are SI; keys ending in `_nondim` are the paper's "
+        "nondimensional variables (lengths over `L0`, times over `L0/c`, rates over `c`). "
+        "Of an SI key and its `_nondim` twin give at most one. Relative paths are "
+        "resolved against the scenario file's folder.",
+        "",
+    ]
+    for sec in _SECTIONS.values():
+        lines += [f"## [{sec.name}]" + (" (required)" if sec.required else ""), "",
+                  sec.meaning, ""]
+        lines += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
+        for f in sec.fields:
+            meaning = f.meaning
+            if f.choices:
+                meaning += " One of: " + ", ".join(f"`{c}`" for c in f.choices) + "."
+            if f.kinds:
+                meaning += f" Only for {sec.discriminator} = " + ", ".join(
+                    f"`{k}`" for k in f.kinds) + "."
+            unit = f.unit if f.unit else ""
+            lines.append(f"| `{f.name}` | {f.type} | {unit} | {_fmt_default(f)} | {meaning} |")
+        rules = []
+        for kind, groups in sec.requires.items():
+            scope = "always" if kind == "*" else f"for {sec.discriminator} = `{kind}`"
+            for g in groups:
+                keys = ", ".join(f"`{k}`" for k in g)
+                rules.append(f"- {keys} required ({scope})" if len(g) == 1
+                             else f"- exactly one of {keys} ({scope})")
+        for g in sec.alternatives:
+            rules.append(f"- at most one of {', '.join(f'`{k}`' for k in g)}")
+        if rules:
+            lines += ["", "Rules:", ""] + rules
+        lines.append("")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- core sections
+def _nd(name: str, what: str, kinds: tuple[str, ...] = ()) -> Field:
+    return Field(name, "float", "1", None, f"{what}, nondimensional (paper's variable).",
+                 kinds=kinds)
+
+
+_SYSTEM_KEYS = ("tether_mass_per_length_kg_m", "aerostat_mass_kg", "buoyancy_n", "radius_m")
+
+SYSTEM = register_section(Section(
+    "system",
+    "The tethered aerostat, in SI units. With preset = \"table1\" the paper's Table 1 "
+    "values are the defaults and any key given here overrides them.",
+    fields=(
+        Field("preset", "str", "", "none", "Start from a named parameter set.",
+              choices=("none", "table1")),
+        Field("tether_mass_per_length_kg_m", "float", "kg/m", None,
+              "Tether mass per unit length rhoA.", positive=True),
+        Field("aerostat_mass_kg", "float", "kg", None,
+              "Aerostat mass m including payload.", positive=True),
+        Field("buoyancy_n", "float", "N", None,
+              "Buoyancy F_b; must exceed the aerostat's weight.", positive=True),
+        Field("radius_m", "float", "m", None, "Aerostat (sphere) radius r.", positive=True),
+        Field("gravity_m_s2", "float", "m/s^2", 9.81, "Gravitational acceleration g.",
+              positive=True),
+        Field("air_density_kg_m3", "float", "kg/m^3", 1.205,
+              "Air density, constant with altitude.", positive=True),
+        Field("reference_length_m", "float", "m", 1.0,
+              "Reference length L0 of the nondimensional variables (the paper's initial "
+              "length); SI results do not depend on it.", positive=True),
+    ),
+    required=True,
+    discriminator="preset",
+    requires={"none": tuple((k,) for k in _SYSTEM_KEYS)},
+    check=_check_system,
+))
+
+_KINDS_RATE = ("constant_rate", "start_cruise_stop")
+_KINDS_DUR = ("constant_rate", "constant_acceleration", "hold")
+_KINDS_L0 = ("constant_rate", "constant_acceleration", "start_cruise_stop", "hold")
+_SCS = ("start_cruise_stop",)
+
+DEPLOYMENT = register_section(Section(
+    "deployment",
+    "The tether length history L(t) paid out (ascent) or reeled in (descent).",
+    fields=(
+        Field("kind", "str", "", None, "Profile type.",
+              choices=("constant_rate", "constant_acceleration", "start_cruise_stop",
+                       "hold", "table")),
+        Field("rate_m_s", "float", "m/s", None,
+              "Pay-out rate (> 0 ascent, < 0 descent); cruise rate for start_cruise_stop.",
+              kinds=_KINDS_RATE),
+        _nd("rate_nondim", "Rate vt = v / c", _KINDS_RATE),
+        Field("acceleration_m_s2", "float", "m/s^2", None, "Constant acceleration.",
+              kinds=("constant_acceleration",)),
+        _nd("acceleration_nondim", "Acceleration at = a L0 / c^2", ("constant_acceleration",)),
+        Field("initial_rate_m_s", "float", "m/s", None, "Rate at the start (default 0).",
+              kinds=("constant_acceleration",)),
+        _nd("initial_rate_nondim", "Rate at the start", ("constant_acceleration",)),
+        Field("duration_s", "float", "s", None, "Duration of the profile.",
+              kinds=_KINDS_DUR, positive=True),
+        _nd("duration_nondim", "Duration in units of L0 / c", _KINDS_DUR),
+        Field("initial_length_m", "float", "m", None,
+              "Tether length at the start (the fixed length for hold); default L0.",
+              kinds=_KINDS_L0, positive=True),
+        _nd("initial_length_nondim", "Initial length l = L / L0", _KINDS_L0),
+        Field("target_length_m", "float", "m", None,
+              "Length at which the profile ends (at rest for start_cruise_stop).",
+              kinds=("constant_rate",) + _SCS, positive=True),
+        _nd("target_length_nondim", "Final length l = L / L0", ("constant_rate",) + _SCS),
+        Field("ramp_time_s", "float", "s", None,
+              "Duration of the smooth start and of the smooth stop.", kinds=_SCS,
+              positive=True),
+        _nd("ramp_time_nondim", "Ramp duration", _SCS),
+        Field("cruise_until_s", "float", "s", None, "Time at which the smooth stop begins.",
+              kinds=_SCS, positive=True),
+        _nd("cruise_until_nondim", "Time at which the stop begins", _SCS),
+        Field("hold_time_s", "float", "s", None, "Hold at the final length after the stop.",
+              kinds=_SCS),
+        _nd("hold_time_nondim", "Hold duration", _SCS),
+        Field("table", "path", "", None,
+              "CSV file with columns time_s,length_m (cubic-spline interpolated).",
+              kinds=("table",)),
+    ),
+    required=True,
+    discriminator="kind",
+    alternatives=(
+        ("initial_length_m", "initial_length_nondim"),
+        ("initial_rate_m_s", "initial_rate_nondim"),
+        ("hold_time_s", "hold_time_nondim"),
+    ),
+    requires={
+        "*": (("kind",),),
+        "constant_rate": (("rate_m_s", "rate_nondim"),
+                          ("duration_s", "duration_nondim", "target_length_m",
+                           "target_length_nondim")),
+        "constant_acceleration": (("acceleration_m_s2", "acceleration_nondim"),
+                                  ("duration_s", "duration_nondim")),
+        "start_cruise_stop": (("rate_m_s", "rate_nondim"),
+                              ("ramp_time_s", "ramp_time_nondim"),
+                              ("target_length_m", "target_length_nondim", "cruise_until_s",
+                               "cruise_until_nondim")),
+        "hold": (("duration_s", "duration_nondim"),),
+        "table": (("table",),),
+    },
+))
+
+MESH = register_section(Section(
+    "mesh",
+    "Finite-element mesh on the mapped domain z = x / L in [0, 1].",
+    fields=(
+        Field("elements", "int", "1", 50, "Number of linear elements (= unknowns).",
+              positive=True),
+        Field("grading", "float", "1", 1.0,
+              "Size ratio of the last (top) to the first (base) element; 1 is uniform.",
+              positive=True),
+        Field("lumped_mass", "bool", "", False,
+              "Row-sum lumped string mass (the paper's choice) instead of consistent."),
+    ),
+))
+
+INTEGRATOR = register_section(Section(
+    "integrator",
+    "Time integration and output times.",
+    fields=(
+        Field("method", "str", "", None, "Integration scheme (default: the integrator's)."),
+        Field("rtol", "float", "1", 1e-6, "Relative tolerance of adaptive schemes.",
+              positive=True),
+        Field("atol", "float", "1", 1e-12,
+              "Absolute tolerance of adaptive schemes (nondimensional deflection).",
+              positive=True),
+        Field("max_step_s", "float", "s", None,
+              "Largest time step (the step of fixed-step schemes).", positive=True),
+        Field("t_end_s", "float", "s", None,
+              "Stop at this time after the start instead of the end of the deployment.",
+              positive=True),
+        _nd("t_end_nondim", "Absolute end time tbar"),
+        Field("output_points", "int", "1", 1001,
+              "Number of equally spaced output times, ends included.", positive=True),
+        Field("output_interval_s", "float", "s", None,
+              "Spacing of output times (instead of output_points).", positive=True),
+    ),
+    alternatives=(("t_end_s", "t_end_nondim"), ("output_points", "output_interval_s")),
+    check=lambda v: _check_points(v),
+))
+
+
+def _check_points(v: dict) -> None:
+    if v["output_points"] < 2:
+        raise ScenarioError("integrator.output_points must be at least 2")
+
+
+INITIAL = register_section(Section(
+    "initial",
+    "Initial state of the tether.",
+    fields=(
+        Field("kind", "str", "", "mode",
+              "mode: a natural mode; static: deflection under a steady tip force; "
+              "rest: undeflected; file: from a CSV table.",
+              choices=("mode", "static", "rest", "file")),
+        Field("mode", "int", "1", 1, "Mode number (1 = fundamental).", kinds=("mode",),
+              positive=True),
+        Field("tip_amplitude_m", "float", "m", 0.01, "Aerostat (tip) deflection of the mode.",
+              kinds=("mode",)),
+        _nd("tip_amplitude_nondim", "Tip deflection eta = y / L0", ("mode",)),
+        Field("tip_force_n", "float", "N", None, "Steady lateral force on the aerostat.",
+              kinds=("static",)),
+        _nd("tip_force_nondim", "Tip force over the net lift F", ("static",)),
+        Field("file", "path", "", None,
+              "CSV with columns zeta,deflection_m (interpolated to the nodes; at rest).",
+              kinds=("file",)),
+    ),
+    discriminator="kind",
+    alternatives=(("tip_amplitude_m", "tip_amplitude_nondim"),),
+    requires={"static": (("tip_force_n", "tip_force_nondim"),), "file": (("file",),)},
+))
+
+EVENTS = register_section(Section(
+    "events",
+    "Conditions that stop a run early.",
+    fields=(
+        Field("slope_limit_rad", "float|false", "rad", 0.1,
+              "Stop when the tether's inclination leaves the small-angle range; false: never.",
+              positive=True),
+        Field("length_floor_m", "float|false", "m", False,
+              "Stop when the length falls below this (descent); false: never.",
+              positive=True),
+    ),
+))
+
+OUTPUT = register_section(Section(
+    "output",
+    "Files written by `tetherdyn simulate` (command-line options take precedence).",
+    fields=(
+        Field("directory", "path", "", ".", "Folder for the files below."),
+        Field("netcdf", "str|false", "", "results.nc", "NetCDF file name; false: none."),
+        Field("csv", "str|false", "", False, "CSV file name (time series); false: none."),
+        Field("plots", "str|false", "", False,
+              "PNG file name of the tip-deflection and energy figure; false: none."),
+    ),
+))

@@ -1,0 +1,264 @@
+"""Scenario schema: validation messages, units, alternatives, paths, builders."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tetherdyn import scenario as sc
+from tetherdyn.errors import ScenarioError
+from tetherdyn.scenario import (
+    Field,
+    Section,
+    load_scenario,
+    register_section,
+    scenario_from_dict,
+    schema_markdown,
+)
+from tetherdyn.system import table1
+
+BASE = {
+    "system": {"preset": "table1"},
+    "deployment": {"kind": "constant_rate", "rate_m_s": 1.2, "duration_s": 100.0},
+}
+
+
+def with_(section, **keys):
+    d = {k: dict(v) for k, v in BASE.items()}
+    d.setdefault(section, {}).update(keys)
+    return d
+
+
+def error(data, **kw) -> str:
+    with pytest.raises(ScenarioError) as exc:
+        scenario_from_dict(data, **kw)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    return msg
+
+
+# ----------------------------------------------------------------- validation
+def test_unknown_section_suggests_closest():
+    msg = error({**BASE, "deploymnt": {}})
+    assert "[deploymnt]" in msg and "'deployment'" in msg
+
+
+def test_unknown_key_suggests_closest():
+    msg = error(with_("deployment", rate=1.0))
+    assert "'rate'" in msg and "'rate_m_s'" in msg
+    msg = error(with_("mesh", element=5))
+    assert "'elements'" in msg
+
+
+def test_wrong_type_names_field_and_unit():
+    msg = error(with_("system", radius_m="thirty"))
+    assert "system.radius_m" in msg and "[m]" in msg and "number" in msg
+    msg = error(with_("mesh", elements=10.5))
+    assert "mesh.elements" in msg and "integer" in msg
+    # a boolean is not a number
+    assert "system.buoyancy_n" in error(with_("system", buoyancy_n=True))
+
+
+def test_choices_and_positivity():
+    msg = error(with_("deployment", kind="constant_rat"))
+    assert "constant_rate" in msg
+    assert "positive" in error(with_("deployment", duration_s=-5.0))
+
+
+def test_missing_required():
+    assert "missing section [deployment]" in error({"system": {"preset": "table1"}})
+    msg = error({"system": {"radius_m": 3.0}, "deployment": BASE["deployment"]})
+    assert "tether_mass_per_length_kg_m" in msg
+    d = with_("deployment")
+    del d["deployment"]["rate_m_s"]
+    assert "rate_m_s or rate_nondim" in error(d)
+
+
+def test_both_of_a_pair():
+    msg = error(with_("deployment", rate_nondim=1e-3))
+    assert "rate_m_s" in msg and "rate_nondim" in msg
+    msg = error(with_("deployment", initial_length_m=2.0, initial_length_nondim=2.0))
+    assert "only one of" in msg
+
+
+def test_key_of_another_kind_is_refused():
+    msg = error(with_("deployment", ramp_time_s=10.0))
+    assert "ramp_time_s" in msg and "start_cruise_stop" in msg
+
+
+def test_impossible_system():
+    msg = error(with_("system", buoyancy_n=1000.0))
+    assert "net lift" in msg
+
+
+def test_unit_in_every_dimensional_key():
+    """Every key with an SI unit ends with that unit (m/s^2 -> _m_s2, N -> _n)."""
+    for sec in sc.sections():
+        for f in sec.fields:
+            if f.unit in ("", "1"):
+                continue
+            suffix = "_" + (f.unit.lower().replace("/", "_").replace(" ", "_")
+                            .replace("^", "").replace("*", "_"))
+            assert f.name.endswith(suffix), f"{sec.name}.{f.name} [{f.unit}]"
+
+
+def test_nondimensional_twins():
+    for sec in sc.sections():
+        names = {f.name for f in sec.fields}
+        for f in sec.fields:
+            if f.name.endswith("_nondim"):
+                assert f.unit == "1"
+                stem = f.name[: -len("_nondim")]
+                assert any(n.startswith(stem + "_") and n != f.name for n in names) or sec.name \
+                    == "integrator", f.name
+
+
+# --------------------------------------------------------------- files and paths
+def test_relative_table_path_resolved_against_scenario_folder(tmp_path, monkeypatch):
+    sub = tmp_path / "case"
+    sub.mkdir()
+    (sub / "profile.csv").write_text("time_s,length_m\n0,10\n50,40\n100,100\n")
+    (sub / "s.toml").write_text(
+        '[system]\npreset = "table1"\n[deployment]\nkind = "table"\ntable = "profile.csv"\n'
+    )
+    monkeypatch.chdir(tmp_path)  # not the scenario's folder
+    s = load_scenario(sub / "s.toml")
+    assert s["deployment"]["table"] == (sub / "profile.csv").resolve()
+    d = s.build_deployment()
+    L, _, _ = d.state_si(np.array([0.0, 50.0, 100.0]))
+    assert np.allclose(L, [10.0, 40.0, 100.0], rtol=1e-12)
+
+
+def test_missing_csv_column(tmp_path):
+    (tmp_path / "p.csv").write_text("time_s,len\n0,10\n50,40\n")
+    s = scenario_from_dict({"system": {"preset": "table1"},
+                            "deployment": {"kind": "table", "table": "p.csv"}},
+                           folder=tmp_path)
+    with pytest.raises(ScenarioError, match="length_m"):
+        s.build_deployment()
+
+
+def test_toml_syntax_error_names_file_and_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('[system]\npreset = "table1"\nradius_m = = 3\n')
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(p)
+    assert str(p) in str(exc.value) and "line 3" in str(exc.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario(tmp_path / "nope.toml")
+
+
+# -------------------------------------------------------------------- builders
+def test_nondimensional_deployment_matches_closed_form():
+    """vt = 5e-4 for tbar = 1e4 from l = 1 ends at l = 1 + 5 (paper units)."""
+    d = scenario_from_dict({
+        "system": {"preset": "table1"},
+        "deployment": {"kind": "constant_rate", "rate_nondim": 5e-4, "duration_nondim": 1e4},
+    }).build_deployment()
+    t0, t1 = d.horizon
+    assert math.isclose(t1 - t0, 1e4, rel_tol=1e-12)
+    assert math.isclose(float(d.length(t1)), 6.0, rel_tol=1e-12)
+    assert math.isclose(float(d.rate(t0)), 5e-4, rel_tol=1e-12)
+
+
+def test_constant_rate_to_target_length():
+    d = scenario_from_dict(BASE | {
+        "deployment": {"kind": "constant_rate", "rate_m_s": 2.0, "target_length_m": 201.0}
+    }).build_deployment()
+    assert math.isclose(d.duration_s, 100.0, rel_tol=1e-12)
+
+
+def test_start_cruise_stop_and_system_override():
+    s = scenario_from_dict({
+        "system": {"preset": "table1", "buoyancy_n": 600e3},
+        "deployment": {"kind": "start_cruise_stop", "rate_m_s": 1.0, "ramp_time_s": 10.0,
+                       "target_length_m": 101.0},
+    })
+    system = s.build_system()
+    assert system.buoyancy == 600e3 and system.radius == table1().radius
+    d = s.build_deployment(system)
+    L, v, a = d.state_si(np.array([0.0, d.duration_s]))
+    assert np.allclose(L, [1.0, 101.0]) and np.allclose(v, 0.0, atol=1e-12)
+    # ramps of 10 s each cover 5 m each: cruise 90 m at 1 m/s
+    assert math.isclose(d.duration_s, 110.0, rel_tol=1e-12)
+
+
+def test_mesh_builder():
+    disc = scenario_from_dict(with_("mesh", elements=8, grading=4.0)).build_discretization()
+    h = disc.mesh.h
+    assert disc.n == 8 and math.isclose(h[-1] / h[0], 4.0, rel_tol=1e-12)
+
+
+def test_integrator_options():
+    s = scenario_from_dict(with_("integrator", output_interval_s=10.0, t_end_s=55.0))
+    d = s.build_deployment()
+    o = s.integrator_options(d)
+    t_s = d.system.time_to_si(o["t_eval"])
+    assert np.allclose(t_s, [0, 10, 20, 30, 40, 50, 55])
+    assert o["slope_limit"] == 0.1 and o["length_floor"] is None
+    s2 = scenario_from_dict(with_("events", slope_limit_rad=False, length_floor_m=2.0)
+                            | {"system": {"preset": "table1", "reference_length_m": 2.0}})
+    o2 = s2.integrator_options(s2.build_deployment())
+    assert o2["slope_limit"] is None and o2["length_floor"] == 1.0
+    with pytest.raises(ScenarioError, match="outside"):
+        s3 = s.updated({"integrator": {"t_end_s": 500.0}})
+        s3.integrator_options(d)
+
+
+def test_updated_revalidates():
+    s = scenario_from_dict(BASE)
+    assert s.updated({"mesh": {"elements": 7}})["mesh"]["elements"] == 7
+    with pytest.raises(ScenarioError, match="elements"):
+        s.updated({"mesh": {"element": 7}})
+    assert "mesh" not in s and "deployment" in s
+
+
+# ------------------------------------------------------------ registration, docs
+def test_register_section(monkeypatch):
+    monkeypatch.setattr(sc, "_SECTIONS", dict(sc._SECTIONS))
+    extra = register_section(Section(
+        "gizmo", "A test section.",
+        fields=(Field("speed_m_s", "float", "m/s", 3.0, "A speed."),),
+    ))
+    assert register_section(extra) is extra  # idempotent
+    with pytest.raises(ValueError):
+        register_section(Section("gizmo", "Another.", fields=()))
+    s = scenario_from_dict(BASE | {"gizmo": {"speed_m_s": 4}})
+    assert s["gizmo"]["speed_m_s"] == 4.0
+    assert scenario_from_dict(BASE)["gizmo"]["speed_m_s"] == 3.0
+    assert "'speed_m_s'" in error(BASE | {"gizmo": {"sped_m_s": 4}})
+    assert "`speed_m_s`" in schema_markdown()
+
+
+def test_schema_markdown_lists_every_key():
+    md = schema_markdown()
+    for sec in sc.sections():
+        assert f"## [{sec.name}]" in md
+        for f in sec.fields:
+            assert f"`{f.name}`" in md
+
+
+def test_as_attrs_netcdf_safe():
+    attrs = scenario_from_dict(BASE).as_attrs()
+    assert attrs["deployment.rate_m_s"] == 1.2
+    assert all(isinstance(v, str | int | float | np.ndarray) for v in attrs.values())
+
+
+@pytest.mark.parametrize("call", [
+    lambda: load_scenario("x.toml", strict=True),
+    lambda: scenario_from_dict(BASE, base="."),
+    lambda: schema_markdown(width=80),
+    lambda: sc.run_scenario(scenario_from_dict(BASE), progress=True),
+    lambda: register_section(Section("x", "", fields=()), force=True),
+    lambda: scenario_from_dict(BASE).build_deployment(system=None, kind="hold"),
+    lambda: scenario_from_dict(BASE).build_discretization(elements=3),
+    lambda: scenario_from_dict(BASE).updated({}, strict=True),
+])
+def test_public_functions_reject_unknown_keywords(call):
+    with pytest.raises(TypeError):
+        call()
