@@ -11,6 +11,14 @@ from .deployment import (
     start_cruise_stop,
 )
 from .errors import InputError, IntegrationError, ScenarioError, TetherdynError
+from .exact import (
+    continuum_frequencies,
+    divergence_length,
+    fe_divergence_length,
+    mode_shape,
+    natural_frequencies,
+    static_deflection,
+)
 from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
 from .system import TABLE1, System, table1
 
@@ -36,6 +44,12 @@ __all__ = [
     "Discretization",
     "discretize",
     "matrices",
+    "continuum_frequencies",
+    "natural_frequencies",
+    "mode_shape",
+    "static_deflection",
+    "divergence_length",
+    "fe_divergence_length",
     "TetherdynError",
     "InputError",
     "ScenarioError",
