@@ -14,7 +14,10 @@ from . import __version__
 from .errors import TetherdynError
 
 # One entry per subcommand module in tetherdyn.commands (each defines register()).
-COMMANDS: list[str] = []
+COMMANDS: list[str] = [
+    "reproduce",
+    "report",
+]
 
 
 def build_parser() -> argparse.ArgumentParser:

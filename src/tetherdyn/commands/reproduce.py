@@ -1,0 +1,54 @@
+"""``tetherdyn reproduce``: regenerate the paper's figures (Figs. 2-17)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def register(sub) -> None:
+    """Add the ``reproduce`` subcommand."""
+    p = sub.add_parser(
+        "reproduce",
+        help="regenerate the paper's figures (Figs. 2-17) from the packaged scenarios",
+        description=(
+            "Regenerate every figure of the paper from the scenario files, in parallel "
+            "over figures. Writes figN.png (or figNa.png, figNb.png, ... per panel), "
+            "figN.nc with the plotted data, and manifest.json into the output directory."
+        ),
+    )
+    p.add_argument("--figure", "-f", type=int, nargs="+", metavar="N", dest="figures",
+                   help="paper figure number(s) to make (default: all, 2-17)")
+    p.add_argument("--out", "-o", default="tetherdyn-out/reproduce", metavar="DIR",
+                   help="output directory (default: %(default)s)")
+    p.add_argument("--jobs", "-j", type=int, default=None, metavar="J",
+                   help="worker processes (default: number of CPUs)")
+    p.add_argument("--mesh", type=int, default=None, metavar="N",
+                   help="number of finite elements, overriding the scenarios' (fast runs)")
+    p.add_argument("--reduced", action="store_true",
+                   help="cheaper runs for a quick look: coarse mesh, fewer sweep points")
+    p.add_argument("--list", action="store_true", help="list the figures and exit")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand; exit status 1 when a figure failed."""
+    from ..reproduce import FIGURES, reproduce
+
+    if args.list:
+        for n, spec in FIGURES.items():
+            print(f"Fig. {n:2d}  {spec.title}")
+        return 0
+    records = reproduce(args.figures, out_dir=args.out, jobs=args.jobs, mesh=args.mesh,
+                        reduced=args.reduced, progress=not args.no_progress)
+    bad = 0
+    for r in records:
+        files = ", ".join(r.images) if r.images else "-"
+        line = f"Fig. {r.number:2d}  {r.status:7s} {r.seconds:7.1f} s  {files}"
+        if r.message:
+            line += f"  ({r.message})"
+        print(line)
+        bad += r.status != "ok"
+    print(f"output in {args.out}", file=sys.stderr)
+    return 1 if bad else 0

@@ -1,0 +1,395 @@
+"""One self-contained HTML page about a scenario: inputs, verdict, figures, warnings.
+
+:func:`build_report` runs the analyses a deployment planner needs for one scenario and
+returns a :class:`Report`; :func:`render_html` turns it into a single HTML page with
+every figure embedded as a base64 PNG (no external files, scripts or fonts), and
+:func:`write_report` does both. The page shows
+
+* the inputs (SI, with the nondimensional groups of the paper beside them);
+* the verdict: stable or unstable over the deployment, the critical time ``t*`` of the
+  finite-element model and of the continuum limit, the safe ceiling at the deployment's
+  fastest rate and the net lift / buoyancy needed to reach the final length stably;
+* the eigenvalue history (real and imaginary parts of the first three eigenvalues);
+* the tip response (aerostat deflection, tether inclination, length and rate);
+* warnings: the small-angle range of the linear model, runs stopped early, slow
+  flutter of descents (as e-folding times).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
+
+SMALL_ANGLE_RAD = 0.1
+"""Inclination [rad] beyond which the small-slope model is flagged (about 5.7 deg)."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Stability of a deployment (all times in seconds from the start, lengths in m).
+
+    Attributes
+    ----------
+    stable:
+        No eigenvalue of the finite-element model reaches the right half-plane
+        (divergence) during the deployment. Descents flutter from the start with growth
+        rates reported separately as e-folding times.
+    critical_time_s, critical_length_m:
+        First instant of divergence of the finite-element model and the tether length
+        then (``None`` when stable).
+    continuum_critical_time_s, continuum_critical_length_m:
+        The same for the continuum limit: the first instant the effective base tension
+        ``P(0, t) - rhoA Ldot^2`` vanishes (``None`` when it stays positive).
+    safe_ceiling_m:
+        Continuum divergence length ``L*`` at the deployment's fastest pay-out rate.
+    required_net_lift_n, required_buoyancy_n:
+        Smallest net lift ``F`` (and buoyancy ``F_b = F + m g``) for which the effective
+        base tension stays positive over the whole deployment.
+    """
+
+    stable: bool
+    critical_time_s: float | None
+    critical_length_m: float | None
+    continuum_critical_time_s: float | None
+    continuum_critical_length_m: float | None
+    safe_ceiling_m: float
+    required_net_lift_n: float
+    required_buoyancy_n: float
+    mode: str = "none"
+
+
+@dataclass(frozen=True)
+class Report:
+    """Everything :func:`render_html` shows."""
+
+    title: str
+    source: str
+    inputs: Sequence[tuple[str, str, str]]          # (quantity, value, unit)
+    verdict: Verdict
+    figures: Sequence[tuple[str, bytes]]            # (caption, PNG bytes)
+    warnings: Sequence[str] = field(default_factory=tuple)
+    summary: Sequence[tuple[str, str, str]] = field(default_factory=tuple)
+
+
+# ----------------------------------------------------------------------- analysis
+def _effective_base_tension(system, deployment, t):
+    """``P(0, t) - rhoA Ldot^2`` [N] at nondimensional times ``t`` (continuum criterion)."""
+    s = system
+    L, v, a = deployment.state_si(s.time_to_si(t))
+    return (s.net_lift - s.aerostat_mass * a
+            - s.tether_mass_per_length * (s.gravity + a) * L
+            - s.tether_mass_per_length * v * v)
+
+
+def _first_zero(f, t):
+    """First root of the sampled function ``f`` on the grid ``t`` (bisection refined)."""
+    from scipy.optimize import brentq
+
+    y = f(t)
+    bad = np.nonzero(y <= 0.0)[0]
+    if bad.size == 0:
+        return None
+    k = int(bad[0])
+    if k == 0:
+        return float(t[0])
+    return float(brentq(lambda x: float(f(np.array([x]))[0]), t[k - 1], t[k],
+                        xtol=1e-12 * max(1.0, abs(t[k]))))
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
+                 progress: bool = False) -> Report:
+    """Analyse ``scenario`` (a path or :class:`~tetherdyn.scenario.Scenario`).
+
+    Parameters
+    ----------
+    mesh:
+        Number of elements instead of the scenario's ``[mesh] elements``.
+    eigen_points:
+        Instants at which the eigenvalues are computed (equally spaced).
+    progress:
+        Show a progress bar for the time integration.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    from . import stability
+    from .scenario import Scenario, load_scenario, run_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if mesh is not None:
+        if not isinstance(mesh, int) or mesh < 2:
+            raise InputError(f"mesh must be an integer number of elements >= 2, got {mesh!r}")
+        sc = sc.updated({"mesh": {"elements": mesh}})
+    if not isinstance(eigen_points, int) or eigen_points < 2:
+        raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
+    s = sc.build_system()
+    dep = sc.build_deployment(s)
+    disc = sc.build_discretization()
+    lumped = bool(sc["mesh"]["lumped_mass"])
+    t0, t1 = dep.horizon
+    warnings: list[str] = []
+
+    # -- eigenvalue history and the FE critical time
+    tq = np.linspace(t0, t1, eigen_points)
+    lam = stability.eigenvalue_history(dep, tq, disc=disc, n_modes=3, lumped=lumped)
+    t_fe = stability.critical_time(dep, disc=disc, lumped=lumped)
+    # -- continuum limit
+    tt = np.linspace(t0, t1, 4001)
+    t_c = _first_zero(lambda x: _effective_base_tension(s, dep, x), tt)
+    L, v, a = dep.state_si(s.time_to_si(tt))
+    rho = s.tether_mass_per_length
+    need = rho * (s.gravity + a) * L + s.aerostat_mass * a + rho * v * v
+    req_F = float(np.max(need))
+    vmax = float(np.max(v))
+    try:
+        from .exact import divergence_length
+
+        ceiling = divergence_length(s, max(vmax, 0.0))
+    except InputError:
+        ceiling = 0.0
+    t_fe_s = None if t_fe is None else float(s.time_to_si(t_fe - t0))
+    verdict = Verdict(
+        stable=t_fe is None,
+        critical_time_s=t_fe_s,
+        critical_length_m=None if t_fe is None else float(s.length_to_si(dep.length(t_fe))),
+        continuum_critical_time_s=None if t_c is None else float(s.time_to_si(t_c - t0)),
+        continuum_critical_length_m=None if t_c is None else float(
+            s.length_to_si(dep.length(t_c))),
+        safe_ceiling_m=float(ceiling),
+        required_net_lift_n=req_F,
+        required_buoyancy_n=req_F + s.aerostat_mass * s.gravity,
+        mode="divergence" if t_fe is not None else "none",
+    )
+
+    # -- tip response
+    bar = None
+    cb = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, desc="simulate", unit="%", leave=False)
+
+        def cb(t, frac):
+            bar.n = int(100 * frac)
+            bar.refresh()
+    try:
+        sol = run_scenario(sc, callback=cb)
+    finally:
+        if bar is not None:
+            bar.close()
+    ts = s.time_to_si(sol.t - t0)
+    tip_m = s.length_to_si(sol.tip[:, 0])
+    z = disc.mesh.nodes
+    q = np.concatenate([np.zeros((sol.q.shape[0], 1)), sol.q[:, :, 0]], axis=1)
+    slope = np.max(np.abs(np.diff(q, axis=1) / np.diff(z)[None, :]), axis=1) / sol.length
+    max_slope = float(np.max(slope))
+    if max_slope > SMALL_ANGLE_RAD:
+        warnings.append(
+            f"The tether inclination reaches {max_slope:.3g} rad "
+            f"({math.degrees(max_slope):.1f} deg), beyond the small-angle range "
+            f"({SMALL_ANGLE_RAD:g} rad) of the linear model: results after "
+            f"t = {ts[np.argmax(slope > SMALL_ANGLE_RAD)]:.1f} s are qualitative only."
+        )
+    if sol.status != 0:
+        warnings.append(f"The simulation stopped early at t = {ts[-1]:.1f} s: {sol.message}.")
+    re = lam.real
+    if np.any(re[:, 0] > 0) and np.any(v < 0):
+        grow = float(np.max(re[:, 0]))
+        warnings.append(
+            "The descent flutters (first eigenvalue with positive real part): slowest "
+            f"e-folding time {1.0 / s.frequency_to_si(grow):.3g} s at its fastest."
+        )
+    if not verdict.stable:
+        warnings.append(
+            f"Divergence at t = {verdict.critical_time_s:.1f} s (tether length "
+            f"{verdict.critical_length_m:.0f} m): the base tension is lost and the tether "
+            "buckles from the winch up."
+        )
+
+    # -- figures
+    figs = []
+    tq_s = s.time_to_si(tq - t0)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
+    for k in range(lam.shape[1]):
+        ax1.plot(tq_s, s.frequency_to_si(lam[:, k].real), label=f"mode {k + 1}")
+        ax2.plot(tq_s, s.frequency_to_si(lam[:, k].imag), label=f"mode {k + 1}")
+    for ax in (ax1, ax2):
+        if t_fe_s is not None:
+            ax.axvline(t_fe_s, color="k", ls="--", lw=0.8, label="t* (FE)")
+        ax.grid(alpha=0.3)
+    ax1.set_ylabel("Re lambda [1/s]")
+    ax2.set_ylabel("Im lambda [rad/s]")
+    ax2.set_xlabel("time since start [s]")
+    ax1.legend(fontsize=8)
+    ax1.set_title("Eigenvalue history (quasi-static, first three modes)")
+    figs.append(("Eigenvalue history: real part (growth rate) and imaginary part "
+                 "(frequency) of the first three eigenvalues.", _png(fig)))
+    plt.close(fig)
+
+    fig, axs = plt.subplots(3, 1, figsize=(7.5, 6.5), sharex=True)
+    axs[0].plot(ts, tip_m, lw=0.8)
+    axs[0].set_ylabel("tip deflection [m]")
+    axs[0].set_title("Tip (aerostat) response")
+    axs[1].plot(ts, np.degrees(slope), lw=0.8)
+    axs[1].axhline(math.degrees(SMALL_ANGLE_RAD), color="r", ls=":", lw=0.8,
+                   label="small-angle limit")
+    axs[1].set_ylabel("max inclination [deg]")
+    axs[1].legend(fontsize=8)
+    axs[2].plot(ts, s.length_to_si(sol.length) / 1e3, lw=1.0)
+    axs[2].set_ylabel("tether length [km]")
+    axs[2].set_xlabel("time since start [s]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    figs.append(("Tip response: aerostat deflection, largest tether inclination and the "
+                 "tether length.", _png(fig)))
+    plt.close(fig)
+
+    inputs = [
+        ("tether mass per length rhoA", f"{s.tether_mass_per_length:g}", "kg/m"),
+        ("aerostat mass m", f"{s.aerostat_mass:g}", "kg"),
+        ("buoyancy F_b", f"{s.buoyancy:g}", "N"),
+        ("net lift F = F_b - m g", f"{s.net_lift:.6g}", "N"),
+        ("aerostat radius r", f"{s.radius:g}", "m"),
+        ("gravity g", f"{s.gravity:g}", "m/s^2"),
+        ("air density", f"{s.air_density:g}", "kg/m^3"),
+        ("reference length L0", f"{s.reference_length:g}", "m"),
+        ("wave speed c = sqrt(F / rhoA)", f"{s.wave_speed:.6g}", "m/s"),
+        ("Ft = F / (rhoA g L0)", f"{s.Ft:.6g}", "1"),
+        ("mt = m / (rhoA L0)", f"{s.mt:.6g}", "1"),
+        ("deployment", dep.description or dep.kind, ""),
+        ("duration", f"{dep.duration_s:.6g}", "s"),
+        ("initial / final length",
+         f"{s.length_to_si(dep.length(t0)):.6g} / {s.length_to_si(dep.length(t1)):.6g}", "m"),
+        ("largest pay-out rate", f"{vmax:.6g}", "m/s"),
+        ("finite elements", f"{disc.n}" + (" (lumped mass)" if lumped else ""), ""),
+    ]
+    summary = [
+        ("largest tip deflection", f"{float(np.max(np.abs(tip_m))):.4g}", "m"),
+        ("largest inclination", f"{math.degrees(max_slope):.3g}", "deg"),
+        ("integration", sol.message, ""),
+    ]
+    return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),
+                  inputs=inputs, verdict=verdict, figures=figs, warnings=warnings,
+                  summary=summary)
+
+
+# ---------------------------------------------------------------------------- HTML
+_CSS = """
+body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.5em} h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:1.6em}
+table{border-collapse:collapse} td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}
+td.num{text-align:right;font-variant-numeric:tabular-nums}
+.verdict{padding:.8em 1em;border-radius:.4em;font-size:1.15em}
+.stable{background:#e3f4e3;border:1px solid #6a6}
+.unstable{background:#fbe3e3;border:1px solid #c66}
+figure{margin:1em 0} figure img{max-width:100%} figcaption{font-size:.9em;color:#555}
+li.warning{color:#8a4b00}
+"""
+
+_CHECK_SCRIPT = """
+window.addEventListener('load', function () {
+  var imgs = document.querySelectorAll('img'), ok = 0;
+  imgs.forEach(function (im) {
+    im.setAttribute('data-natural-width', im.naturalWidth);
+    if (im.complete && im.naturalWidth > 0) { ok += 1; }
+  });
+  var p = document.getElementById('image-check');
+  p.textContent = ok + ' of ' + imgs.length + ' figures displayed';
+  p.setAttribute('data-decoded', ok);
+  p.setAttribute('data-total', imgs.length);
+});
+"""
+
+
+def _fmt(x: float | None, unit: str, digits: int = 5) -> str:
+    return "&mdash;" if x is None else f"{x:.{digits}g} {unit}".rstrip()
+
+
+def render_html(report: Report) -> str:
+    """The report as one self-contained HTML page (figures embedded as data URIs)."""
+    e = html.escape
+    v = report.verdict
+    word = "STABLE" if v.stable else "UNSTABLE"
+    if v.stable:
+        sentence = "No divergence during the deployment."
+    else:
+        sentence = (f"{v.mode.capitalize()} at t* = {v.critical_time_s:.1f} s "
+                    f"(tether length {v.critical_length_m:.0f} m).")
+    rows = [
+        ("Verdict", word),
+        ("Critical time t* (finite elements)", _fmt(v.critical_time_s, "s")),
+        ("Length at t* (finite elements)", _fmt(v.critical_length_m, "m")),
+        ("Critical time t* (continuum limit)", _fmt(v.continuum_critical_time_s, "s")),
+        ("Length at t* (continuum limit)", _fmt(v.continuum_critical_length_m, "m")),
+        ("Safe ceiling at the fastest pay-out rate", _fmt(v.safe_ceiling_m, "m")),
+        ("Required net lift F for this deployment", _fmt(v.required_net_lift_n, "N")),
+        ("Required buoyancy F_b for this deployment", _fmt(v.required_buoyancy_n, "N")),
+    ]
+    out = [
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{e(report.title)}</title>", f"<style>{_CSS}</style>", "</head><body>",
+        f"<h1>{e(report.title)}</h1>",
+        f"<p>Scenario file: <code>{e(report.source)}</code></p>",
+        "<h2>Verdict</h2>",
+        f'<div id="verdict" class="verdict {"stable" if v.stable else "unstable"}">'
+        f"<strong>{word}</strong> &mdash; {e(sentence)}</div>",
+        '<table id="verdict-table">',
+    ]
+    out += [f"<tr><th>{e(k)}</th><td class=\"num\">{val}</td></tr>" for k, val in rows]
+    out += ["</table>", "<h2>Warnings</h2>"]
+    if report.warnings:
+        out += ['<ul id="warnings">']
+        out += [f'<li class="warning">{e(w)}</li>' for w in report.warnings]
+        out += ["</ul>"]
+    else:
+        out += ['<p id="warnings">None: the response stays within the small-angle range '
+                "of the linear model.</p>"]
+    out += ["<h2>Inputs</h2>", '<table id="inputs"><tr><th>quantity</th><th>value</th>'
+            "<th>unit</th></tr>"]
+    out += [f"<tr><td>{e(q)}</td><td class=\"num\">{e(val)}</td><td>{e(u)}</td></tr>"
+            for q, val, u in report.inputs]
+    out += ["</table>"]
+    if report.summary:
+        out += ["<h2>Response summary</h2>", '<table id="summary">']
+        out += [f"<tr><td>{e(q)}</td><td class=\"num\">{e(val)}</td><td>{e(u)}</td></tr>"
+                for q, val, u in report.summary]
+        out += ["</table>"]
+    out += ["<h2>Figures</h2>"]
+    for k, (caption, png) in enumerate(report.figures, start=1):
+        b64 = base64.b64encode(png).decode("ascii")
+        out += [f'<figure id="figure-{k}"><img alt="{e(caption)}" '
+                f'src="data:image/png;base64,{b64}">',
+                f"<figcaption>Figure {k}. {e(caption)}</figcaption></figure>"]
+    out += ['<p id="image-check"></p>', f"<script>{_CHECK_SCRIPT}</script>",
+            "</body></html>", ""]
+    return "\n".join(out)
+
+
+def write_report(scenario, path: str | Path, *, mesh: int | None = None,
+                 eigen_points: int = 120, progress: bool = False) -> Path:
+    """Build the report of ``scenario`` and write it to ``path`` (HTML); return the path."""
+    rep = build_report(scenario, mesh=mesh, eigen_points=eigen_points, progress=progress)
+    p = Path(path)
+    if p.parent and not p.parent.exists():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(render_html(rep), encoding="utf-8")
+    return p

@@ -1,0 +1,476 @@
+"""Reproduce every figure of the paper (Figs. 2-17) from the scenario files.
+
+The registry :data:`FIGURES` maps a paper figure number to a :class:`FigureSpec`: what
+the paper's figure shows, its panels, the scenario files it is computed from
+(``scenarios/figNN_*.toml``) and the function that draws it, named as
+``"module:function"`` and imported only when the figure is made (so one slow or broken
+module never stops the others). :func:`reproduce` runs the figures in parallel worker
+processes and writes, for each figure ``N`` into the output directory:
+
+* ``figN.png`` (or one ``figNx.png`` per panel ``x`` when the figure function draws the
+  panels separately) - the image;
+* ``figN.nc`` - every curve, point set and surface that was plotted (NetCDF, one pair of
+  variables per curve, labelled with the axis labels and legend entries), so the
+  numbers behind each picture can be checked without reading pixels;
+* ``manifest.json`` - for every figure: files, wall time [s], status and message.
+
+A figure function takes the scenario path (or list of paths, in panel order) and
+keyword options it declares among ``mesh`` (number of elements, for fast runs) and
+``reduced`` (a cheaper run: coarse mesh, fewer sweep points). It returns a matplotlib
+``Figure``, a sequence or mapping of figures (one per panel), optionally paired with an
+``xarray.Dataset`` of the data it computed: ``(figure_or_figures, dataset)``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+import os
+import re
+import time
+import traceback
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "FigureSpec",
+    "FigureRecord",
+    "FIGURES",
+    "SCENARIO_DIR",
+    "figure_numbers",
+    "scenario_files",
+    "resolve",
+    "plotted_data",
+    "run_figure",
+    "reproduce",
+]
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+"""Directory of the packaged scenario files (one or more ``figNN_*.toml`` per figure)."""
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure of the paper.
+
+    Attributes
+    ----------
+    number:
+        The paper's figure number.
+    title:
+        What the paper's figure shows (its caption, shortened).
+    panels:
+        Panel letter -> what the panel shows.
+    target:
+        ``"module:function"`` that draws the figure; ``alternatives`` are tried in order
+        when the first is not importable.
+    time_domain:
+        True when the figure integrates the equations of motion in time.
+    """
+
+    number: int
+    title: str
+    panels: Mapping[str, str]
+    target: str
+    alternatives: tuple[str, ...] = ()
+    time_domain: bool = False
+
+    @property
+    def stem(self) -> str:
+        """Base name of the figure's files, e.g. ``fig10``."""
+        return f"fig{self.number}"
+
+
+def _spec(number, title, panels, target, *alts, time_domain=False):
+    return FigureSpec(number=number, title=title, panels=dict(panels), target=target,
+                      alternatives=tuple(alts), time_domain=time_domain)
+
+
+_RATE = "constant rate vt = 5e-4"
+_ACC = "constant acceleration at = 5e-7"
+FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
+    _spec(2, "Tip response of the finite-element solution with the WKB envelope A0",
+          {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
+           "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
+          "tetherdyn.rom:figure_2", "tetherdyn.envelope:figure_2", time_domain=True),
+    _spec(3, "First natural frequency: finite elements and the one-mode estimate psibar",
+          {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
+           "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
+          "tetherdyn.rom:figure_3", "tetherdyn.envelope:figure_3"),
+    _spec(4, "First eigenmode shape (finite elements) against sin(pi z / 2)",
+          {"a": "mode shape on z = x / L"},
+          "tetherdyn.rom:figure_4", "tetherdyn.envelope:figure_4"),
+    _spec(5, "Energy of the first eigenmode: finite elements and the WKB energy",
+          {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
+           "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
+          "tetherdyn.rom:figure_5", "tetherdyn.envelope:figure_5", time_domain=True),
+    _spec(6, "Nodal displacements of an ascent at vt = 0.0175 through divergence",
+          {"a": "lower nodes", "b": "lower nodes near onset", "c": "upper nodes",
+           "d": "upper nodes near onset"},
+          "tetherdyn.stability:figure_6", "tetherdyn.charts:figure_6", time_domain=True),
+    _spec(7, "Deflection of node 2 and total energy for ascents at vt = 0.2 ... 0.5",
+          {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
+          "tetherdyn.stability:figure_7", "tetherdyn.charts:figure_7", time_domain=True),
+    _spec(8, "Total, kinetic and potential energy for ascents at vt = 0.2 and 0.3",
+          {"a": "vt = 0.2", "b": "vt = 0.3"},
+          "tetherdyn.stability:figure_8", "tetherdyn.charts:figure_8", time_domain=True),
+    _spec(9, "Real and imaginary parts of the first three eigenvalues, ascent",
+          {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
+          "tetherdyn.stability:figure_9", "tetherdyn.charts:figure_9"),
+    _spec(10, "Deployment charts",
+          {"a": "stability boundary t*(vt) in the (tbar, vt) plane",
+           "b": "maximum safe elevation h*(vt) for several buoyancies"},
+          "tetherdyn.charts:figure_10", "tetherdyn.stability:figure_10"),
+    _spec(11, "Real and imaginary parts of the first three eigenvalues, descent",
+          {"a": "vt = -1e-4", "b": "vt = -1e-3"},
+          "tetherdyn.stability:figure_11", "tetherdyn.charts:figure_11"),
+    _spec(12, "Aerostat deflection relative to the changing length, q_end / l, descent",
+          {"a": "vt = -1e-4", "b": "vt = -1e-3"},
+          "tetherdyn.stability:figure_12", "tetherdyn.charts:figure_12", time_domain=True),
+    _spec(13, "Steady wind: the air-speed profile and the tip response, ascent vt = 0.0025",
+          {"a": "steady air-speed profile", "b": "tip deflection"},
+          "tetherdyn.wind:figure_13", "tetherdyn.sweep:figure_13", time_domain=True),
+    _spec(14, "Harmonic gust u = 0.1 sin(w t) during an ascent at vt = 0.0025",
+          {"a": "first three natural frequencies", "b": "tip response at w = 0.0075",
+           "c": "total energy", "d": "frequency-response surface"},
+          "tetherdyn.sweep:figure_14", "tetherdyn.wind:figure_14", time_domain=True),
+    _spec(15, "Harmonic gust u = 0.1 sin(w t) during a descent at |vt| = 0.0025",
+          {"a": "first three natural frequencies", "b": "tip response at w = 0.1",
+           "c": "total energy", "d": "frequency-response surface"},
+          "tetherdyn.sweep:figure_15", "tetherdyn.wind:figure_15", time_domain=True),
+    _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
+          {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
+           "d": "first three eigenvalues"},
+          "tetherdyn.casestudy:figure_16", time_domain=True),
+    _spec(17, "Case study II: the same ascent aimed at 12 km",
+          {"a": "tip deflection", "b": "first three eigenvalues"},
+          "tetherdyn.casestudy:figure_17", time_domain=True),
+]}
+
+
+def figure_numbers() -> list[int]:
+    """The paper's figure numbers this module reproduces, in order."""
+    return sorted(FIGURES)
+
+
+def _spec_for(number: int) -> FigureSpec:
+    try:
+        return FIGURES[int(number)]
+    except (KeyError, ValueError, TypeError):
+        known = ", ".join(str(n) for n in figure_numbers())
+        raise InputError(f"no paper figure {number!r}; choose from {known}") from None
+
+
+def scenario_files(number: int, directory: Path | None = None) -> list[Path]:
+    """Scenario files of figure ``number``: ``figNN_*.toml`` (or ``figN_*``), sorted."""
+    spec = _spec_for(number)
+    d = Path(directory) if directory is not None else SCENARIO_DIR
+    pat = re.compile(rf"^fig0*{spec.number}([a-z]*)(_.*)?\.toml$")
+    return sorted(p for p in d.glob("*.toml") if pat.match(p.name))
+
+
+def resolve(number: int) -> Callable:
+    """Import and return the function that draws figure ``number``.
+
+    Raises :class:`InputError` naming every target tried when none is importable.
+    """
+    spec = _spec_for(number)
+    tried = []
+    for target in (spec.target, *spec.alternatives):
+        mod_name, _, func_name = target.partition(":")
+        try:
+            module = importlib.import_module(mod_name)
+        except ModuleNotFoundError as exc:
+            if exc.name and mod_name.startswith(exc.name):
+                tried.append(f"{target} (no module)")
+                continue
+            raise
+        func = getattr(module, func_name, None)
+        if callable(func):
+            return func
+        tried.append(f"{target} (no function)")
+    raise InputError(f"figure {number}: no figure function available; tried " + ", ".join(tried))
+
+
+# --------------------------------------------------------------------- plotted data
+def plotted_data(fig, *, figure: str = ""):
+    """Every curve, point set, image and mesh plotted in ``fig``, as an ``xarray.Dataset``.
+
+    Axes ``i`` (in ``fig.axes`` order) and artist ``j`` give variables ``a{i}_l{j}_x``
+    and ``a{i}_l{j}_y`` for lines (``_s{j}`` for scatter offsets, ``_m{j}`` for
+    pcolormesh/image values with their ``x``/``y`` coordinates, ``_p{j}`` for 3-D
+    surface vertices). Each variable carries ``axes_title``, ``xlabel``, ``ylabel`` and
+    ``label`` (legend entry) attributes, so tests can pick curves by meaning.
+    """
+    import xarray as xr
+    from matplotlib.collections import PathCollection, PolyCollection, QuadMesh
+    from matplotlib.image import AxesImage
+
+    data = {}
+
+    def attrs(ax, artist):
+        return {"axes_index": i, "axes_title": ax.get_title() or "",
+                "xlabel": ax.get_xlabel() or "", "ylabel": ax.get_ylabel() or "",
+                "label": str(artist.get_label() or "")}
+
+    for i, ax in enumerate(fig.axes):
+        for j, line in enumerate(ax.get_lines()):
+            xy = np.asarray(line.get_xydata(), dtype=float)
+            if xy.size == 0:
+                continue
+            dim = f"a{i}_l{j}_n"
+            a = attrs(ax, line)
+            data[f"a{i}_l{j}_x"] = xr.Variable(dim, xy[:, 0], a)
+            data[f"a{i}_l{j}_y"] = xr.Variable(dim, xy[:, 1], a)
+            z = getattr(line, "get_data_3d", None)
+            if z is not None:
+                data[f"a{i}_l{j}_z"] = xr.Variable(dim, np.asarray(z()[2], float), a)
+        for j, coll in enumerate(ax.collections):
+            a = attrs(ax, coll)
+            if isinstance(coll, QuadMesh):
+                vals = np.ma.filled(np.ma.asarray(coll.get_array(), dtype=float), np.nan)
+                coords = np.asarray(coll.get_coordinates(), dtype=float)
+                ny, nx = coords.shape[0] - 1, coords.shape[1] - 1
+                if vals.size == ny * nx:
+                    dims = (f"a{i}_m{j}_row", f"a{i}_m{j}_col")
+                    data[f"a{i}_m{j}"] = xr.Variable(dims, vals.reshape(ny, nx), a)
+                    cx = 0.25 * (coords[:-1, :-1] + coords[1:, :-1] + coords[:-1, 1:]
+                                 + coords[1:, 1:])
+                    data[f"a{i}_m{j}_x"] = xr.Variable(dims, cx[..., 0], a)
+                    data[f"a{i}_m{j}_y"] = xr.Variable(dims, cx[..., 1], a)
+            elif isinstance(coll, PathCollection):
+                off = np.asarray(coll.get_offsets(), dtype=float)
+                if off.size:
+                    dim = f"a{i}_s{j}_n"
+                    data[f"a{i}_s{j}_x"] = xr.Variable(dim, off[:, 0], a)
+                    data[f"a{i}_s{j}_y"] = xr.Variable(dim, off[:, 1], a)
+            elif hasattr(coll, "_vec") and isinstance(coll, PolyCollection):
+                vec = np.asarray(coll._vec, dtype=float)  # 3-D surface vertices (4, N)
+                dims = (f"a{i}_p{j}_xyzw", f"a{i}_p{j}_n")
+                data[f"a{i}_p{j}"] = xr.Variable(dims, vec, a)
+        for j, im in enumerate(ax.images):
+            if isinstance(im, AxesImage):
+                vals = np.ma.filled(np.ma.asarray(im.get_array(), dtype=float), np.nan)
+                if vals.ndim == 2:
+                    a = attrs(ax, im)
+                    a["extent"] = list(map(float, im.get_extent()))
+                    data[f"a{i}_i{j}"] = xr.Variable((f"a{i}_i{j}_row", f"a{i}_i{j}_col"),
+                                                     vals, a)
+    return xr.Dataset(data, attrs={"figure": figure})
+
+
+def _figure_lists(result) -> tuple[list[tuple[str, object]], object]:
+    """Normalise a figure function's return value to ``([(suffix, Figure)], dataset)``."""
+    from matplotlib.figure import Figure
+
+    dataset = None
+    if isinstance(result, tuple) and len(result) == 2 and not isinstance(result[1], Figure) \
+            and hasattr(result[1], "data_vars"):
+        result, dataset = result
+    if isinstance(result, Figure):
+        return [("", result)], dataset
+    if isinstance(result, Mapping):
+        figs = [(str(k), v) for k, v in result.items() if isinstance(v, Figure)]
+    elif isinstance(result, Sequence):
+        figs = [(chr(ord("a") + k), v) for k, v in enumerate(result) if isinstance(v, Figure)]
+    else:
+        figs = []
+    if not figs:
+        raise TypeError(f"figure function returned {type(result).__name__}, not figures")
+    if len(figs) == 1:
+        figs = [("", figs[0][1])]
+    return figs, dataset
+
+
+def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: bool):
+    """Call a figure function with the scenario(s) and the options it declares."""
+    params = inspect.signature(func).parameters
+    kwargs = {}
+    if "mesh" in params and mesh is not None:
+        kwargs["mesh"] = mesh
+    if "reduced" in params:
+        kwargs["reduced"] = reduced
+    if "progress" in params:
+        kwargs["progress"] = False
+    positional = [p for p in params.values()
+                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
+                  and p.default is p.empty]
+    args = []
+    if positional:
+        args.append(scenarios[0] if len(scenarios) == 1 else list(scenarios))
+    return func(*args, **kwargs)
+
+
+# --------------------------------------------------------------------------- running
+@dataclass
+class FigureRecord:
+    """Outcome of one figure: files written (names relative to the output directory)."""
+
+    number: int
+    status: str = "pending"          # "ok" | "failed" | "missing"
+    message: str = ""
+    images: list[str] = field(default_factory=list)
+    data: list[str] = field(default_factory=list)
+    scenarios: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    target: str = ""
+
+
+def _save(fig, path: Path) -> None:
+    try:
+        from .plots import save_figure
+    except ImportError:
+        save_figure = None
+    if save_figure is not None:
+        try:
+            save_figure(fig, path)
+            if path.exists():
+                return
+        except TypeError:
+            pass
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+
+
+def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
+               reduced: bool = False, scenario_dir: Path | None = None) -> FigureRecord:
+    """Make figure ``number`` into ``out_dir``; never raises for a failing figure.
+
+    Parameters
+    ----------
+    mesh:
+        Number of finite elements to use instead of each scenario's own (fast runs).
+    reduced:
+        Ask the figure function for a cheaper run (coarse mesh, fewer sweep points).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    spec = _spec_for(number)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = FigureRecord(number=spec.number)
+    t0 = time.perf_counter()
+    try:
+        func = resolve(spec.number)
+        rec.target = f"{func.__module__}:{func.__name__}"
+        scen = scenario_files(spec.number, scenario_dir)
+        rec.scenarios = [p.name for p in scen]
+        if not scen:
+            raise InputError(f"figure {spec.number}: no scenario file fig{spec.number:02d}_*.toml")
+        figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
+        import xarray as xr
+
+        parts = []
+        for suffix, fig in figs:
+            name = f"{spec.stem}{suffix}.png"
+            _save(fig, out / name)
+            rec.images.append(name)
+            ds_fig = plotted_data(fig, figure=f"{spec.stem}{suffix}")
+            parts.append(_prefixed(ds_fig, suffix) if suffix else ds_fig)
+            plt.close(fig)
+        ds = xr.merge(parts, combine_attrs="drop") if parts else xr.Dataset()
+        ds.attrs.update(figure=spec.stem, title=spec.title, target=rec.target,
+                        scenarios=", ".join(rec.scenarios), mesh=-1 if mesh is None else mesh,
+                        reduced=int(reduced))
+        ds.to_netcdf(out / f"{spec.stem}.nc")
+        rec.data.append(f"{spec.stem}.nc")
+        if dataset is not None:
+            dataset.to_netcdf(out / f"{spec.stem}_results.nc")
+            rec.data.append(f"{spec.stem}_results.nc")
+        rec.status = "ok"
+    except InputError as exc:
+        rec.status = "missing" if "no figure function" in str(exc) else "failed"
+        rec.message = str(exc)
+    except Exception as exc:  # a failing figure must not stop the others
+        rec.status = "failed"
+        tb = traceback.extract_tb(exc.__traceback__)[-1]
+        rec.message = (f"{type(exc).__name__}: {exc} "
+                       f"({Path(tb.filename).name}:{tb.lineno})").replace("\n", " ")
+    finally:
+        plt.close("all")
+    rec.seconds = time.perf_counter() - t0
+    return rec
+
+
+def _prefixed(ds, suffix: str):
+    return ds.rename({name: f"{suffix}_{name}" for name in ds.variables}).rename_dims(
+        {d: f"{suffix}_{d}" for d in ds.dims if not d.startswith(f"{suffix}_")})
+
+
+def _progress_bar(total: int, enabled: bool):
+    try:
+        from .progress import progress_bar
+    except ImportError:
+        progress_bar = None
+    if progress_bar is not None:
+        try:
+            return progress_bar(total=total, desc="figures", unit="fig", disable=not enabled)
+        except TypeError:
+            pass
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="figures", unit="fig", disable=not enabled)
+
+
+def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "reproduce-out",
+              jobs: int | None = None, mesh: int | None = None, reduced: bool = False,
+              progress: bool = True, scenario_dir: Path | None = None) -> list[FigureRecord]:
+    """Make the paper's figures in parallel; write ``manifest.json``; return the records.
+
+    Parameters
+    ----------
+    figures:
+        Paper figure numbers (default: all of :data:`FIGURES`).
+    out_dir:
+        Output directory (created).
+    jobs:
+        Worker processes (default: the number of CPUs); 1 runs in this process.
+    mesh, reduced:
+        Passed to :func:`run_figure`.
+    """
+    numbers = figure_numbers() if figures is None else [_spec_for(n).number for n in figures]
+    numbers = list(dict.fromkeys(numbers))
+    if mesh is not None and (not isinstance(mesh, int) or mesh < 2):
+        raise InputError(f"mesh must be an integer number of elements >= 2, got {mesh!r}")
+    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
+    if jobs < 1:
+        raise InputError(f"jobs must be at least 1, got {jobs}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    records: dict[int, FigureRecord] = {}
+    opts = dict(mesh=mesh, reduced=reduced, scenario_dir=scenario_dir)
+    # Longest first (time-domain figures) so the pool finishes together.
+    order = sorted(numbers, key=lambda n: not FIGURES[n].time_domain)
+    with _progress_bar(len(order), progress) as bar:
+        if jobs == 1 or len(order) == 1:
+            for n in order:
+                records[n] = run_figure(n, out, **opts)
+                bar.update(1)
+        else:
+            import multiprocessing
+
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx) as ex:
+                pending = {ex.submit(run_figure, n, out, **opts): n for n in order}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        n = pending.pop(fut)
+                        records[n] = fut.result()
+                        bar.set_postfix_str(f"fig {n} {records[n].status}")
+                        bar.update(1)
+    result = [records[n] for n in numbers]
+    manifest = {"wall_seconds": time.perf_counter() - t_start, "jobs": jobs, "mesh": mesh,
+                "reduced": reduced, "figures": [asdict(r) for r in result]}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    return result

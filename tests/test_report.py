@@ -1,0 +1,177 @@
+"""The HTML report renders in a real (headless) browser with its verdict and figures."""
+
+from __future__ import annotations
+
+import base64
+import html.parser
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "tetherdyn" / "scenarios"
+
+
+@pytest.fixture(scope="session")
+def chromium() -> str:
+    """Path of Debian's chromium, installed with apt when absent."""
+    exe = shutil.which("chromium") or (CHROMIUM if Path(CHROMIUM).exists() else None)
+    if exe is None:
+        apt = shutil.which("apt-get")
+        if apt is None:
+            pytest.skip("chromium is not installed and apt-get is not available to install it")
+        try:
+            subprocess.run([apt, "update", "-qq"], check=True, capture_output=True,
+                           timeout=300)
+            subprocess.run([apt, "install", "-y", "-qq", "chromium"], check=True,
+                           capture_output=True, timeout=600,
+                           env={"DEBIAN_FRONTEND": "noninteractive",
+                                "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"})
+        except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
+            msg = getattr(exc, "stderr", b"") or b""
+            pytest.skip("chromium could not be installed with apt-get: "
+                        + (msg.decode(errors="replace").strip().splitlines() or [str(exc)])[-1])
+        exe = shutil.which("chromium") or CHROMIUM
+    return exe
+
+
+def _browser(chromium: str, page: Path, tmp: Path, *args: str) -> subprocess.CompletedProcess:
+    cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+           "--no-first-run", "--disable-background-networking", "--disable-component-update",
+           "--disable-sync", "--disable-dev-shm-usage", f"--user-data-dir={tmp / 'profile'}",
+           "--virtual-time-budget=10000", *args, page.resolve().as_uri()]
+    return subprocess.run(cmd, capture_output=True, timeout=120, text=True)
+
+
+def rendered_dom(chromium: str, page: Path, tmp: Path) -> str:
+    """The page's DOM after its load handlers ran."""
+    res = _browser(chromium, page, tmp, "--dump-dom")
+    assert res.returncode == 0, res.stderr[-2000:]
+    return res.stdout
+
+
+def screenshot(chromium: str, page: Path, tmp: Path) -> Path:
+    shot = tmp / "page.png"
+    res = _browser(chromium, page, tmp, f"--screenshot={shot}", "--window-size=1200,2400")
+    assert res.returncode == 0 and shot.exists(), res.stderr[-2000:]
+    return shot
+
+
+class _Images(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images: list[dict] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.images.append(dict(attrs))
+
+
+def images(dom: str) -> list[dict]:
+    p = _Images()
+    p.feed(dom)
+    return p.images
+
+
+def _png_bytes(width: int, height: int, value: int) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import io
+
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
+    fig.add_subplot().plot(np.arange(10) * value)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _synthetic_report(stable: bool):
+    from tetherdyn.report import Report, Verdict
+
+    v = Verdict(stable=stable, critical_time_s=None if stable else 8250.0,
+                critical_length_m=None if stable else 9.9e3,
+                continuum_critical_time_s=None if stable else 8245.0,
+                continuum_critical_length_m=None if stable else 9.89e3,
+                safe_ceiling_m=9.9e3, required_net_lift_n=3.6e5, required_buoyancy_n=5.1e5,
+                mode="none" if stable else "divergence")
+    figs = [("first figure", _png_bytes(300, 200, 1)), ("second figure", _png_bytes(400, 250, 2))]
+    return Report(title="synthetic <report>", source="x.toml",
+                  inputs=[("buoyancy F_b", "500000", "N")], verdict=v, figures=figs,
+                  warnings=["tilt beyond small angles"])
+
+
+@pytest.mark.parametrize("stable", [True, False])
+def test_rendered_page_shows_verdict_and_decodes_every_figure(chromium, tmp_path, stable):
+    from tetherdyn.report import render_html
+
+    rep = _synthetic_report(stable)
+    page = tmp_path / "report.html"
+    page.write_text(render_html(rep))
+    dom = rendered_dom(chromium, page, tmp_path)
+    word = "STABLE" if stable else "UNSTABLE"
+    m = re.search(r'<div id="verdict"[^>]*>(.*?)</div>', dom, re.S)
+    assert m and re.search(rf"\b{word}\b", m.group(1))
+    if not stable:
+        assert "8250.0 s" in m.group(1)
+    imgs = images(dom)
+    assert len(imgs) == len(rep.figures)
+    for im, (_, png) in zip(imgs, rep.figures, strict=True):
+        assert im["src"].startswith("data:image/png;base64,")
+        assert base64.b64decode(im["src"].split(",", 1)[1]) == png
+        assert int(im["data-natural-width"]) > 0           # the browser decoded it
+    assert f"{len(imgs)} of {len(imgs)} figures displayed" in dom
+    assert "&lt;report&gt;" in dom                          # title escaped, not injected
+
+
+def test_page_is_self_contained(tmp_path):
+    from tetherdyn.report import render_html
+
+    text = render_html(_synthetic_report(False))
+    assert not re.search(r'(src|href)="(?!data:)', text)    # nothing fetched
+
+
+def test_scenario_report_in_browser(chromium, tmp_path):
+    """`tetherdyn report` on a divergent ascent: the rendered page says UNSTABLE at the
+    finite-element critical time, which lies past the continuum limit (DESIGN 5)."""
+    from tetherdyn.cli import main
+    from tetherdyn.exact import divergence_length, fe_divergence_length
+    from tetherdyn.system import table1
+
+    s = table1()
+    v = 50.0                                   # m/s: fast, so divergence comes early
+    n = 16
+    lstar_fe = fe_divergence_length(s, v, n)
+    lstar = divergence_length(s, v)
+    duration = 1.02 * lstar_fe / v
+    scen = tmp_path / "ascent.toml"
+    scen.write_text(
+        '[system]\npreset = "table1"\n'
+        f'[deployment]\nkind = "constant_rate"\nrate_m_s = {v}\nduration_s = {duration}\n'
+        f"[mesh]\nelements = {n}\n"
+        "[integrator]\noutput_points = 400\n"
+        "[events]\nslope_limit_rad = false\n"
+    )
+    page = tmp_path / "report.html"
+    assert main(["report", str(scen), "-o", str(page)]) == 0
+    dom = rendered_dom(chromium, page, tmp_path)
+    m = re.search(r'<div id="verdict"[^>]*>(.*?)</div>', dom, re.S)
+    assert m and "UNSTABLE" in m.group(1)
+    t_fe = float(re.search(r"t\* = ([0-9.]+) s", m.group(1)).group(1))
+    # FE divergence: when K(t) turns singular, l = l*_FE (closed form), to the 0.1 s print
+    assert t_fe == pytest.approx((lstar_fe - 1.0) / v, abs=0.1 + 1e-6 * t_fe)
+    assert t_fe > (lstar - 1.0) / v            # the continuum limit comes first
+    imgs = images(dom)
+    assert len(imgs) >= 2 and all(int(im["data-natural-width"]) > 0 for im in imgs)
+    shot = screenshot(chromium, page, tmp_path)
+    import matplotlib.image as mpimg
+
+    pix = mpimg.imread(shot)
+    assert pix.shape[0] > 500 and np.std(pix[..., :3]) > 0.05   # a page, not a blank
