@@ -1,0 +1,149 @@
+"""One-mode model and WKB asymptotics (paper section III)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from tetherdyn import banded, fem, rom
+from tetherdyn.deployment import constant_acceleration, constant_rate, hold
+from tetherdyn.envelope import envelope
+from tetherdyn.errors import InputError
+from tetherdyn.system import table1
+
+PI2 = np.pi**2
+S = table1()
+
+
+# ------------------------------------------------------------------- coefficients
+def test_galerkin_alpha_beta_gamma_equal_printed_values():
+    c = rom.coefficients(S.Ft, S.mt)
+    assert c.model == "galerkin"
+    assert c.alpha == pytest.approx(PI2 / 4, rel=1e-14)
+    assert c.beta == pytest.approx(-(0.5 + PI2 / 12), rel=1e-14)
+    assert c.gamma == pytest.approx(-(PI2 / 8 + 0.5) / S.Ft, rel=1e-14)
+    # mass (2 mt + l) and damping ldot of eq. 14: normalisation by 1 / int W^2 = 2
+    assert c.scale == pytest.approx(2.0, rel=1e-14)
+    assert c.mass_length == 1.0
+    assert c.mass_tip == pytest.approx(2.0, rel=1e-14)
+    assert c.damping_coefficient == pytest.approx(1.0, rel=1e-14)
+
+
+def test_galerkin_chi_kappa_differ_from_printed_exactly_as_design_says():
+    g = rom.coefficients(S.Ft, S.mt, model="galerkin")
+    p = rom.coefficients(S.Ft, S.mt, model="paper")
+    # DESIGN section 7: chi = -pi^2/8 (paper 1/2 - pi^2/8), no 4 ldot^2/l^2 term
+    assert g.chi == pytest.approx(-PI2 / 8, rel=1e-14)
+    assert p.chi == pytest.approx(0.5 - PI2 / 8, rel=1e-15)
+    assert p.chi - g.chi == pytest.approx(0.5, rel=1e-13)
+    assert g.kappa == pytest.approx(-PI2 / 4 * S.mt, rel=1e-14)
+    assert p.kappa == pytest.approx(g.kappa, rel=1e-14)
+    assert g.delta == 0.0
+    assert p.delta == pytest.approx(4 * p.kappa, rel=1e-15)
+    for name in ("alpha", "beta", "gamma", "mass_length", "mass_tip", "damping_coefficient"):
+        assert getattr(p, name) == pytest.approx(getattr(g, name), rel=1e-13)
+
+
+@pytest.mark.parametrize("state", [(1.0, 0.0, 0.0), (3.0, 5e-4, 5e-7), (0.4, -0.02, -0.01)])
+def test_projection_matches_fe_matrices_on_refinement(state):
+    """w^T A w with w the nodal interpolant of W converges to the projection at O(h^2)."""
+    ell, ld, ldd = state
+    c = rom.coefficients(S.Ft, S.mt)
+    exact = np.array([c.mass(ell), c.damping(ld), c.stiffness(ell, ld, ldd)]) / c.scale
+    errs = []
+    for n in (10, 20, 40):
+        disc = fem.discretize(n)
+        w = rom.mode_shape(disc.mesh.free_nodes)
+        M, G, K = fem.matrices(disc, ell, ld, ldd, S.Ft, S.mt)
+        fe = np.array([banded.quadratic(A, w) for A in (M, G, K)])
+        errs.append(np.abs(fe - exact) / np.abs(exact).clip(min=1e-300))
+    errs = np.array(errs)
+    big = errs[0] > 1e-13                   # the damping is zero for ldot = 0
+    orders = np.log2(errs[:-1, big] / errs[1:, big])
+    assert np.all(orders > 1.9) and np.all(orders < 2.1)
+
+
+def test_unknown_model_and_keywords_rejected():
+    with pytest.raises(InputError):
+        rom.coefficients(S.Ft, S.mt, model="exact")
+    d = hold(S, S.time_to_si(10.0))
+    with pytest.raises(TypeError):
+        rom.one_mode_response(d, 1e-3, method="RK45")
+    with pytest.raises(TypeError):
+        rom.wkb(d, [0.0, 1.0], amplitude=1.0, a0=1.0)
+
+
+# ------------------------------------------------------------------ one-mode model
+def test_fixed_length_is_harmonic_with_constant_energy():
+    T = 3000.0
+    d = hold(S, S.time_to_si(T))
+    t = np.linspace(0, d.horizon[1], 2001)
+    r = rom.one_mode_response(d, 2e-3, t_eval=t)
+    c = r.coefficients
+    psi = float(c.frequency(1.0))
+    assert np.max(np.abs(r.q - 2e-3 * np.cos(psi * t))) < 1e-8 * 2e-3
+    E = 0.5 * c.static_stiffness(1.0) / c.scale * (2e-3) ** 2
+    assert np.allclose(r.energy, E, rtol=1e-8)
+
+
+def test_phase_is_the_integral_of_the_frequency():
+    d = constant_acceleration(S, S.acceleration_to_si(5e-7), S.time_to_si(6000.0))
+    t = np.linspace(0, d.horizon[1], 7)
+    w = rom.wkb(d, t, amplitude=1.0)
+    c = w.coefficients
+    for ti, ph in zip(t, w.phase, strict=True):
+        ref, _ = quad(lambda s: float(c.frequency(d.length(s))), 0.0, ti, epsabs=0, epsrel=1e-12)
+        assert ph == pytest.approx(ref, rel=1e-11, abs=1e-14)
+    assert w.mean_frequency[0] == pytest.approx(w.frequency[0])
+    assert np.allclose(w.mean_frequency[1:], w.phase[1:] / t[1:])
+
+
+def _wkb_errors(vt, l_end=3.0, samples=20001):
+    d = constant_rate(S, S.rate_to_si(vt), S.time_to_si((l_end - 1.0) / vt))
+    t = np.linspace(0, d.horizon[1], samples)
+    r = rom.one_mode_response(d, 1e-3, t_eval=t)
+    w = rom.wkb(d, t, amplitude=1e-3)
+    pk = envelope(t, r.q)
+    ok = np.isfinite(pk)
+    inst = np.sqrt(r.q**2 + (r.v / w.frequency) ** 2)   # instantaneous amplitude
+    return (np.max(np.abs(pk[ok] / w.envelope[ok] - 1)),
+            np.max(np.abs(inst / w.envelope - 1)),
+            np.max(np.abs(r.q - w.deflection)) / 1e-3)
+
+
+def test_wkb_error_shrinks_with_the_rate():
+    """Leading-order WKB against the integrated one-mode model, l from 1 to 3.
+
+    The small parameter is eps = ldot / (l psi) (0.11, 0.057, 0.028 at l = 1 here).
+    Leading order means O(eps) errors: the instantaneous amplitude
+    sqrt(q^2 + (q'/psi)^2) and the deflection q - A0 cos(phase) must halve with each
+    halving of the rate (observed ratio 2 (1 + O(eps))). The envelope through the
+    peaks is better: the O(eps) correction is in quadrature with the leading term at
+    the peaks, so it must shrink at least in proportion to the rate (it is in fact
+    second order).
+    """
+    errs = np.array([_wkb_errors(vt) for vt in (2e-3, 1e-3, 5e-4)])
+    ratios = errs[:-1] / errs[1:]
+    inst_ratio, defl_ratio = ratios[:, 1], ratios[:, 2]
+    assert np.all(np.abs(inst_ratio - 2) < 2 * 0.11), inst_ratio
+    assert np.all(np.abs(defl_ratio - 2) < 2 * 0.11), defl_ratio
+    assert np.all(ratios[:, 0] > 2 * (1 - 0.11)), ratios[:, 0]
+    # and the leading-order error is a modest multiple of eps (A0'/(A0 psi) = eps/4)
+    eps = 5e-4 / float(rom.coefficients(S.Ft, S.mt).frequency(1.0))
+    assert errs[-1, 1] < eps / 4 * 1.1
+
+
+def test_wkb_energy_falls_when_lengthening_and_diverges_when_shortening():
+    up = constant_rate(S, S.rate_to_si(5e-4), S.time_to_si(20000.0))
+    t = np.linspace(0, up.horizon[1], 500)
+    e_up = rom.wkb(up, t, amplitude=1e-3).energy
+    assert np.all(np.diff(e_up) < 0)
+    down = constant_rate(S, S.rate_to_si(-5e-4), S.time_to_si(21980.0), S.length_to_si(11.0))
+    t = np.linspace(0, down.horizon[1], 500)
+    w = rom.wkb(down, t, amplitude=1e-3)
+    assert np.all(np.diff(w.energy) > 0)
+    # adiabatic invariant: E / psi constant, so E ~ l^(-1/2) as l -> 0 (heavy tip)
+    assert np.allclose(w.energy / w.frequency, w.energy[0] / w.frequency[0], rtol=1e-12)
+    c = w.coefficients
+    tail = w.length < 0.1
+    ref = np.sqrt(c.alpha / (c.mass_tip * c.mt * w.length[tail]))
+    assert np.allclose(w.frequency[tail], ref, rtol=0.1 / (2 * S.mt) + 0.1 * abs(c.gamma) / c.alpha)
