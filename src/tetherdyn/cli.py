@@ -15,6 +15,8 @@ from .errors import TetherdynError
 
 # One entry per subcommand module in tetherdyn.commands (each defines register()).
 COMMANDS: list[str] = [
+    "simulate",
+    "demo",
     "reproduce",
     "report",
 ]

@@ -148,6 +148,10 @@ class Section:
     check:
         Optional function of the validated values (a dict) raising
         :class:`ScenarioError` for any further inconsistency.
+    tip_load:
+        Optional ``tip_load(scenario, deployment) -> TipLoad`` building the loads on
+        the aerostat that this section describes (e.g. wind); :func:`run_scenario`
+        applies it when the section is present in the scenario.
     """
 
     name: str
@@ -158,6 +162,7 @@ class Section:
     alternatives: tuple[tuple[str, ...], ...] = ()
     requires: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
     check: Callable[[dict], None] | None = None
+    tip_load: Callable[[Scenario, _dep.Deployment], Any] | None = None
 
     def __post_init__(self) -> None:
         names = [f.name for f in self.fields]
@@ -439,7 +444,9 @@ class Scenario:
         v = self["initial"]
         s = deployment.system
         t0 = deployment.horizon[0]
-        lumped = bool(self["mesh"]["lumped_mass"])
+        lumped = self["mesh"]["lumped_mass"]
+        if lumped is None:
+            lumped = self["integrator"]["method"] == "central"
         kind = v["kind"]
         try:
             if kind == "rest":
@@ -486,15 +493,30 @@ class Scenario:
             "t_eval": t_eval,
             "rtol": v["rtol"],
             "atol": v["atol"],
-            "lumped": bool(self["mesh"]["lumped_mass"]),
             "slope_limit": ev["slope_limit_rad"] if ev["slope_limit_rad"] is not False else None,
             "length_floor": (s.length_to_nondim(ev["length_floor_m"])
                              if ev["length_floor_m"] not in (None, False) else None),
         }
+        if self["mesh"]["lumped_mass"] is not None:
+            opts["lumped"] = self["mesh"]["lumped_mass"]
         if v["method"] is not None:
+            from . import integrate  # noqa: PLC0415
+
+            methods = getattr(integrate, "METHODS", None)
+            if methods is not None and v["method"] not in methods:
+                raise ScenarioError(
+                    f"{self.source}: integrator.method = {v['method']!r} is not allowed; "
+                    f"choose from {', '.join(methods)}" + _suggest(v["method"], list(methods))
+                )
             opts["method"] = v["method"]
+        if v["step_s"] is not None:
+            opts["dt"] = s.time_to_nondim(v["step_s"])
         if v["max_step_s"] is not None:
-            opts["dt"] = s.time_to_nondim(v["max_step_s"])
+            opts["max_step"] = s.time_to_nondim(v["max_step_s"])
+        if v["resolve_modes"] is not None:
+            opts["resolve_modes"] = v["resolve_modes"]
+        if v["steps_per_period"] is not None:
+            opts["steps_per_period"] = v["steps_per_period"]
         return opts
 
     def as_attrs(self) -> dict[str, Any]:
@@ -623,14 +645,25 @@ def run_scenario(
 ):
     """Build everything a scenario describes and integrate it.
 
-    ``load`` is an optional :class:`~tetherdyn.integrate.TipLoad` (its added mass also
-    shapes a modal initial state). Returns the :class:`~tetherdyn.integrate.Solution`.
+    ``load`` is an optional :class:`~tetherdyn.integrate.TipLoad`; by default the tip
+    load comes from the scenario's sections that define one (:attr:`Section.tip_load`).
+    Its added mass also shapes a modal initial state. Returns the
+    :class:`~tetherdyn.integrate.Solution`.
     """
     from .integrate import simulate  # noqa: PLC0415
 
     system = scenario.build_system()
     dep = scenario.build_deployment(system)
     disc = scenario.build_discretization()
+    if load is None:
+        builders = [(sec.name, sec.tip_load) for sec in sections()
+                    if sec.tip_load is not None and sec.name in scenario]
+        if len(builders) > 1:
+            names = ", ".join(f"[{n}]" for n, _ in builders)
+            raise ScenarioError(f"{scenario.source}: {names} each define the tip load; "
+                                "give only one")
+        if builders:
+            load = builders[0][1](scenario, dep)
     added = load.added_mass if load is not None else 0.0
     q0, v0 = scenario.build_initial_state(dep, disc, added_mass=added)
     return simulate(dep, q0, v0, disc=disc, load=load, callback=callback,
@@ -806,8 +839,9 @@ MESH = register_section(Section(
         Field("grading", "float", "1", 1.0,
               "Size ratio of the last (top) to the first (base) element; 1 is uniform.",
               positive=True),
-        Field("lumped_mass", "bool", "", False,
-              "Row-sum lumped string mass (the paper's choice) instead of consistent."),
+        Field("lumped_mass", "bool", "", None,
+              "Lumped string mass (the paper's choice) instead of consistent; default: "
+              "lumped for the explicit scheme only."),
     ),
 ))
 
@@ -815,14 +849,21 @@ INTEGRATOR = register_section(Section(
     "integrator",
     "Time integration and output times.",
     fields=(
-        Field("method", "str", "", None, "Integration scheme (default: the integrator's)."),
-        Field("rtol", "float", "1", 1e-6, "Relative tolerance of adaptive schemes.",
+        Field("method", "str", "", None,
+              "Integration scheme, e.g. gauss4 (adaptive, order 4), newmark, central "
+              "(the paper's explicit scheme); default: the integrator's."),
+        Field("rtol", "float", "1", 1e-6, "Relative local error tolerance (adaptive schemes).",
               positive=True),
         Field("atol", "float", "1", 1e-12,
-              "Absolute tolerance of adaptive schemes (nondimensional deflection).",
+              "Absolute local error tolerance (nondimensional deflection).", positive=True),
+        Field("step_s", "float", "s", None,
+              "Fixed time step instead of adaptive steps.", positive=True),
+        Field("max_step_s", "float", "s", None, "Largest adaptive time step.", positive=True),
+        Field("resolve_modes", "int", "1", None,
+              "Keep the step below a fraction of the period of this mode.", positive=True),
+        Field("steps_per_period", "float", "1", None,
+              "Steps per period of mode resolve_modes (integrator default 20).",
               positive=True),
-        Field("max_step_s", "float", "s", None,
-              "Largest time step (the step of fixed-step schemes).", positive=True),
         Field("t_end_s", "float", "s", None,
               "Stop at this time after the start instead of the end of the deployment.",
               positive=True),
@@ -832,7 +873,8 @@ INTEGRATOR = register_section(Section(
         Field("output_interval_s", "float", "s", None,
               "Spacing of output times (instead of output_points).", positive=True),
     ),
-    alternatives=(("t_end_s", "t_end_nondim"), ("output_points", "output_interval_s")),
+    alternatives=(("t_end_s", "t_end_nondim"), ("output_points", "output_interval_s"),
+                  ("step_s", "max_step_s")),
     check=lambda v: _check_points(v),
 ))
 

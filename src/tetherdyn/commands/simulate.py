@@ -1,0 +1,106 @@
+"""``tetherdyn simulate``: run one scenario file, write NetCDF (and CSV, PNG)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def register(sub) -> None:
+    """Add the ``simulate`` subcommand."""
+    p = sub.add_parser(
+        "simulate",
+        help="integrate the tether dynamics of a scenario file",
+        description=(
+            "Integrate the scenario's deployment from its initial state and write the "
+            "labelled results (NetCDF; optionally a CSV of the time series and a PNG of "
+            "tip deflection and energies). Output names on the command line take "
+            "precedence over the scenario's [output] section."
+        ),
+    )
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.nc", help="NetCDF results file")
+    p.add_argument("--csv", type=Path, metavar="OUT.csv", help="CSV file of the time series")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure of tip deflection and energies (.png, .pdf, .svg)")
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar and no summary on stdout")
+    p.set_defaults(func=run)
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Where a run writes its files (``None``: not written)."""
+
+    netcdf: Path | None = None
+    csv: Path | None = None
+    plot: Path | None = None
+    summary: Path | None = None
+
+
+def scenario_outputs(scenario, *, netcdf: Path | None = None, csv: Path | None = None,
+                     plot: Path | None = None) -> Outputs:
+    """Output paths: the ones given, else the scenario's ``[output]`` section."""
+    out = scenario["output"]
+    folder = Path(out["directory"])
+
+    def pick(given: Path | None, name) -> Path | None:
+        if given is not None:
+            return given
+        return folder / name if name is not False else None
+
+    return Outputs(pick(netcdf, out["netcdf"]), pick(csv, out["csv"]), pick(plot, out["plots"]))
+
+
+def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
+                          description: str = "simulate"):
+    """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
+    from ..plots import plot_simulation, save_figure
+    from ..progress import progress_bar
+    from ..results import summary, to_dataset, write_csv, write_netcdf
+    from ..scenario import run_scenario
+
+    if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
+        raise InputError(f"{scenario.source}: nothing to write: give -o OUT.nc or set "
+                         "[output] netcdf")
+    start = time.perf_counter()
+    with progress_bar(description=description, quiet=quiet) as callback:
+        solution = run_scenario(scenario, callback=callback)
+    wall = time.perf_counter() - start
+    ds = to_dataset(solution, attrs=scenario.as_attrs() | {"wall_time_s": wall})
+    text = summary(ds, wall_time=wall)
+    if outputs.netcdf is not None:
+        write_netcdf(ds, outputs.netcdf)
+    if outputs.csv is not None:
+        write_csv(ds, outputs.csv)
+    if outputs.plot is not None:
+        save_figure(plot_simulation(ds), outputs.plot)
+    if outputs.summary is not None:
+        from ..results import atomic_path
+
+        with atomic_path(outputs.summary) as tmp:
+            tmp.write_text(text + "\n")
+    return ds, text
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand; exit status 1 when the integration failed."""
+    from ..scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    outputs = scenario_outputs(scenario, netcdf=args.output, csv=args.csv, plot=args.plot)
+    ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
+    if not args.quiet:
+        print(text)
+        for p in (outputs.netcdf, outputs.csv, outputs.plot):
+            if p is not None:
+                print(f"wrote {p}")
+    if int(ds.attrs["status"]) < 0:
+        print(f"tetherdyn: error: integration failed: {ds.attrs['message']}", file=sys.stderr)
+        return 1
+    return 0

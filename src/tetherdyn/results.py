@@ -1,0 +1,285 @@
+"""Labelled results: a :class:`~tetherdyn.integrate.Solution` as an ``xarray.Dataset``.
+
+:func:`to_dataset` gives every quantity both nondimensionally (the paper's variables)
+and in SI units, with ``units`` and ``long_name`` attributes, and keeps every input
+(system, deployment, integrator options, why the run stopped) as dataset attributes.
+:func:`write_netcdf` and :func:`write_csv` write atomically: to a temporary file in the
+destination folder, renamed into place only when complete, so an interrupted run never
+leaves a partial file. :func:`atomic_path` is the one helper for that; every writer in
+the package uses it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .errors import InputError
+from .system import System
+
+__all__ = [
+    "to_dataset",
+    "netcdf_attrs",
+    "write_netcdf",
+    "write_csv",
+    "read_netcdf",
+    "atomic_path",
+    "summary",
+]
+
+
+# --------------------------------------------------------------------- attributes
+def netcdf_attrs(attrs: Mapping[str, Any], *, prefix: str = "") -> dict[str, Any]:
+    """Convert values to types NetCDF attributes accept.
+
+    Numbers and strings pass; booleans become 0/1; ``None`` is dropped; paths become
+    strings; sequences of numbers become arrays; nested mappings are flattened as
+    ``prefix + key + "." + subkey``; anything else is stored as its ``repr``.
+    """
+    out: dict[str, Any] = {}
+    for key, value in attrs.items():
+        name = f"{prefix}{key}"
+        if value is None:
+            continue
+        if isinstance(value, bool | np.bool_):
+            out[name] = int(value)
+        elif isinstance(value, int | np.integer):
+            out[name] = int(value)
+        elif isinstance(value, float | np.floating):
+            out[name] = float(value)
+        elif isinstance(value, str):
+            out[name] = value
+        elif isinstance(value, os.PathLike):
+            out[name] = os.fspath(value)
+        elif isinstance(value, Mapping):
+            out.update(netcdf_attrs(value, prefix=f"{name}."))
+        elif isinstance(value, list | tuple | np.ndarray):
+            arr = np.asarray(value)
+            if arr.dtype.kind in "biuf" and arr.ndim == 1 and arr.size:
+                out[name] = arr.astype(float if arr.dtype.kind == "f" else np.int64)
+            elif arr.size == 0:
+                continue
+            else:
+                out[name] = repr(value)
+        else:
+            out[name] = repr(value)
+    return out
+
+
+def _var(dims, data, units: str, long_name: str) -> xr.Variable:
+    return xr.Variable(dims, np.asarray(data), attrs={"units": units, "long_name": long_name})
+
+
+# ------------------------------------------------------------------------ dataset
+def to_dataset(
+    solution,
+    *,
+    system: System | None = None,
+    attrs: Mapping[str, Any] | None = None,
+) -> xr.Dataset:
+    """Label a :class:`~tetherdyn.integrate.Solution` (nondimensional and SI).
+
+    Dimensions: ``time``, ``node`` (the free nodes, the last is the aerostat) and, for
+    solutions with ``k > 1`` columns, ``case``. Coordinates ``tbar`` and ``time_s``
+    (time), ``zeta`` (node, ``x / L``); ``height_m(time, node)`` is the nodes' height,
+    which grows with ``L(t)``. ``system`` defaults to the deployment's; ``attrs`` are
+    added to the dataset's attributes (e.g. the scenario's values).
+    """
+    s = system if system is not None else solution.deployment.system
+    t = np.asarray(solution.t, dtype=float)
+    q = np.asarray(solution.q, dtype=float)
+    v = np.asarray(solution.v, dtype=float)
+    if q.ndim == 2:
+        q, v = q[..., None], v[..., None]
+    nt, n, k = q.shape
+    zeta = np.asarray(solution.disc.mesh.free_nodes, dtype=float)
+    if zeta.size != n or t.size != nt:
+        raise InputError(f"solution: state shape {q.shape} does not match {t.size} times "
+                         f"and {zeta.size} nodes")
+    kin = np.asarray(solution.kinetic, dtype=float).reshape(nt, k)
+    pot = np.asarray(solution.potential, dtype=float).reshape(nt, k)
+    ell = np.asarray(solution.length, dtype=float)
+
+    if k == 1:
+        field_dims, series_dims = ("time", "node"), ("time",)
+        q, v, kin, pot = q[..., 0], v[..., 0], kin[:, 0], pot[:, 0]
+    else:
+        field_dims, series_dims = ("time", "node", "case"), ("time", "case")
+    tip = q[:, -1]
+    L = s.length_to_si(ell)
+    ds = xr.Dataset(
+        data_vars={
+            "deflection": _var(field_dims, q, "1", "lateral deflection y / L0"),
+            "deflection_m": _var(field_dims, s.length_to_si(q), "m", "lateral deflection"),
+            "velocity": _var(field_dims, v, "1", "lateral velocity (d eta / d tbar)"),
+            "velocity_m_s": _var(field_dims, s.rate_to_si(v), "m/s", "lateral velocity"),
+            "height_m": _var(("time", "node"), L[:, None] * zeta[None, :], "m",
+                             "height of the node above the ground roller"),
+            "tip_deflection": _var(series_dims, tip, "1", "aerostat deflection y(L) / L0"),
+            "tip_deflection_m": _var(series_dims, s.length_to_si(tip), "m",
+                                     "aerostat (tip) lateral deflection"),
+            "length": _var(("time",), ell, "1", "tether length L / L0"),
+            "length_m": _var(("time",), L, "m", "tether length"),
+            "rate": _var(("time",), solution.rate, "1", "deployment rate (dL/dt) / c"),
+            "rate_m_s": _var(("time",), s.rate_to_si(np.asarray(solution.rate)), "m/s",
+                             "deployment rate dL/dt"),
+            "acceleration": _var(("time",), solution.acceleration, "1",
+                                 "deployment acceleration (d2L/dt2) L0 / c^2"),
+            "acceleration_m_s2": _var(("time",),
+                                      s.acceleration_to_si(np.asarray(solution.acceleration)),
+                                      "m/s^2", "deployment acceleration d2L/dt2"),
+            "kinetic_energy": _var(series_dims, kin, "1", "kinetic energy / (F L0)"),
+            "potential_energy": _var(series_dims, pot, "1", "potential energy / (F L0)"),
+            "total_energy": _var(series_dims, kin + pot, "1", "total energy / (F L0)"),
+            "kinetic_energy_j": _var(series_dims, s.energy_to_si(kin), "J", "kinetic energy"),
+            "potential_energy_j": _var(series_dims, s.energy_to_si(pot), "J",
+                                       "potential energy"),
+            "total_energy_j": _var(series_dims, s.energy_to_si(kin + pot), "J",
+                                   "total energy (kinetic + potential)"),
+        },
+        coords={
+            "tbar": _var(("time",), t, "1", "time t c / L0"),
+            "time_s": _var(("time",), s.time_to_si(t), "s", "time"),
+            "zeta": _var(("node",), zeta, "1", "position along the tether x / L"),
+            "node": _var(("node",), np.arange(1, n + 1), "1",
+                         "free node index (the last is the aerostat)"),
+        },
+    )
+    if k > 1:
+        ds = ds.assign_coords(case=_var(("case",), np.arange(k), "1", "case (column) index"))
+    info: dict[str, Any] = {
+        "title": "tetherdyn simulation",
+        "conventions_note": "variables without suffix are nondimensional (paper variables); "
+                            "suffixes _m, _s, _m_s, _m_s2, _j are SI",
+        "status": int(solution.status),
+        "message": str(solution.message),
+        "event": solution.event or "",
+        "method": solution.method,
+        "nsteps": int(solution.nsteps),
+        "nrejected": int(solution.nrejected),
+        "elements": int(n),
+    }
+    if solution.t_event is not None:
+        info["t_event_s"] = float(s.time_to_si(solution.t_event))
+    ds.attrs.update(netcdf_attrs(info))
+    ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
+    ds.attrs.update(netcdf_attrs(solution.deployment.as_attrs()))
+    ds.attrs.update(netcdf_attrs(dict(solution.options or {}), prefix="integrator."))
+    if attrs:
+        ds.attrs.update(netcdf_attrs(attrs))
+    return ds
+
+
+# ------------------------------------------------------------------------ writers
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` on success.
+
+    If the body raises, the temporary file is removed and ``path`` is untouched.
+    """
+    dest = Path(path)
+    folder = dest.parent if str(dest.parent) else Path(".")
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp_path, 0o666 & ~umask)
+        os.replace(tmp_path, dest)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise
+
+
+def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write ``ds`` to a NetCDF-4 file atomically; returns the path."""
+    dest = Path(path)
+    with atomic_path(dest) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+    return dest
+
+
+def read_netcdf(path: str | Path) -> xr.Dataset:
+    """Load a dataset written by :func:`write_netcdf` into memory (file closed)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"results {p}: no such file")
+    with xr.open_dataset(p, engine="netcdf4") as ds:
+        return ds.load()
+
+
+def _series_columns(ds: xr.Dataset) -> list[tuple[str, np.ndarray]]:
+    """Time-series variables (dims ``time`` or ``time, case``) as named columns."""
+    cols: list[tuple[str, np.ndarray]] = [("time_s", ds["time_s"].values),
+                                          ("tbar", ds["tbar"].values)]
+    for name, var in ds.data_vars.items():
+        if var.dims == ("time",):
+            cols.append((str(name), var.values))
+        elif var.dims == ("time", "case"):
+            for j, c in enumerate(ds["case"].values):
+                cols.append((f"{name}_case{c}", var.values[:, j]))
+    return cols
+
+
+def write_csv(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write the time series of ``ds`` (one row per output time) to CSV atomically.
+
+    Attributes come first as ``# key = value`` comment lines (skipped by
+    :func:`tetherdyn.tables.read_columns`); columns for ``case`` datasets are suffixed
+    ``_case<i>``. Node-by-node fields are in the NetCDF file only.
+    """
+    dest = Path(path)
+    cols = _series_columns(ds)
+    units = {str(k): v.attrs.get("units", "") for k, v in ds.variables.items()}
+    with atomic_path(dest) as tmp, tmp.open("w", newline="") as fh:
+        for key, value in ds.attrs.items():
+            text = np.array2string(value, separator=" ") if isinstance(value, np.ndarray) \
+                else str(value)
+            fh.write(f"# {key} = {' '.join(text.split())}\n")
+        fh.write("# units: " + ", ".join(
+            f"{name}=[{units.get(name.split('_case')[0], '')}]" for name, _ in cols) + "\n")
+        w = csv.writer(fh)
+        w.writerow([name for name, _ in cols])
+        data = np.column_stack([c for _, c in cols])
+        for row in data:
+            w.writerow([repr(float(x)) for x in row])
+    return dest
+
+
+# ------------------------------------------------------------------------ summary
+def summary(ds: xr.Dataset, *, wall_time: float | None = None) -> str:
+    """A few lines describing a run: final length, largest tip deflection, steps, status."""
+    tip = np.abs(ds["tip_deflection_m"].values)
+    tip = tip.reshape(tip.shape[0], -1)
+    i = int(np.nanargmax(tip.max(axis=1))) if tip.size else 0
+    t_end = float(ds["time_s"].values[-1])
+    lines = [
+        f"deployment:          {ds.attrs.get('deployment', '')}",
+        f"simulated:           {t_end:.6g} s, final length {float(ds['length_m'][-1]):.6g} m",
+        f"max tip deflection:  {float(tip[i].max()):.6g} m at t = "
+        f"{float(ds['time_s'].values[i]):.6g} s (length {float(ds['length_m'][i]):.6g} m)",
+        f"steps:               {ds.attrs.get('nsteps', 0)} accepted, "
+        f"{ds.attrs.get('nrejected', 0)} rejected ({ds.attrs.get('method', '')}, "
+        f"{ds.attrs.get('elements', '?')} elements)",
+    ]
+    if wall_time is not None:
+        lines.append(f"wall time:           {wall_time:.3g} s")
+    status = {0: "ok", 1: "stopped by event"}.get(int(ds.attrs.get("status", -1)), "failed")
+    msg = ds.attrs.get("message", "")
+    lines.append(f"status:              {status}: {msg}")
+    if not math.isfinite(float(tip[i].max())):
+        lines.append("warning:             non-finite deflection in the results")
+    return "\n".join(lines)
