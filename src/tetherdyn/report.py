@@ -83,30 +83,6 @@ class Report:
 
 
 # ----------------------------------------------------------------------- analysis
-def _effective_base_tension(system, deployment, t):
-    """``P(0, t) - rhoA Ldot^2`` [N] at nondimensional times ``t`` (continuum criterion)."""
-    s = system
-    L, v, a = deployment.state_si(s.time_to_si(t))
-    return (s.net_lift - s.aerostat_mass * a
-            - s.tether_mass_per_length * (s.gravity + a) * L
-            - s.tether_mass_per_length * v * v)
-
-
-def _first_zero(f, t):
-    """First root of the sampled function ``f`` on the grid ``t`` (bisection refined)."""
-    from scipy.optimize import brentq
-
-    y = f(t)
-    bad = np.nonzero(y <= 0.0)[0]
-    if bad.size == 0:
-        return None
-    k = int(bad[0])
-    if k == 0:
-        return float(t[0])
-    return float(brentq(lambda x: float(f(np.array([x]))[0]), t[k - 1], t[k],
-                        xtol=1e-12 * max(1.0, abs(t[k]))))
-
-
 def _png(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
@@ -148,15 +124,16 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     t0, t1 = dep.horizon
     warnings: list[str] = []
 
-    # -- eigenvalue history and the FE critical time
+    # -- eigenvalue history, the FE critical time and the continuum limit
     tq = np.linspace(t0, t1, eigen_points)
-    lam = stability.eigenvalue_history(dep, tq, disc=disc, n_modes=3, lumped=lumped)
-    t_fe = stability.critical_time(dep, disc=disc, lumped=lumped)
-    # -- continuum limit
+    hist = stability.eigenvalues(dep, disc, tq, 3, lumped=lumped, vectors=False)
+    lam = hist.lam
+    crit = stability.critical_time(dep, disc, lumped=lumped)
+    cont = stability.continuum_critical_time(dep)
     tt = np.linspace(t0, t1, 4001)
-    t_c = _first_zero(lambda x: _effective_base_tension(s, dep, x), tt)
     L, v, a = dep.state_si(s.time_to_si(tt))
     rho = s.tether_mass_per_length
+    # smallest net lift keeping the effective base tension P(0) - rhoA v^2 positive
     need = rho * (s.gravity + a) * L + s.aerostat_mass * a + rho * v * v
     req_F = float(np.max(need))
     vmax = float(np.max(v))
@@ -166,36 +143,24 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         ceiling = divergence_length(s, max(vmax, 0.0))
     except InputError:
         ceiling = 0.0
-    t_fe_s = None if t_fe is None else float(s.time_to_si(t_fe - t0))
+    t_fe_s = float(crit.t_s - s.time_to_si(t0)) if crit.found else None
     verdict = Verdict(
-        stable=t_fe is None,
+        stable=not crit.found,
         critical_time_s=t_fe_s,
-        critical_length_m=None if t_fe is None else float(s.length_to_si(dep.length(t_fe))),
-        continuum_critical_time_s=None if t_c is None else float(s.time_to_si(t_c - t0)),
-        continuum_critical_length_m=None if t_c is None else float(
-            s.length_to_si(dep.length(t_c))),
+        critical_length_m=float(crit.length_m) if crit.found else None,
+        continuum_critical_time_s=float(cont.t_s - s.time_to_si(t0)) if cont.found else None,
+        continuum_critical_length_m=float(cont.length_m) if cont.found else None,
         safe_ceiling_m=float(ceiling),
         required_net_lift_n=req_F,
         required_buoyancy_n=req_F + s.aerostat_mass * s.gravity,
-        mode="divergence" if t_fe is not None else "none",
+        mode=crit.kind,
     )
 
     # -- tip response
-    bar = None
-    cb = None
-    if progress:
-        from tqdm import tqdm
+    from .progress import progress_bar
 
-        bar = tqdm(total=100, desc="simulate", unit="%", leave=False)
-
-        def cb(t, frac):
-            bar.n = int(100 * frac)
-            bar.refresh()
-    try:
-        sol = run_scenario(sc, callback=cb)
-    finally:
-        if bar is not None:
-            bar.close()
+    with progress_bar(description="simulate", quiet=not progress) as callback:
+        sol = run_scenario(sc, callback=callback)
     ts = s.time_to_si(sol.t - t0)
     tip_m = s.length_to_si(sol.tip[:, 0])
     z = disc.mesh.nodes
@@ -211,14 +176,15 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         )
     if sol.status != 0:
         warnings.append(f"The simulation stopped early at t = {ts[-1]:.1f} s: {sol.message}.")
-    re = lam.real
-    if np.any(re[:, 0] > 0) and np.any(v < 0):
-        grow = float(np.max(re[:, 0]))
+    efold = hist.efolding_time_s
+    if np.any(np.isfinite(efold)) and crit.kind == "flutter":
+        k = np.unravel_index(np.argmin(efold), efold.shape)
         warnings.append(
-            "The descent flutters (first eigenvalue with positive real part): slowest "
-            f"e-folding time {1.0 / s.frequency_to_si(grow):.3g} s at its fastest."
+            f"Flutter: the tracked modes grow; the shortest e-folding time is "
+            f"{efold[k]:.4g} s (mode {k[1] + 1}, at t = {hist.t_s[k[0]] - hist.t_s[0]:.1f} s,"
+            f" length {hist.length_m[k[0]]:.4g} m)."
         )
-    if not verdict.stable:
+    if crit.kind == "divergence":
         warnings.append(
             f"Divergence at t = {verdict.critical_time_s:.1f} s (tether length "
             f"{verdict.critical_length_m:.0f} m): the base tension is lost and the tether "
@@ -236,7 +202,12 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         if t_fe_s is not None:
             ax.axvline(t_fe_s, color="k", ls="--", lw=0.8, label="t* (FE)")
         ax.grid(alpha=0.3)
-    ax1.set_ylabel("Re lambda [1/s]")
+    re_si = s.frequency_to_si(lam.real)
+    small = np.abs(re_si[np.abs(re_si) > 0])
+    ax1.set_yscale("symlog", linthresh=float(np.min(small)) if small.size else 1e-9)
+    if np.all(lam.imag > 0):
+        ax2.set_yscale("log")
+    ax1.set_ylabel("Re lambda [1/s] (symlog)")
     ax2.set_ylabel("Im lambda [rad/s]")
     ax2.set_xlabel("time since start [s]")
     ax1.legend(fontsize=8)

@@ -23,6 +23,7 @@ keyword options it declares among ``mesh`` (number of elements, for fast runs) a
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import inspect
 import json
@@ -406,19 +407,17 @@ def _prefixed(ds, suffix: str):
         {d: f"{suffix}_{d}" for d in ds.dims if not d.startswith(f"{suffix}_")})
 
 
-def _progress_bar(total: int, enabled: bool):
-    try:
-        from .progress import progress_bar
-    except ImportError:
-        progress_bar = None
-    if progress_bar is not None:
-        try:
-            return progress_bar(total=total, desc="figures", unit="fig", disable=not enabled)
-        except TypeError:
-            pass
-    from tqdm import tqdm
+@contextlib.contextmanager
+def _progress(total: int, enabled: bool):
+    """Yield ``advance(done, note)`` driving a figures bar on stderr (or doing nothing)."""
+    from .progress import progress_bar
 
-    return tqdm(total=total, desc="figures", unit="fig", disable=not enabled)
+    with progress_bar(description="figures", quiet=not enabled, delay=0.0) as callback:
+        def advance(done: int, note: str = "") -> None:
+            if callback is not None:
+                callback(float(done), done / total)
+
+        yield advance
 
 
 def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "reproduce-out",
@@ -451,11 +450,11 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
     opts = dict(mesh=mesh, reduced=reduced, scenario_dir=scenario_dir)
     # Longest first (time-domain figures) so the pool finishes together.
     order = sorted(numbers, key=lambda n: not FIGURES[n].time_domain)
-    with _progress_bar(len(order), progress) as bar:
+    with _progress(len(order), progress) as advance:
         if jobs == 1 or len(order) == 1:
             for n in order:
                 records[n] = run_figure(n, out, **opts)
-                bar.update(1)
+                advance(len(records))
         else:
             import multiprocessing
 
@@ -467,8 +466,7 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                     for fut in done:
                         n = pending.pop(fut)
                         records[n] = fut.result()
-                        bar.set_postfix_str(f"fig {n} {records[n].status}")
-                        bar.update(1)
+                        advance(len(records))
     result = [records[n] for n in numbers]
     manifest = {"wall_seconds": time.perf_counter() - t_start, "jobs": jobs, "mesh": mesh,
                 "reduced": reduced, "figures": [asdict(r) for r in result]}
