@@ -20,6 +20,17 @@ from .exact import (
     static_deflection,
 )
 from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
+from .results import read_netcdf, to_dataset, write_csv, write_netcdf
+from .scenario import (
+    Field,
+    Scenario,
+    Section,
+    load_scenario,
+    register_section,
+    run_scenario,
+    scenario_from_dict,
+    schema_markdown,
+)
 from .system import TABLE1, System, table1
 
 __version__ = "0.1.0"
@@ -50,6 +61,18 @@ __all__ = [
     "static_deflection",
     "divergence_length",
     "fe_divergence_length",
+    "Scenario",
+    "Section",
+    "Field",
+    "load_scenario",
+    "scenario_from_dict",
+    "register_section",
+    "run_scenario",
+    "schema_markdown",
+    "to_dataset",
+    "write_netcdf",
+    "write_csv",
+    "read_netcdf",
     "TetherdynError",
     "InputError",
     "ScenarioError",
