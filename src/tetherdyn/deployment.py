@@ -254,6 +254,9 @@ def start_cruise_stop(
     if v == 0.0:
         raise InputError("start_cruise_stop: rate must be non-zero")
     T = require_positive("ramp_time", ramp_time, "s")
+    hold_time = require_finite("hold_time", hold_time)
+    if hold_time < 0:
+        raise InputError(f"hold_time must not be negative, got {hold_time:g} s")
     L0 = _initial_length(system, initial_length)
     ramp_dist = v * T / 2.0
     if (target_length is None) == (cruise_until is None):
@@ -279,7 +282,7 @@ def start_cruise_stop(
         segs.append((cruise_time, [L1, v]))
     segs.append((T, [L2, v, 0.0, -v / T**2, v / (2 * T**3)]))
     if hold_time > 0:
-        segs.append((require_positive("hold_time", hold_time, "s"), [L2 + ramp_dist]))
+        segs.append((hold_time, [L2 + ramp_dist]))
     c, x = _polys(segs)
     return Deployment(
         system, _si_pieces_to_nondim(system, c, x),
