@@ -202,10 +202,12 @@ def test_from_table_times_not_starting_at_zero(tmp_path):
         ("time_s,length_m\n0,10\n20,abc\n40,50\n", "line 3 is not numeric"),
         ("time_s,length_m\n0,10\n", "at least two rows"),
         ("time_s,length_m\n0,10\n10,-5\n20,30\n", "positive"),
-        ("time_s,length_m\n0,10\n10,nan\n20,30\n", "non-finite"),
+        ("time_s,length_m\n0,10\n10,nan\n20,30\n", "column 'length_m' at line 3"),
+        ("# profile\n\ntime_s,length_m\n0,10\n20,x\n", "line 5 is not numeric"),
         ("", "empty"),
     ],
-    ids=["unsorted", "missing-column", "non-numeric", "one-row", "negative", "nan", "empty"],
+    ids=["unsorted", "missing-column", "non-numeric", "one-row", "negative", "nan",
+         "line-after-comments", "empty"],
 )
 def test_from_table_refusals_name_the_problem(tmp_path, text, match):
     p = _write(tmp_path, text)

@@ -27,31 +27,35 @@ def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, 
     if not p.is_file():
         raise InputError(f"table {p}: no such file")
     with p.open(newline="") as fh:
-        reader = csv.reader(line for line in fh if line.strip() and not line.startswith("#"))
+        # keep the physical line numbers (comments and blank lines count) for messages
+        numbered = [(k, line) for k, line in enumerate(fh, start=1)
+                    if line.strip() and not line.startswith("#")]
+    if not numbered:
+        raise InputError(f"table {p}: file is empty")
+    (_, head_line), *body = numbered
+    header = [h.strip() for h in next(csv.reader([head_line]))]
+    missing = [n for n in names if n not in header]
+    if missing:
+        raise InputError(
+            f"table {p}: missing column {missing[0]!r} (header is {','.join(header)}; "
+            f"expected {','.join(names)})"
+        )
+    idx = [header.index(n) for n in names]
+    rows = []
+    for lineno, line in body:
+        row = next(csv.reader([line]))
         try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise InputError(f"table {p}: file is empty") from None
-        missing = [n for n in names if n not in header]
-        if missing:
-            raise InputError(
-                f"table {p}: missing column {missing[0]!r} (header is {','.join(header)}; "
-                f"expected {','.join(names)})"
-            )
-        idx = [header.index(n) for n in names]
-        rows = []
-        for lineno, row in enumerate(reader, start=2):
-            try:
-                rows.append([float(row[i]) for i in idx])
-            except (ValueError, IndexError):
-                raise InputError(f"table {p}: line {lineno} is not numeric: {row}") from None
+            rows.append([float(row[i]) for i in idx])
+        except (ValueError, IndexError):
+            raise InputError(f"table {p}: line {lineno} is not numeric: {row}") from None
     data = np.array(rows, dtype=float).reshape(-1, len(names))
     if data.shape[0] < 2:
         raise InputError(f"table {p}: needs at least two rows, has {data.shape[0]}")
     bad = ~np.isfinite(data)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise InputError(f"table {p}: non-finite value in column {names[c]!r} at row {r + 1}")
+        raise InputError(f"table {p}: non-finite value in column {names[c]!r} at line "
+                         f"{body[r][0]}")
     return tuple(data[:, k].copy() for k in range(len(names)))
 
 
