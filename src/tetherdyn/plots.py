@@ -89,16 +89,25 @@ def plot_tip(ds: xr.Dataset, ax) -> None:
 
 
 def plot_energies(ds: xr.Dataset, ax) -> None:
-    """Total, kinetic and potential energy [J] against time [s] on ``ax``."""
+    """Total, kinetic and potential energy [J] against time [s] on ``ax``.
+
+    The energy axis is logarithmic when the total stays positive and spans more than
+    two decades (a lengthening tether sheds most of its energy early).
+    """
     t = ds["time_s"].values
-    styles = (("total_energy_j", "total", "-"), ("kinetic_energy_j", "kinetic", "--"),
-              ("potential_energy_j", "potential", ":"))
-    for name, label, ls in styles:
+    styles = (("total_energy_j", "total", "-", 1.4), ("kinetic_energy_j", "kinetic", "--", 0.7),
+              ("potential_energy_j", "potential", ":", 0.7))
+    for name, label, ls, lw in styles:
         for case, y in _cases(ds[name]):
-            ax.plot(t, y, ls, label=label if case is None else f"{label}, {case}")
+            ax.plot(t, y, ls, lw=lw, label=label if case is None else f"{label}, {case}")
+    total = ds["total_energy_j"].values
     ax.set_xlabel("time [s]")
     ax.set_ylabel("energy [J]")
-    if np.all(np.isfinite(ds["total_energy_j"].values)):
+    if np.all(np.isfinite(total)):
+        lo, hi = float(np.min(total)), float(np.max(total))
+        if lo > 0 and hi > 100 * lo:
+            ax.set_yscale("log")
+            ax.set_ylim(lo / 10, hi * 2)
         ax.legend(ncols=3)
 
 

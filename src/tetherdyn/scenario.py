@@ -437,9 +437,10 @@ class Scenario:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Initial nodal deflections and velocities ``(q0, v0)`` (nondimensional).
 
-        ``added_mass`` (nondimensional) joins the aerostat in the mode shape.
+        ``added_mass`` (nondimensional) joins the aerostat in the mode shape. Built
+        by :mod:`tetherdyn.initial`.
         """
-        from . import initial as _init  # noqa: PLC0415 - optional until used
+        from . import initial as _init  # noqa: PLC0415
 
         v = self["initial"]
         s = deployment.system
@@ -452,16 +453,17 @@ class Scenario:
             if kind == "rest":
                 return _init.rest(disc)
             if kind == "mode":
-                amp = (v["tip_amplitude_nondim"] if v["tip_amplitude_nondim"] is not None
-                       else s.length_to_nondim(v["tip_amplitude_m"]))
+                amp = (s.length_to_si(v["tip_amplitude_nondim"])
+                       if v["tip_amplitude_nondim"] is not None else v["tip_amplitude_m"])
                 return _init.mode(deployment, disc, mode=v["mode"], tip_amplitude=amp, t0=t0,
                                   lumped=lumped, added_mass=added_mass)
             if kind == "static":
-                force = (v["tip_force_nondim"] if v["tip_force_nondim"] is not None
-                         else s.force_to_nondim(v["tip_force_n"]))
+                force = (v["tip_force_nondim"] * s.force_scale
+                         if v["tip_force_nondim"] is not None else v["tip_force_n"])
                 return _init.static_deflection(deployment, disc, force, t0=t0)
             if kind == "file":
-                return _state_from_table(v["file"], s, disc)
+                return _init.from_arrays(deployment, disc,
+                                         _deflection_from_table(v["file"], disc))
         except InputError as exc:
             raise ScenarioError(f"{self.source}: [initial]: {exc}") from None
         raise ScenarioError(f"{self.source}: [initial]: unknown kind {kind!r}")
@@ -566,17 +568,15 @@ def _check_system(v: dict) -> None:
         raise ScenarioError(f"[system]: {exc}") from None
 
 
-def _state_from_table(path: Path, s: System, disc: Discretization):
-    """Initial state from a CSV ``zeta,deflection_m`` (linear interpolation to the nodes)."""
+def _deflection_from_table(path: Path, disc: Discretization) -> np.ndarray:
+    """Deflection [m] at the free nodes from a CSV ``zeta,deflection_m`` (linear interp.)."""
     from .tables import check_abscissa, read_columns  # noqa: PLC0415
 
     zeta, y = read_columns(path, ("zeta", "deflection_m"))
     check_abscissa(zeta, "zeta", f"table {path}")
-    z = disc.mesh.free_nodes
     if zeta[0] > 0 or zeta[-1] < 1:
         raise InputError(f"table {path}: zeta must span [0, 1]")
-    q0 = s.length_to_nondim(np.interp(z, zeta, y))
-    return q0, np.zeros_like(q0)
+    return np.interp(disc.mesh.free_nodes, zeta, y)
 
 
 def scenario_from_dict(
