@@ -174,8 +174,34 @@ def test_refusals():
         uniform_mesh(0)
     with pytest.raises(InputError, match="length"):
         matrices(discretize(3), 0.0, 0.0, 0.0, 10.0, 1.0)
+    with pytest.raises(InputError, match="Ft"):
+        matrices(discretize(3), 1.0, 0.0, 0.0, float("nan"), 1.0)
+    with pytest.raises(InputError, match="mt"):
+        matrices(discretize(3), 1.0, 0.0, 0.0, 10.0, -1.0)
     with pytest.raises(TypeError):
         matrices(discretize(3), 1.0, 0.0, 0.0, 10.0, 1.0, lumpd=True)
+
+
+# ------------------------------------------------------------------- banded storage
+def test_banded_operations_match_dense():
+    rng = np.random.default_rng(7)
+    n = 9
+    a = np.diag(rng.normal(size=n) + 4) + np.diag(rng.normal(size=n - 1), 1) + np.diag(
+        rng.normal(size=n - 1), -1)
+    ab = banded.from_dense(a)
+    assert ab[0, 0] == 0 and ab[2, -1] == 0
+    np.testing.assert_array_equal(banded.to_dense(ab), a)
+    np.testing.assert_array_equal(banded.to_sparse(ab).toarray(), a)
+    np.testing.assert_array_equal(banded.to_dense(banded.transpose(ab)), a.T)
+    x = rng.normal(size=(n, 3))
+    tol = 1e-14 * np.abs(a).max() * np.abs(x).max()
+    np.testing.assert_allclose(banded.matvec(ab, x), a @ x, rtol=0, atol=tol)
+    np.testing.assert_allclose(banded.matvec(ab, x[:, 0]), a @ x[:, 0], rtol=0, atol=tol)
+    np.testing.assert_allclose(banded.quadratic(ab, x), np.einsum("ik,ij,jk->k", x, a, x),
+                               rtol=0, atol=10 * n * tol * np.abs(x).max())
+    np.testing.assert_allclose(banded.solve(ab, x), np.linalg.solve(a, x), rtol=1e-12)
+    stack = np.stack([ab, 2 * ab])
+    np.testing.assert_array_equal(banded.to_dense(stack)[1], 2 * a)
 
 
 # ------------------------------------------------------- natural frequencies (fixed l)

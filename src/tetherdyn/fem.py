@@ -263,6 +263,10 @@ def matrices(
     lddot = np.asarray(lddot, dtype=float)
     if np.any(~np.isfinite(l)) or np.any(l <= 0):
         raise InputError("matrices: the length l must be positive and finite")
+    if not Ft > 0.0:  # inf allowed (no weight), NaN refused
+        raise InputError(f"matrices: Ft must be positive, got {Ft!r}")
+    if not 0.0 <= mt < np.inf:
+        raise InputError(f"matrices: mt must be finite and non-negative, got {mt!r}")
     shape = np.broadcast_shapes(l.shape, ldot.shape, lddot.shape)
     l, ldot, lddot = (np.broadcast_to(a, shape)[..., None, None] for a in (l, ldot, lddot))
     mtt = mt if tension_mass is None else tension_mass
