@@ -1,6 +1,6 @@
 """tetherdyn: dynamics and deployment stability of tethered aerostats."""
 
-from . import banded, deployment, fem
+from . import banded, deployment, fem, rom  # rom registers the [rom] scenario section
 from .deployment import (
     Deployment,
     concatenate,
@@ -21,6 +21,7 @@ from .exact import (
 )
 from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
 from .results import read_netcdf, to_dataset, write_csv, write_netcdf
+from .rom import compare_with_fe, one_mode_response, wkb
 from .scenario import (
     Field,
     Scenario,
@@ -77,4 +78,8 @@ __all__ = [
     "InputError",
     "ScenarioError",
     "IntegrationError",
+    "rom",
+    "one_mode_response",
+    "wkb",
+    "compare_with_fe",
 ]

@@ -19,6 +19,7 @@ COMMANDS: list[str] = [
     "demo",
     "reproduce",
     "report",
+    "rom",
 ]
 
 

@@ -64,12 +64,19 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import fem
+from . import banded, fem
 from .deployment import Deployment
 from .errors import InputError, IntegrationError
 
 __all__ = [
     "MODELS",
+    "DISCREPANCIES",
+    "FirstMode",
+    "first_mode",
+    "Comparison",
+    "output_times",
+    "compare_with_fe",
+    "discrepancies",
     "mode_shape",
     "mode_slope",
     "projection",
@@ -374,3 +381,430 @@ def _cumulative_phase(deployment: Deployment, coef: Coefficients, t: np.ndarray,
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     cum -= cum[np.searchsorted(nodes, t0)]
     return cum[np.searchsorted(nodes, t)]
+
+
+# ---------------------------------------------------------- finite-element first mode
+@dataclass(frozen=True, eq=False)
+class FirstMode:
+    """The first mode of the frozen finite-element system along a run (nondimensional).
+
+    ``t`` (nt,) instants; ``lam`` (nt,) first eigenvalue (``Im >= 0``) from
+    :func:`tetherdyn.stability.eigenvalues`; ``frequency = Im lam``; ``shape`` (nt, n)
+    right eigenvector scaled to tip deflection 1 (complex; nearly real for slow
+    deployments); ``q``, ``v`` (nt, n) the first-mode part of the state; ``energy``
+    (nt,) its energy (paper eq. 25 on ``q``, ``v``).
+
+    Definition of the energy of the first mode. At each instant ``l, ldot, lddot`` are
+    frozen and the state ``z = (q, v)`` of ``B z' = A z`` (``A = [[0, I], [-K, -G]]``,
+    ``B = diag(I, M)``) is split by the spectral projector onto the invariant subspace
+    of the first conjugate pair ``lam, conj(lam)``::
+
+        c  = y^T (M v - K q / lam) / (y^T (2 lam M + G) x)
+        q1 = 2 Re(c x),   v1 = 2 Re(c lam x)
+        E1 = 1/2 v1^T M v1 + 1/2 q1^T K q1
+
+    with ``x``, ``y`` the right and left eigenvectors of ``lam^2 M + lam G + K``
+    (``y^T (lam^2 M + lam G + K) = 0``). Why this and not an ``M``-orthogonal
+    projection: ``G`` is not symmetric (its symmetric part is the deployment's
+    damping ``ldot int N_a N_b``, its skew part the gyroscopic coupling) and ``K`` is
+    not symmetric when ``lddot != 0``, so the eigenvectors are not ``M``-orthogonal and
+    an ``M``-projection would mix modes; the bi-orthogonal (left/right) projection is
+    the exact modal decomposition of the frozen non-self-adjoint system. When ``G = 0``
+    and ``K`` is symmetric it reduces to the ``M``-orthogonal projection
+    ``q1 = phi (phi^T M q) / (phi^T M phi)`` and ``E1 = 1/2 m1 q1'^2 + 1/2 k1 q1^2``
+    with modal mass ``phi^T M phi`` and stiffness ``phi^T K phi``. The energy is the
+    paper's (eq. 25) evaluated on the first-mode part of the state, so it is directly
+    comparable with the one-mode energy (eq. 24).
+    """
+
+    t: np.ndarray
+    lam: np.ndarray
+    shape: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    energy: np.ndarray
+
+    @property
+    def frequency(self) -> np.ndarray:
+        """``Im lam`` (nondimensional angular frequency)."""
+        return self.lam.imag
+
+
+def first_mode(
+    deployment: Deployment,
+    disc: fem.Discretization,
+    t,
+    q,
+    v,
+    *,
+    lumped: bool = False,
+) -> FirstMode:
+    """Project finite-element states ``q``, ``v`` (nt, n) at times ``t`` onto the first mode.
+
+    See :class:`FirstMode` for the definition. Eigenvalues and right eigenvectors come
+    from :func:`tetherdyn.stability.eigenvalues` (dense solver, first mode tracked);
+    the left eigenvectors from the transposed problem.
+    """
+    from . import stability  # noqa: PLC0415
+
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if q.shape != (t.size, disc.n) or v.shape != q.shape:
+        raise InputError(f"first_mode: q and v must have shape ({t.size}, {disc.n})")
+    s = deployment.system
+    hist = stability.eigenvalues(deployment, disc, t, k=1, lumped=lumped, method="dense",
+                                 vectors=True)
+    lam = hist.lam[:, 0]
+    X = hist.vectors[:, :, 0]
+    ell, ld, ldd = deployment.state(t)
+    mats = fem.matrices(disc, ell, ld, ldd, s.Ft, s.mt, lumped=lumped)
+    q1 = np.empty_like(q)
+    v1 = np.empty_like(v)
+    energy = np.empty(t.size)
+    for i in range(t.size):
+        M, G, K = mats.M[i], mats.G[i], mats.K[i]
+        lamL, Y = stability.qep_eigenvalues(banded.transpose(M), banded.transpose(G),
+                                            banded.transpose(K), 1, method="dense")
+        y = Y[:, int(np.argmin(np.abs(lamL - lam[i])))]
+        x = X[i]
+        Mc, Gc, Kc = (A.astype(complex) for A in (M, G, K))
+        den = y @ (2 * lam[i] * banded.matvec(Mc, x) + banded.matvec(Gc, x))
+        c = (y @ (banded.matvec(Mc, v[i].astype(complex))
+                  - banded.matvec(Kc, q[i].astype(complex)) / lam[i])) / den
+        q1[i] = 2 * np.real(c * x)
+        v1[i] = 2 * np.real(c * lam[i] * x)
+        kin, pot = fem.energies(M, K, q1[i], v1[i])
+        energy[i] = kin + pot
+    shape = X / X[:, -1:]
+    return FirstMode(t=t, lam=lam, shape=shape, q=q1, v=v1, energy=energy)
+
+
+# ------------------------------------------------------------- comparison with the FE
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """Finite elements, one-mode model and WKB on one deployment (paper Figs. 2-5).
+
+    Time series on ``t`` (nt,): ``length``; ``fe_tip`` and ``fe_envelope`` (FE aerostat
+    deflection and its envelope); ``rom_q`` and ``rom_envelope`` (integrated one-mode
+    model); ``wkb`` (:class:`WKB`: ``envelope`` A0, ``frequency`` psi,
+    ``mean_frequency`` psibar, ``energy``). On the modal instants ``t_modal``:
+    ``modal`` (:class:`FirstMode` of the FE run: frequency, shape, energy),
+    ``wkb_modal`` (WKB at the same instants) and ``rom_energy``. Mode shape at the
+    start (Fig. 4): ``z`` (free nodes), ``fe_shape`` (real part, tip = 1),
+    ``assumed_shape`` ``sin(pi z / 2)``. ``discrepancies`` are the numbers of
+    :func:`discrepancies`. Nondimensional throughout.
+    """
+
+    t: np.ndarray
+    length: np.ndarray
+    fe_tip: np.ndarray
+    fe_envelope: np.ndarray
+    rom_q: np.ndarray
+    rom_envelope: np.ndarray
+    wkb: WKB
+    t_modal: np.ndarray
+    modal: FirstMode
+    wkb_modal: WKB
+    rom_energy: np.ndarray
+    z: np.ndarray
+    fe_shape: np.ndarray
+    assumed_shape: np.ndarray
+    discrepancies: dict
+    deployment: Deployment
+    model: str
+
+
+def output_times(deployment: Deployment, *, samples_per_period: float = 40.0,
+                 minimum: int = 2001, t_span: tuple[float, float] | None = None,
+                 model: str = "galerkin") -> np.ndarray:
+    """Equally spaced instants resolving the one-mode period everywhere on the horizon.
+
+    ``samples_per_period`` samples in the shortest one-mode period ``2 pi / max psi``
+    (enough for the peak envelope: parabolic peaks err by ``O((2 pi / 40)^4)``).
+    """
+    coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
+    t0, t1 = t_span if t_span is not None else deployment.horizon
+    lmin, _ = deployment.minimum_length()
+    psi_max = float(coef.frequency(lmin))
+    n = max(int(minimum), int(np.ceil((t1 - t0) * psi_max / (2 * np.pi) * samples_per_period)))
+    return np.linspace(t0, t1, n + 1)
+
+
+def compare_with_fe(
+    deployment: Deployment,
+    q0: np.ndarray,
+    v0: np.ndarray | None = None,
+    *,
+    disc: fem.Discretization | int = 20,
+    model: str = "galerkin",
+    t_span: tuple[float, float] | None = None,
+    samples_per_period: float = 40.0,
+    modal_instants: int = 200,
+    envelope_method: str = "peaks",
+    lumped: bool = False,
+    method: str | None = None,
+    rtol: float = 1e-7,
+    atol: float | None = None,
+    callback=None,
+) -> Comparison:
+    """Run the FE model from ``(q0, v0)`` and compare it with the one-mode model and WKB.
+
+    ``q0``, ``v0`` (n,) are the FE initial state (normally the first mode of the frozen
+    system at the start, :func:`tetherdyn.initial.mode`); the one-mode model starts
+    from the same aerostat deflection and velocity, WKB from the same amplitude. The FE
+    run uses :func:`tetherdyn.integrate.simulate` (``method``, ``rtol``, ``atol``;
+    default absolute tolerance ``1e-9`` of the tip amplitude); envelopes use
+    :func:`tetherdyn.envelope.envelope` (``envelope_method``); the FE first mode is
+    evaluated at ``modal_instants`` equally spaced instants (:func:`first_mode`).
+    """
+    from . import integrate  # noqa: PLC0415
+    from .envelope import envelope  # noqa: PLC0415
+
+    if not isinstance(disc, fem.Discretization):
+        disc = fem.discretize(disc)
+    q0 = np.asarray(q0, dtype=float).reshape(-1)
+    v0 = np.zeros_like(q0) if v0 is None else np.asarray(v0, dtype=float).reshape(-1)
+    if q0.shape != (disc.n,) or v0.shape != (disc.n,):
+        raise InputError(f"compare_with_fe: q0 and v0 must have {disc.n} entries")
+    amp = float(q0[-1])
+    if amp == 0.0:
+        raise InputError("compare_with_fe: the initial aerostat deflection must be non-zero")
+    t = output_times(deployment, samples_per_period=samples_per_period, t_span=t_span,
+                     model=model)
+    opts = dict(disc=disc, t_span=(t[0], t[-1]), t_eval=t, rtol=rtol,
+                atol=1e-9 * abs(amp) if atol is None else atol, lumped=lumped,
+                slope_limit=None, callback=callback)
+    if method is not None:
+        opts["method"] = method
+    sol = integrate.simulate(deployment, q0, v0, **opts)
+    if sol.status != 0:
+        raise IntegrationError(f"finite-element run stopped early: {sol.message}")
+    t = sol.t
+    fe_tip = sol.tip[:, 0]
+    rom = one_mode_response(deployment, amp, float(v0[-1]), model=model, t_eval=t,
+                            t_span=(t[0], t[-1]))
+    w = wkb(deployment, t, amplitude=amp, model=model)
+    fe_env = envelope(t, fe_tip, method=envelope_method)
+    rom_env = envelope(t, rom.q, method=envelope_method)
+    idx = np.unique(np.linspace(0, t.size - 1, max(2, int(modal_instants))).round().astype(int))
+    tm = t[idx]
+    modal = first_mode(deployment, disc, tm, sol.q[idx, :, 0], sol.v[idx, :, 0], lumped=lumped)
+    wm = wkb(deployment, tm, amplitude=amp, model=model, t0=float(t[0]))
+    z = disc.mesh.free_nodes
+    cmp = Comparison(
+        t=t, length=sol.length, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
+        rom_envelope=rom_env, wkb=w, t_modal=tm, modal=modal, wkb_modal=wm,
+        rom_energy=rom.energy[idx], z=z, fe_shape=np.real(modal.shape[0]),
+        assumed_shape=mode_shape(z), discrepancies={}, deployment=deployment, model=model,
+    )
+    object.__setattr__(cmp, "discrepancies", discrepancies(cmp))
+    return cmp
+
+
+DISCREPANCIES = {
+    "envelope_fe_wkb": "max |A_FE / A0 - 1|, FE envelope against the WKB envelope",
+    "envelope_fe_rom": "max |A_FE / A_ROM - 1|, FE envelope against the one-mode envelope",
+    "envelope_rom_wkb": "max |A_ROM / A0 - 1|, one-mode envelope against WKB",
+    "frequency_psi": "max |psi / omega_FE - 1|, WKB frequency against FE Im(lam_1)",
+    "frequency_psibar": "max |psibar / omega_FE - 1|, the paper's mean frequency against FE",
+    "energy_fe_wkb": "max |E_WKB / E_FE - 1|, WKB energy against FE first-mode energy",
+    "energy_growth_fe_wkb": "max |(E_WKB/E_WKB(0)) / (E_FE/E_FE(0)) - 1|, relative change",
+    "energy_rom_wkb": "max |E_ROM / E_WKB - 1|, one-mode energy against WKB",
+    "shape_max_difference": "max |phi_FE - sin(pi z/2)| at the start (tip-normalised)",
+}
+"""Names and definitions of the numbers :func:`discrepancies` returns (all relative,
+maxima over the run, except the mode-shape difference)."""
+
+
+def discrepancies(c: Comparison) -> dict[str, float]:
+    """The discrepancy numbers of :data:`DISCREPANCIES` for a :class:`Comparison`."""
+
+    def rel(a, b):
+        r = np.abs(np.asarray(a) / np.asarray(b) - 1.0)
+        r = r[np.isfinite(r)]
+        return float(np.max(r)) if r.size else float("nan")
+
+    e_fe, e_w = c.modal.energy, c.wkb_modal.energy
+    return {
+        "envelope_fe_wkb": rel(c.fe_envelope, c.wkb.envelope),
+        "envelope_fe_rom": rel(c.fe_envelope, c.rom_envelope),
+        "envelope_rom_wkb": rel(c.rom_envelope, c.wkb.envelope),
+        "frequency_psi": rel(c.wkb_modal.frequency, c.modal.frequency),
+        "frequency_psibar": rel(c.wkb_modal.mean_frequency, c.modal.frequency),
+        "energy_fe_wkb": rel(e_w, e_fe),
+        "energy_growth_fe_wkb": rel(e_w / e_w[0], e_fe / e_fe[0]),
+        "energy_rom_wkb": rel(c.rom_energy, e_w),
+        "shape_max_difference": float(np.max(np.abs(c.fe_shape - c.assumed_shape))),
+    }
+
+
+# ------------------------------------------------------------------ scenarios, figures
+def _rom_section():
+    from .scenario import Field, Section, register_section, sections  # noqa: PLC0415
+
+    if any(sec.name == "rom" for sec in sections()):
+        from .scenario import section  # noqa: PLC0415
+
+        return section("rom")
+    return register_section(Section(
+        "rom",
+        "Comparison of the finite elements with the one-mode model and WKB asymptotics "
+        "(`tetherdyn rom`, paper Figs. 2-5).",
+        fields=(
+            Field("model", "str", "", "galerkin",
+                  "Coefficient set of the one-mode model: galerkin (projected from the "
+                  "finite-element weak form) or paper (eq. 15 as printed).",
+                  choices=MODELS),
+            Field("envelope", "str", "", "peaks",
+                  "Envelope extraction: peaks (interpolated half-cycle peaks) or hilbert.",
+                  choices=("peaks", "hilbert")),
+            Field("samples_per_period", "float", "1", 40.0,
+                  "Output samples per shortest one-mode period.", positive=True),
+            Field("modal_instants", "int", "1", 200,
+                  "Instants at which the FE first mode (frequency, shape, energy) is "
+                  "evaluated.", positive=True),
+        ),
+    ))
+
+
+ROM_SECTION = _rom_section()
+
+
+def comparison_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
+                             callback=None) -> Comparison:
+    """:func:`compare_with_fe` for a :class:`~tetherdyn.scenario.Scenario`.
+
+    The FE initial state is the scenario's ``[initial]`` (normally the first mode);
+    integrator method and tolerances come from ``[integrator]``, the mesh from
+    ``[mesh]`` (or ``mesh`` elements), the options from ``[rom]``. ``reduced`` asks for
+    a cheaper run (at most 8 elements, 24 samples per period, 60 modal instants).
+    """
+    if mesh is not None or reduced:
+        n = mesh if mesh is not None else min(8, scenario["mesh"]["elements"])
+        scenario = scenario.updated({"mesh": {"elements": int(n)}})
+    s = scenario.build_system()
+    dep = scenario.build_deployment(s)
+    disc = scenario.build_discretization()
+    opts = scenario.integrator_options(dep)
+    lumped = bool(opts.get("lumped", opts.get("method") == "central"))
+    q0, v0 = scenario.build_initial_state(dep, disc)
+    r = scenario["rom"]
+    return compare_with_fe(
+        dep, q0, v0, disc=disc, model=r["model"], t_span=opts["t_span"],
+        samples_per_period=24.0 if reduced else r["samples_per_period"],
+        modal_instants=min(60, r["modal_instants"]) if reduced else r["modal_instants"],
+        envelope_method=r["envelope"], lumped=lumped, method=opts.get("method"),
+        rtol=opts["rtol"], callback=callback,
+    )
+
+
+_TBAR = "time tbar = t c / L0"
+
+
+def plot_envelope(c: Comparison, ax) -> None:
+    """Fig. 2: FE aerostat deflection with its envelope, the WKB envelope A0."""
+    ax.plot(c.t, c.fe_tip, lw=0.5, color="0.6", label="FE tip deflection")
+    ax.plot(c.t, c.fe_envelope, color="C0", label="FE envelope")
+    ax.plot(c.t, c.rom_envelope, "--", color="C2", label="one-mode model envelope")
+    ax.plot(c.t, c.wkb.envelope, ":", color="C3", lw=1.6, label="WKB A0")
+    ax.plot(c.t, -c.wkb.envelope, ":", color="C3", lw=1.6)
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("tip deflection eta(1) = y / L0")
+    ax.legend(fontsize=7)
+
+
+def plot_frequency(c: Comparison, ax) -> None:
+    """Fig. 3: FE first natural frequency Im(lam_1) against psi and psibar."""
+    ax.plot(c.t_modal, c.modal.frequency, color="C0", label="FE Im(lam_1)")
+    ax.plot(c.t_modal, c.wkb_modal.frequency, "--", color="C3", label="WKB psi")
+    ax.plot(c.t_modal, c.wkb_modal.mean_frequency, ":", color="C1", lw=1.6,
+            label="paper's mean frequency psibar")
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("first natural frequency (per unit tbar)")
+    ax.legend(fontsize=7)
+
+
+def plot_mode_shape(c: Comparison, ax) -> None:
+    """Fig. 4: FE first mode at the start (tip-normalised) against sin(pi z / 2)."""
+    z = np.concatenate([[0.0], c.z])
+    zz = np.linspace(0.0, 1.0, 201)
+    ax.plot(z, np.concatenate([[0.0], c.fe_shape]), "o--", ms=3, color="C0",
+            label=f"FE first mode, l = {c.length[0]:.3g}")
+    ax.plot(zz, mode_shape(zz), color="C3", label="sin(pi z / 2)")
+    ax.set_xlabel("z = x / L")
+    ax.set_ylabel("mode shape (tip = 1)")
+    ax.legend(fontsize=7)
+
+
+def plot_energy(c: Comparison, ax) -> None:
+    """Fig. 5: energy of the FE first mode against the WKB energy (eq. 24)."""
+    ax.semilogy(c.t_modal, c.modal.energy, color="C0", label="FE first-mode energy")
+    ax.semilogy(c.t_modal, c.rom_energy, "--", color="C2", lw=0.8, label="one-mode model")
+    ax.semilogy(c.t_modal, c.wkb_modal.energy, ":", color="C3", lw=1.6, label="WKB E")
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("energy / (F L0)")
+    ax.legend(fontsize=7)
+
+
+_PLOTS = {"envelope": plot_envelope, "frequency": plot_frequency,
+          "mode_shape": plot_mode_shape, "energy": plot_energy}
+
+
+def comparison_figures(c: Comparison, *, title: str = "") -> dict:
+    """One figure per comparison (keys ``envelope``, ``frequency``, ``mode_shape``,
+    ``energy``: paper Figs. 2, 3, 4, 5)."""
+    from .plots import new_figure  # noqa: PLC0415
+
+    figs = {}
+    for key, plot in _PLOTS.items():
+        fig, ax = new_figure()
+        plot(c, ax)
+        if title:
+            ax.set_title(title, fontsize=8)
+        figs[key] = fig
+    return figs
+
+
+def discrepancy_table(rows: dict[str, dict[str, float]]) -> str:
+    """Plain-text table of discrepancies, one row per case (name -> numbers)."""
+    keys = list(DISCREPANCIES)
+    width = max([4] + [len(k) for k in rows])
+    head = "case".ljust(width) + "".join(f"  {k:>20s}" for k in keys)
+    lines = [head]
+    for name, d in rows.items():
+        lines.append(name.ljust(width) + "".join(f"  {d[k]:20.4g}" for k in keys))
+    lines.append("")
+    lines.extend(f"{k}: {v}" for k, v in DISCREPANCIES.items())
+    return "\n".join(lines)
+
+
+def _paper_figure(key: str, scenarios, mesh: int | None, reduced: bool):
+    from .scenario import load_scenario  # noqa: PLC0415
+
+    paths = [scenarios] if not isinstance(scenarios, list | tuple) else list(scenarios)
+    figs = []
+    for p in paths:
+        c = comparison_from_scenario(load_scenario(p), mesh=mesh, reduced=reduced)
+        figs.append(comparison_figures(c, title=c.deployment.description)[key])
+    return figs if len(figs) > 1 else figs[0]
+
+
+def figure_2(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 2 (one figure per panel): FE tip response with the WKB envelope."""
+    return _paper_figure("envelope", scenarios, mesh, reduced)
+
+
+def figure_3(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 3: FE first natural frequency against psi and psibar."""
+    return _paper_figure("frequency", scenarios, mesh, reduced)
+
+
+def figure_4(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 4: FE first mode shape against sin(pi z / 2)."""
+    return _paper_figure("mode_shape", scenarios, mesh, reduced)
+
+
+def figure_5(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 5: energy of the FE first mode against the WKB energy."""
+    return _paper_figure("energy", scenarios, mesh, reduced)

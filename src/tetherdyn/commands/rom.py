@@ -1,0 +1,77 @@
+"""``tetherdyn rom``: finite elements against the one-mode model and WKB (paper Figs. 2-5)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+
+def register(sub) -> None:
+    """Add the ``rom`` subcommand."""
+    p = sub.add_parser(
+        "rom",
+        help="compare the finite elements with the one-mode model and WKB asymptotics",
+        description=(
+            "Run the scenario's finite-element model from its initial state (normally the "
+            "first mode) and compare it with the one-mode reduced-order model and its WKB "
+            "asymptotics: tip response and envelopes (paper Fig. 2), first natural "
+            "frequency (Fig. 3), first mode shape (Fig. 4) and first-mode energy (Fig. 5). "
+            "Writes four PNG figures and a CSV table of the discrepancies, and prints the "
+            "table."
+        ),
+    )
+    p.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO.toml",
+                   help="scenario file(s); one set of figures and one table row each")
+    p.add_argument("-o", "--output-dir", type=Path, default=None, metavar="DIR",
+                   help="folder for the figures and the table (default: the scenario's "
+                        "[output] directory)")
+    p.add_argument("--mesh", type=int, default=None, metavar="N",
+                   help="number of finite elements instead of the scenario's")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no table")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparisons; exit status 0."""
+    from ..errors import InputError
+    from ..plots import save_figure
+    from ..progress import progress_bar
+    from ..results import atomic_path
+    from ..rom import (
+        DISCREPANCIES,
+        comparison_figures,
+        comparison_from_scenario,
+        discrepancy_table,
+    )
+    from ..scenario import load_scenario
+
+    if args.mesh is not None and args.mesh < 1:
+        raise InputError(f"--mesh must be a positive number of elements, got {args.mesh}")
+    rows: dict[str, dict[str, float]] = {}
+    written: list[Path] = []
+    folder = None
+    for path in args.scenarios:
+        scenario = load_scenario(path)
+        folder = args.output_dir if args.output_dir is not None else \
+            Path(scenario["output"]["directory"])
+        folder.mkdir(parents=True, exist_ok=True)
+        with progress_bar(description=f"rom {path.stem}", quiet=args.quiet) as cb:
+            c = comparison_from_scenario(scenario, mesh=args.mesh, callback=cb)
+        rows[path.stem] = c.discrepancies
+        for key, fig in comparison_figures(c, title=f"{path.stem}: "
+                                           f"{c.deployment.description}").items():
+            written.append(save_figure(fig, folder / f"{path.stem}_{key}.png"))
+    table = folder / ("rom_discrepancies.csv" if len(rows) > 1
+                      else f"{args.scenarios[0].stem}_discrepancies.csv")
+    with atomic_path(table) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["case", *DISCREPANCIES])
+        for name, d in rows.items():
+            w.writerow([name, *(f"{d[k]:.6g}" for k in DISCREPANCIES)])
+    written.append(table)
+    if not args.quiet:
+        print(discrepancy_table(rows))
+        for p in written:
+            print(f"wrote {p}")
+    return 0
