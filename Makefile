@@ -5,7 +5,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench lint venv clean
+.PHONY: demo test bench lint venv clean docs reproduce
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,15 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py
+
+docs: $(STAMP)
+	$(PY) scripts/docs_scenarios.py
+	$(PY) scripts/docs_cli.py
+	$(PY) scripts/validation.py
+	$(PY) scripts/gallery.py
+
+reproduce: $(STAMP)
+	$(VENV)/bin/tetherdyn reproduce --out tetherdyn-out/reproduce
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
