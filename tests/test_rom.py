@@ -147,3 +147,107 @@ def test_wkb_energy_falls_when_lengthening_and_diverges_when_shortening():
     tail = w.length < 0.1
     ref = np.sqrt(c.alpha / (c.mass_tip * c.mt * w.length[tail]))
     assert np.allclose(w.frequency[tail], ref, rtol=0.1 / (2 * S.mt) + 0.1 * abs(c.gamma) / c.alpha)
+
+
+# ------------------------------------------------------- against the finite elements
+_N_FE = 8          # the heavy-tip first mode is nearly straight: linear elements resolve it
+
+
+def _fe_case(kind):
+    from tetherdyn import initial
+
+    if kind == "lengthening":
+        dep = constant_rate(S, S.rate_to_si(5e-4), S.time_to_si(20000.0))
+    else:
+        dep = constant_rate(S, S.rate_to_si(-5e-4), S.time_to_si(21900.0), S.length_to_si(11.0))
+    disc = fem.discretize(_N_FE)
+    q0, v0 = initial.mode(dep, disc, mode=1, tip_amplitude=S.length_to_si(1e-3))
+    return rom.compare_with_fe(dep, q0, v0, disc=disc, samples_per_period=30.0,
+                               modal_instants=80)
+
+
+@pytest.fixture(scope="module", params=["lengthening", "shortening"])
+def fe_case(request):
+    return request.param, _fe_case(request.param)
+
+
+def _mode_shape_bounds(c):
+    """Relative size of the corrections to the heavy-tip limit over the run.
+
+    The Table 1 aerostat is 4000 times heavier than a tether of length L0 and its lift
+    is 9600 times the weight of such a tether. In the limit l/mt -> 0, l/Ft -> 0 the
+    exact first mode is the straight line z (Fig. 4), with frequency^2 = k/m,
+    k = int (1/l) z'^2 = 1/l and m = mt (tip-normalised). The one-mode model is the
+    Rayleigh quotient of sin(pi z/2): k_W = (pi^2/8)/l, m_W = mt. So the mode-shape
+    mismatch alone fixes psi/omega_FE = sqrt(pi^2/8) and, at equal tip amplitude,
+    E_WKB/E_FE = k_W/k = pi^2/8. Corrections: the tether's own mass (relative
+    l/mt: modal masses mt + l/2 against mt + l/3, shape curvature beta^2 ~ l/mt) and
+    its weight (relative l/Ft in the tension): both below r = l_max (1/mt + 1/Ft).
+    """
+    lmax = float(np.max(c.length))
+    return lmax / S.mt + lmax / S.Ft
+
+
+def test_fe_frequency_ratio_is_the_mode_shape_mismatch(fe_case):
+    kind, c = fe_case
+    r = _mode_shape_bounds(c)
+    ratio = c.wkb_modal.frequency / c.modal.frequency
+    assert np.max(np.abs(ratio / np.sqrt(PI2 / 8) - 1)) < r
+    assert abs(c.discrepancies["frequency_psi"] - (np.sqrt(PI2 / 8) - 1)) < 2 * r
+
+
+def test_fe_mode_shape_is_straight_not_sine(fe_case):
+    kind, c = fe_case
+    # departures from the straight line z, each to first order in its small ratio:
+    # tether mass: phi = sin(beta z)/sin(beta), beta^2 = l/mt: max (beta^2/6)(z - z^3)
+    #   = beta^2 / (9 sqrt 3) = 0.064 l/mt;
+    # tether weight: (T phi')' = 0 with T = 1/l - (1-z)/Ft gives phi = z + (d/2)(z - z^2),
+    #   d = l/Ft: max d/8 = 0.125 l/Ft.  (Constants rounded up for second-order terms.)
+    l0 = c.length[0]
+    assert np.max(np.abs(c.fe_shape - c.z)) < 0.07 * l0 / S.mt + 0.13 * l0 / S.Ft
+    # hence max |phi - sin(pi z/2)| = max(sin(pi z/2) - z) = 0.2105 at z = (2/pi) acos(2/pi)
+    zs = 2 / np.pi * np.arccos(2 / np.pi)
+    gap = np.sin(np.pi * zs / 2) - zs
+    zz = np.concatenate([[0.0], c.z])
+    h = np.max(np.diff(zz))
+    # sampled at the nodes only: within (pi^2/8) h^2 / 2 of the continuous maximum
+    assert gap - PI2 / 16 * h**2 <= c.discrepancies["shape_max_difference"] <= gap + 1e-3
+
+
+def test_fe_envelope_follows_the_one_mode_model(fe_case):
+    """Both envelopes follow the adiabatic law A ~ (m omega)^(-1/2) from the same tip
+    amplitude; their ratio drifts only through the mode-shape corrections: half the
+    change of the modal-mass ratio (mt + l/2)/(mt + l/3) (at most dl/(6 mt)) plus half
+    the drift of the frequency ratio (at most r) - bounded here by dl/(6 mt) + r."""
+    kind, c = fe_case
+    r = _mode_shape_bounds(c)
+    dl = float(np.ptp(c.length))
+    tol = dl / (6 * S.mt) + r
+    assert c.discrepancies["envelope_fe_rom"] < tol
+    assert c.discrepancies["envelope_fe_wkb"] < tol
+    # the envelope is extracted over (nearly) the whole run
+    ok = np.isfinite(c.fe_envelope)
+    assert c.t[ok][0] - c.t[0] < 2 * np.pi / c.wkb.frequency[0]
+    assert c.t[-1] - c.t[ok][-1] < 2 * np.pi / c.wkb.frequency[-1]
+
+
+def test_fe_energy_falls_when_lengthening_and_diverges_when_shortening(fe_case):
+    kind, c = fe_case
+    e = c.modal.energy
+    r = _mode_shape_bounds(c)
+    # the mode-shape mismatch at the start: E_WKB / E_FE = k_W / k = pi^2 / 8
+    assert abs(c.wkb_modal.energy[0] / e[0] / (PI2 / 8) - 1) < r
+    # first-mode energy of the frozen non-conservative system oscillates within a cycle
+    # by O(eps), eps = |ldot| / (l psi): the WKB energy is leading order (eq. 24)
+    eps = np.abs(c.wkb_modal.coefficients.damping(5e-4)) / (c.wkb_modal.length
+                                                             * c.wkb_modal.frequency)
+    assert c.discrepancies["energy_growth_fe_wkb"] < np.max(eps) + r
+    if kind == "lengthening":
+        assert np.all(np.diff(e) < 0)
+    else:
+        assert np.all(np.diff(e) > 0)
+        # without bound: E ~ omega ~ l^(-1/2) as l -> 0 (heavy tip)
+        tail = c.wkb_modal.length < 1.0
+        slope = np.polyfit(np.log(c.wkb_modal.length[tail]), np.log(e[tail]), 1)[0]
+        span = np.log(c.wkb_modal.length[tail].max() / c.wkb_modal.length[tail].min())
+        assert abs(slope + 0.5) < 2 * np.max(eps[tail]) / span
