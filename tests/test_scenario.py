@@ -262,3 +262,51 @@ def test_as_attrs_netcdf_safe():
 def test_public_functions_reject_unknown_keywords(call):
     with pytest.raises(TypeError):
         call()
+
+
+def test_initial_state_from_file(tmp_path):
+    """A linear profile y = 0.2 zeta [m] is reproduced exactly at the nodes."""
+    (tmp_path / "shape.csv").write_text("zeta,deflection_m\n0,0\n0.5,0.1\n1,0.2\n")
+    s = scenario_from_dict(BASE | {"system": {"preset": "table1", "reference_length_m": 4.0},
+                                   "mesh": {"elements": 5},
+                                   "initial": {"kind": "file", "file": "shape.csv"}},
+                           folder=tmp_path)
+    dep, disc = s.build_deployment(), s.build_discretization()
+    q0, v0 = s.build_initial_state(dep, disc)
+    assert np.allclose(q0 * 4.0, 0.2 * disc.mesh.free_nodes, rtol=1e-14)
+    assert np.all(v0 == 0)
+
+
+def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
+    """A section's tip load reaches the integrator: a held tether started in the static
+    shape of the same steady tip force stays there."""
+    from tetherdyn.integrate import TipLoad
+
+    monkeypatch.setattr(sc, "_SECTIONS", dict(sc._SECTIONS))
+    force_n = 2000.0
+
+    def push(scenario, deployment):
+        f = deployment.system.force_to_nondim(scenario["push"]["force_n"])
+        return TipLoad(force=lambda t: f)
+
+    register_section(Section("push", "Steady lateral tip force.",
+                             fields=(Field("force_n", "float", "N", 0.0, "Force."),),
+                             tip_load=push))
+    s = scenario_from_dict({
+        "system": {"preset": "table1"},
+        "deployment": {"kind": "hold", "duration_s": 20.0, "initial_length_m": 200.0},
+        "mesh": {"elements": 6},
+        "initial": {"kind": "static", "tip_force_n": force_n},
+        "integrator": {"output_points": 11},
+        "push": {"force_n": force_n},
+    })
+    sol = sc.run_scenario(s)
+    tip = sol.tip[:, 0]
+    assert tip[0] > 0
+    assert np.max(np.abs(tip - tip[0])) < 1e-8 * tip[0]
+    # without the section the tether swings back through zero
+    free = sc.run_scenario(scenario_from_dict({k: v for k, v in s.raw.items() if k != "push"}))
+    assert np.min(free.tip[:, 0]) < 0
+    register_section(Section("pull", "Another tip load.", fields=(), tip_load=push))
+    with pytest.raises(ScenarioError, match="tip load"):
+        sc.run_scenario(scenario_from_dict(dict(s.raw) | {"pull": {}}))
