@@ -251,3 +251,91 @@ def test_fe_energy_falls_when_lengthening_and_diverges_when_shortening(fe_case):
         slope = np.polyfit(np.log(c.wkb_modal.length[tail]), np.log(e[tail]), 1)[0]
         span = np.log(c.wkb_modal.length[tail].max() / c.wkb_modal.length[tail].min())
         assert abs(slope + 0.5) < 2 * np.max(eps[tail]) / span
+
+
+# ----------------------------------------------------------- scenarios and command
+ROM_SCENARIO = """
+[system]
+preset = "table1"
+
+[deployment]
+kind = "constant_rate"
+rate_nondim = 5e-4
+duration_nondim = 4000.0
+
+[mesh]
+elements = 4
+
+[initial]
+kind = "mode"
+tip_amplitude_nondim = 1e-3
+
+[rom]
+samples_per_period = 24
+modal_instants = 30
+"""
+
+
+def test_rom_command_writes_figures_and_table(tmp_path, capsys):
+    import csv
+
+    from tetherdyn.cli import main
+
+    scen = tmp_path / "up.toml"
+    scen.write_text(ROM_SCENARIO)
+    out_dir = tmp_path / "out"
+    code = main(["rom", str(scen), "-o", str(out_dir), "--quiet"])
+    assert code == 0
+    for key in ("envelope", "frequency", "mode_shape", "energy"):
+        assert (out_dir / f"up_{key}.png").stat().st_size > 0
+    with open(out_dir / "up_discrepancies.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["case"] for r in rows] == ["up"]
+    assert set(rom.DISCREPANCIES) <= set(rows[0])
+    # l <= 3: the heavy-tip mode-shape mismatch fixes the frequency error (see above)
+    r = 3.0 / S.mt + 3.0 / S.Ft
+    assert abs(float(rows[0]["frequency_psi"]) - (np.sqrt(PI2 / 8) - 1)) < 2 * r
+
+
+@pytest.mark.parametrize("change, message", [
+    ("[rom]\nmodel = \"exact\"\n", "model"),
+    ("[rom]\nsamples = 3\n", "samples"),
+])
+def test_rom_command_bad_scenario_is_one_line(tmp_path, capsys, change, message):
+    from tetherdyn.cli import main
+
+    scen = tmp_path / "bad.toml"
+    scen.write_text(ROM_SCENARIO.replace("[rom]\nsamples_per_period = 24\nmodal_instants = 30\n",
+                                         change))
+    code = main(["rom", str(scen), "-o", str(tmp_path), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+def test_paper_figure_scenarios_load_and_agree():
+    from tetherdyn.reproduce import SCENARIO_DIR
+    from tetherdyn.scenario import load_scenario
+
+    def body(p):
+        return [ln for ln in p.read_text().splitlines() if not ln.startswith("#")]
+
+    for panel in ("a_lengthening_rate", "b_shortening_rate", "c_lengthening_acceleration",
+                  "d_shortening_acceleration"):
+        files = [SCENARIO_DIR / f"fig{n:02d}{panel}.toml" for n in (2, 3, 5)]
+        assert body(files[0]) == body(files[1]) == body(files[2])
+        sc = load_scenario(files[0])
+        dep = sc.build_deployment()
+        ell = dep.length(np.array(dep.horizon))
+        s = dep.system
+        if "rate" in panel:
+            assert abs(abs(float(dep.rate(0.0))) - 5e-4) < 1e-12
+        else:
+            assert abs(abs(float(dep.acceleration(0.0))) - 5e-7) < 1e-15
+            assert float(dep.rate(0.0)) == 0.0
+        if panel.startswith(("a", "c")):
+            assert ell[0] == pytest.approx(1.0) and ell[1] > ell[0]
+        else:                               # descents start above L0 and stop before l -> 0
+            assert ell[0] > 1.0 and 0.0 < ell[1] < 0.11
+        assert s.mt == pytest.approx(4000.0)
+    load_scenario(SCENARIO_DIR / "fig04_mode_shape.toml")
