@@ -279,6 +279,8 @@ def test_check_times():
         dep.check_times([0.0, 1.01 * t1])
     with pytest.raises(InputError, match="horizon"):
         dep.check_times(-0.01 * t1)
+    with pytest.raises(InputError, match="finite"):
+        dep.check_times([0.0, float("nan")])
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -172,6 +172,14 @@ def test_refusals():
         Mesh(np.array([0.0, 0.5, 0.9]))
     with pytest.raises(InputError, match="mesh"):
         uniform_mesh(0)
+    with pytest.raises(InputError, match="graded_mesh"):
+        graded_mesh(4.5, 2.0)
+    with pytest.raises(InputError, match="graded_mesh"):
+        graded_mesh(4, -2.0)
+    # graded mesh: geometric sizes with last / first = ratio
+    h = graded_mesh(6, 3.0).h
+    assert h[-1] / h[0] == pytest.approx(3.0, rel=1e-13)
+    np.testing.assert_allclose(h[1:] / h[:-1], 3.0 ** (1 / 5), rtol=1e-12)
     with pytest.raises(InputError, match="length"):
         matrices(discretize(3), 0.0, 0.0, 0.0, 10.0, 1.0)
     with pytest.raises(InputError, match="Ft"):

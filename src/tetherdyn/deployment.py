@@ -91,6 +91,8 @@ class Deployment:
     def check_times(self, t) -> np.ndarray:
         """Return ``t`` as an array, raising :class:`InputError` if outside the horizon."""
         t = np.asarray(t, dtype=float)
+        if not np.all(np.isfinite(t)):
+            raise InputError("times must be finite numbers (got NaN or infinity)")
         t0, t1 = self.horizon
         tol = 1e-12 * max(1.0, abs(t1))
         if t.size and (np.nanmin(t) < t0 - tol or np.nanmax(t) > t1 + tol):

@@ -93,7 +93,7 @@ def graded_mesh(n: int, ratio: float) -> Mesh:
     Useful because divergence starts at the base (DESIGN section 5): a finer first
     element moves the finite-element critical time toward the continuum value.
     """
-    if n < 1 or not np.isfinite(ratio) or ratio <= 0:
+    if not isinstance(n, int | np.integer) or n < 1 or not np.isfinite(ratio) or ratio <= 0:
         raise InputError("graded_mesh: needs n >= 1 and a positive ratio")
     if n == 1 or ratio == 1.0:
         return uniform_mesh(n)
