@@ -378,7 +378,7 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
             ds_fig = plotted_data(fig, figure=f"{spec.stem}{suffix}")
             parts.append(_prefixed(ds_fig, suffix) if suffix else ds_fig)
             plt.close(fig)
-        ds = xr.merge(parts, combine_attrs="drop") if parts else xr.Dataset()
+        ds = xr.merge(parts, combine_attrs="drop_conflicts") if parts else xr.Dataset()
         ds.attrs.update(figure=spec.stem, title=spec.title, target=rec.target,
                         scenarios=", ".join(rec.scenarios), mesh=-1 if mesh is None else mesh,
                         reduced=int(reduced))
