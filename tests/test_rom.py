@@ -339,3 +339,27 @@ def test_paper_figure_scenarios_load_and_agree():
             assert ell[0] > 1.0 and 0.0 < ell[1] < 0.11
         assert s.mt == pytest.approx(4000.0)
     load_scenario(SCENARIO_DIR / "fig04_mode_shape.toml")
+
+
+def test_paper_set_differs_only_through_chi_and_the_rate_term():
+    # fixed length: chi, kappa and delta multiply lddot or ldot, so the sets agree exactly
+    d = hold(S, S.time_to_si(2000.0))
+    t = np.linspace(0, d.horizon[1], 501)
+    g = rom.one_mode_response(d, 1e-3, t_eval=t)
+    p = rom.one_mode_response(d, 1e-3, t_eval=t, model="paper")
+    assert np.max(np.abs(g.q - p.q)) < 1e-9 * 1e-3
+    # constant rate: only delta ldot^2/l^2 = 4 kappa vt^2/l^2 differs; it shifts the
+    # frequency by 2 kappa vt^2 / (alpha l) relative (first order), i.e. a phase drift
+    vt = 5e-4
+    d = constant_rate(S, S.rate_to_si(vt), S.time_to_si(4000.0))
+    t = np.linspace(0, d.horizon[1], 4001)
+    g = rom.one_mode_response(d, 1e-3, t_eval=t)
+    p = rom.one_mode_response(d, 1e-3, t_eval=t, model="paper")
+    c = p.coefficients
+    w = rom.wkb(d, t, amplitude=1e-3)
+    dphase = np.cumsum(np.gradient(t) * w.frequency * 2 * c.kappa * vt**2
+                       / (c.alpha * w.length))
+    # predicted deflection difference |A0 dphase| to within its own relative size (eps)
+    diff = np.max(np.abs(p.q - g.q))
+    pred = np.max(np.abs(w.envelope * np.sin(dphase)))
+    assert abs(diff / pred - 1) < 0.1
