@@ -359,7 +359,7 @@ def test_paper_set_differs_only_through_chi_and_the_rate_term():
     w = rom.wkb(d, t, amplitude=1e-3)
     dphase = np.cumsum(np.gradient(t) * w.frequency * 2 * c.kappa * vt**2
                        / (c.alpha * w.length))
-    # predicted deflection difference |A0 dphase| to within its own relative size (eps)
+    # predicted deflection difference |A0 sin(dphase)|, to within a few eps (0.03 here)
     diff = np.max(np.abs(p.q - g.q))
     pred = np.max(np.abs(w.envelope * np.sin(dphase)))
     assert abs(diff / pred - 1) < 0.1
