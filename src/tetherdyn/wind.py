@@ -102,6 +102,8 @@ __all__ = [
     "inclination",
     "Inclination",
     "monitor_inclination",
+    "WIND",
+    "wind_from_scenario",
 ]
 
 DEFAULT_TABLE = "wind_profile.csv"
@@ -633,3 +635,115 @@ def monitor_inclination(solution, *, limit_deg: float = 5.0) -> Inclination:
                f"the linear model is outside its range")
         return Inclination(t_s, mx, tip, lim, True, t1, L1, msg)
     return Inclination(t_s, mx, tip, lim, False, None, None, None)
+
+
+# ====================================================================== scenarios
+from .scenario import Field, Section, register_section  # noqa: E402 - after the numerics
+
+_PROFILES = ("none", "representative", "table", "uniform")
+
+
+def _check_wind(v: dict) -> None:
+    from .errors import ScenarioError  # noqa: PLC0415
+
+    for key in ("added_mass_coefficient", "drag_coefficient", "viscosity_pa_s"):
+        if v[key] < 0:
+            raise ScenarioError(f"wind.{key} must be non-negative, got {v[key]:g}")
+    if v["profile"] != "uniform" and v["speed_m_s"] is not None:
+        raise ScenarioError("wind.speed_m_s applies only to profile = \"uniform\"")
+    if v["profile"] == "uniform" and v["speed_m_s"] is None:
+        raise ScenarioError("[wind]: profile = \"uniform\" needs speed_m_s")
+    if v["profile"] != "table" and v["table"] is not None:
+        raise ScenarioError("wind.table applies only to profile = \"table\"")
+    gust = [v[k] is not None for k in ("gust_amplitude_m_s", "gust_amplitude_nondim")]
+    freq = [v[k] is not None for k in ("gust_frequency_rad_s", "gust_frequency_nondim")]
+    if any(freq) and not any(gust):
+        raise ScenarioError("[wind]: a gust frequency needs a gust amplitude")
+
+
+WIND = register_section(Section(
+    "wind",
+    "Wind on the aerostat: a steady altitude profile, a uniform harmonic gust "
+    "u = U sin(w t), and the aerodynamic model of the force on the sphere.",
+    fields=(
+        Field("profile", "str", "", "none",
+              "Steady profile: none; representative (analytic default, about 20 m/s at "
+              "6 km, not the paper's measured profile); table (CSV altitude_m,speed_m_s, "
+              "default the packaged representative table); uniform (speed_m_s).",
+              choices=_PROFILES),
+        Field("table", "path", "", None, "CSV file with columns altitude_m,speed_m_s."),
+        Field("interpolation", "str", "", "pchip",
+              "Table interpolation: pchip (monotone cubic, continuous shear) or linear.",
+              choices=INTERPOLATIONS),
+        Field("extrapolate", "bool", "", False,
+              "Hold the end values outside the table instead of stopping with an error."),
+        Field("speed_m_s", "float", "m/s", None, "Speed of a uniform steady wind."),
+        Field("gust_amplitude_m_s", "float", "m/s", None, "Gust amplitude U."),
+        Field("gust_amplitude_nondim", "float", "1", None,
+              "Gust amplitude U / c (the paper's 0.1)."),
+        Field("gust_frequency_rad_s", "float", "rad/s", None, "Gust angular frequency w."),
+        Field("gust_frequency_nondim", "float", "1", None,
+              "Gust angular frequency w L0 / c (the paper's w~)."),
+        Field("gust_phase_rad", "float", "rad", 0.0, "Gust phase at t = 0."),
+        Field("model", "str", "", "paper", "Aerodynamic model: " + "; ".join(
+            f"{k}: {v}" for k, v in MODELS.items()) + ".", choices=tuple(MODELS)),
+        Field("added_mass_coefficient", "float", "1", 0.5,
+              "C_a: added mass C_a m_f (1/2 for a sphere)."),
+        Field("drag_coefficient", "float", "1", 0.2,
+              "C_D of the quadratic drag on pi r^2 (model drag)."),
+        Field("viscosity_pa_s", "float", "Pa s", 0.0,
+              "Dynamic viscosity of the Stokes drag 6 pi mu r (models paper, inviscid)."),
+        Field("start", "str", "", "equilibrium",
+              "equilibrium: start from the static deflection under the wind force at the "
+              "start; initial: use the [initial] section.",
+              choices=("equilibrium", "initial")),
+        Field("inclination_limit_deg", "float", "deg", 5.0,
+              "Warn when the tether's inclination exceeds this (small-angle range).",
+              positive=True),
+        Field("stability_added_mass", "bool", "", True,
+              "Carry the added mass and aerodynamic damping into the eigenvalue analysis."),
+    ),
+    alternatives=(("gust_amplitude_m_s", "gust_amplitude_nondim"),
+                  ("gust_frequency_rad_s", "gust_frequency_nondim")),
+    check=_check_wind,
+))
+
+
+def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, AeroModel]:
+    """The wind field (None when ``[wind]`` has neither profile nor gust) and the model.
+
+    A gust amplitude without a frequency (as in a ``[sweep]`` scenario, whose section
+    gives the frequencies) adds no gust here.
+    """
+    v = scenario["wind"]
+    fields: list[WindField] = []
+    try:
+        prof = v["profile"]
+        if prof == "representative":
+            fields.append(RepresentativeProfile())
+        elif prof == "table":
+            if v["table"] is not None:
+                fields.append(TableProfile.from_csv(v["table"], interpolation=v["interpolation"],
+                                                    extrapolate=v["extrapolate"]))
+            else:
+                fields.append(default_table(interpolation=v["interpolation"],
+                                            extrapolate=v["extrapolate"]))
+        elif prof == "uniform":
+            fields.append(UniformWind(v["speed_m_s"]))
+        amp = (v["gust_amplitude_m_s"] if v["gust_amplitude_m_s"] is not None
+               else None if v["gust_amplitude_nondim"] is None
+               else v["gust_amplitude_nondim"] * system.velocity_scale)
+        has_freq = v["gust_frequency_rad_s"] is not None or v["gust_frequency_nondim"] is not None
+        if amp is not None and has_freq:
+            w = (v["gust_frequency_rad_s"] if v["gust_frequency_rad_s"] is not None
+                 else system.frequency_to_si(v["gust_frequency_nondim"]))
+            fields.append(UniformGust(amp, w, v["gust_phase_rad"]))
+        model = AeroModel(v["model"], v["added_mass_coefficient"], v["drag_coefficient"],
+                          v["viscosity_pa_s"])
+    except InputError as exc:
+        from .errors import ScenarioError  # noqa: PLC0415
+
+        raise ScenarioError(f"{scenario.source}: [wind]: {exc}") from None
+    if not fields:
+        return None, model
+    return (fields[0] if len(fields) == 1 else SumWind(tuple(fields))), model

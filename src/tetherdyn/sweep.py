@@ -1,0 +1,498 @@
+"""Resonance sweeps: the tip response to harmonic gusts over a deployment (Figs. 14-15).
+
+For a list of gust angular frequencies ``w_j`` a uniform gust ``u = U sin(w_j t)`` acts
+on the aerostat during one deployment. All frequencies share ``M(t)``, ``G(t)`` and
+``K(t)``, so they are advanced together as the ``k`` columns of one integration (one
+tridiagonal factorisation per step for all of them); each column has its own tip force.
+From the tip deflection of each column the sweep extracts the response envelope
+(:func:`tetherdyn.envelope.envelope`), a surface over time and frequency, and sets it
+beside the first natural frequencies ``w_i(t)`` of the quasi-static eigenvalue analysis
+(:mod:`tetherdyn.stability`) and the resonance times ``t*`` at which each ``w_i``
+crosses each gust frequency.
+
+When a steady wind is present, one extra column without the gust gives the steady
+response, and the envelope is taken of the difference (the gust's own response, since
+the model is linear).
+
+Units: the API takes SI (frequencies in rad/s, amplitude in m/s); results carry both the
+nondimensional and the SI values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .deployment import Deployment
+from .envelope import envelope as _envelope
+from .errors import InputError, require_finite
+from .fem import Discretization, discretize
+from .integrate import Solution, simulate
+from .scenario import Field, Section, register_section
+from .wind import AeroModel, UniformGust, WindField, tip_load
+
+__all__ = [
+    "SweepResult",
+    "frequency_sweep",
+    "natural_frequencies",
+    "crossing_times",
+    "SWEEP",
+    "sweep_from_scenario",
+    "sweep_figure",
+    "figure_14",
+    "figure_15",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """A resonance sweep (nondimensional arrays; ``to_dataset`` adds SI).
+
+    ``frequencies`` (k,) gust angular frequencies ``w L0 / c``; ``t`` (nt,) output times;
+    ``tip`` (nt, k) tip deflection of each column (gust response only, the steady
+    response removed when there is one); ``envelope`` (nt, k) its envelope (NaN where
+    undefined: before the first and after the last peak); ``energy`` (nt, k) total
+    energy; ``eigen_times`` (ne,) and ``natural`` (ne, modes) natural frequencies;
+    ``resonance_times`` (k, modes) first crossing of ``w_i(t) = w_j`` (NaN if none);
+    ``solution`` the integration (all columns, the steady column last if any).
+    """
+
+    deployment: Deployment
+    frequencies: np.ndarray
+    amplitude: float
+    t: np.ndarray
+    length: np.ndarray
+    tip: np.ndarray
+    envelope: np.ndarray
+    energy: np.ndarray
+    eigen_times: np.ndarray
+    natural: np.ndarray
+    resonance_times: np.ndarray
+    solution: Solution | None = None
+    info: dict = field(default_factory=dict)
+
+    def to_dataset(self):
+        """The sweep as a labelled ``xarray.Dataset`` (NetCDF-ready)."""
+        import xarray as xr  # noqa: PLC0415
+
+        from .results import netcdf_attrs  # noqa: PLC0415
+
+        s = self.deployment.system
+
+        def var(dims, data, units, name):
+            return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": name})
+
+        rt = self.resonance_times
+        ds = xr.Dataset(
+            data_vars={
+                "envelope": var(("time", "frequency"), self.envelope, "1",
+                                "tip-response envelope / L0"),
+                "envelope_m": var(("time", "frequency"), s.length_to_si(self.envelope), "m",
+                                  "tip-response envelope"),
+                "tip_deflection_m": var(("time", "frequency"), s.length_to_si(self.tip), "m",
+                                        "aerostat deflection due to the gust"),
+                "total_energy": var(("time", "frequency"), self.energy, "1",
+                                    "total energy / (F L0)"),
+                "length_m": var(("time",), s.length_to_si(self.length), "m", "tether length"),
+                "natural_frequency": var(("eigen_time", "mode"), self.natural, "1",
+                                         "natural angular frequency w L0 / c"),
+                "natural_frequency_rad_s": var(("eigen_time", "mode"),
+                                               s.frequency_to_si(self.natural), "rad/s",
+                                               "natural angular frequency"),
+                "resonance_time": var(("frequency", "mode"), rt, "1",
+                                      "time t* at which mode i crosses the gust frequency"),
+                "resonance_time_s": var(("frequency", "mode"), s.time_to_si(rt), "s",
+                                        "resonance time t*"),
+                "resonance_length_m": var(
+                    ("frequency", "mode"),
+                    np.where(np.isfinite(rt),
+                             s.length_to_si(self.deployment.length(np.nan_to_num(
+                                 rt, nan=self.deployment.horizon[0]))), np.nan),
+                    "m", "tether length at the resonance time"),
+                "peak_envelope_m": var(("frequency",),
+                                       s.length_to_si(_nanmax0(self.envelope)), "m",
+                                       "largest envelope over the deployment"),
+            },
+            coords={
+                "tbar": var(("time",), self.t, "1", "time t c / L0"),
+                "time_s": var(("time",), s.time_to_si(self.t), "s", "time"),
+                "frequency_nondim": var(("frequency",), self.frequencies, "1",
+                                        "gust angular frequency w L0 / c"),
+                "frequency_rad_s": var(("frequency",), s.frequency_to_si(self.frequencies),
+                                       "rad/s", "gust angular frequency"),
+                "eigen_time_s": var(("eigen_time",), s.time_to_si(self.eigen_times), "s",
+                                    "time of the eigenvalue analysis"),
+                "mode": var(("mode",), np.arange(1, self.natural.shape[1] + 1), "1",
+                            "mode number"),
+            },
+            attrs={"title": "tetherdyn resonance sweep",
+                   "gust_amplitude_m_s": float(self.amplitude)},
+        )
+        ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
+        ds.attrs.update(netcdf_attrs(self.deployment.as_attrs()))
+        ds.attrs.update(netcdf_attrs(self.info))
+        return ds
+
+
+def _nanmax0(a: np.ndarray) -> np.ndarray:
+    fin = np.where(np.isfinite(a), a, -np.inf)
+    m = fin.max(axis=0)
+    return np.where(np.isfinite(m), m, np.nan)
+
+
+# -------------------------------------------------------------------- eigenvalues
+def natural_frequencies(deployment: Deployment, disc: Discretization, times, *,
+                        modes: int = 3, added_mass: float = 0.0, damping: float = 0.0,
+                        lumped: bool = False) -> np.ndarray:
+    """First ``modes`` natural angular frequencies (nondimensional) at ``times``.
+
+    The imaginary parts of the quasi-static eigenvalues from
+    :func:`tetherdyn.stability.eigenvalues`, in increasing order; shape ``(nt, modes)``.
+    ``added_mass`` and ``damping`` are the nondimensional tip added mass and damping.
+    """
+    from . import stability  # noqa: PLC0415
+
+    hist = stability.eigenvalues(deployment, disc, np.asarray(times, dtype=float), k=modes,
+                                 added_mass=added_mass, damping=damping, lumped=lumped,
+                                 vectors=False)
+    w = np.sort(np.abs(hist.lam.imag), axis=-1)
+    return w[..., :modes]
+
+
+def crossing_times(t: np.ndarray, curve: np.ndarray, level) -> np.ndarray:
+    """First time at which ``curve(t)`` crosses each ``level`` (linear interpolation).
+
+    ``curve`` (nt,) or (nt, m); ``level`` (k,). Returns (k,) or (k, m), NaN where the
+    curve never reaches the level.
+    """
+    t = np.asarray(t, dtype=float)
+    c = np.asarray(curve, dtype=float)
+    one = c.ndim == 1
+    c = c.reshape(t.size, -1)
+    lev = np.atleast_1d(np.asarray(level, dtype=float))
+    d = c[None, :, :] - lev[:, None, None]                      # (k, nt, m)
+    s = np.sign(d)
+    change = (s[:, :-1, :] * s[:, 1:, :] <= 0) & ~((d[:, :-1, :] == 0) & (d[:, 1:, :] == 0))
+    out = np.full((lev.size, c.shape[1]), np.nan)
+    has = change.any(axis=1)
+    i = np.argmax(change, axis=1)                                # (k, m)
+    kk, mm = np.nonzero(has)
+    ii = i[kk, mm]
+    d0, d1 = d[kk, ii, mm], d[kk, ii + 1, mm]
+    frac = np.where(d1 != d0, d0 / (d0 - d1), 0.0)
+    out[kk, mm] = t[ii] + frac * (t[ii + 1] - t[ii])
+    return out[:, 0] if one else out
+
+
+# -------------------------------------------------------------------------- sweep
+def frequency_sweep(
+    deployment: Deployment,
+    frequencies,
+    *,
+    amplitude: float,
+    model: AeroModel | None = None,
+    steady_wind: WindField | None = None,
+    disc: Discretization | int = 50,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    modes: int = 3,
+    eigen_points: int = 200,
+    stability_added_mass: bool = True,
+    envelope_method: str = "peaks",
+    batched: bool = True,
+    output_points: int | None = None,
+    t_span: tuple[float, float] | None = None,
+    method: str | None = None,
+    dt: float | None = None,
+    rtol: float = 1e-6,
+    atol: float = 1e-12,
+    lumped: bool = False,
+    callback=None,
+) -> SweepResult:
+    """Tip response to uniform gusts ``amplitude sin(w t)`` for each ``w`` in ``frequencies``.
+
+    Parameters
+    ----------
+    deployment:
+        The length history (its system gives the scales).
+    frequencies:
+        Gust angular frequencies [rad/s], shape (k,).
+    amplitude:
+        Gust amplitude [m/s].
+    model:
+        Aerodynamic model (default "paper"); "drag" is refused (its damping depends on
+        the wind, so columns could not share the matrices).
+    steady_wind:
+        Optional steady field added to every column; its response is removed before the
+        envelope.
+    disc, lumped:
+        Mesh (or number of elements) and lumped string mass.
+    q0, v0:
+        Initial state (n,) shared by all columns (default: at rest, undeflected).
+    modes, eigen_points:
+        Natural frequencies computed and the number of instants of the analysis.
+    stability_added_mass:
+        Include the aerodynamic added mass and damping in the eigenvalue analysis (the
+        integration always includes them).
+    envelope_method:
+        ``"peaks"`` or ``"hilbert"`` (:func:`tetherdyn.envelope.envelope`).
+    batched:
+        Advance all frequencies as columns of one integration (True) or one by one.
+    output_points:
+        Number of output times (default: at least 24 per period of the fastest gust).
+    t_span, method, dt, rtol, atol, callback:
+        Passed to :func:`tetherdyn.integrate.simulate` (nondimensional times).
+    """
+    model = model if model is not None else AeroModel("paper")
+    if not isinstance(disc, Discretization):
+        disc = discretize(disc)
+    s = deployment.system
+    w_si = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    if w_si.ndim != 1 or w_si.size == 0 or not np.all(np.isfinite(w_si)) or np.any(w_si <= 0):
+        raise InputError("sweep: frequencies must be a non-empty list of positive numbers "
+                         "[rad/s]")
+    amp = require_finite("gust amplitude", amplitude)
+    if model.name == "drag":
+        raise InputError("sweep: the 'drag' model's damping depends on the wind at the "
+                         "aerostat; use 'paper' or 'inviscid' for sweeps")
+    if modes < 1 or eigen_points < 2:
+        raise InputError("sweep: needs modes >= 1 and eigen_points >= 2")
+    k = w_si.size
+    with_steady = steady_wind is not None
+    amps = np.full(k + with_steady, amp)
+    ws = np.concatenate([w_si, [0.0]]) if with_steady else w_si
+    if with_steady:
+        amps[-1] = 0.0
+    t0, t1 = t_span if t_span is not None else deployment.horizon
+    wn = s.frequency_to_nondim(w_si)
+    if output_points is None:
+        output_points = int(max(2001, np.ceil(24 * wn.max() * (t1 - t0) / (2 * np.pi)) + 1))
+    t_eval = np.linspace(t0, t1, int(output_points))
+    n = disc.n
+    q0 = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n)
+    v0 = np.zeros(n) if v0 is None else np.asarray(v0, dtype=float).reshape(n)
+    opts = dict(disc=disc, t_span=(t0, t1), t_eval=t_eval, rtol=rtol, atol=atol,
+                lumped=lumped, slope_limit=None)
+    if method is not None:
+        opts["method"] = method
+    if dt is not None:
+        opts["dt"] = dt
+
+    def run(a, w, cb):
+        gust = UniformGust(a, w)
+        wind = gust if steady_wind is None else steady_wind + gust
+        load = tip_load(model, wind, deployment)
+        kk = a.size
+        return simulate(deployment, np.repeat(q0[:, None], kk, axis=1),
+                        np.repeat(v0[:, None], kk, axis=1), load=load, callback=cb, **opts)
+
+    if batched:
+        sol = run(amps, ws, callback)
+        tip_all, energy_all = sol.tip, sol.total
+        t_out = sol.t
+    else:
+        tips, ens, sol = [], [], None
+        for j in range(amps.size):
+            cb = None
+            if callback is not None:
+                def cb(t, f, j=j):
+                    callback(t, (j + f) / amps.size)
+            sj = run(amps[j:j + 1], ws[j:j + 1], cb)
+            tips.append(sj.tip[:, 0])
+            ens.append(sj.total[:, 0])
+            sol = sj if sol is None else sol
+            t_out = sj.t
+        tip_all, energy_all = np.column_stack(tips), np.column_stack(ens)
+    tip = tip_all[:, :k] - (tip_all[:, k:] if with_steady else 0.0)
+    env = np.full_like(tip, np.nan)
+    for j in range(k):
+        try:
+            env[:, j] = _envelope(t_out, tip[:, j], method=envelope_method)
+        except InputError:
+            pass    # fewer than two half-cycles: envelope undefined for this column
+    te = np.linspace(t0, t1, int(eigen_points))
+    load0 = tip_load(model, UniformGust(0.0, 1.0), deployment)
+    nat = natural_frequencies(deployment, disc, te, modes=modes,
+                              added_mass=load0.added_mass if stability_added_mass else 0.0,
+                              damping=load0.damping_at(t0) if stability_added_mass else 0.0,
+                              lumped=lumped)
+    rt = crossing_times(te, nat, wn)
+    info = {"aero_model": model.name, "batched": int(batched), "elements": n,
+            "stability_added_mass": int(stability_added_mass),
+            "envelope_method": envelope_method, "columns": int(amps.size)}
+    return SweepResult(deployment=deployment, frequencies=wn, amplitude=amp, t=t_out,
+                       length=deployment.length(t_out), tip=tip, envelope=env,
+                       energy=energy_all[:, :k], eigen_times=te, natural=nat,
+                       resonance_times=rt, solution=sol if batched else None, info=info)
+
+
+# ---------------------------------------------------------------------- scenarios
+def _check_sweep(v: dict) -> None:
+    from .errors import ScenarioError  # noqa: PLC0415
+
+    lists = [k for k in ("frequencies_rad_s", "frequencies_nondim") if v[k] is not None]
+    if len(lists) != 1:
+        raise ScenarioError("[sweep]: give exactly one of frequencies_rad_s or "
+                            "frequencies_nondim")
+    w = v[lists[0]]
+    if len(w) == 0 or any(x <= 0 for x in w):
+        raise ScenarioError(f"sweep.{lists[0]} must hold positive frequencies")
+    if v["frequency_count"] is not None and len(w) != 2:
+        raise ScenarioError(f"[sweep]: with frequency_count, {lists[0]} is [lowest, highest]")
+    if v["frequency_count"] is None and list(w) != sorted(set(w)):
+        raise ScenarioError(f"sweep.{lists[0]} must be strictly increasing")
+
+
+SWEEP = register_section(Section(
+    "sweep",
+    "Resonance sweep: uniform gusts of the [wind] amplitude at a list of frequencies, "
+    "advanced together over the deployment (paper Figs. 14-15).",
+    fields=(
+        Field("frequencies_rad_s", "list[float]", "rad/s", None,
+              "Gust angular frequencies (or [lowest, highest] with frequency_count)."),
+        Field("frequencies_nondim", "list[float]", "1", None,
+              "Gust angular frequencies w L0 / c (or [lowest, highest])."),
+        Field("frequency_count", "int", "1", None,
+              "Number of equally spaced frequencies between the two given.", positive=True),
+        Field("highlight_nondim", "float", "1", None,
+              "Frequency whose time response is drawn (default: the middle one).",
+              positive=True),
+        Field("modes", "int", "1", 3, "Natural frequencies shown and crossed.", positive=True),
+        Field("eigen_points", "int", "1", 200, "Instants of the eigenvalue analysis.",
+              positive=True),
+        Field("envelope_method", "str", "", "peaks", "Envelope of the tip response.",
+              choices=("peaks", "hilbert")),
+        Field("batched", "bool", "", True,
+              "Advance all frequencies in one integration (false: one by one)."),
+    ),
+    check=_check_sweep,
+))
+
+
+def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
+                        batched: bool | None = None, callback=None) -> SweepResult:
+    """Run the sweep a scenario describes (``[wind]`` gives amplitude, model, steady wind).
+
+    ``mesh`` overrides the number of elements; ``reduced`` takes a cheap run (at most 20
+    elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
+    """
+    from .errors import ScenarioError  # noqa: PLC0415
+    from .wind import wind_from_scenario  # noqa: PLC0415
+
+    if mesh is not None:
+        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
+    elif reduced:
+        scenario = scenario.updated({"mesh": {"elements": min(20, scenario["mesh"]["elements"])}})
+    s = scenario.build_system()
+    dep = scenario.build_deployment(s)
+    disc = scenario.build_discretization()
+    sv, wv = scenario["sweep"], scenario["wind"]
+    if "sweep" not in scenario:
+        raise ScenarioError(f"{scenario.source}: missing section [sweep]")
+    amp = (wv["gust_amplitude_m_s"] if wv["gust_amplitude_m_s"] is not None
+           else None if wv["gust_amplitude_nondim"] is None
+           else wv["gust_amplitude_nondim"] * s.velocity_scale)
+    if amp is None:
+        raise ScenarioError(f"{scenario.source}: [wind]: a sweep needs gust_amplitude_m_s or "
+                            "gust_amplitude_nondim")
+    if wv["gust_frequency_rad_s"] is not None or wv["gust_frequency_nondim"] is not None:
+        raise ScenarioError(f"{scenario.source}: [wind]: in a sweep the gust frequencies come "
+                            "from [sweep]; remove gust_frequency_*")
+    steady, model = wind_from_scenario(scenario, s)
+    if sv["frequencies_rad_s"] is not None:
+        w = np.asarray(sv["frequencies_rad_s"])
+    else:
+        w = s.frequency_to_si(np.asarray(sv["frequencies_nondim"]))
+    count = sv["frequency_count"]
+    if reduced:
+        count = min(12, count or w.size)
+        if sv["frequency_count"] is None:
+            w = np.geomspace(w[0], w[-1], count) if w.size > 1 else w
+    if sv["frequency_count"] is not None:
+        w = np.linspace(w[0], w[-1], count)
+    opts = scenario.integrator_options(dep)
+    return frequency_sweep(
+        dep, w, amplitude=amp, model=model, steady_wind=steady, disc=disc,
+        modes=sv["modes"], eigen_points=min(60, sv["eigen_points"]) if reduced
+        else sv["eigen_points"],
+        stability_added_mass=wv["stability_added_mass"], envelope_method=sv["envelope_method"],
+        batched=sv["batched"] if batched is None else batched,
+        t_span=opts["t_span"], method=opts.get("method"), dt=opts.get("dt"),
+        rtol=opts["rtol"], atol=opts["atol"], lumped=opts["lumped"], callback=callback,
+    )
+
+
+# ------------------------------------------------------------------------ figures
+def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: str = ""):
+    """Four panels (paper Figs. 14-15): (a) natural frequencies against time with the
+    highlighted gust frequency and its resonance times; (b) the tip response at that
+    frequency with its envelope; (c) its total energy; (d) the envelope surface over
+    time and gust frequency with the natural-frequency curves."""
+    from .plots import new_figure  # noqa: PLC0415
+
+    s = result.deployment.system
+    w = result.frequencies
+    j = int(np.argmin(np.abs(w - highlight))) if highlight is not None else w.size // 2
+    t_s = s.time_to_si(result.t)
+    te_s = s.time_to_si(result.eigen_times)
+    fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
+    ax_a, ax_b, ax_c, ax_d = axes.ravel()
+    for i in range(result.natural.shape[1]):
+        ax_a.plot(te_s, result.natural[:, i], label=f"w{i + 1}")
+    ax_a.axhline(w[j], color="k", ls="--", lw=0.8, label=f"gust w = {w[j]:.4g}")
+    for ts in result.resonance_times[j]:
+        if np.isfinite(ts):
+            for ax in (ax_a, ax_b, ax_c):
+                ax.axvline(s.time_to_si(ts), color="r", ls=":", lw=0.8)
+    ax_a.set_yscale("log")
+    ax_a.set_xlabel("time [s]")
+    ax_a.set_ylabel("natural frequency w L0 / c")
+    ax_a.set_title("(a) first natural frequencies")
+    ax_a.legend(fontsize=7)
+    ax_b.plot(t_s, s.length_to_si(result.tip[:, j]), lw=0.6, label="tip deflection")
+    ax_b.plot(t_s, s.length_to_si(result.envelope[:, j]), "k", lw=1.0, label="envelope")
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel("aerostat deflection [m]")
+    ax_b.set_title(f"(b) tip response, w L0/c = {w[j]:.4g}")
+    ax_b.legend(fontsize=7)
+    ax_c.plot(t_s, s.energy_to_si(result.energy[:, j]))
+    ax_c.set_xlabel("time [s]")
+    ax_c.set_ylabel("total energy [J]")
+    ax_c.set_title("(c) total energy")
+    env = s.length_to_si(result.envelope)
+    if w.size > 1:
+        mesh = ax_d.pcolormesh(t_s, w, np.ma.masked_invalid(env.T), shading="nearest")
+        fig.colorbar(mesh, ax=ax_d, label="envelope [m]")
+        for i in range(result.natural.shape[1]):
+            ax_d.plot(te_s, result.natural[:, i], "w", lw=0.8)
+        ax_d.set_ylim(w.min(), w.max())
+    else:
+        ax_d.plot(t_s, env[:, 0])
+    ax_d.set_xlabel("time [s]")
+    ax_d.set_ylabel("gust frequency w L0 / c")
+    ax_d.set_title("(d) frequency response (envelope)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _figure(path, *, mesh, reduced, title):
+    from .scenario import load_scenario  # noqa: PLC0415
+
+    sc = load_scenario(path)
+    res = sweep_from_scenario(sc, mesh=mesh, reduced=reduced)
+    fig = sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"], title=title)
+    return fig, res.to_dataset()
+
+
+def figure_14(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 14: harmonic gust during an ascent at vt = 0.0025."""
+    return _figure(scenario, mesh=mesh, reduced=reduced,
+                   title="Fig. 14: gust u/c = 0.1 sin(w t), ascent vt = 0.0025")
+
+
+def figure_15(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 15: harmonic gust during a descent at vt = -0.0025."""
+    return _figure(scenario, mesh=mesh, reduced=reduced,
+                   title="Fig. 15: gust u/c = 0.1 sin(w t), descent vt = -0.0025")
