@@ -1,0 +1,265 @@
+"""Write docs/gallery.md from the output of ``tetherdyn reproduce``.
+
+    tetherdyn reproduce --out tetherdyn-out/reproduce     # make every figure (make reproduce)
+    python scripts/gallery.py                             # copy PNGs, write docs/gallery.md
+
+The PNGs are copied unchanged from the reproduce output into docs/figures/ (never edited
+by hand); the captions below say what the paper's figure shows, what ours shows and
+every difference with its reason. Numbers quoted in the captions are read from the
+plotted data (``figN.nc``) of the same run, so they cannot drift from the pictures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "gallery.md"
+FIGDIR = ROOT / "docs" / "figures"
+DEFAULT_SOURCE = ROOT / "tetherdyn-out" / "reproduce"
+
+# --------------------------------------------------------------------------- data
+_DATA: dict[int, object] = {}
+
+
+def _dataset(src: Path, n: int):
+    import xarray as xr
+
+    if n not in _DATA:
+        p = src / f"fig{n}.nc"
+        _DATA[n] = xr.load_dataset(p) if p.exists() else None
+    return _DATA[n]
+
+
+def curve(src: Path, n: int, label: str, panel: str = ""):
+    """``(x, y)`` of the curve labelled ``label`` in figure ``n`` (panel prefix), or None."""
+    ds = _dataset(src, n)
+    if ds is None:
+        return None
+    prefix = f"{panel}_" if panel else ""
+    for v in ds.data_vars:
+        if v.startswith(prefix) and v.endswith("_y") and ds[v].attrs.get("label") == label:
+            return ds[v[:-2] + "_x"].values, ds[v].values
+    return None
+
+
+def _rel_gap(a, b) -> float | None:
+    """Largest relative difference between curves ``a`` and ``b`` (b interpolated)."""
+    if a is None or b is None:
+        return None
+    ok = np.isfinite(a[1])
+    ref = np.interp(a[0][ok], b[0], b[1])
+    return float(np.max(np.abs(a[1][ok] - ref) / np.abs(ref)))
+
+
+def _fmt(x: float | None, spec: str = ".2g") -> str:
+    return "n/a" if x is None or not np.isfinite(x) else format(x, spec)
+
+
+# ------------------------------------------------------------------------ captions
+# For every figure: what the paper's figure shows, what ours shows, the differences
+# with their reasons, and a verdict (qualitative / quantitative with the number /
+# differs). ``numbers(src)`` returns the values the texts quote, read from the data.
+
+def _numbers_2(src):
+    gaps = [_rel_gap(curve(src, 2, "FE envelope", p), curve(src, 2, "WKB A0", p))
+            for p in "abcd"]
+    return {"gap": _fmt(max((g for g in gaps if g is not None), default=None))}
+
+
+def _numbers_3(src):
+    out = {}
+    for p in "ab":
+        fe, psi = curve(src, 3, "FE Im(lam_1)", p), curve(src, 3, "WKB psi", p)
+        out[f"start_{p}"] = _fmt(None if fe is None else psi[1][0] / fe[1][0] - 1.0, ".1%")
+    return out
+
+
+def _numbers_5(src):
+    fe, wkb = curve(src, 5, "FE first-mode energy", "a"), curve(src, 5, "WKB E", "a")
+    return {"ratio": _fmt(None if fe is None else wkb[1][0] / fe[1][0], ".3g")}
+
+
+CAPTIONS: dict[int, dict] = {
+    2: dict(
+        paper="The aerostat's (tip) deflection from the finite elements with the WKB "
+              "envelope `A0` (eq. 21): (a) lengthening and (b) shortening at constant "
+              "`vt = 5e-4`, (c) lengthening and (d) shortening from rest at constant "
+              "`at = 5e-7`, Table 1 with `L0 = 1 m`.",
+        ours="The same four cases: FE tip deflection (grey), its envelope through the "
+             "half-cycle peaks, the envelope of the one-mode model integrated numerically "
+             "and the WKB `A0`. The amplitude grows while lengthening and falls while "
+             "shortening (adiabatic invariant `E / psi`); the largest relative gap "
+             "between the FE envelope and `A0` is {gap}.",
+        differences=[
+            "The shortening runs start from `l = 11` (the end of the lengthening run) and "
+            "stop at `l = 0.05`: the paper does not state their initial length.",
+            "Initial state: the first mode of the system frozen at the start with a tip "
+            "deflection `1e-3 L0`; the paper states neither the mode normalisation nor "
+            "the amplitude (the envelope shape does not depend on it).",
+            "Consistent mass matrix and the adaptive implicit integrator instead of the "
+            "paper's lumped mass and explicit Newmark scheme (no visible effect).",
+        ],
+        verdict="quantitative: FE envelope and WKB `A0` agree to {gap} (relative)",
+    ),
+    3: dict(
+        paper="First natural frequency from the FE eigenvalue analysis with the one-mode "
+              "estimate `psibar` (eq. 23) for the four cases of Fig. 2.",
+        ours="FE `Im lambda_1` of the frozen system, the instantaneous WKB frequency "
+             "`psi` and the paper's mean frequency `psibar` (the running average of "
+             "`psi`). At the start `psi` lies {start_a} above the FE value: the assumed "
+             "mode `sin(pi z / 2)` is stiffer than the true, nearly straight first mode "
+             "of a tether much lighter than its aerostat (Fig. 4).",
+        differences=[
+            "We plot both `psi` and the paper's `psibar`; `psibar` is an average over the "
+            "elapsed time, not the frequency at that time, which is why it lags the FE "
+            "curve. The paper calls the agreement qualitative, as do we.",
+            "Shortening start length `l = 11` (not stated in the paper).",
+        ],
+        verdict="qualitative, as in the paper (one-mode `psi` {start_a} high at the start)",
+    ),
+    4: dict(
+        paper="Shape of the first FE eigenmode in `z = x / L` (dashed) against the "
+              "assumed mode `sin(pi z / 2)` (solid).",
+        ours="The FE first mode at `l = 1`, normalised to unit tip deflection, against "
+             "`sin(pi z / 2)`. With `mt = 4000` tether lengths of mass on top, the true "
+             "mode is almost a straight line `phi ~ z` (the tether swings like a taut "
+             "string below a heavy mass), clearly different from the sine.",
+        differences=["None beyond the mesh (20 elements; the paper does not state its "
+                     "mesh)."],
+        verdict="quantitative in shape (the straight FE mode against the sine)",
+    ),
+    5: dict(
+        paper="Energy of the first eigenmode from FE computations with the WKB energy "
+              "`E(tau)` (eq. 24), for the four cases of Fig. 2.",
+        ours="Energy of the FE first mode, of the one-mode model and the WKB `E`; energy "
+             "falls while lengthening and grows without bound as `l -> 0` while "
+             "shortening. The WKB energy is {ratio} times the FE first-mode energy at "
+             "the start of case (a), the same stiffness offset as in Fig. 3.",
+        differences=[
+            "The WKB energy is `(alpha/l + gamma) A0^2 / 4` (eq. 24) evaluated for the "
+            "assumed mode; the FE energy is that of the true mode with the same tip "
+            "amplitude, hence the constant offset; the trends agree.",
+            "Shortening start length `l = 11` (not stated in the paper).",
+        ],
+        verdict="qualitative, as in the paper (WKB/FE energy ratio {ratio} at the start)",
+    ),
+}
+NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5}
+
+
+# ---------------------------------------------------------------------------- page
+def render(src: Path, figdir: Path, doc: Path = DOC) -> str:
+    """The Markdown of docs/gallery.md for the reproduce output in ``src``."""
+    from tetherdyn.reproduce import FIGURES
+
+    manifest = json.loads((src / "manifest.json").read_text())
+    recs = {r["number"]: r for r in manifest["figures"]}
+    import os
+
+    rel = Path(os.path.relpath(figdir.resolve(), doc.resolve().parent))
+    lines = [
+        "# Gallery: the paper's figures reproduced",
+        "",
+        "Every figure below is made by `tetherdyn reproduce` from the scenario files in "
+        "`src/tetherdyn/scenarios/` (`figNN_*.toml`) and copied here unchanged by "
+        "`scripts/gallery.py`; numbers quoted in the captions are read from the plotted "
+        "data of the same run (`figN.nc` beside each PNG). The paper's parameters are "
+        "those of its Table 1 (`rhoA = 3.75 kg/m`, `m = 15 000 kg`, `F_b = 500 kN`, "
+        "`r = 30 m`, `L0 = 1 m`), so `Ft = 9592`, `mt = 4000`, `c = 306.7 m/s` and one "
+        "unit of `tbar` is 3.26 ms. See [theory.md](theory.md) for the model and "
+        "[validation.md](validation.md) for the verification tables.",
+        "",
+    ]
+    wall = manifest.get("wall_seconds", float("nan"))
+    mode = ("the scenarios' own meshes" if manifest.get("mesh") is None
+            else f"a {manifest['mesh']}-element mesh")
+    if manifest.get("reduced"):
+        mode += ", reduced runs"
+    lines += [
+        f"**Run time.** The whole set, {len(recs)} figures, took {wall:.0f} s "
+        f"({wall / 60:.1f} min) of wall time with `--jobs {manifest.get('jobs')}` on the "
+        f"project's 2-core machine ({mode}).",
+        "",
+        "## Summary",
+        "",
+        "| figure | what | status | reproduces the paper | time [s] |",
+        "|---|---|---|---|---|",
+    ]
+    numbers: dict[int, dict] = {}
+    for n, spec in FIGURES.items():
+        cap = CAPTIONS.get(n, {})
+        try:
+            numbers[n] = NUMBERS[n](src) if n in NUMBERS else {}
+        except Exception as exc:  # a caption number must not stop the page
+            print(f"figure {n}: caption numbers unavailable ({exc})", file=sys.stderr)
+            numbers[n] = {}
+        r = recs.get(n, {"status": "not run", "seconds": float("nan")})
+        verdict = _fill(cap.get("verdict", "—"), numbers[n])
+        secs = r["seconds"]
+        cells = [f"[Fig. {n}](#fig-{n})", spec.title, r["status"], verdict,
+                 f"{secs:.0f}" if np.isfinite(secs) else "—"]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    lines.append("")
+    for n, spec in FIGURES.items():
+        cap = CAPTIONS.get(n, {})
+        r = recs.get(n)
+        lines += [f'<a id="fig-{n}"></a>', "", f"## Fig. {n}: {spec.title}", ""]
+        if r is None or r["status"] != "ok":
+            msg = "not run" if r is None else f"{r['status']}: {r['message']}"
+            lines += [f"*Not reproduced in this run ({msg}).*", ""]
+        else:
+            for img in r["images"]:
+                lines += [f"![Fig. {n} {img}]({rel.as_posix()}/{img})", ""]
+            lines += [f"Scenarios: {', '.join(f'`{s}`' for s in r['scenarios'])}; drawn by "
+                      f"`{r['target']}` in {r['seconds']:.0f} s.", ""]
+        panels = "; ".join(f"({k}) {v}" for k, v in spec.panels.items())
+        lines += [f"Panels: {panels}.", ""]
+        if cap:
+            lines += [f"**Paper.** {_fill(cap['paper'], numbers[n])}", "",
+                      f"**Ours.** {_fill(cap['ours'], numbers[n])}", "",
+                      "**Differences and reasons.**", ""]
+            lines += [f"- {_fill(d, numbers[n])}" for d in cap["differences"]]
+            lines += ["", f"**Verdict.** {_fill(cap['verdict'], numbers[n])}.", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _fill(text: str, values: dict) -> str:
+    try:
+        return text.format(**values)
+    except (KeyError, IndexError):
+        return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--from", dest="src", type=Path, default=DEFAULT_SOURCE,
+                    help="output directory of `tetherdyn reproduce` (default: %(default)s)")
+    ap.add_argument("--out", type=Path, default=DOC, help="Markdown file to write")
+    ap.add_argument("--figures", type=Path, default=FIGDIR,
+                    help="folder the PNGs are copied to (default: %(default)s)")
+    args = ap.parse_args(argv)
+    manifest = args.src / "manifest.json"
+    if not manifest.exists():
+        print(f"{manifest} not found: run `tetherdyn reproduce --out {args.src}` first",
+              file=sys.stderr)
+        return 1
+    args.figures.mkdir(parents=True, exist_ok=True)
+    recs = json.loads(manifest.read_text())["figures"]
+    for r in recs:
+        for img in r["images"]:
+            shutil.copyfile(args.src / img, args.figures / img)
+    args.out.write_text(render(args.src, args.figures, args.out))
+    print(f"wrote {args.out} and {sum(len(r['images']) for r in recs)} figures in "
+          f"{args.figures}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
