@@ -1,0 +1,60 @@
+"""Cost of the one-mode model and WKB against the finite elements (paper Fig. 2a case).
+
+Lengthening of the Table 1 aerostat at vt = 5e-4 from l = 1 to l = 11, first mode, tip
+amplitude 1e-3 L0. Baseline: the finite-element run (20 elements, default integrator,
+rtol 1e-7). Accuracy: maximum relative difference of each envelope from the FE envelope
+on the same output times.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tetherdyn import fem, initial, integrate, rom, table1
+from tetherdyn.deployment import constant_rate
+from tetherdyn.envelope import envelope
+
+
+def _timed(fn, repeat=3):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main() -> None:
+    s = table1()
+    dep = constant_rate(s, s.rate_to_si(5e-4), s.time_to_si(20000.0))
+    disc = fem.discretize(20)
+    q0, v0 = initial.mode(dep, disc, mode=1, tip_amplitude=1e-3)
+    t = rom.output_times(dep)
+
+    t_fe, sol = _timed(lambda: integrate.simulate(dep, q0, v0, disc=disc, t_eval=t, rtol=1e-7,
+                                                  atol=1e-12, slope_limit=None), repeat=1)
+    env_fe = envelope(t, sol.tip[:, 0])
+    t_rom, one = _timed(lambda: rom.one_mode_response(dep, q0[-1], v0[-1], t_eval=t))
+    t_wkb, w = _timed(lambda: rom.wkb(dep, t, amplitude=q0[-1]))
+    t_env, env_rom = _timed(lambda: envelope(t, one.q))
+
+    def err(a):
+        r = np.abs(a / env_fe - 1)
+        return float(np.nanmax(r))
+
+    rows = [
+        ("finite elements (20 el.)", t_fe, 0.0),
+        ("one-mode model (DOP853)", t_rom, err(env_rom)),
+        ("WKB leading order", t_wkb, err(w.envelope)),
+        ("envelope extraction (peaks)", t_env, float("nan")),
+    ]
+    print(f"{t.size} output times, l from 1 to 11 at vt = 5e-4")
+    print(f"{'computation':30s} {'time [s]':>10s} {'ratio':>10s} {'envelope err':>13s}")
+    for name, sec, e in rows:
+        print(f"{name:30s} {sec:10.4f} {sec / t_fe:10.4f} {e:13.3g}")
+
+
+if __name__ == "__main__":
+    main()
