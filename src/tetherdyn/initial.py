@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import banded
@@ -121,7 +120,8 @@ def mode(
     ``v0 = 0``. Otherwise the frozen quadratic eigenproblem
     ``(lam^2 M + lam G + K) phi = 0`` (gyroscopic ``G``) has complex modes; the state of
     the mode with the ``mode``-th smallest ``Im lam > 0``, scaled so that ``phi_tip`` is
-    real and equal to the amplitude, is ``q0 = Re phi``, ``v0 = Re(lam phi)``.
+    real and equal to the amplitude, is ``q0 = Re phi``, ``v0 = Re(lam phi)`` (eigenpairs
+    from :func:`tetherdyn.stability.qep_eigenvalues`).
     ``t0`` is nondimensional (default: start of the profile); ``added_mass``
     nondimensional, as in :class:`~tetherdyn.integrate.TipLoad`. Use the same
     ``lumped`` as the simulation.
@@ -145,23 +145,15 @@ def mode(
                              f"(omega^2 = {w2[mode - 1].real:.3g}): the system is divergent")
         phi = _scale_to_tip(np.real(vec[:, mode - 1]), amp, mode)
         return phi, np.zeros(n)
-    # first-order form [[0, I], [-K, -G]] x = lam diag(I, M) x, x = (phi, lam phi)
-    if n <= _DENSE_MAX:
-        Z, eye = np.zeros((n, n)), np.eye(n)
-        A = np.block([[Z, eye], [-banded.to_dense(K), -banded.to_dense(G)]])
-        B = np.block([[eye, Z], [Z, banded.to_dense(M)]])
-        lam, vec = sla.eig(A, B)
-    else:
-        eye = sp.identity(n, format="csc")
-        A = sp.bmat([[None, eye], [-banded.to_sparse(K), -banded.to_sparse(G)]], format="csc")
-        B = sp.bmat([[eye, None], [None, banded.to_sparse(M)]], format="csc")
-        lam, vec = spla.eigs(A, k=min(2 * mode + 6, 2 * n - 2), M=B, sigma=0.0)
+    from .stability import qep_eigenvalues  # noqa: PLC0415 - the one QEP solver
+
+    lam, vec = qep_eigenvalues(M, G, K, k=mode)
     osc = np.flatnonzero(lam.imag > 1e-12 * np.abs(lam))
     if osc.size < mode:
-        raise InputError(f"the frozen system has only {osc.size} oscillatory modes; "
-                         f"mode {mode} does not exist (divergence)")
+        raise InputError(f"the frozen system has fewer than {mode} oscillatory modes at "
+                         "the lowest frequencies (divergence)")
     j = osc[np.argsort(lam.imag[osc])][mode - 1]
-    phi = _scale_to_tip(vec[:n, j], amp, mode)
+    phi = _scale_to_tip(vec[:, j], amp, mode)
     return np.real(phi), np.real(lam[j] * phi)
 
 
