@@ -363,3 +363,29 @@ def test_paper_set_differs_only_through_chi_and_the_rate_term():
     diff = np.max(np.abs(p.q - g.q))
     pred = np.max(np.abs(w.envelope * np.sin(dphase)))
     assert abs(diff / pred - 1) < 0.1
+
+
+def test_wkb_any_profile_start_cruise_stop():
+    """Smooth start, cruise, smooth stop (a piecewise profile): WKB still leading order."""
+    from tetherdyn.deployment import start_cruise_stop
+
+    vt = 5e-4
+    d = start_cruise_stop(S, S.rate_to_si(vt), S.time_to_si(1000.0),
+                          target_length=S.length_to_si(3.0),
+                          hold_time=S.time_to_si(1000.0))
+    t = np.linspace(*d.horizon, 20001)
+    r = rom.one_mode_response(d, 1e-3, t_eval=t)
+    w = rom.wkb(d, t, amplitude=1e-3)
+    # the phase is exact across the profile's breakpoints
+    ref, _ = quad(lambda s: float(w.coefficients.frequency(d.length(s))), 0.0, t[-1],
+                  points=d.ppoly.x[1:-1], epsabs=0, epsrel=1e-12, limit=200)
+    assert w.phase[-1] == pytest.approx(ref, rel=1e-10)
+    # leading order: amplitude error below eps/4 (A0'/(A0 psi)) as for constant rate
+    eps = vt / float(w.coefficients.frequency(1.0))
+    inst = np.sqrt(r.q**2 + (r.v / w.frequency) ** 2)
+    assert np.max(np.abs(inst / w.envelope - 1)) < eps / 4 * 1.1
+    # the envelope through the peaks, including the hold after the stop, likewise
+    pk = envelope(t, r.q)
+    ok = np.isfinite(pk)
+    assert np.max(np.abs(pk[ok] / w.envelope[ok] - 1)) < eps / 4 * 1.1
+    assert t[ok][-1] > t[-1] - 2 * np.pi / w.frequency[-1]
