@@ -282,7 +282,8 @@ def forced_response() -> list[str]:
         "complex tridiagonal solve. Time domain: `tetherdyn.integrate.simulate` started on "
         "the steady state `q = Im(Q e^{i Omega t})`, which it must then follow; error = "
         "largest tip-deflection difference over 5 periods relative to `|Q_tip|`, at "
-        "fixed steps `dt = T / k` (orders 2 and 4 expected) and adaptive (`rtol = 1e-8`).",
+        "fixed steps `dt = T / k` (orders 2 and 4 expected) and adaptive (`gauss4`, "
+        "`rtol = 1e-8`, shown against the bound `1e-6` it must meet).",
         "",
     ]
     rows = []
@@ -309,7 +310,9 @@ def forced_response() -> list[str]:
             row += [_e(errs[0]), _e(errs[1]), _order(errs[0], errs[1])]
         sol = integrate.simulate(dep, np.imag(Q), np.imag(1j * W * Q), disc=disc, rtol=1e-8,
                                  load=load, t_eval=te, slope_limit=None)
-        row.append(_e(float(np.max(np.abs(sol.tip[:, 0] - ref)) / abs(Q[-1]))))
+        err = float(np.max(np.abs(sol.tip[:, 0] - ref)) / abs(Q[-1]))
+        # adaptive steps depend on the controller's details: report the bound it meets
+        row.append("< 1e-6" if err < 1e-6 else _e(err))
         rows.append(row)
     return out + _table(["r = Omega / omega_1", "tip amplitude [m]", "newmark k=20", "k=40",
                          "order", "gauss4 k=10", "k=20", "order", "adaptive"], rows) + [""]

@@ -367,6 +367,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         rec.scenarios = [p.name for p in scen]
         if not scen:
             raise InputError(f"figure {spec.number}: no scenario file fig{spec.number:02d}_*.toml")
+        if mesh is not None and "mesh" not in inspect.signature(func).parameters:
+            rec.message = "the figure function has no mesh option: scenario meshes used"
         figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
         import xarray as xr
 
@@ -465,7 +467,11 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for fut in done:
                         n = pending.pop(fut)
-                        records[n] = fut.result()
+                        try:
+                            records[n] = fut.result()
+                        except Exception as exc:  # the worker itself died
+                            records[n] = FigureRecord(number=n, status="failed",
+                                                      message=f"worker failed: {exc!r}")
                         advance(len(records))
     result = [records[n] for n in numbers]
     manifest = {"wall_seconds": time.perf_counter() - t_start, "jobs": jobs, "mesh": mesh,
