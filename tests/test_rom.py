@@ -389,3 +389,26 @@ def test_wkb_any_profile_start_cruise_stop():
     ok = np.isfinite(pk)
     assert np.max(np.abs(pk[ok] / w.envelope[ok] - 1)) < eps / 4 * 1.1
     assert t[ok][-1] > t[-1] - 2 * np.pi / w.frequency[-1]
+
+
+def test_first_mode_projection_identities():
+    """The spectral projector: a first-mode state is all first mode, a second-mode state
+    has none, at fixed length (self-adjoint) and while paying out (gyroscopic)."""
+    from tetherdyn import initial
+
+    disc = fem.discretize(10)
+    for dep in (hold(S, S.time_to_si(100.0), S.length_to_si(2.0)),
+                constant_rate(S, S.rate_to_si(5e-2), S.time_to_si(100.0),
+                              S.length_to_si(2.0))):
+        t = np.array([0.0])
+        ell, ld, ldd = dep.state(t)
+        M, G, K = fem.matrices(disc, ell[0], ld[0], ldd[0], S.Ft, S.mt)
+        q1, v1 = initial.mode(dep, disc, mode=1, tip_amplitude=1e-3)
+        fm = rom.first_mode(dep, disc, t, q1[None], v1[None])
+        kin, pot = fem.energies(M, K, q1, v1)
+        assert fm.energy[0] == pytest.approx(kin + pot, rel=1e-9)
+        assert np.allclose(fm.q[0], q1, rtol=0, atol=1e-9 * 1e-3)
+        q2, v2 = initial.mode(dep, disc, mode=2, tip_amplitude=1e-3)
+        fm2 = rom.first_mode(dep, disc, t, q2[None], v2[None])
+        assert fm2.energy[0] < 1e-16 * (kin + pot)
+        assert fm.frequency[0] > 0

@@ -492,7 +492,7 @@ class Comparison:
     ``modal`` (:class:`FirstMode` of the FE run: frequency, shape, energy),
     ``wkb_modal`` (WKB at the same instants) and ``rom_energy``. Mode shape at the
     start (Fig. 4): ``z`` (free nodes), ``fe_shape`` (real part, tip = 1),
-    ``assumed_shape`` ``sin(pi z / 2)``. ``discrepancies`` are the numbers of
+    ``assumed_shape`` ``sin(pi z / 2)``. :attr:`discrepancies` gives the numbers of
     :func:`discrepancies`. Nondimensional throughout.
     """
 
@@ -510,9 +510,13 @@ class Comparison:
     z: np.ndarray
     fe_shape: np.ndarray
     assumed_shape: np.ndarray
-    discrepancies: dict
     deployment: Deployment
     model: str
+
+    @property
+    def discrepancies(self) -> dict[str, float]:
+        """The numbers of :data:`DISCREPANCIES` (see :func:`discrepancies`)."""
+        return discrepancies(self)
 
 
 def output_times(deployment: Deployment, *, samples_per_period: float = 40.0,
@@ -592,14 +596,12 @@ def compare_with_fe(
     modal = first_mode(deployment, disc, tm, sol.q[idx, :, 0], sol.v[idx, :, 0], lumped=lumped)
     wm = wkb(deployment, tm, amplitude=amp, model=model, t0=float(t[0]))
     z = disc.mesh.free_nodes
-    cmp = Comparison(
+    return Comparison(
         t=t, length=sol.length, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
         rom_envelope=rom_env, wkb=w, t_modal=tm, modal=modal, wkb_modal=wm,
         rom_energy=rom.energy[idx], z=z, fe_shape=np.real(modal.shape[0]),
-        assumed_shape=mode_shape(z), discrepancies={}, deployment=deployment, model=model,
+        assumed_shape=mode_shape(z), deployment=deployment, model=model,
     )
-    object.__setattr__(cmp, "discrepancies", discrepancies(cmp))
-    return cmp
 
 
 DISCREPANCIES = {
