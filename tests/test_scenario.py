@@ -104,15 +104,20 @@ def test_unit_in_every_dimensional_key():
             assert f.name.endswith(suffix), f"{sec.name}.{f.name} [{f.unit}]"
 
 
+CORE = ("system", "deployment", "mesh", "integrator", "initial", "events", "output")
+
+
 def test_nondimensional_twins():
+    """Nondimensional keys are unit "1"; in the core sections each has an SI twin."""
     for sec in sc.sections():
         names = {f.name for f in sec.fields}
         for f in sec.fields:
             if f.name.endswith("_nondim"):
-                assert f.unit == "1"
+                assert f.unit == "1", f"{sec.name}.{f.name}"
                 stem = f.name[: -len("_nondim")]
-                assert any(n.startswith(stem + "_") and n != f.name for n in names) or sec.name \
-                    == "integrator", f.name
+                if sec.name in CORE:
+                    assert any(n.startswith(stem + "_") and n != f.name for n in names), \
+                        f"{sec.name}.{f.name}"
 
 
 # --------------------------------------------------------------- files and paths
