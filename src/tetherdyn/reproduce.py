@@ -115,7 +115,7 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(6, "Nodal displacements of an ascent at vt = 0.0175 through divergence",
           {"a": "lower nodes", "b": "lower nodes near onset", "c": "upper nodes",
            "d": "upper nodes near onset"},
-          "tetherdyn.stability:figure_6", "tetherdyn.charts:figure_6", time_domain=True),
+          "tetherdyn.stability:figure_6", "tetherdyn.reproduce:figure_6", time_domain=True),
     _spec(7, "Deflection of node 2 and total energy for ascents at vt = 0.2 ... 0.5",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
           "tetherdyn.stability:figure_7", "tetherdyn.charts:figure_7", time_domain=True),
@@ -478,3 +478,58 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                 "reduced": reduced, "figures": [asdict(r) for r in result]}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return result
+
+
+# ------------------------------------------------------- figures drawn in this module
+def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 6: nodal deflections of an ascent at ``vt = 0.0175`` through divergence.
+
+    Panels (one figure each): (a) the lower free nodes over the whole ascent, (b) the same
+    near the onset, (c) the upper nodes, (d) the same near the onset; the finite-element
+    critical time ``t*`` (eigenvalue analysis) and the continuum ``t*`` (effective base
+    tension vanishes) are marked. Time in ``tbar`` with seconds on the top axis;
+    deflections ``y / L0``. ``reduced`` integrates to a looser tolerance.
+    """
+    from . import stability
+    from .plots import new_figure
+    from .scenario import Scenario, load_scenario, run_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if mesh is not None:
+        sc = sc.updated({"mesh": {"elements": int(mesh)}})
+    if reduced:
+        sc = sc.updated({"integrator": {"rtol": 1e-5, "output_points": 2001}})
+    s = sc.build_system()
+    dep = sc.build_deployment(s)
+    disc = sc.build_discretization()
+    sol = run_scenario(sc)
+    crit = stability.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
+    cont = stability.continuum_critical_time(dep)
+    t, q = sol.t, sol.q[:, :, 0]
+    n = disc.n
+    lower = [k for k in range(min(5, n))]                 # free nodes 1..5 (paper: 2..6)
+    upper = [k for k in range(max(0, n - 5), n)]          # the top five (last: aerostat)
+    t_on = crit.t if crit.found else t[-1]
+    win = t >= t_on - 0.03 * (t[-1] - t[0])
+    figs = []
+    for nodes, name in ((lower, "lower"), (upper, "upper")):
+        for zoom in (False, True):
+            fig, ax = new_figure(width=6.4, height=3.0)
+            sel = win if zoom else slice(None)
+            for k in nodes:
+                label = "aerostat" if k == n - 1 else f"node {k + 2}"
+                ax.plot(t[sel], q[sel, k], lw=0.8, label=label)
+            if crit.found:
+                ax.axvline(crit.t, color="k", ls="--", lw=0.8, label="t* (FE eigenvalues)")
+            if cont.found:
+                ax.axvline(cont.t, color="r", ls=":", lw=0.8, label="t* (continuum)")
+            ax.set_xlabel("time tbar = t c / L0")
+            ax.set_ylabel("deflection eta = y / L0")
+            top = ax.secondary_xaxis("top", functions=(s.time_to_si, s.time_to_nondim))
+            top.set_xlabel("time [s]")
+            where = "near the onset" if zoom else "whole ascent"
+            ax.set_title(f"{name} nodes, {where}: vt = {float(dep.rate(t[0])):g}, "
+                         f"{disc.n} elements (node 1 is the ground roller)", fontsize=8)
+            ax.legend(fontsize=7, ncol=2)
+            figs.append(fig)
+    return figs
