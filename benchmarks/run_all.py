@@ -9,7 +9,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # One entry per benchmarks/bench_*.py (or peer_*.py) module with a main().
-BENCHMARKS: list[str] = []
+BENCHMARKS: list[str] = [
+    "bench_rom",
+    "bench_integrate",
+    "peer_moordyn",
+]
 
 
 def main() -> int:

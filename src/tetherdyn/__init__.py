@@ -1,6 +1,13 @@
 """tetherdyn: dynamics and deployment stability of tethered aerostats."""
 
-from . import banded, deployment, fem, rom  # rom registers the [rom] scenario section
+from . import (  # rom registers the [rom] scenario section
+    banded,
+    deployment,
+    fem,
+    initial,
+    integrate,
+    rom,
+)
 from .deployment import (
     Deployment,
     concatenate,
@@ -20,6 +27,7 @@ from .exact import (
     static_deflection,
 )
 from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
+from .integrate import Solution, TipLoad, simulate
 from .results import read_netcdf, to_dataset, write_csv, write_netcdf
 from .rom import compare_with_fe, one_mode_response, wkb
 from .scenario import (
@@ -56,6 +64,11 @@ __all__ = [
     "Discretization",
     "discretize",
     "matrices",
+    "initial",
+    "integrate",
+    "simulate",
+    "TipLoad",
+    "Solution",
     "continuum_frequencies",
     "natural_frequencies",
     "mode_shape",
