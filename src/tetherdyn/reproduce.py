@@ -74,6 +74,8 @@ class FigureSpec:
         when the first is not importable.
     time_domain:
         True when the figure integrates the equations of motion in time.
+    scenario_names:
+        Scenario file names when they do not follow the ``figNN_*.toml`` pattern.
     """
 
     number: int
@@ -82,6 +84,7 @@ class FigureSpec:
     target: str
     alternatives: tuple[str, ...] = ()
     time_domain: bool = False
+    scenario_names: tuple[str, ...] = ()
 
     @property
     def stem(self) -> str:
@@ -89,9 +92,10 @@ class FigureSpec:
         return f"fig{self.number}"
 
 
-def _spec(number, title, panels, target, *alts, time_domain=False):
+def _spec(number, title, panels, target, *alts, time_domain=False, scenarios=()):
     return FigureSpec(number=number, title=title, panels=dict(panels), target=target,
-                      alternatives=tuple(alts), time_domain=time_domain)
+                      alternatives=tuple(alts), time_domain=time_domain,
+                      scenario_names=tuple(scenarios))
 
 
 _RATE = "constant rate vt = 5e-4"
@@ -137,7 +141,7 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
           "tetherdyn.stability:figure_12", "tetherdyn.charts:figure_12", time_domain=True),
     _spec(13, "Steady wind: the air-speed profile and the tip response, ascent vt = 0.0025",
           {"a": "steady air-speed profile", "b": "tip deflection"},
-          "tetherdyn.wind:figure_13", "tetherdyn.sweep:figure_13", time_domain=True),
+          "tetherdyn.casestudy:figure_13", "tetherdyn.wind:figure_13", time_domain=True),
     _spec(14, "Harmonic gust u = 0.1 sin(w t) during an ascent at vt = 0.0025",
           {"a": "first three natural frequencies", "b": "tip response at w = 0.0075",
            "c": "total energy", "d": "frequency-response surface"},
@@ -149,10 +153,12 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
           {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
            "d": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_16", time_domain=True),
+          "tetherdyn.casestudy:figure_16", time_domain=True,
+          scenarios=("case_study_1.toml",)),
     _spec(17, "Case study II: the same ascent aimed at 12 km",
           {"a": "tip deflection", "b": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_17", time_domain=True),
+          "tetherdyn.casestudy:figure_17", time_domain=True,
+          scenarios=("case_study_2.toml",)),
 ]}
 
 
@@ -170,9 +176,12 @@ def _spec_for(number: int) -> FigureSpec:
 
 
 def scenario_files(number: int, directory: Path | None = None) -> list[Path]:
-    """Scenario files of figure ``number``: ``figNN_*.toml`` (or ``figN_*``), sorted."""
+    """Scenario files of figure ``number``: ``figNN_*.toml`` (or ``figN_*``), sorted, or
+    the spec's :attr:`~FigureSpec.scenario_names` (those that exist)."""
     spec = _spec_for(number)
     d = Path(directory) if directory is not None else SCENARIO_DIR
+    if spec.scenario_names:
+        return [d / name for name in spec.scenario_names if (d / name).exists()]
     pat = re.compile(rf"^fig0*{spec.number}([a-z]*)(_.*)?\.toml$")
     return sorted(p for p in d.glob("*.toml") if pat.match(p.name))
 
@@ -301,8 +310,7 @@ def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: b
     if "progress" in params:
         kwargs["progress"] = False
     positional = [p for p in params.values()
-                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
-                  and p.default is p.empty]
+                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
     args = []
     if positional:
         args.append(scenarios[0] if len(scenarios) == 1 else list(scenarios))
@@ -366,7 +374,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         scen = scenario_files(spec.number, scenario_dir)
         rec.scenarios = [p.name for p in scen]
         if not scen:
-            raise InputError(f"figure {spec.number}: no scenario file fig{spec.number:02d}_*.toml")
+            want = ", ".join(spec.scenario_names) or f"fig{spec.number:02d}_*.toml"
+            raise InputError(f"figure {spec.number}: no scenario file {want}")
         if mesh is not None and "mesh" not in inspect.signature(func).parameters:
             rec.message = "the figure function has no mesh option: scenario meshes used"
         figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
