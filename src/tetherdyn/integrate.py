@@ -641,7 +641,7 @@ def simulate(
             h = 0.5 * rtol ** expo / w
         h = min(h, hmax, mode_cap[0])
 
-    safety, grow, shrink = 0.9, 4.0, 0.2
+    safety, grow, shrink = 0.8, 4.0, 0.2
     nsteps = nrej = 0
     status, event, t_event = 0, None, None
     message = ""

@@ -1,0 +1,149 @@
+"""Time integrators on the demo ascent: steps, wall time and accuracy; cost per step vs n.
+
+Demo ascent: the Table 1 system from L0 = 1 m, smooth start-cruise-stop at 1.2 m/s
+(60 s ramps) to 9000 m, 50 elements, first-mode initial state with 0.01 m at the
+aerostat. Each scheme is compared with a refined run of the *same* discrete system
+(consistent mass for the implicit schemes, lumped mass for the explicit baseline) on a
+common output grid; the error is the relative L2 norm of the tip deflection.
+
+Timings are the best of several repeats (the machine may be shared); the explicit
+baseline, which runs for tens of seconds, is timed once.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tetherdyn import fem, initial
+from tetherdyn.deployment import start_cruise_stop
+from tetherdyn.integrate import simulate
+from tetherdyn.system import table1
+
+TARGET = 1e-3        # relative L2 error of the tip deflection the runs are tuned to
+N_OUT = 4001         # output grid
+
+
+def _demo():
+    s = table1(reference_length=1.0)
+    d = start_cruise_stop(s, rate=1.2, ramp_time=60.0, target_length=9000.0)
+    disc = fem.discretize(50)
+    te = np.linspace(*d.horizon, N_OUT)
+    return s, d, disc, te
+
+
+def _timed(fn, repeats):
+    best, out = np.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _err(sol, ref):
+    return float(np.linalg.norm(sol.tip[:, 0] - ref) / np.linalg.norm(ref))
+
+
+def _tune(run, values, ref):
+    """First value (loosest first) whose run reaches TARGET; returns (value, sol, err)."""
+    last = None
+    for x in values:
+        sol = run(x)
+        e = _err(sol, ref)
+        last = (x, sol, e)
+        if e <= TARGET:
+            return last
+    return last
+
+
+def demo_table() -> list[dict]:
+    s, d, disc, te = _demo()
+    rows = []
+    cons = initial.mode(d, disc, mode=1, tip_amplitude=0.01)
+    lump = initial.mode(d, disc, mode=1, tip_amplitude=0.01, lumped=True)
+    ref_c = simulate(d, *cons, disc=disc, rtol=1e-11, t_eval=te)
+    ref_l = simulate(d, *lump, disc=disc, rtol=1e-11, lumped=True, t_eval=te)
+    chk = simulate(d, *cons, disc=disc, rtol=3e-12, t_eval=te)
+    ref_err = _err(chk, ref_c.tip[:, 0])
+
+    def gauss(rtol):
+        return simulate(d, *cons, disc=disc, method="gauss4", rtol=rtol, t_eval=te)
+
+    rtol, sol, e = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip[:, 0])
+    wall, sol = _timed(lambda: gauss(rtol), 3)
+    rows.append(dict(name=f"gauss4 adaptive rtol={rtol:g}", sol=sol, wall=wall, err=e))
+
+    def newmark(rtol):
+        return simulate(d, *cons, disc=disc, method="newmark", rtol=rtol, t_eval=te)
+
+    rtol_n, soln, en = _tune(newmark, [1e-8, 3e-9], ref_c.tip[:, 0])
+    rows.append(dict(name=f"newmark adaptive rtol={rtol_n:g}", sol=soln, err=en,
+                     wall=_timed(lambda: newmark(rtol_n), 1)[0]))
+
+    def central(cfl):
+        return simulate(d, *lump, disc=disc, method="central", cfl=cfl, t_eval=te)
+
+    cfl, solc, ec = _tune(central, [0.9, 0.5], ref_l.tip[:, 0])
+    wall_c, solc = _timed(lambda: central(cfl), 1)
+    rows.append(dict(name=f"central (explicit, CFL {cfl:g})", sol=solc, wall=wall_c, err=ec,
+                     baseline=True))
+    return rows, ref_err, ref_c
+
+
+def per_step_table(ns=(50, 200, 800), nsteps=200) -> list[tuple]:
+    """Cost of one fixed step on the demo ascent, best of 3 (no output, no events)."""
+    s, d, _, _ = _demo()
+    out = []
+    for n in ns:
+        disc = fem.discretize(n)
+        q0, v0 = initial.mode(d, disc, mode=1, tip_amplitude=0.01, lumped=True)
+        row = [n]
+        for method in ("gauss4", "newmark", "central"):
+            span = (0.0, nsteps * 5e-4)        # below the CFL step at n = 800
+
+            def run(method=method, disc=disc, q0=q0, v0=v0, span=span):
+                return simulate(d, q0, v0, disc=disc, method=method, dt=span[1] / nsteps,
+                                t_span=span, t_eval=[span[1]], slope_limit=None,
+                                lumped=True)
+
+            wall, sol = _timed(run, 3)
+            row.append(wall / sol.nsolves * 1e6)
+        out.append(tuple(row))
+    return out
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    rows, ref_err, ref = demo_table()
+    s = ref.deployment.system
+    print("Demo ascent: Table 1, L0 = 1 m, 1.2 m/s with 60 s ramps to 9000 m "
+          f"({s.time_to_si(ref.t[-1]):.0f} s), 50 elements, mode 1, 0.01 m tip")
+    print(f"reference: gauss4 rtol=1e-11, {ref.nsteps} steps; its own error "
+          f"(vs rtol=3e-12) {ref_err:.1e}; error = relative L2 of the tip on {N_OUT} points")
+    base = next(r for r in rows if r.get("baseline"))
+    hdr = (f"{'scheme':34s} {'steps':>8s} {'rejected':>8s} {'solves':>8s} {'wall [s]':>9s} "
+           f"{'error':>9s} {'steps/base':>10s} {'wall/base':>9s}")
+    print(hdr)
+    print("-" * len(hdr))
+    for r in rows:
+        sol = r["sol"]
+        print(f"{r['name']:34s} {sol.nsteps:8d} {sol.nrejected:8d} {sol.nsolves:8d} "
+              f"{r['wall']:9.3f} {r['err']:9.1e} {sol.nsteps / base['sol'].nsteps:10.4f} "
+              f"{r['wall'] / base['wall']:9.4f}")
+    g = rows[0]
+    print(f"gauss4 vs explicit: {base['sol'].nsteps / g['sol'].nsteps:.0f}x fewer steps "
+          f"({base['sol'].nsolves / g['sol'].nsolves:.0f}x fewer solves), "
+          f"{base['wall'] / g['wall']:.0f}x less wall time; "
+          f"{g['wall'] / g['sol'].nsolves * 1e6:.0f} us per solve")
+    print("\nCost per step (fixed dt, best of 3) [us]; per-element cost in brackets")
+    print(f"{'n':>5s} {'gauss4':>16s} {'newmark':>16s} {'central':>16s}")
+    for n, *c in per_step_table():
+        print(f"{n:5d} " + " ".join(f"{x:8.1f} ({x / n:5.2f})" for x in c))
+    print(f"(benchmark wall time {time.perf_counter() - t0:.0f} s; shared machine, "
+          "timings noisy)")
+
+
+if __name__ == "__main__":
+    main()
