@@ -246,6 +246,24 @@ def test_frequencies_converge_at_second_order(case, lumped):
     assert np.all(np.abs(richardson) < 0.02 * np.abs(err[-1]))
 
 
+def test_frequencies_with_tip_added_mass_converge_to_the_exact_ones():
+    s = TABLE1
+    l, ma = 3000.0, s.mass_to_nondim(0.5 * s.displaced_air_mass)   # C_a m_f, sphere
+    exact = continuum_frequencies(l, s.Ft, s.mt, 3, tip_added_mass=ma)
+    assert np.all(exact < continuum_frequencies(l, s.Ft, s.mt, 3))
+    ns = np.array([20, 40, 80])
+    err = []
+    for n in ns:
+        M, _, K = matrices(discretize(int(n)), l, 0.0, 0.0, s.Ft, s.mt, tip_added_mass=ma)
+        ev = eigh(banded.to_dense(K), banded.to_dense(M), eigvals_only=True,
+                  subset_by_index=[0, 2])
+        err.append(np.sqrt(ev) / exact - 1)
+    err = np.array(err)
+    assert np.all(err > 0)
+    rates = -np.polyfit(np.log(ns), np.log(err), 1)[0]
+    assert np.all((rates >= 1.8) & (rates <= 2.2))
+
+
 def test_frequencies_match_on_a_graded_mesh():
     l, Ft, mt = FREQUENCY_CASES["long, heavy tether (Table 1, 8000 m)"]
     exact = continuum_frequencies(l, Ft, mt, 3)
