@@ -86,6 +86,50 @@ def _numbers_5(src):
     return {"ratio": _fmt(None if fe is None else wkb[1][0] / fe[1][0], ".3g")}
 
 
+def _results_attrs(src: Path, n: int) -> dict:
+    """Attributes of ``figN_results.nc`` (the figure function's own dataset), or {}."""
+    import xarray as xr
+
+    p = src / f"fig{n}_results.nc"
+    if not p.exists():
+        return {}
+    with xr.open_dataset(p) as ds:
+        return dict(ds.attrs)
+
+
+def _numbers_6(src):
+    fe, co = curve(src, 6, "t* (FE eigenvalues)", "a"), curve(src, 6, "t* (continuum)", "a")
+    s = _table1()
+    out = {}
+    if fe is not None:
+        out.update(t_fe=_fmt(fe[0][0], ".4g"), t_fe_s=_fmt(s.time_to_si(fe[0][0]), ".0f"))
+    if co is not None:
+        out.update(t_c=_fmt(co[0][0], ".4g"), t_c_s=_fmt(s.time_to_si(co[0][0]), ".0f"))
+    return out
+
+
+def _table1():
+    from tetherdyn.system import table1
+
+    return table1()
+
+
+def _numbers_case(n):
+    def numbers(src):
+        a = _results_attrs(src, n)
+        out = {"verdict": str(a.get("verdict", "n/a"))}
+        for key in ("critical_time_s", "continuum_critical_time_s", "critical_length_m",
+                    "continuum_critical_length_m", "inclination_peak_deg", "t_event_s"):
+            out[key] = _fmt(float(a[key]), ".4g") if key in a else "n/a"
+        if "critical_time_s" in a:
+            out["vs_paper"] = _fmt(float(a["critical_time_s"]) / 8250.0 - 1.0, "+.1%")
+            out["c_vs_paper"] = _fmt(float(a["continuum_critical_time_s"]) / 8250.0 - 1.0,
+                                     "+.1%")
+        out["event"] = str(a.get("message", ""))
+        return out
+    return numbers
+
+
 CAPTIONS: dict[int, dict] = {
     2: dict(
         paper="The aerostat's (tip) deflection from the finite elements with the WKB "
@@ -151,7 +195,79 @@ CAPTIONS: dict[int, dict] = {
         verdict="qualitative, as in the paper (WKB/FE energy ratio {ratio} at the start)",
     ),
 }
-NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5}
+CAPTIONS[6] = dict(
+    paper="Nodal displacements of the FE model for an ascent at `vt = 0.0175`: the lower "
+          "nodes (a, b) start growing rapidly and stop oscillating after "
+          "`tbar > 9.7e5`; the upper nodes (c, d) follow with rapid aperiodic motion. "
+          "The instability starts at the lowest free node (node 2).",
+    ours="The same ascent with 50 elements, started on the first mode (tip `1e-3 L0`). "
+         "Node 2 (the lowest free node) diverges first, exactly when the FE eigenvalue "
+         "analysis says `K` turns indefinite, `t* = {t_fe}` ({t_fe_s} s, `l = 9686`), a "
+         "little after the continuum time `t* = {t_c}` ({t_c_s} s) at which the effective "
+         "base tension vanishes; the upper nodes and the aerostat keep their slow "
+         "pendulum motion until the divergence reaches them.",
+    differences=[
+        "**Critical time.** The paper's `tbar = 9.7e5` is impossible for its own Table 1: "
+        "the base tension of the static tether vanishes at `l = Ft = 9592`, reached at "
+        "`tbar = 5.48e5` at this rate; divergence cannot come later than that (plus the "
+        "first element's `h / 2` correction, DESIGN section 8). We follow the physics: "
+        "`t* = {t_fe}` on 50 elements, `{t_c}` in the continuum limit.",
+        "Mesh: 50 uniform elements (the paper does not state its mesh); the FE `t*` "
+        "moves to the continuum value at first order in the element size "
+        "([validation.md](validation.md), section 3). The paper's remark that the "
+        "jaggedness grows with the number of elements is the same mesh dependence.",
+        "The run stops at `tbar = 5.68e5`, shortly after the onset: past it the linear "
+        "small-slope model no longer describes the tether (the paper shows the blow-up "
+        "longer; its shape there has no physical meaning).",
+    ],
+    verdict="differs in `t*` (paper 9.7e5, ours {t_fe}: the paper's value is beyond its "
+            "own zero-base-tension length); the onset at node 2 is reproduced",
+)
+CAPTIONS[16] = dict(
+    paper="Case study I: (a) the steady air-speed profile (a smooth fit to Badesha and "
+          "Bunn's data), (b) the aerostat's deflection, (c) the ascent rate, 1.2 m/s "
+          "with a sharp start and stop, to 5 km, (d) the first three eigenvalues, whose "
+          "real parts stay negative or zero: stable.",
+    ours="Same ascent (1.2 m/s, 500 s ramps, to 5 km, then a 1000 s hold) in the packaged "
+         "representative wind profile. The aerostat drifts with the wind to a shifted "
+         "equilibrium and oscillates about it; the eigenvalues stay in the left "
+         "half-plane and the modes 2-3 are strongly damped at the start, as in the "
+         "paper. Verdict: {verdict}; largest tether inclination {inclination_peak_deg} "
+         "deg.",
+    differences=[
+        "Wind profile: the paper's measured profile (Badesha and Bunn) is not published; "
+        "the package ships a documented representative profile "
+        "(`src/tetherdyn/data/wind_profile.csv`), so deflection magnitudes differ.",
+        "The aerodynamic model is the paper's eq. 29 (`Du/Dt = u_t + u u_z`), as in the "
+        "paper; its `u u_z` term produces the steady drift (DESIGN section 6).",
+        "The paper's ramp durations are not stated; we use 500 s smooth ramps.",
+    ],
+    verdict="qualitative: stable throughout, as in the paper ({verdict})",
+)
+CAPTIONS[17] = dict(
+    paper="Case study II: the same ascent aimed at 12 km (cruise at 1.2 m/s until "
+          "`t = 10 000 s`): the aerostat oscillates about its shifted equilibrium until "
+          "about `t = 8250 s`, when the eigenvalues acquire positive real parts and the "
+          "deflection grows exponentially, before 12 km is reached.",
+    ours="Divergence of the 40-element model at `t* = {critical_time_s} s` "
+         "(`L = {critical_length_m} m`, {vs_paper} from the paper's 8250 s); the "
+         "continuum limit gives `t* = {continuum_critical_time_s} s` "
+         "(`L = {continuum_critical_length_m} m`, {c_vs_paper}). Both lie short of "
+         "12 km, matching the deployment chart (Fig. 10b). {verdict}.",
+    differences=[
+        "Representative wind profile instead of the unpublished measured one (as in "
+        "Fig. 16). With it the tether's inclination leaves the small-angle range before "
+        "`t*` ({event}): the simulated deflection (b) ends there, and the verdict rests "
+        "on the eigenvalue analysis (d), which does not depend on the wind.",
+        "The critical time depends on the mesh (first order in the element size); the "
+        "paper does not state its mesh, and its 8250 s lies between our continuum and "
+        "40-element values.",
+    ],
+    verdict="quantitative: `t*` = {critical_time_s} s (FE, 40 elements) and "
+            "{continuum_critical_time_s} s (continuum) against the paper's 8250 s",
+)
+NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6,
+           16: _numbers_case(16), 17: _numbers_case(17)}
 
 
 # ---------------------------------------------------------------------------- page
