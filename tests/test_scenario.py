@@ -248,9 +248,17 @@ def test_schema_markdown_lists_every_key():
             assert f"`{f.name}`" in md
 
 
+def test_chosen_alternative_clears_the_default():
+    s = scenario_from_dict(with_("integrator", output_interval_s=2.0))
+    assert s["integrator"]["output_points"] is None
+    assert scenario_from_dict(BASE)["integrator"]["output_points"] == 1001
+
+
 def test_as_attrs_netcdf_safe():
-    attrs = scenario_from_dict(BASE).as_attrs()
+    attrs = scenario_from_dict(with_("events", length_floor_m=False)).as_attrs()
     assert attrs["deployment.rate_m_s"] == 1.2
+    assert attrs["events.length_floor_m"] == "false"
+    assert "deployment.ramp_time_s" not in attrs  # absent keys are left out
     assert all(isinstance(v, str | int | float | np.ndarray) for v in attrs.values())
 
 

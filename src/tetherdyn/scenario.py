@@ -224,6 +224,25 @@ def section(name: str) -> Section:
         raise ScenarioError(f"unknown section [{name}]" + _suggest(name, list(_SECTIONS))) from None
 
 
+_SKIP_MODULES = {"cli", "commands", "__main__", "scenario"}
+
+
+def _import_all_modules() -> None:
+    """Import every module of the package so that every section is registered.
+
+    Used when a scenario names a section not registered yet (its module was not
+    imported) and for the reference documentation.
+    """
+    import importlib  # noqa: PLC0415
+    import pkgutil  # noqa: PLC0415
+
+    import tetherdyn  # noqa: PLC0415
+
+    for info in pkgutil.iter_modules(tetherdyn.__path__):
+        if info.name not in _SKIP_MODULES and not info.name.startswith("_"):
+            importlib.import_module(f"tetherdyn.{info.name}")
+
+
 def _suggest(name: str, candidates: list[str]) -> str:
     close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.5)
     if close:
@@ -303,6 +322,10 @@ def _validate_section(sec: Section, raw: Mapping[str, Any], folder: Path) -> dic
             raise ScenarioError(
                 f"[{sec.name}]: give only one of {' or '.join(group)} (got {', '.join(both)})"
             )
+        if both:  # the chosen key replaces its alternatives' defaults
+            for k in group:
+                if k != both[0]:
+                    values[k] = None
     for scope in ("*", kind):
         for group in sec.requires.get(scope, ()) if scope is not None else ():
             have = [k for k in group if k in given]
@@ -522,14 +545,20 @@ class Scenario:
         return opts
 
     def as_attrs(self) -> dict[str, Any]:
-        """Every validated value as ``"section.key"`` (NetCDF-safe: no ``None``)."""
+        """Values of the core sections and of every section given, as ``"section.key"``.
+
+        NetCDF-safe: absent values are left out, ``true``/``false`` are strings, paths
+        strings, lists arrays.
+        """
         out: dict[str, Any] = {"scenario": self.source}
         for name, vals in self.values.items():
+            if name not in self.given and name not in _CORE:
+                continue
             for key, x in vals.items():
                 if x is None:
                     continue
                 if isinstance(x, bool):
-                    x = int(x)
+                    x = "true" if x else "false"
                 elif isinstance(x, Path):
                     x = str(x)
                 elif isinstance(x, tuple):
@@ -594,6 +623,8 @@ def scenario_from_dict(
         raise ScenarioError(f"{source}: a scenario is a table of sections")
     values: dict[str, Mapping[str, Any]] = {}
     given: dict[str, frozenset[str]] = {}
+    if any(name not in _SECTIONS for name in data):
+        _import_all_modules()
     for name in data:
         if name not in _SECTIONS:
             raise ScenarioError(
@@ -611,8 +642,10 @@ def scenario_from_dict(
         except ScenarioError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
         values[name] = MappingProxyType(vals)
+    raw = {k: MappingProxyType(dict(v)) if isinstance(v, Mapping) else v
+           for k, v in data.items()}
     return Scenario(values=MappingProxyType(values), given=MappingProxyType(given),
-                    raw=MappingProxyType(dict(data)), source=source, folder=folder)
+                    raw=MappingProxyType(raw), source=source, folder=folder)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -683,8 +716,8 @@ def _fmt_default(f: Field) -> str:
 
 
 def schema_markdown() -> str:
-    """A Markdown reference of every registered section and key."""
-    import tetherdyn  # noqa: F401, PLC0415
+    """A Markdown reference of every section and key (of every module of the package)."""
+    _import_all_modules()
 
     lines = [
         "# Scenario reference",
@@ -696,7 +729,10 @@ def schema_markdown() -> str:
         "resolved against the scenario file's folder.",
         "",
     ]
-    for sec in _SECTIONS.values():
+    core = [sec for sec in _SECTIONS.values() if sec.name in _CORE]
+    others = sorted((sec for sec in _SECTIONS.values() if sec.name not in _CORE),
+                    key=lambda sec: sec.name)
+    for sec in core + others:  # the same order whatever was imported first
         lines += [f"## [{sec.name}]" + (" (required)" if sec.required else ""), "",
                   sec.meaning, ""]
         lines += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
@@ -725,6 +761,8 @@ def schema_markdown() -> str:
 
 
 # ---------------------------------------------------------------- core sections
+_CORE = ("system", "deployment", "mesh", "integrator", "initial", "events", "output")
+
 def _nd(name: str, what: str, kinds: tuple[str, ...] = ()) -> Field:
     return Field(name, "float", "1", None, f"{what}, nondimensional (paper's variable).",
                  kinds=kinds)
@@ -880,7 +918,7 @@ INTEGRATOR = register_section(Section(
 
 
 def _check_points(v: dict) -> None:
-    if v["output_points"] < 2:
+    if v["output_points"] is not None and v["output_points"] < 2:
         raise ScenarioError("integrator.output_points must be at least 2")
 
 
