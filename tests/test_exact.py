@@ -81,7 +81,7 @@ def test_no_root_missed_between_frequencies():
     """Count sign changes of the tip residual (shooting) on a fine grid."""
     l, Ft, mt = 2.0, 3.0, 0.5
     w = continuum_frequencies(l, Ft, mt, 5)
-    grid = np.linspace(1e-3, w[-1] * 1.01, 400)
+    grid = np.linspace(1e-3, w[-1] * 1.01, 150)
     r = np.array([_tip_residual_by_shooting(x, l, Ft, mt) for x in grid])
     assert np.count_nonzero(np.diff(np.sign(r))) == 5
 

@@ -264,14 +264,20 @@ def test_frequencies_with_tip_added_mass_converge_to_the_exact_ones():
     assert np.all((rates >= 1.8) & (rates <= 2.2))
 
 
-def test_frequencies_match_on_a_graded_mesh():
+def test_graded_mesh_converges_and_beats_uniform_for_a_long_tether():
+    """The tension, hence the wavelength, is smallest at the base: refine there."""
     l, Ft, mt = FREQUENCY_CASES["long, heavy tether (Table 1, 8000 m)"]
     exact = continuum_frequencies(l, Ft, mt, 3)
-    mesh = graded_mesh(400, 4.0)  # fine at the base where the tension is lowest
-    M, _, K = matrices(discretize(mesh), l, 0.0, 0.0, Ft, mt)
-    ev = eigh(banded.to_dense(K), banded.to_dense(M), eigvals_only=True,
-              subset_by_index=[0, 2])
-    np.testing.assert_allclose(np.sqrt(ev), exact, rtol=2e-5)
+    err = {}
+    for n in (40, 80):
+        for ratio in (1.0, 4.0):
+            M, _, K = matrices(discretize(graded_mesh(n, ratio)), l, 0.0, 0.0, Ft, mt)
+            ev = eigh(banded.to_dense(K), banded.to_dense(M), eigvals_only=True,
+                      subset_by_index=[0, 2])
+            err[n, ratio] = np.sqrt(ev) / exact - 1
+    assert np.all(err[80, 4.0] > 0) and np.all(err[80, 4.0] < err[80, 1.0])
+    # a fixed grading refined uniformly keeps second order
+    np.testing.assert_allclose(err[40, 4.0] / err[80, 4.0], 4.0, rtol=0.05)
 
 
 def test_static_deflection_converges_at_second_order():
