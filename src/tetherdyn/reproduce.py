@@ -153,12 +153,10 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
           {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
            "d": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_16", time_domain=True,
-          scenarios=("case_study_1.toml",)),
+          "tetherdyn.casestudy:figure_16", time_domain=True),
     _spec(17, "Case study II: the same ascent aimed at 12 km",
           {"a": "tip deflection", "b": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_17", time_domain=True,
-          scenarios=("case_study_2.toml",)),
+          "tetherdyn.casestudy:figure_17", time_domain=True),
 ]}
 
 
