@@ -141,7 +141,27 @@ def test_reference_length_does_not_change_si_results():
     np.testing.assert_allclose(tips[0], tips[1], atol=1e-6 * 0.3)
 
 
-def test_adaptive_error_follows_rtol():
+@pytest.mark.parametrize(("method", "order", "rtols"), [
+    ("gauss4", 4, (1e-5, 1e-6, 1e-7)),
+    ("newmark", 2, (1e-5, 1e-6, 1e-7)),
+])
+def test_adaptive_error_follows_rtol(method, order, rtols):
+    # one exact mode: with error-per-step control the step is h ~ rtol^(1/(p+1)) and
+    # the global error ~ N h^(p+1) ~ rtol^(p/(p+1)): x10^(p/(p+1)) per decade of rtol
+    d, disc, phi, w, _ = _fixed_length_mode()
+    te = np.linspace(0.0, 200.0, 401)
+    exact = phi[-1] * np.cos(w * te)
+    errs = []
+    for rtol in rtols:
+        sol = simulate(d, phi, disc=disc, method=method, rtol=rtol, t_eval=te)
+        errs.append(np.linalg.norm(sol.tip[:, 0] - exact) / np.linalg.norm(exact))
+    ratio = np.array(errs[:-1]) / np.array(errs[1:])
+    expected = 10.0 ** (order / (order + 1))
+    assert np.all(ratio > 0.6 * expected) and np.all(ratio < 1.6 * expected), (errs, ratio)
+
+
+def test_adaptive_error_drops_with_rtol_while_deploying():
+    # weakly excited higher modes also set the step here, so only a clear drop is asserted
     d = constant_rate(S100, rate=5.0, duration=S100.time_to_si(400.0))
     disc = fem.discretize(10)
     q0, v0 = mode(d, disc, mode=1, tip_amplitude=1.0)
@@ -151,11 +171,8 @@ def test_adaptive_error_follows_rtol():
     for rtol in (1e-5, 1e-6, 1e-7):
         sol = simulate(d, q0, v0, disc=disc, rtol=rtol, t_eval=te)
         errs.append(np.linalg.norm(sol.tip[:, 0] - ref) / np.linalg.norm(ref))
-    ratio = np.array(errs[:-1]) / np.array(errs[1:])
-    # order 4 with error-per-step control: error ~ rtol^(4/5), i.e. x6.3 per decade
-    assert np.all(ratio > 3.0) and np.all(ratio < 30.0), (errs, ratio)
-    newm = simulate(d, q0, v0, disc=disc, method="newmark", rtol=1e-5, t_eval=te)
-    assert newm.nsteps > 0 and np.linalg.norm(newm.tip[:, 0] - ref) < 0.2 * np.linalg.norm(ref)
+    assert errs[0] > 3.0 * errs[1] > 9.0 * errs[2], errs
+    assert errs[0] < 1e-3
 
 
 def test_columns_equal_separate_runs():
