@@ -109,7 +109,7 @@ def test_uniform_tension_limit(l, mt):
 def test_massless_tether_limit():
     """l / mt -> 0: a spring (the tether, stiffness 1 / int dz/T) and the end mass."""
     Ft = 3.0
-    for l, mt in [(1.0, 1e4), (2.0, 1e6)]:
+    for l, mt in [(1.0, 1e4), (2.0, 1e6), (1e-3, 1e18)]:
         compliance = Ft * math.log((1 / l) / (1 / l - 1 / Ft))     # int_0^1 dz / T
         w1 = continuum_frequencies(l, Ft, mt, 1)[0]
         assert w1 == pytest.approx(1 / math.sqrt(mt * compliance), rel=l / mt)

@@ -195,7 +195,12 @@ def continuum_frequencies(l: float, Ft: float, mt: float, n_modes: int = 3, *,
     tau = _wkb_phase_per_omega(l, Ft)
     step = math.pi / 32.0 / tau
     roots: list[float] = []
-    w_lo = step * 1e-9
+    # start far below the first root: by Dunkerley's bound omega_1 exceeds
+    # 1 / sqrt(m C + 1/omega_s^2) (C = int dz / T the tether's compliance, omega_s the
+    # free-tip tether alone, above step)
+    compliance = l if math.isinf(Ft) else Ft * math.log1p(1.0 / (Ft / l - 1.0))
+    w_lo = 1e-6 * min(step, 1.0 / math.sqrt((mt + tip_added_mass) * compliance
+                                             + 1.0 / step**2))
     g_lo = g(w_lo)
     chunk = 64 * (n_modes + 1)
     k0 = 1
