@@ -266,7 +266,39 @@ CAPTIONS[17] = dict(
     verdict="quantitative: `t*` = {critical_time_s} s (FE, 40 elements) and "
             "{continuum_critical_time_s} s (continuum) against the paper's 8250 s",
 )
-NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6,
+CAPTIONS[13] = dict(
+    paper="(a) The steady air-speed profile (from Badesha and Bunn's data) and (b) the "
+          "aerostat's deflection during an ascent at `vt = 0.0025`: oscillations like "
+          "those of free vibration about a mean shifted downwind; the tether's "
+          "inclination stays small (about 1.5 deg).",
+    ours="The same ascent (`vt = 0.0025`, 0.77 m/s, to 3 km, 20 elements) from rest in "
+         "the representative wind profile with the paper's aerodynamic model (eq. 29). "
+         "The aerostat drifts downwind, following the growing wind, with small "
+         "oscillations about the shifted mean; peak tether inclination "
+         "{inclination_peak_deg} deg.",
+    differences=[
+        "Wind profile: the measured profile is not published; the packaged "
+        "representative profile is weaker at low altitude than the paper's, so the "
+        "inclination ({inclination_peak_deg} deg) is smaller than the paper's 1.5 deg.",
+        "The paper's `L0`, run length and initial state for this figure are not stated; "
+        "we start from rest at `L0 = 1 m` and run to 3 km.",
+        "The paper's eq. 29 takes `Du/Dt = u_t + u u_z`; for a horizontal wind that varies "
+        "with altitude the consistent fluid acceleration is `u_t` (model \"inviscid\"), "
+        "which removes most of the steady offset. We plot the paper's model.",
+    ],
+    verdict="qualitative: downwind drift with oscillation, peak inclination "
+            "{inclination_peak_deg} deg against the paper's about 1.5 deg "
+            "(different wind profile)",
+)
+
+
+def _numbers_13(src):
+    a = _results_attrs(src, 13)
+    return {"inclination_peak_deg": _fmt(float(a["inclination_peak_deg"]), ".2g")
+            if "inclination_peak_deg" in a else "n/a"}
+
+
+NUMBERS = {13: _numbers_13, 2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6,
            16: _numbers_case(16), 17: _numbers_case(17)}
 
 
