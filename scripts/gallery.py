@@ -284,7 +284,7 @@ CAPTIONS[13] = dict(
         "we start from rest at `L0 = 1 m` and run to 3 km.",
         "The paper's eq. 29 takes `Du/Dt = u_t + u u_z`; for a horizontal wind that varies "
         "with altitude the consistent fluid acceleration is `u_t` (model \"inviscid\"), "
-        "which removes most of the steady offset. We plot the paper's model.",
+        "which changes the steady offset (DESIGN section 6). We plot the paper's model.",
     ],
     verdict="qualitative: downwind drift with oscillation, peak inclination "
             "{inclination_peak_deg} deg against the paper's about 1.5 deg "
