@@ -92,3 +92,19 @@ def test_bad_input():
         envelope(t[:20], np.cos(t[:20] * 0.01))
     with pytest.raises(TypeError):
         envelope(t, np.cos(t), mode="peaks")
+
+
+def test_peaks_robust_to_noise_at_zero_crossings():
+    # noise sigma makes spurious sign flips within sigma / |x'| of each zero crossing;
+    # they must not create spurious (near-zero) peaks. Peak values then err by O(sigma)
+    # (the parabola through three noisy samples moves its vertex by about sigma).
+    rng = np.random.default_rng(7)
+    sigma = 1e-2                        # 500 samples per period: flips at most crossings
+    t, A, x = _modulated(0.01, n=100001)
+    xn = x + sigma * rng.standard_normal(t.size)
+    tp, ap = peaks(t, xn)
+    assert tp.size == pytest.approx(t[-1] / np.pi, abs=2)     # one peak per half period
+    e = envelope(t, xn)
+    ok = np.isfinite(e)
+    bias = 0.01**2 / 2 + (np.pi**2 / 8) * 0.5 * 0.01**2 / 0.5
+    assert np.max(np.abs(e[ok] - A[ok])) < 5 * sigma + bias

@@ -6,12 +6,15 @@
 ``"peaks"`` (default)
     Each half-cycle (a run of samples of one sign) contributes its extreme sample,
     refined by the vertex of the parabola through it and its two neighbours (sampling
-    error ``O(dt^3)`` for smooth signals); the absolute peak values are joined by a
+    error ``O(dt^3)`` for smooth signals); runs shorter than a quarter of a neighbouring
+    run, or too short to hold a local extremum with both neighbours of the same sign
+    (noise at zero crossings), are ignored; the absolute peak values are joined by a
     monotone cubic (PCHIP, no overshoot) and evaluated at ``t``. The curve passes
     through the peaks, which lie below ``A`` by the factor ``1/sqrt(1 + delta^2)``,
     ``delta = A' / (A omega)``: a relative bias ``delta^2 / 2``, second order in the
     slowness. Outside the first and last peak the envelope is not defined and is NaN.
-    Works on any strictly increasing sampling.
+    Works on any strictly increasing sampling. Meant for simulated (smooth) signals; it
+    tolerates measurement-like noise of about a per cent of the amplitude, not more.
 
 ``"hilbert"``
     Modulus of the analytic signal ``|x + i H[x]|`` (:func:`scipy.signal.hilbert`),
@@ -102,9 +105,20 @@ def _peaks(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     starts = np.concatenate([[0], np.flatnonzero(np.diff(sign) != 0) + 1])
     ends = np.concatenate([starts[1:], [x.size]])
     ax = np.abs(x)
-    idx = np.array([s + int(np.argmax(ax[s:e])) for s, e in zip(starts, ends, strict=True)])
+    # runs much shorter than a neighbouring run are noise at a zero crossing, not
+    # half-cycles (a slowly varying oscillation has runs of similar duration)
+    dur = t[np.minimum(ends, t.size - 1)] - t[starts]
+    prev = np.concatenate([[0.0], dur[:-1]])
+    nxt = np.concatenate([dur[1:], [0.0]])
+    real = dur >= 0.25 * np.maximum(prev, nxt)
+    starts, ends = starts[real], ends[real]
+    idx = np.array([s + int(np.argmax(ax[s:e])) for s, e in zip(starts, ends, strict=True)],
+                   dtype=int)
     idx = idx[(idx > 0) & (idx < x.size - 1)]
-    idx = idx[ax[idx] > 0]
+    # a genuine peak is a local extremum with both neighbours in its own half-cycle:
+    # this drops the one- or two-sample runs that noise makes at zero crossings
+    same = (sign[idx - 1] == sign[idx]) & (sign[idx + 1] == sign[idx])
+    idx = idx[same & (ax[idx] > 0) & (ax[idx] >= ax[idx - 1]) & (ax[idx] >= ax[idx + 1])]
     if idx.size == 0:
         return np.empty(0), np.empty(0)
     t0, t1, t2 = t[idx - 1], t[idx], t[idx + 1]
