@@ -20,7 +20,6 @@ from __future__ import annotations
 import base64
 import html
 import io
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,8 +30,9 @@ from .errors import InputError
 
 __all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
 
-SMALL_ANGLE_RAD = 0.1
-"""Inclination [rad] beyond which the small-slope model is flagged (about 5.7 deg)."""
+SMALL_ANGLE_DEG = 5.0
+"""Tether inclination [deg] beyond which the small-angle model is flagged (scenarios with
+a ``[wind]`` section use its ``inclination_limit_deg``)."""
 
 
 @dataclass(frozen=True)
@@ -163,16 +163,18 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         sol = run_scenario(sc, callback=callback)
     ts = s.time_to_si(sol.t - t0)
     tip_m = s.length_to_si(sol.tip[:, 0])
-    z = disc.mesh.nodes
-    q = np.concatenate([np.zeros((sol.q.shape[0], 1)), sol.q[:, :, 0]], axis=1)
-    slope = np.max(np.abs(np.diff(q, axis=1) / np.diff(z)[None, :]), axis=1) / sol.length
-    max_slope = float(np.max(slope))
-    if max_slope > SMALL_ANGLE_RAD:
+    from .wind import monitor_inclination
+
+    limit = (float(sc["wind"]["inclination_limit_deg"]) if "wind" in sc
+             else SMALL_ANGLE_DEG)
+    incl = monitor_inclination(sol, limit_deg=limit)
+    incl_deg = incl.max_deg[:, 0]
+    if incl.exceeded:
         warnings.append(
-            f"The tether inclination reaches {max_slope:.3g} rad "
-            f"({math.degrees(max_slope):.1f} deg), beyond the small-angle range "
-            f"({SMALL_ANGLE_RAD:g} rad) of the linear model: results after "
-            f"t = {ts[np.argmax(slope > SMALL_ANGLE_RAD)]:.1f} s are qualitative only."
+            f"The tether inclination reaches {incl.peak_deg:.3g} deg, beyond the "
+            f"small-angle range ({limit:g} deg) of the linear model, from "
+            f"t = {incl.first_time_s - s.time_to_si(t0):.1f} s (L = {incl.first_length_m:.0f} m):"
+            " results after that are qualitative only."
         )
     if sol.status != 0:
         warnings.append(f"The simulation stopped early at t = {ts[-1]:.1f} s: {sol.message}.")
@@ -220,8 +222,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     axs[0].plot(ts, tip_m, lw=0.8)
     axs[0].set_ylabel("tip deflection [m]")
     axs[0].set_title("Tip (aerostat) response")
-    axs[1].plot(ts, np.degrees(slope), lw=0.8)
-    axs[1].axhline(math.degrees(SMALL_ANGLE_RAD), color="r", ls=":", lw=0.8,
+    axs[1].plot(ts, incl_deg, lw=0.8)
+    axs[1].axhline(limit, color="r", ls=":", lw=0.8,
                    label="small-angle limit")
     axs[1].set_ylabel("max inclination [deg]")
     axs[1].legend(fontsize=8)
@@ -255,7 +257,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     ]
     summary = [
         ("largest tip deflection", f"{float(np.max(np.abs(tip_m))):.4g}", "m"),
-        ("largest inclination", f"{math.degrees(max_slope):.3g}", "deg"),
+        ("largest inclination", f"{incl.peak_deg:.3g}", "deg"),
         ("integration", sol.message, ""),
     ]
     return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),
