@@ -95,6 +95,10 @@ def test_simulate_outputs_from_scenario_and_summary(tmp_path, capsys):
     assert (tmp_path / "run" / "res" / "a.nc").is_file()
     assert (tmp_path / "run" / "res" / "a.csv").is_file()
     assert "final length 100 m" in out and "status:              ok" in out
+    # names on the command line replace the [output] section entirely
+    code, out, err = run(["simulate", scen, "-o", tmp_path / "only.nc", "-q"], capsys)
+    assert code == 0 and (tmp_path / "only.nc").is_file()
+    assert sorted(p.name for p in (tmp_path / "run" / "res").iterdir()) == ["a.csv", "a.nc"]
 
 
 def test_demo(tmp_path, capsys):

@@ -9,12 +9,23 @@ stderr is a terminal, not in quiet mode, and only once the run has lasted about 
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 from collections.abc import Callable, Iterator
 
 __all__ = ["progress_bar"]
 
 _RESOLUTION = 1000  # bar units per run
+
+
+def _terminal_size(stream) -> tuple[int, int]:
+    """Columns and rows of the terminal behind ``stream`` (80 x 24 if it reports 0)."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+        cols, rows = size.columns, size.lines
+    except (AttributeError, OSError, ValueError):
+        cols, rows = 0, 0
+    return (cols if cols > 0 else 80), (rows if rows > 0 else 24)
 
 
 @contextlib.contextmanager
@@ -34,8 +45,9 @@ def progress_bar(
         return
     from tqdm import tqdm  # noqa: PLC0415
 
+    cols, rows = _terminal_size(out)
     bar = tqdm(total=_RESOLUTION, desc=description or None, file=out, delay=delay,
-               unit="‰", leave=False, dynamic_ncols=True,
+               leave=False, ncols=min(cols, 100), nrows=rows,
                bar_format="{desc}{percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
 
     def callback(t: float, fraction: float) -> None:

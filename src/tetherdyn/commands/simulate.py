@@ -19,8 +19,9 @@ def register(sub) -> None:
         description=(
             "Integrate the scenario's deployment from its initial state and write the "
             "labelled results (NetCDF; optionally a CSV of the time series and a PNG of "
-            "tip deflection and energies). Output names on the command line take "
-            "precedence over the scenario's [output] section."
+            "tip deflection and energies). With any of -o, --csv, --plot only the files "
+            "named on the command line are written; otherwise those of the scenario's "
+            "[output] section."
         ),
     )
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
@@ -45,16 +46,16 @@ class Outputs:
 
 def scenario_outputs(scenario, *, netcdf: Path | None = None, csv: Path | None = None,
                      plot: Path | None = None) -> Outputs:
-    """Output paths: the ones given, else the scenario's ``[output]`` section."""
+    """Output paths: the ones given if any, else those of the scenario's ``[output]``."""
+    if netcdf is not None or csv is not None or plot is not None:
+        return Outputs(netcdf, csv, plot)
     out = scenario["output"]
     folder = Path(out["directory"])
 
-    def pick(given: Path | None, name) -> Path | None:
-        if given is not None:
-            return given
+    def pick(name) -> Path | None:
         return folder / name if name is not False else None
 
-    return Outputs(pick(netcdf, out["netcdf"]), pick(csv, out["csv"]), pick(plot, out["plots"]))
+    return Outputs(pick(out["netcdf"]), pick(out["csv"]), pick(out["plots"]))
 
 
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
