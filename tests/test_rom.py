@@ -412,3 +412,19 @@ def test_first_mode_projection_identities():
         fm2 = rom.first_mode(dep, disc, t, q2[None], v2[None])
         assert fm2.energy[0] < 1e-16 * (kin + pot)
         assert fm.frequency[0] > 0
+
+
+def test_one_mode_output_times_across_profile_pieces():
+    """Output times anywhere (none in some pieces of the profile) give the same values as
+    a dense run."""
+    from tetherdyn.deployment import start_cruise_stop
+
+    d = start_cruise_stop(S, S.rate_to_si(5e-4), S.time_to_si(1000.0),
+                          target_length=S.length_to_si(3.0))
+    dense = rom.one_mode_response(d, 1e-3, t_eval=np.linspace(*d.horizon, 5001))
+    few = np.array([100.0, 4500.0, d.horizon[1]])
+    r = rom.one_mode_response(d, 1e-3, t_eval=few)
+    ref = np.interp(few, dense.t, dense.q)
+    exact_rows = np.isin(few, dense.t)
+    assert np.allclose(r.q[exact_rows], dense.q[np.isin(dense.t, few)], rtol=0, atol=1e-9 * 1e-3)
+    assert np.allclose(r.q, ref, rtol=0, atol=1e-3 * (dense.t[1] * 0.0176) ** 2)

@@ -296,7 +296,8 @@ def one_mode_response(
         if r.status < 0:
             raise IntegrationError(f"one-mode model: {r.message}")
         nfev += r.nfev
-        ys.append(r.sol(sel).reshape(2, -1))
+        if sel.size:
+            ys.append(r.sol(sel).reshape(2, -1))
         y = r.y[:, -1]
     t = t_out
     Y = np.concatenate(ys, axis=1)
