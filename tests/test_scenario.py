@@ -221,6 +221,9 @@ def test_updated_revalidates():
     with pytest.raises(ScenarioError, match="elements"):
         s.updated({"mesh": {"element": 7}})
     assert "mesh" not in s and "deployment" in s
+    s2 = s.updated({"deployment": {"duration_s": None, "target_length_m": 121.0}})
+    assert math.isclose(s2.build_deployment().duration_s, 100.0, rel_tol=1e-12)
+    assert s["deployment"]["duration_s"] == 100.0  # the original is unchanged
 
 
 # ------------------------------------------------------------ registration, docs

@@ -363,8 +363,8 @@ class Scenario:
     folder: Path = Path(".")
 
     def __getitem__(self, name: str) -> Mapping[str, Any]:
-        if name not in self.values:
-            section(name)  # raises with a suggestion for unknown names
+        if name not in self.values:  # registered after this scenario was read
+            return MappingProxyType(_defaults(section(name), self.folder))
         return self.values[name]
 
     def __contains__(self, name: object) -> bool:
@@ -373,14 +373,20 @@ class Scenario:
     def updated(self, changes: Mapping[str, Mapping[str, Any]]) -> Scenario:
         """A new scenario with some keys replaced (``{"mesh": {"elements": 10}}``).
 
-        The result is validated like a file; paths in ``changes`` are resolved against
-        the original scenario's folder.
+        A value ``None`` removes the key (e.g. to switch from ``output_interval_s`` to
+        ``output_points``). The result is validated like a file; paths in ``changes``
+        are resolved against the original scenario's folder.
         """
         raw = {k: dict(v) if isinstance(v, Mapping) else v for k, v in self.raw.items()}
         for name, keys in changes.items():
             if not isinstance(keys, Mapping):
                 raise ScenarioError(f"changes to [{name}] must be a mapping of keys")
-            raw.setdefault(name, {}).update(keys)
+            sec = raw.setdefault(name, {})
+            for key, value in keys.items():
+                if value is None:
+                    sec.pop(key, None)
+                else:
+                    sec[key] = value
         return scenario_from_dict(raw, folder=self.folder, source=self.source)
 
     # ---------------------------------------------------------------- builders
