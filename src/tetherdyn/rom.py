@@ -53,6 +53,18 @@ For slow deployments (``ldot / (l psi) << 1``)::
 of a lengthening tether falls and that of a shortening one grows like ``l^(-1/2)`` as
 ``l -> 0``. Valid for any deployment profile (the phase is integrated by quadrature).
 
+Comparison with the finite elements (paper Figs. 2-5)
+-----------------------------------------------------
+:func:`compare_with_fe` runs the finite elements from their first mode and sets the
+one-mode model and WKB beside them: envelopes of the aerostat's deflection (Fig. 2),
+the first natural frequency ``Im lam_1`` of the frozen system from
+:func:`tetherdyn.stability.eigenvalues` against ``psi`` and ``psibar`` (Fig. 3), the
+first mode shape against ``sin(pi z / 2)`` (Fig. 4) and the energy of the first mode
+(:class:`FirstMode` defines it) against eq. 24 (Fig. 5); :func:`discrepancies` sums
+them up in numbers. :func:`comparison_from_scenario` does the same from a scenario file
+(section ``[rom]``), and ``figure_2`` ... ``figure_5`` draw the paper's figures for
+``tetherdyn reproduce``.
+
 Everything here is nondimensional (DESIGN section 2): times ``tbar``, frequencies per
 unit ``tbar``, deflections ``/L0``, energies ``/(F L0)``.
 """
@@ -86,6 +98,18 @@ __all__ = [
     "one_mode_response",
     "WKB",
     "wkb",
+    "ROM_SECTION",
+    "comparison_from_scenario",
+    "comparison_figures",
+    "discrepancy_table",
+    "plot_envelope",
+    "plot_frequency",
+    "plot_mode_shape",
+    "plot_energy",
+    "figure_2",
+    "figure_3",
+    "figure_4",
+    "figure_5",
 ]
 
 MODELS = ("galerkin", "paper")
