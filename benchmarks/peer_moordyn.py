@@ -127,6 +127,7 @@ class Run:
     segments: int
     step: str          # step size as printed [s]
     wall: float        # best wall time [s]
+    cpu: float         # best CPU time of the process [s] (less sensitive to a busy machine)
     t: np.ndarray      # s
     x: np.ndarray      # m
     v: np.ndarray      # m/s
@@ -135,12 +136,14 @@ class Run:
 
 
 def _best_of(fn, repeats: int):
-    best, out = math.inf, None
+    """Run ``fn`` ``repeats`` times: (best wall time [s], best CPU time [s], last result)."""
+    wall, cpu, out = math.inf, math.inf, None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu, out
 
 
 # ------------------------------------------------------------------------ tetherdyn
@@ -186,9 +189,9 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
             q, v = sol.q[-1, :, 0], sol.v[-1, :, 0]
         return np.concatenate(ts), np.concatenate(xs), np.concatenate(vs)
 
-    wall, (t, x, xd) = _best_of(go, repeats)
+    wall, cpu, (t, x, xd) = _best_of(go, repeats)
     step = f"{steps[0]:.3g}" if len(steps) == 1 else f"{steps[0]:.2g}-{steps[-1]:.2g}"
-    return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall,
+    return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall, cpu,
                s.time_to_si(t), s.length_to_si(x), xd * s.velocity_scale,
                steps_per_period=steps_per_period)
 
@@ -379,11 +382,11 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
             moordyn.Close(md)
         return ts, xs, vs
 
-    wall, (t, x, v) = _best_of(go, repeats)
+    wall, cpu, (t, x, v) = _best_of(go, repeats)
     step = f"{dtm0:.3g}" if len(dtms) == 1 else f"{dtms[0]:.2g}-{dtms[-1]:.2g}"
     note = (f"SetLineUnstretchedLengthVel called once, SetDt {len(dtms) - 1} times"
             if rate != 0.0 else "")
-    return Run("MoorDyn", case, n_segments, step, wall, t, x, v, note)
+    return Run("MoorDyn", case, n_segments, step, wall, cpu, t, x, v, note)
 
 
 # ---------------------------------------------------------------------- evaluation
@@ -436,11 +439,12 @@ def evaluate_payout(run: Run, system: System) -> tuple[Result, np.ndarray, np.nd
 def _table(rows: list[Result], payout: bool) -> list[str]:
     err_name = f"|drift|>{LATE_LENGTH:g}m" if payout else "rel. error"
     head = (f"{'case':<24} {'code':<10} {'segs':>5} {'step [s]':>16} {'wall [s]':>9} "
+            f"{'cpu [s]':>8} "
             f"{'omega [rad/s]':>14} {'exact [rad/s]':>14} {err_name:>12}")
     out = [head, "-" * len(head)]
     for r in rows:
         out.append(f"{r.run.case:<24} {r.run.code:<10} {r.run.segments:>5d} "
-                   f"{r.run.step:>16} {r.run.wall:>9.3f} {r.measured:>14.8f} "
+                   f"{r.run.step:>16} {r.run.wall:>9.3f} {r.run.cpu:>8.3f} {r.measured:>14.8f} "
                    f"{r.exact:>14.8f} {r.error:>12.2e}")
     return out
 
@@ -461,7 +465,7 @@ def _ratios(rows: list[Result]) -> list[str]:
                    f"{m.run.wall:.3f} s  vs  tetherdyn n={best.run.segments} "
                    f"T/{best.run.steps_per_period} |err| "
                    f"{abs(best.error):.1e} {best.run.wall:.3f} s  ->  "
-                   f"{m.run.wall / best.run.wall:.0f}x less wall time")
+                   f"{m.run.wall / best.run.wall:.0f}x wall ({m.run.cpu / best.run.cpu:.0f}x CPU)")
     return out
 
 
@@ -604,8 +608,9 @@ def main() -> None:
     print(f"  MoorDyn's error extrapolated to N->inf: {_moordyn_limit(sens)} (the stretch; "
           "a small error at one N can be a cancellation)")
 
-    print("\nWall-time ratio at equal or better frequency accuracy (cheapest tetherdyn run "
-          "whose |error| does not exceed MoorDyn's):")
+    print("\nWall-time ratio MoorDyn / tetherdyn at equal or better frequency accuracy (the "
+          "cheapest tetherdyn run\nwhose |error| does not exceed MoorDyn's; CPU-time ratio in "
+          "brackets):")
     print("\n".join(_ratios(fixed) + _ratios(payout)))
     print("  with the 10x softer MoorDyn tether:")
     print("\n".join(_ratios(sens + [r for r in fixed if r.run.code == "tetherdyn"])))
