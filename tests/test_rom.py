@@ -183,6 +183,10 @@ def _mode_shape_bounds(c):
     E_WKB/E_FE = k_W/k = pi^2/8. Corrections: the tether's own mass (relative
     l/mt: modal masses mt + l/2 against mt + l/3, shape curvature beta^2 ~ l/mt) and
     its weight (relative l/Ft in the tension): both below r = l_max (1/mt + 1/Ft).
+
+    In numbers, for both runs here (l_max = 11): r = 11/4000 + 11/9592 = 3.9e-3, so
+    psi/omega_FE = 1.1107 +- 0.0043 and E_WKB/E_FE(0) = 1.2337 +- 0.0048; the envelope
+    ratio FE/one-mode stays within dl/(6 mt) + r = 4.3e-3 of 1.
     """
     lmax = float(np.max(c.length))
     return lmax / S.mt + lmax / S.Ft
