@@ -753,11 +753,14 @@ def plot_frequency(c: Comparison, ax) -> None:
 
 
 def plot_mode_shape(c: Comparison, ax) -> None:
-    """Fig. 4: FE first mode at the start (tip-normalised) against sin(pi z / 2)."""
+    """Fig. 4: FE first mode at the start and the end (tip-normalised) against sin(pi z/2)."""
     z = np.concatenate([[0.0], c.z])
     zz = np.linspace(0.0, 1.0, 201)
     ax.plot(z, np.concatenate([[0.0], c.fe_shape]), "o--", ms=3, color="C0",
-            label=f"FE first mode, l = {c.length[0]:.3g}")
+            label=f"FE first mode, l = {c.length[0]:.3g} (start)")
+    end = np.real(c.modal.shape[-1])
+    ax.plot(z, np.concatenate([[0.0], end]), "s:", ms=2.5, color="C1",
+            label=f"FE first mode, l = {c.wkb_modal.length[-1]:.3g} (end)")
     ax.plot(zz, mode_shape(zz), color="C3", label="sin(pi z / 2)")
     ax.set_xlabel("z = x / L")
     ax.set_ylabel("mode shape (tip = 1)")
