@@ -591,10 +591,12 @@ def main() -> None:
     for name, (tm, d) in drifts.items():
         vals = np.interp(at, PAYOUT_START + PAYOUT_RATE * tm, d)
         print(f"    {name:<18} " + "  ".join(f"{x:+.2e}" for x in vals))
-    print("  The early drift (about -5e-5 near 150 m, the same in both codes at every "
-          "resolution) is the tether's\n  departure from quasi-static vibration while "
-          "paying out at short length; the accuracy column uses L >= "
-          f"{LATE_LENGTH:g} m.")
+    early = [float(np.interp(at[0], PAYOUT_START + PAYOUT_RATE * tm, d))
+             for tm, d in drifts.values()]
+    print(f"  The early drift (from {min(early):+.1e} to {max(early):+.1e} at {at[0]:g} m over "
+          "all runs of both codes) is mostly the tether's\n  departure from quasi-static "
+          "vibration while paying out at short length (not discretisation error); the "
+          f"accuracy\n  column uses L >= {LATE_LENGTH:g} m.")
 
     L = LENGTHS_M[-1]
     soft = TIP_STRAIN * 10.0
