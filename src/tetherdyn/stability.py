@@ -1,0 +1,901 @@
+"""Quasi-static stability of the deploying tether (paper sections IV-V, DESIGN section 5).
+
+At an instant ``that`` the coefficients ``l, ldot, lddot`` are frozen and the quadratic
+eigenvalue problem (QEP) of the finite-element model (paper eq. 26)::
+
+    (lam^2 M + lam G + K) q = 0
+
+is solved. Eigenvalues are nondimensional (per unit ``tbar``); ``lam / time_scale`` is in
+1/s. Real matrices give conjugate pairs; each *mode* is represented by its eigenvalue with
+``Im lam >= 0``, and the "first k" modes are the k such eigenvalues of smallest modulus
+(lowest frequencies) at the first instant, then followed continuously.
+
+Solvers
+-------
+* ``"dense"``: the standard companion form ``[[0, I], [-M^-1 K, -M^-1 G]]`` and
+  :func:`scipy.linalg.eig` (all ``2n`` eigenvalues; ``O(n^3)``).
+* ``"sparse"``: the linearised pencil ``A z = lam B z`` with ``A = [[0, I], [-K, -G]]``,
+  ``B = diag(I, M)``, ``z = (q, lam q)``, and ARPACK (:func:`scipy.sparse.linalg.eigs`)
+  in shift-invert mode about a real shift ``sigma`` just left of zero. Applying
+  ``(A - sigma B)^-1 B`` costs one solve with the *tridiagonal*
+  ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gttrf`` once per instant, ``gttrs``
+  per iteration): ``O(n)`` per Arnoldi step.
+* ``"auto"``: dense up to 40 unknowns, sparse above.
+
+Tracking: modes are followed from instant to instant by matching eigenvectors
+(maximal overlap ``|x_prev^H x|`` of unit vectors, with the distance to the linearly
+predicted eigenvalue as a tie-breaker; Hungarian assignment), so plotted histories do
+not swap modes. When a complex pair collapses onto the real axis (divergence) the mode
+is represented by the larger of its two real roots: the one that crosses zero.
+
+Tolerances
+----------
+An eigenvalue is counted as *real* when ``|Im lam| <= rtol |lam|`` and as having a
+positive real part when ``Re lam > rtol |lam|``, with ``rtol = 1e-9`` by default.
+Justification: for the modes tracked here (the lowest, well separated, nearly normal)
+both solvers are backward stable and the computed eigenvalues carry a relative error of
+a modest multiple of machine precision times the conditioning; at fixed length, where
+the exact spectrum is purely imaginary, the measured ``|Re lam| / |lam|`` is below
+1e-11 for n <= 800 (sparse) and below 1e-10 (dense companion), so 1e-9 leaves a margin
+of one to two decades over round-off. The physical growth rates it must resolve are far
+larger: a slow descent of the Table 1 system at ``vt = -1e-4`` has
+``Re lam / |lam| ~ 3e-7``. Each eigenpair's residual-based error estimate
+``||Q(lam) x|| / |x^H Q'(lam) x|`` is stored (``error``) so the margin can be checked.
+
+Classification of an instant (from the k tracked modes): *divergence* if a real
+eigenvalue lies at or past zero (``lam >= -rtol |lam|``, i.e. ``K`` singular or
+indefinite), else *flutter* if a complex eigenvalue has ``Re lam > rtol |lam|``,
+else *stable* (which includes the neutrally stable fixed-length tether whose
+eigenvalues are purely imaginary, the paper's convention).
+
+Critical time ``t*`` (first instant the system is not stable):
+
+* constant-rate ascent: ``K`` is symmetric tridiagonal and ``G``'s symmetric part is
+  ``ldot`` times the (positive definite) string mass matrix plus any tip damping, so by
+  the Kelvin-Tait-Chetaev theorem the frozen system is stable exactly while ``K`` is
+  positive definite. ``l K(l) = S - vt^2 C - (l / Ft) W`` is linear in ``l``
+  (``S, C, W`` the uniform-tension, centrifugal and weight basis matrices), so the
+  critical length is ``l* = Ft mu_min`` with ``mu_min`` the smallest eigenvalue of the
+  symmetric-definite tridiagonal pencil ``(S - vt^2 C, W)``, found by Sturm-count
+  bisection to machine precision (vectorised over many rates: the deployment chart);
+  ``t*`` is the root of ``l(t) = l*``.
+* any other profile: ``max_i (Re lam_i - rtol |lam_i|)`` over the tracked modes is
+  sampled on a coarse grid (plus the profile's breakpoints) to bracket the first sign
+  change, which :func:`scipy.optimize.brentq` then locates. A system unstable at the
+  first instant (every descent: flutter) has ``t* = t0``.
+
+The elevation of the aerostat equals the tether length ``L`` (vertical tether, ground
+roller at zero elevation, small deflections).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.linalg import lapack
+from scipy.optimize import brentq, linear_sum_assignment
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
+
+from . import banded
+from .deployment import Deployment
+from .errors import InputError
+from .fem import Discretization, discretize, matrices
+from .system import System
+
+__all__ = [
+    "RTOL",
+    "EigenHistory",
+    "CriticalTime",
+    "ConvergenceStudy",
+    "qep_eigenvalues",
+    "eigenvalues",
+    "classify",
+    "critical_time",
+    "critical_length",
+    "effective_base_tension",
+    "continuum_critical_time",
+    "converged_critical_time",
+]
+
+RTOL = 1e-9
+"""Relative tolerance on eigenvalues (see the module docstring for its justification)."""
+
+_DENSE_MAX_N = 40
+_METHODS = ("auto", "dense", "sparse")
+STABLE, DIVERGENCE, FLUTTER = "stable", "divergence", "flutter"
+
+
+# =============================================================== QEP at one instant
+def _dense_qep(M: np.ndarray, G: np.ndarray, K: np.ndarray):
+    """All ``2n`` eigenpairs via the dense companion form (baseline)."""
+    n = M.shape[-1]
+    MiK = banded.solve(M, banded.to_dense(K))
+    MiG = banded.solve(M, banded.to_dense(G))
+    C = np.zeros((2 * n, 2 * n))
+    C[:n, n:] = np.eye(n)
+    C[n:, :n] = -MiK
+    C[n:, n:] = -MiG
+    w, V = sla.eig(C, check_finite=False)
+    return w, V[:n]
+
+
+def _sparse_qep(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
+                tol: float = 1e-13):
+    """``nev`` eigenpairs nearest the real shift ``sigma`` (shift-invert ARPACK)."""
+    n = M.shape[-1]
+    Q = sigma * sigma * M + sigma * G + K
+    dl, d, du, du2, ipiv, info = lapack.dgttrf(Q[2, :-1], Q[1], Q[0, 1:])
+    if info != 0:
+        raise np.linalg.LinAlgError("singular shifted matrix")
+    GsM = G + sigma * M
+
+    def op(u):
+        u = np.asarray(u).reshape(-1)
+        u1, u2 = u[:n], u[n:]
+        rhs = -(banded.matvec(M, u2) + banded.matvec(GsM, u1))
+        x1, _ = lapack.dgttrs(dl, d, du, du2, ipiv, rhs)
+        return np.concatenate([x1, u1 + sigma * x1])
+
+    L = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
+    ncv = min(2 * n, max(2 * nev + 1, 20))
+    try:
+        nu, Z = eigs(L, k=nev, which="LM", v0=v0, ncv=ncv, tol=tol, maxiter=20 * n + 1000)
+    except ArpackNoConvergence as exc:
+        nu, Z = exc.eigenvalues, exc.eigenvectors
+        if nu.size < min(nev, 2):
+            raise
+    lam = sigma + 1.0 / nu
+    return lam, Z[:n]
+
+
+def _normalise(X: np.ndarray) -> np.ndarray:
+    """Unit 2-norm columns, phase making the largest component real positive."""
+    X = X / np.linalg.norm(X, axis=0, keepdims=True)
+    idx = np.argmax(np.abs(X), axis=0)
+    ph = X[idx, np.arange(X.shape[1])]
+    return X * (np.abs(ph) / ph)[None, :]
+
+
+def _upper(lam: np.ndarray, X: np.ndarray):
+    """Representatives of the modes: eigenvalues with ``Im >= 0``, sorted by modulus."""
+    keep = lam.imag >= -RTOL * np.abs(lam)
+    keep &= np.isfinite(lam)
+    lam, X = lam[keep], X[:, keep]
+    lam = np.where(np.abs(lam.imag) <= RTOL * np.abs(lam), lam.real + 0j, lam)
+    o = np.argsort(np.abs(lam), kind="stable")
+    return lam[o], _normalise(X[:, o])
+
+
+def _residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column."""
+    Mx = banded.matvec(M.astype(complex), X)
+    Gx = banded.matvec(G.astype(complex), X)
+    Kx = banded.matvec(K.astype(complex), X)
+    r = lam**2 * Mx + lam * Gx + Kx
+    dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.linalg.norm(r, axis=0) / dq
+    return np.where(np.isfinite(e), e, np.inf)
+
+
+def qep_eigenvalues(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 3, *,
+                    method: str = "auto", sigma: float | None = None,
+                    extra: int = 2, v0: np.ndarray | None = None):
+    """Lowest eigenvalues of ``lam^2 M + lam G + K`` for banded ``M, G, K`` at one instant.
+
+    Returns ``(lam, X)``: at least ``k`` mode representatives (``Im lam >= 0``) sorted by
+    modulus (``k + extra`` where available) and their unit eigenvectors (columns of
+    ``X``, shape ``(n, m)``). ``sigma`` is the sparse solver's real shift (default: just
+    left of zero, a thousandth of the smallest mode's modulus estimated from the
+    diagonal). Nondimensional throughout.
+    """
+    n = M.shape[-1]
+    _check_k(k, n)
+    method = _check_method(method)
+    m = min(k + extra, n)
+    if method == "auto":
+        method = "dense" if n <= _DENSE_MAX_N else "sparse"
+    if method == "dense" or 2 * m + 2 >= 2 * n - 1:
+        lam, X = _dense_qep(M, G, K)
+        lam, X = _upper(lam, X)
+        return lam[: max(m, k)], X[:, : max(m, k)]
+    if sigma is None:
+        sigma = -1e-3 * _scale_estimate(M, K)
+    nev = 2 * m + 1
+    for _ in range(4):
+        try:
+            lam, X = _sparse_qep(M, G, K, nev, sigma, v0=v0)
+        except np.linalg.LinAlgError:
+            sigma = sigma * 1.37 if sigma != 0 else -1e-12
+            continue
+        lam, X = _upper(lam, X)
+        if lam.size >= k:
+            return lam[:m], X[:, :m]
+        nev = min(2 * n - 2, 2 * nev)
+    lam, X = _upper(*_dense_qep(M, G, K))  # pragma: no cover - safety net
+    return lam[:m], X[:, :m]
+
+
+def _scale_estimate(M: np.ndarray, K: np.ndarray) -> float:
+    """A frequency scale: ``sqrt(|K_nn| / M_nn)`` at the aerostat (positive)."""
+    s = math.sqrt(abs(K[1, -1]) / abs(M[1, -1])) if M[1, -1] != 0 else 1.0
+    return s if s > 0 and math.isfinite(s) else 1.0
+
+
+def _check_k(k: int, n: int) -> None:
+    if not isinstance(k, int | np.integer) or k < 1:
+        raise InputError(f"k must be a positive integer number of modes, got {k!r}")
+    if k > n:
+        raise InputError(f"k = {k} modes requested but a mesh of {n} elements has only {n}")
+
+
+def _check_method(method: str) -> str:
+    if method not in _METHODS:
+        raise InputError(f"unknown eigen-solver method {method!r}; choose from "
+                         + ", ".join(_METHODS))
+    return method
+
+
+# =================================================================== classification
+def classify(lam, *, rtol: float = RTOL) -> np.ndarray:
+    """Classify instants from their eigenvalues ``lam`` (shape ``(..., k)``).
+
+    Returns an array of ``"stable"``, ``"divergence"`` (a real eigenvalue at or past
+    zero: ``|Im| <= rtol |lam|`` and ``Re >= -rtol |lam|``) or ``"flutter"`` (a complex
+    eigenvalue with ``Re > rtol |lam|``), one per instant. Divergence takes precedence.
+    See the module docstring for the choice of ``rtol``.
+    """
+    lam = np.asarray(lam, dtype=complex)
+    if lam.ndim == 0:
+        lam = lam[None]
+    a = np.abs(lam)
+    tol = rtol * a
+    real = np.abs(lam.imag) <= tol
+    div = np.any(real & (lam.real >= -tol), axis=-1)
+    flu = np.any(~real & (lam.real > tol), axis=-1)
+    out = np.where(div, DIVERGENCE, np.where(flu, FLUTTER, STABLE))
+    return out
+
+
+def _kind(lam: np.ndarray, rtol: float = RTOL) -> str:
+    """Classification of one instant from its eigenvalues (1-D)."""
+    return str(classify(np.asarray(lam)[None, :], rtol=rtol)[0])
+
+
+def _margin(lam: np.ndarray, rtol: float = RTOL) -> float:
+    """``max(Re lam - rtol |lam|)``: positive iff some mode grows (continuous in lam)."""
+    return float(np.max(lam.real - rtol * np.abs(lam)))
+
+
+# ===================================================================== eigen history
+@dataclass(frozen=True, eq=False)
+class EigenHistory:
+    """Eigenvalues of the first ``k`` modes along a deployment (result of :func:`eigenvalues`).
+
+    Attributes
+    ----------
+    t, t_s:
+        Instants, nondimensional and in seconds (nt,).
+    length, rate, acceleration:
+        Frozen ``l, ldot, lddot`` (nondimensional, (nt,)).
+    lam:
+        Eigenvalues (nt, k), nondimensional, tracked (column j is the same mode at every
+        instant), ``Im >= 0``.
+    vectors:
+        Unit eigenvectors (nt, n, k) on the free nodes (last = aerostat), or None.
+    error:
+        Residual-based error estimate of each eigenvalue (nt, k), nondimensional.
+    classification:
+        ``"stable"`` / ``"divergence"`` / ``"flutter"`` per instant (nt,).
+    """
+
+    t: np.ndarray
+    lam: np.ndarray
+    vectors: np.ndarray | None
+    error: np.ndarray
+    classification: np.ndarray
+    length: np.ndarray
+    rate: np.ndarray
+    acceleration: np.ndarray
+    system: System
+    method: str
+    rtol: float = RTOL
+    options: dict = field(default_factory=dict)
+
+    @property
+    def k(self) -> int:
+        """Number of tracked modes."""
+        return self.lam.shape[1]
+
+    @property
+    def t_s(self) -> np.ndarray:
+        """Instants [s]."""
+        return self.system.time_to_si(self.t)
+
+    @property
+    def length_m(self) -> np.ndarray:
+        """Tether length = aerostat elevation [m]."""
+        return self.system.length_to_si(self.length)
+
+    @property
+    def lam_si(self) -> np.ndarray:
+        """Eigenvalues in 1/s (real part: growth rate; imaginary: angular frequency)."""
+        return self.system.frequency_to_si(self.lam)
+
+    @property
+    def growth_rate(self) -> np.ndarray:
+        """``Re lam``, nondimensional (nt, k); positive = growing."""
+        return self.lam.real
+
+    @property
+    def growth_rate_s(self) -> np.ndarray:
+        """``Re lam`` in 1/s (nt, k)."""
+        return self.lam_si.real
+
+    @property
+    def efolding_time_s(self) -> np.ndarray:
+        """Time [s] for a growing mode to grow by a factor e; ``inf`` when not growing
+        (``Re lam <= rtol |lam|``)."""
+        g = self.lam.real
+        grow = g > self.rtol * np.abs(self.lam)
+        with np.errstate(divide="ignore"):
+            return np.where(grow, self.system.time_scale / np.where(grow, g, 1.0), np.inf)
+
+    @property
+    def stable(self) -> np.ndarray:
+        """True where the instant is classified stable (nt,)."""
+        return self.classification == STABLE
+
+    def to_dataset(self):
+        """The history as an :class:`xarray.Dataset` (SI and nondimensional)."""
+        import xarray as xr  # noqa: PLC0415
+
+        mode = np.arange(1, self.k + 1)
+        coords = {"time_s": ("time", self.t_s), "time_nondim": ("time", self.t),
+                  "mode": ("mode", mode)}
+        ds = xr.Dataset(
+            {
+                "length_m": ("time", self.length_m, {"units": "m",
+                                                     "long_name": "tether length = elevation"}),
+                "real_nondim": (("time", "mode"), self.lam.real,
+                                {"long_name": "Re lambda (growth rate)", "units": "1"}),
+                "imag_nondim": (("time", "mode"), self.lam.imag,
+                                {"long_name": "Im lambda (angular frequency)", "units": "1"}),
+                "growth_rate": (("time", "mode"), self.growth_rate_s, {"units": "1/s"}),
+                "angular_frequency": (("time", "mode"), self.lam_si.imag, {"units": "rad/s"}),
+                "efolding_time": (("time", "mode"), self.efolding_time_s, {"units": "s"}),
+                "error_nondim": (("time", "mode"), self.error, {"units": "1"}),
+                "classification": ("time", self.classification.astype(str)),
+            },
+            coords=coords,
+            attrs={**self.system.as_attrs(), "method": self.method, "rtol": self.rtol,
+                   **{k: v for k, v in self.options.items() if isinstance(v, int | float | str)}},
+        )
+        return ds
+
+
+def _frozen(deployment: Deployment, disc: Discretization, t, *, lumped: bool,
+            added_mass: float, damping):
+    s = deployment.system
+    ell, ld, ldd = deployment.state(t)
+    c = float(damping(float(t))) if callable(damping) else float(damping)
+    return matrices(disc, float(ell), float(ld), float(ldd), s.Ft, s.mt, lumped=lumped,
+                    tip_added_mass=added_mass, tip_damping=c)
+
+
+def _check_options(added_mass: float, damping) -> None:
+    if not (np.isfinite(added_mass) and added_mass >= 0):
+        raise InputError(f"added_mass must be a non-negative number, got {added_mass!r}")
+    if not callable(damping) and not np.isfinite(damping):
+        raise InputError(f"damping must be finite, got {damping!r}")
+
+
+def _as_disc(disc: Discretization | int) -> Discretization:
+    return disc if isinstance(disc, Discretization) else discretize(disc)
+
+
+def eigenvalues(
+    deployment: Deployment,
+    disc: Discretization | int,
+    times,
+    k: int = 3,
+    *,
+    lumped: bool = False,
+    added_mass: float = 0.0,
+    damping: float | Callable[[float], float] = 0.0,
+    method: str = "auto",
+    vectors: bool = True,
+    rtol: float = RTOL,
+    progress: bool = False,
+) -> EigenHistory:
+    """Eigenvalues of the first ``k`` modes at ``times`` (nondimensional), tracked.
+
+    Parameters
+    ----------
+    deployment:
+        The length history; ``times`` must lie inside its horizon.
+    disc:
+        Discretization (or a number of uniform elements).
+    times:
+        Instants ``tbar`` (scalar or 1-D, increasing for tracking).
+    k:
+        Number of modes (at most the number of elements).
+    lumped, added_mass, damping:
+        Lumped string mass; nondimensional tip added mass and tip damping (a number or
+        a function of ``tbar``), as in :func:`tetherdyn.fem.matrices`.
+    method:
+        ``"auto"``, ``"dense"`` or ``"sparse"`` (module docstring).
+    vectors:
+        Keep the eigenvectors (nt, n, k).
+    rtol:
+        Relative eigenvalue tolerance for the classification.
+    progress:
+        Show a progress bar on stderr.
+    """
+    disc = _as_disc(disc)
+    _check_k(k, disc.n)
+    method = _check_method(method)
+    _check_options(added_mass, damping)
+    t = np.atleast_1d(deployment.check_times(times)).astype(float)
+    if t.ndim != 1 or t.size == 0:
+        raise InputError("times must be a non-empty 1-D array of nondimensional instants")
+    nt, n = t.size, disc.n
+    lam_out = np.empty((nt, k), dtype=complex)
+    err_out = np.empty((nt, k))
+    vec_out = np.empty((nt, n, k), dtype=complex) if vectors else None
+    used = method if method != "auto" else ("dense" if n <= _DENSE_MAX_N else "sparse")
+    opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
+    tracker = _Tracker(deployment, disc, k, used, opts)
+    it = range(nt)
+    if progress:
+        from tqdm import tqdm  # noqa: PLC0415
+        it = tqdm(it, desc="eigenvalues", unit="instant", leave=False)
+    for i in it:
+        sel_lam, sel_X, err = tracker.advance(float(t[i]))
+        lam_out[i] = sel_lam
+        err_out[i] = err
+        if vec_out is not None:
+            vec_out[i] = sel_X
+    ell, ld, ldd = deployment.state(t)
+    return EigenHistory(
+        t=t, lam=lam_out, vectors=vec_out, error=err_out,
+        classification=classify(lam_out, rtol=rtol), length=np.asarray(ell),
+        rate=np.asarray(ld), acceleration=np.asarray(ldd), system=deployment.system,
+        method=used, rtol=rtol,
+        options={"k": k, "n_elements": n, "lumped": int(lumped), "added_mass": added_mass,
+                 "substeps": tracker.substeps},
+    )
+
+
+_MIN_OVERLAP = 0.8
+_MAX_DEPTH = 12
+
+
+class _Tracker:
+    """Continuation of ``k`` modes in time: solve, match by overlap, and subdivide the
+    step (up to ``2**_MAX_DEPTH`` sub-steps) where the best assignment still leaves an
+    overlap below ``_MIN_OVERLAP`` (fast shape changes, e.g. at the onset of divergence).
+    """
+
+    def __init__(self, deployment, disc, k, method, opts):
+        self.dep, self.disc, self.k, self.method, self.opts = deployment, disc, k, method, opts
+        self.t = None
+        self.lam = self.lam2 = None
+        self.X = None
+        self.substeps = 0
+
+    def _candidates(self, t, pred):
+        M, G, K = _frozen(self.dep, self.disc, t, **self.opts)
+        extra = self.k + 3
+        if self.method == "dense":
+            lam, X = _upper(*_dense_qep(M, G, K))
+            return (M, G, K), lam, X
+        if self.lam is None:
+            lam, X = qep_eigenvalues(M, G, K, self.k, method=self.method, extra=extra)
+            return (M, G, K), lam, X
+        sigma = -1e-3 * max(float(np.min(np.abs(self.lam))), 1e-300)
+        z = np.concatenate([self.X, self.X * self.lam[None, :]]).sum(axis=1)
+        v0 = np.real(z) + np.imag(z)
+        lam, X = qep_eigenvalues(M, G, K, self.k, method="sparse", extra=extra,
+                                 sigma=sigma if np.isfinite(sigma) and sigma != 0 else None,
+                                 v0=v0 if np.any(v0) else None)
+        # Real modes that moved away from zero (a diverging root): solve near them too.
+        far = [p.real for p in pred if p.imag == 0.0 and abs(p) > np.max(np.abs(lam))]
+        for p in far:
+            sh = p * (1.0 + 1e-3)
+            try:
+                lam2, X2 = _sparse_qep(M, G, K, 4, sh)
+            except (np.linalg.LinAlgError, ArpackNoConvergence):
+                continue
+            lam2, X2 = _upper(lam2, X2)
+            lam, X = np.concatenate([lam, lam2]), np.concatenate([X, X2], axis=1)
+        return (M, G, K), lam, X
+
+    def _step(self, t, depth):
+        pred = self.lam if self.lam2 is None else 2 * self.lam - self.lam2
+        if self.lam is not None and self.lam2 is not None and self.t2 != self.t:
+            pred = self.lam + (self.lam - self.lam2) * (t - self.t) / (self.t - self.t2)
+        mats, lam, X = self._candidates(t, pred if self.lam is not None else [])
+        if self.lam is None:
+            sel_lam, sel_X, q = lam[: self.k], X[:, : self.k], 1.0
+        else:
+            sel_lam, sel_X, q = _match(self.X, pred, lam, X)
+            if q < _MIN_OVERLAP and depth < _MAX_DEPTH and t > self.t:
+                self.substeps += 1
+                self._step(0.5 * (self.t + t), depth + 1)
+                return self._step(t, depth + 1)
+        self.t2, self.t = self.t, t
+        self.lam2, self.lam, self.X = self.lam, sel_lam, sel_X
+        return mats, sel_lam, sel_X
+
+    def advance(self, t):
+        """Track to ``t``; returns ``(lam (k,), X (n, k), error (k,))``."""
+        if self.lam is None:
+            self.t2 = None
+        mats, lam, X = self._step(t, 0)
+        return lam, X, _residual_error(*mats, lam, X)
+
+
+def _match(prev_X, pred, lam, X):
+    """Assign candidates ``(lam, X)`` to the previously tracked modes."""
+    k = prev_X.shape[1]
+    ov = np.abs(np.conj(prev_X).T @ X)                              # (k, m)
+    scale = np.abs(pred)[:, None] + np.abs(lam)[None, :] + 1e-300
+    dist = np.abs(pred[:, None] - lam[None, :]) / scale
+    cost = (1.0 - ov) + 0.1 * dist
+    rows, cols = linear_sum_assignment(cost)
+    order = np.empty(k, dtype=int)
+    order[rows] = cols
+    quality = float(np.min(ov[rows, cols]))
+    sel_lam, sel_X = lam[order].copy(), X[:, order].copy()
+    # A collapsed pair: prefer the larger real root of the same shape (the one crossing 0).
+    free = np.setdiff1d(np.arange(lam.size), order)
+    for j in range(k):
+        if sel_lam[j].imag != 0.0:
+            continue
+        for c in free:
+            if (lam[c].imag == 0.0 and lam[c].real > sel_lam[j].real
+                    and np.abs(np.vdot(sel_X[:, j], X[:, c])) > 0.9):
+                sel_lam[j], sel_X[:, j] = lam[c], X[:, c]
+    return sel_lam, sel_X, quality
+
+
+# ===================================================================== critical time
+@dataclass(frozen=True)
+class CriticalTime:
+    """First instant a deployment stops being stable (result of :func:`critical_time`).
+
+    ``t`` nondimensional and ``t_s`` [s] (NaN when ``kind == "none"``), ``length`` (l*)
+    and ``length_m`` [m], ``elevation_m`` (= length_m), ``rate_m_s`` at ``t*``, ``kind``
+    ``"divergence"``, ``"flutter"`` or ``"none"``, ``method`` (``"constant-rate"``,
+    ``"general"``, ``"continuum"``) and a one-line ``message``.
+    """
+
+    t: float
+    t_s: float
+    length: float
+    length_m: float
+    elevation_m: float
+    rate_m_s: float
+    kind: str
+    method: str
+    message: str
+    n_elements: int | None = None
+
+    @property
+    def found(self) -> bool:
+        """True if the deployment becomes unstable inside its horizon."""
+        return self.kind != "none"
+
+
+def _result(dep: Deployment, t: float | None, kind: str, method: str, n: int | None,
+            extra: str = "") -> CriticalTime:
+    s = dep.system
+    if t is None:
+        t0, t1 = dep.horizon
+        msg = (f"stable over the whole deployment (to t = {s.time_to_si(t1):.6g} s, "
+               f"L = {s.length_to_si(float(dep.length(t1))):.6g} m){extra}")
+        return CriticalTime(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
+                            "none", method, msg, n)
+    ell = float(dep.length(t))
+    L = s.length_to_si(ell)
+    v = s.rate_to_si(float(dep.rate(t)))
+    msg = (f"{kind} at t* = {s.time_to_si(t):.6g} s (tbar = {t:.6g}), length = elevation "
+           f"= {L:.6g} m, rate {v:.4g} m/s{extra}")
+    return CriticalTime(float(t), float(s.time_to_si(t)), ell, L, L, v, kind, method, msg, n)
+
+
+def _is_constant_rate_ascent(dep: Deployment) -> float | None:
+    """The rate ``vt`` if ``l(t)`` is linear with one positive slope, else None."""
+    c = dep.ppoly.c
+    if c.shape[0] > 2 and np.any(c[:-2] != 0.0):
+        return None
+    slopes = c[-2] if c.shape[0] >= 2 else np.zeros(c.shape[1])
+    vt = float(slopes[0])
+    if vt <= 0 or np.any(np.abs(slopes - vt) > 1e-12 * vt):
+        return None
+    return vt
+
+
+def critical_length(disc: Discretization | int, Ft: float, rate, *,  # noqa: N803
+                    acceleration: float = 0.0, mt: float = 0.0) -> np.ndarray:
+    """Nondimensional length at which the FE stiffness ``K`` becomes singular.
+
+    ``rate`` (``vt``, scalar or array) and ``acceleration`` (``at``) are the frozen
+    nondimensional deployment rate and acceleration; ``Ft``, ``mt`` the system's groups.
+    For ``at = 0`` (constant rate): ``l* = Ft mu_min(S - vt^2 C, W)`` by vectorised
+    Sturm bisection on the symmetric tridiagonal pencil (module docstring). For
+    ``at != 0``: ``l K = (1 - mt at) S - vt^2 C - l ((1/Ft + at) W - at Tr)`` and ``l*``
+    is the smallest positive real generalized eigenvalue (dense, small ``n``).
+    Returns ``<= 0`` where ``K`` is singular or indefinite at every length.
+    """
+    disc = _as_disc(disc)
+    vt = np.asarray(rate, dtype=float)
+    at = float(acceleration)
+    if at == 0.0:
+        A = disc.stiffness[None] - (vt.reshape(-1) ** 2)[:, None, None] * disc.centrifugal[None]
+        mu = _pencil_min_eig(A, disc.weight)
+        return (Ft * mu).reshape(vt.shape)
+    out = np.empty(vt.size)
+    Bm = banded.to_dense((1.0 / Ft + at) * disc.weight - at * disc.transport)
+    for i, v in enumerate(vt.reshape(-1)):
+        Am = banded.to_dense((1.0 - mt * at) * disc.stiffness - v * v * disc.centrifugal)
+        w = sla.eigvals(Am, Bm)
+        w = w[np.isfinite(w) & (np.abs(w.imag) <= 1e-9 * np.abs(w)) & (w.real > 0)]
+        out[i] = float(np.min(w.real)) if w.size else -np.inf
+    return out.reshape(vt.shape)
+
+
+def _sturm_count(A: np.ndarray, B: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """Number of eigenvalues below ``mu`` of the pencils ``(A[j], B)`` (banded, symmetric)."""
+    a = A[:, 1, :] - mu[:, None] * B[None, 1, :]
+    b = A[:, 0, 1:] - mu[:, None] * B[None, 0, 1:]
+    n = a.shape[1]
+    count = np.zeros(mu.shape, dtype=int)
+    d = a[:, 0].copy()
+    tiny = np.finfo(float).tiny
+    for i in range(n):
+        if i > 0:
+            d = a[:, i] - b[:, i - 1] ** 2 / d
+        d = np.where(d == 0.0, -tiny, d)
+        count += d < 0
+    return count
+
+
+def _pencil_min_eig(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Smallest eigenvalue of each symmetric tridiagonal pencil ``(A[j], B)``, ``B`` > 0.
+
+    Bisection on the Sturm count (Sylvester inertia of ``A - mu B``) to a relative
+    width of ``4 eps``.
+    """
+    nj = A.shape[0]
+    # Bounds: Rayleigh quotient of e_1 is an upper bound; a lower bound from the
+    # diagonal dominance of B: mu_min >= -||A||_inf / lambda_min(B) (expanded if needed).
+    hi = A[:, 1, 0] / B[1, 0]
+    lo = np.minimum(hi, 0.0) - 1.0
+    for _ in range(200):
+        bad = _sturm_count(A, B, lo) > 0
+        if not np.any(bad):
+            break
+        lo = np.where(bad, 2.0 * lo - 1.0, lo)
+    hi = hi + 1e-12 * np.abs(hi) + np.finfo(float).tiny
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        below = _sturm_count(A, B, mid) > 0
+        hi = np.where(below, mid, hi)
+        lo = np.where(below, lo, mid)
+        if np.all(hi - lo <= 4 * np.finfo(float).eps * np.maximum(np.abs(hi), np.abs(lo))):
+            break
+    del nj
+    return 0.5 * (lo + hi)
+
+
+def critical_time(
+    deployment: Deployment,
+    disc: Discretization | int = 50,
+    *,
+    k: int = 3,
+    lumped: bool = False,
+    added_mass: float = 0.0,
+    damping: float | Callable[[float], float] = 0.0,
+    method: str = "auto",
+    samples: int = 48,
+    rtol: float = RTOL,
+    fast_path: bool = True,
+) -> CriticalTime:
+    """First instant ``t*`` at which the frozen system stops being stable.
+
+    Constant-rate ascents (with non-negative constant tip damping) take the fast path
+    (critical length from the symmetric stiffness pencil, ``t*`` from ``l(t) = l*``);
+    every other profile is bracketed on ``samples`` coarse instants (plus the profile's
+    breakpoints) and the crossing of ``max (Re lam - rtol |lam|)`` over the ``k``
+    lowest modes is located by :func:`scipy.optimize.brentq`. See the module docstring.
+    ``fast_path=False`` forces the general path (for checking one against the other).
+    """
+    disc = _as_disc(disc)
+    _check_k(k, disc.n)
+    method = _check_method(method)
+    _check_options(added_mass, damping)
+    if not isinstance(samples, int | np.integer) or samples < 2:
+        raise InputError(f"samples must be an integer >= 2, got {samples!r}")
+    s = deployment.system
+    t0, t1 = deployment.horizon
+    vt = _is_constant_rate_ascent(deployment)
+    if fast_path and vt is not None and not callable(damping) and damping >= 0:
+        lstar = float(critical_length(disc, s.Ft, vt))
+        if lstar <= float(deployment.length(t0)):
+            return _result(deployment, t0, DIVERGENCE, "constant-rate", disc.n,
+                           " (already past the critical length at the start)")
+        ts = deployment.time_at_length(lstar)
+        if ts is None:
+            return _result(deployment, None, "none", "constant-rate", disc.n)
+        return _result(deployment, ts, DIVERGENCE, "constant-rate", disc.n)
+
+    opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
+
+    def lams(t):
+        M, G, K = _frozen(deployment, disc, t, **opts)
+        lam, _ = qep_eigenvalues(M, G, K, k, method=method, extra=2)
+        return lam
+
+    def f(t):
+        return _margin(lams(t), rtol)
+
+    def g(t):
+        return _stiffness_min_eig(_frozen(deployment, disc, t, **opts).K)
+
+    grid = np.union1d(np.linspace(t0, t1, samples), deployment.ppoly.x)
+    grid = grid[(grid >= t0) & (grid <= t1)]
+    if g(grid[0]) <= 0:
+        return _result(deployment, float(grid[0]), DIVERGENCE, "general", disc.n,
+                       " (stiffness singular or indefinite from the start)")
+    if f(grid[0]) > 0:
+        return _result(deployment, float(grid[0]), _kind(lams(grid[0]), rtol), "general",
+                       disc.n, " (unstable from the start)")
+    for a, b in zip(grid[:-1], grid[1:], strict=True):
+        fb, gb = f(b), g(b)
+        if fb <= 0 and gb > 0:
+            continue
+        xtol = 1e-13 * max(1.0, abs(b))
+        roots = []
+        if gb <= 0:
+            roots.append((brentq(g, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps), DIVERGENCE))
+        if fb > 0:
+            r = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+            tc = min(b, r + 1e-6 * (b - r) + 1e-12 * abs(r))
+            kind = _kind(lams(tc), rtol)
+            roots.append((r, kind if kind != STABLE else _kind(lams(b), rtol)))
+        r, kind = min(roots)
+        return _result(deployment, float(r), kind, "general", disc.n)
+    return _result(deployment, None, "none", "general", disc.n)
+
+
+def _stiffness_min_eig(K: np.ndarray) -> float:
+    """Smallest real eigenvalue of the banded tridiagonal stiffness ``K``.
+
+    When every product of opposite off-diagonal entries is positive (always, in
+    practice: the nonsymmetric part ``lddot Tr`` is small against the tension terms),
+    ``K`` is diagonally similar to the symmetric tridiagonal matrix with off-diagonal
+    ``sqrt(K[i,i+1] K[i+1,i])``, so its eigenvalues are real and
+    :func:`scipy.linalg.eigvalsh_tridiagonal` gives the smallest. It is continuous in
+    time and changes sign exactly when a real eigenvalue of the QEP crosses zero
+    (``Q(0) = K``). Otherwise the dense eigenvalues are used.
+    """
+    p = K[0, 1:] * K[2, :-1]
+    if np.all(p > 0):
+        w = sla.eigvalsh_tridiagonal(K[1], np.sqrt(p), select="i", select_range=(0, 0),
+                                     check_finite=False)
+        return float(w[0])
+    w = np.linalg.eigvals(banded.to_dense(K))
+    w = w[np.abs(w.imag) <= 1e-12 * np.abs(w)]
+    return float(np.min(w.real)) if w.size else math.inf
+
+
+# ========================================================================= continuum
+def effective_base_tension(deployment: Deployment, t) -> np.ndarray:
+    """Effective base tension ``P(0, t) - rhoA v^2`` [N] at nondimensional times ``t``.
+
+    ``P(0, t) = F - m a - rhoA (g + a) L`` (DESIGN section 2); the continuum loses
+    positive definiteness exactly when this reaches zero (DESIGN section 5).
+    """
+    s = deployment.system
+    t = deployment.check_times(t)
+    ell, vt, at = deployment.state(t)
+    # nondimensional: 1 - mt at - l (1/Ft + at) - vt^2, times F
+    return s.net_lift * (1.0 - s.mt * at - ell * (1.0 / s.Ft + at) - vt**2)
+
+
+def continuum_critical_time(deployment: Deployment) -> CriticalTime:
+    """First instant the effective base tension vanishes (continuum divergence).
+
+    On each polynomial piece of the profile the nondimensional effective base tension
+    ``1 - mt at - l (1/Ft + at) - vt^2`` is itself a polynomial in time; its first
+    root is found exactly (polynomial roots, polished by Brent's method).
+    """
+    s = deployment.system
+    pp = deployment.ppoly
+    t0, t1 = deployment.horizon
+    if effective_base_tension(deployment, t0) <= 0:
+        return _result(deployment, t0, DIVERGENCE, "continuum", None,
+                       " (effective base tension not positive at the start)")
+    for i in range(pp.x.size - 1):
+        a, b = pp.x[i], pp.x[i + 1]
+        p = np.poly1d(pp.c[:, i])
+        dp, ddp = p.deriv(), p.deriv(2)
+        g = (np.poly1d([1.0]) - s.mt * ddp - p * (np.poly1d([1.0 / s.Ft]) + ddp) - dp * dp)
+        r = np.roots(g.coeffs) if g.order > 0 else np.array([])
+        r = np.sort(r[(np.abs(r.imag) <= 1e-9 * (1 + np.abs(r.real)))].real)
+        r = r[(r >= -1e-12 * (b - a)) & (r <= (b - a) * (1 + 1e-12))]
+        for x in r:
+            lo, hi = max(0.0, x - 1e-6 * (b - a)), min(b - a, x + 1e-6 * (b - a))
+            if g(lo) > 0 and g(hi) <= 0:
+                x = brentq(g, lo, hi, xtol=1e-14 * max(1.0, abs(a) + abs(b)))
+            if g(min(b - a, x + 1e-9 * (b - a))) <= 0 or x >= (b - a) * (1 - 1e-12):
+                t = float(a + x)
+                return _result(deployment, t, DIVERGENCE, "continuum", None)
+    return _result(deployment, None, "none", "continuum", None)
+
+
+@dataclass(frozen=True)
+class ConvergenceStudy:
+    """FE critical times on refined uniform meshes and their extrapolation to ``h -> 0``.
+
+    ``n_elements``, ``h`` and ``t`` (nondimensional t* per mesh), ``order`` (observed,
+    from the last three meshes), ``extrapolated`` / ``extrapolated_s`` (Richardson with
+    the observed order), ``continuum`` / ``continuum_s`` (closed form) and their
+    ``relative_difference``.
+    """
+
+    n_elements: tuple[int, ...]
+    h: np.ndarray
+    t: np.ndarray
+    order: float
+    extrapolated: float
+    extrapolated_s: float
+    continuum: float
+    continuum_s: float
+    relative_difference: float
+    length_m: np.ndarray
+
+
+def converged_critical_time(
+    deployment: Deployment,
+    n_elements: Sequence[int] = (20, 40, 80),
+    **options,
+) -> ConvergenceStudy:
+    """FE ``t*`` on uniform meshes refined by a constant ratio, observed order,
+    Richardson extrapolation to zero element size, and the continuum value.
+
+    ``options`` are passed to :func:`critical_time` (``k``, ``lumped``, ``added_mass``,
+    ``damping``, ``method``, ``samples``, ``rtol``); unknown names are refused.
+    """
+    allowed = {"k", "lumped", "added_mass", "damping", "method", "samples", "rtol",
+               "fast_path"}
+    bad = set(options) - allowed
+    if bad:
+        raise InputError(f"converged_critical_time: unknown option(s) {sorted(bad)}")
+    ns = tuple(int(n) for n in n_elements)
+    if len(ns) < 3 or any(b <= a for a, b in zip(ns, ns[1:], strict=False)):
+        raise InputError("n_elements: give at least three increasing mesh sizes")
+    ratios = [b / a for a, b in zip(ns, ns[1:], strict=False)]
+    if max(ratios) - min(ratios) > 1e-12 * max(ratios):
+        raise InputError("n_elements must grow by a constant ratio (e.g. 20, 40, 80)")
+    res = [critical_time(deployment, n, **options) for n in ns]
+    if any(not r.found for r in res):
+        raise InputError("converged_critical_time: the deployment stays stable on some mesh")
+    t = np.array([r.t for r in res])
+    rr = ratios[0]
+    d1, d2 = t[-3] - t[-2], t[-2] - t[-1]
+    order = math.log(abs(d1 / d2)) / math.log(rr) if d2 != 0 and d1 / d2 > 0 else math.nan
+    p = order if np.isfinite(order) else 1.0
+    ext = t[-1] - d2 / (rr**p - 1.0)
+    cont = continuum_critical_time(deployment)
+    s = deployment.system
+    rel = abs(ext - cont.t) / abs(cont.t) if cont.found else math.nan
+    return ConvergenceStudy(ns, 1.0 / np.array(ns, dtype=float), t, order, float(ext),
+                            float(s.time_to_si(ext)), cont.t, cont.t_s, rel,
+                            np.array([r.length_m for r in res]))
