@@ -47,6 +47,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import shutil
 import struct
 import sys
 import tempfile
@@ -382,7 +383,14 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
             moordyn.Close(md)
         return ts, xs, vs
 
-    wall, cpu, (t, x, v) = _best_of(go, repeats)
+    try:
+        wall, cpu, (t, x, v) = _best_of(go, repeats)
+    except RuntimeError as exc:
+        tail = log.read_text(errors="replace")[-2000:] if log.exists() else ""
+        raise RuntimeError(f"MoorDyn run ({case}, N={n_segments}) failed: {exc}\n"
+                           f"MoorDyn's console output ends with:\n{tail}") from exc
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
     step = f"{dtm0:.3g}" if len(dtms) == 1 else f"{dtms[0]:.2g}-{dtms[-1]:.2g}"
     note = (f"SetLineUnstretchedLengthVel called once, SetDt {len(dtms) - 1} times"
             if rate != 0.0 else "")
