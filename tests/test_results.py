@@ -7,6 +7,7 @@ import pytest
 import xarray as xr
 
 from tetherdyn import constant_rate, discretize, table1
+from tetherdyn.errors import InputError
 from tetherdyn.integrate import Solution
 from tetherdyn.plots import new_figure, plot_simulation, save_figure
 from tetherdyn.progress import progress_bar
@@ -70,6 +71,13 @@ def test_si_conversions_against_closed_form():
     assert ds.attrs["deployment_kind"] == "constant_rate"
     assert ds.attrs["status"] == 0 and ds.attrs["elements"] == 6
     assert "case" not in ds.dims
+
+
+def test_other_system_is_refused():
+    sol = make_solution()
+    assert to_dataset(sol, system=table1(L0)).attrs["system.reference_length"] == L0
+    with pytest.raises(InputError, match="system differs"):
+        to_dataset(sol, system=table1(1.0))
 
 
 def test_case_dimension():

@@ -91,10 +91,13 @@ def to_dataset(
     Dimensions: ``time``, ``node`` (the free nodes, the last is the aerostat) and, for
     solutions with ``k > 1`` columns, ``case``. Coordinates ``tbar`` and ``time_s``
     (time), ``zeta`` (node, ``x / L``); ``height_m(time, node)`` is the nodes' height,
-    which grows with ``L(t)``. ``system`` defaults to the deployment's; ``attrs`` are
-    added to the dataset's attributes (e.g. the scenario's values).
+    which grows with ``L(t)``. ``system``, if given, must be the deployment's (a check);
+    ``attrs`` are added to the dataset's attributes (e.g. the scenario's values).
     """
-    s = system if system is not None else solution.deployment.system
+    s = solution.deployment.system
+    if system is not None and system != s:
+        raise InputError("to_dataset: system differs from the one the solution was computed "
+                         "with; its scales would mislabel the results")
     t = np.asarray(solution.t, dtype=float)
     q = np.asarray(solution.q, dtype=float)
     v = np.asarray(solution.v, dtype=float)
@@ -207,8 +210,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write ``ds`` to a NetCDF-4 file atomically; returns the path."""
     dest = Path(path)
+    encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars
+                if ds[name].dtype.kind == "f"}
     with atomic_path(dest) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
     return dest
 
 
