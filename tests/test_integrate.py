@@ -276,6 +276,14 @@ def test_non_finite_state_is_reported():
     assert sol2.status == 1 and sol2.event == "slope_limit"
 
 
+def test_step_underflow_is_reported():
+    # a tolerance below round-off cannot be met: the step shrinks until it underflows
+    d, disc, phi, _, _ = _fixed_length_mode()
+    sol = simulate(d, phi, disc=disc, rtol=1e-20, atol=1e-40)
+    assert sol.status == -1 and sol.event == "step_underflow"
+    assert "node" in sol.message and " s" in sol.message and "round-off" in sol.message
+
+
 def test_resolve_modes_caps_the_step():
     d, disc, phi, _, _ = _fixed_length_mode()
     M, _, K = fem.matrices(disc, 1.0, 0.0, 0.0, S100.Ft, S100.mt)

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import PPoly
-from scipy.linalg import get_lapack_funcs
+from scipy.linalg import get_blas_funcs, get_lapack_funcs
 from scipy.optimize import brentq
 
 from .deployment import Deployment
@@ -56,6 +56,7 @@ METHODS: dict[str, str] = {
 _ORDER = {"gauss4": 4, "newmark": 2, "central": 2}
 
 _GBSV = get_lapack_funcs("gbsv", (np.zeros(1),))
+_GBMV = get_blas_funcs("gbmv", (np.zeros(1),))
 
 # Gauss-Legendre, 2 stages.
 _SQ3 = math.sqrt(3.0)
@@ -260,14 +261,6 @@ def _solve3(ab3: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-def _stacked_matvec(S: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """``sum_m S[i, m] @ X[m]`` for banded ``S`` (s, m, 3, n) and ``X`` (m, n, k)."""
-    Y = S[:, :, 1, :, None] * X
-    Y[:, :, :-1] += S[:, :, 0, 1:, None] * X[:, 1:]
-    Y[:, :, 1:] += S[:, :, 2, :-1, None] * X[:, :-1]
-    return Y[:, 0] + Y[:, 1]
-
-
 # ---------------------------------------------------------------------- the steppers
 class _Gauss4:
     """2-stage Gauss-Legendre collocation on the second-order system."""
@@ -288,6 +281,7 @@ class _Gauss4:
         col = 2 * c + j
         band = 6 + row - col                             # gbsv row (0-based)
         self.scatter = (col * 10 + band).ravel()
+        self.scatter7 = (col * 7 + band - 3).ravel()     # BLAS gbmv storage, kl = ku = 3
         self.bA = _GBA.tolist()
 
     def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray):
@@ -311,18 +305,20 @@ class _Gauss4:
         out = np.array(rows + srows) @ m.basis           # (8, 3n)
         ab = np.zeros((2 * n, 10))
         ab.ravel()[self.scatter] = out[:4].ravel()
-        S = out[4:].reshape(2, 2, 3, n)
-        X = np.empty((2,) + q.shape)
-        X[0] = q
-        X[1] = v
-        y = _stacked_matvec(S, X)                       # (2, n, k)
+        # right-hand side -(K_i q + P_i v), interleaved (2 node + stage), by one banded
+        # matrix-vector product per column: the same 2x2 block layout, inputs (q, v)
+        sb = np.zeros((2 * n, 7))
+        sb.ravel()[self.scatter7] = out[4:].ravel()
         kc = q.shape[1]
-        rhs = np.empty((2, n, kc), order="F")          # (stage, node): interleaved in F order
-        np.negative(y, out=rhs)
-        rhs[0, -1] += f[0]
-        rhs[1, -1] += f[1]
-        _, _, x, info = _GBSV(3, 3, ab.T, rhs.reshape(2 * n, kc, order="F"),
-                              overwrite_ab=1, overwrite_b=1)
+        x_in = np.empty((kc, n, 2))
+        x_in[:, :, 0] = q.T
+        x_in[:, :, 1] = v.T
+        rhs = np.empty((2 * n, kc), order="F")
+        for c in range(kc):
+            rhs[:, c] = _GBMV(2 * n, 2 * n, 3, 3, -1.0, sb.T, x_in[c].ravel())
+        rhs[-2] += f[0]
+        rhs[-1] += f[1]
+        _, _, x, info = _GBSV(3, 3, ab.T, rhs, overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise np.linalg.LinAlgError("singular step matrix")
         acc = x.reshape(2, n, kc, order="F")
@@ -617,6 +613,7 @@ def simulate(
         return atol + rtol * np.maximum(np.max(np.abs(x0), axis=0), np.max(np.abs(x1), axis=0))
 
     fixed = dt is not None
+    worst_node = -1
     if fixed:
         nfix = max(1, int(math.ceil((t_end - t0) / dt - 1e-9)))
         h = (t_end - t0) / nfix if t_end > t0 else 0.0
@@ -669,8 +666,9 @@ def simulate(
                 if hs <= hmin_rel * max(1.0, abs(t)):
                     status, event = -1, "step_underflow"
                     message = (f"step size underflow at t = {s.time_to_si(t):.6g} s "
-                               f"(step {s.time_to_si(hs):.3g} s): the tolerance cannot be met, "
-                               "the motion is probably unstable or the tolerances too tight")
+                               f"(step {s.time_to_si(hs):.3g} s, largest error at node "
+                               f"{worst_node + 1} of {n}): the tolerance cannot be met; the "
+                               "motion is probably unstable or rtol/atol are below round-off")
                     break
             # ---- take the step
             try:
@@ -714,6 +712,8 @@ def simulate(
             if err > 1.0 and not fixed:
                 nrej += 1
                 h = hs * max(shrink, safety * err ** -expo) if math.isfinite(err) else hs * shrink
+                worst = np.abs(eq) / sq
+                worst_node = int(np.argmax(np.max(worst, axis=1))) if worst.size else -1
                 continue
             # ---- accept: check each segment
             for ta, qa, va, aa, tb, qb, vb, ab_ in segs:
