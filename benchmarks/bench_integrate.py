@@ -47,12 +47,15 @@ def _err(sol, ref):
 
 
 def _tune(run, values, ref):
-    """First value (loosest first) whose run reaches TARGET; returns (value, sol, err)."""
+    """First value (loosest first) whose run reaches TARGET.
+
+    Returns ``(value, sol, err, wall)`` of that run (each candidate is timed once).
+    """
     last = None
     for x in values:
-        sol = run(x)
+        wall, sol = _timed(lambda x=x: run(x), 1)
         e = _err(sol, ref)
-        last = (x, sol, e)
+        last = (x, sol, e, wall)
         if e <= TARGET:
             return last
     return last
@@ -71,24 +74,27 @@ def demo_table() -> list[dict]:
     def gauss(rtol):
         return simulate(d, *cons, disc=disc, method="gauss4", rtol=rtol, t_eval=te)
 
-    rtol, sol, e = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip[:, 0])
+    rtol, sol, e, _ = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip[:, 0])
     wall, sol = _timed(lambda: gauss(rtol), 3)
     rows.append(dict(name=f"gauss4 adaptive rtol={rtol:g}", sol=sol, wall=wall, err=e))
 
     def newmark(rtol):
         return simulate(d, *cons, disc=disc, method="newmark", rtol=rtol, t_eval=te)
 
-    rtol_n, soln, en = _tune(newmark, [1e-8, 3e-9], ref_c.tip[:, 0])
-    rows.append(dict(name=f"newmark adaptive rtol={rtol_n:g}", sol=soln, err=en,
-                     wall=_timed(lambda: newmark(rtol_n), 1)[0]))
+    # (rtol = 1e-8 misses the target; each newmark run takes tens of seconds)
+    rtol_n, soln, en, wall_n = _tune(newmark, [3e-9], ref_c.tip[:, 0])
+    rows.append(dict(name=f"newmark adaptive rtol={rtol_n:g}", sol=soln, err=en, wall=wall_n))
 
     def central(cfl):
         return simulate(d, *lump, disc=disc, method="central", cfl=cfl, t_eval=te)
 
-    cfl, solc, ec = _tune(central, [0.9, 0.5], ref_l.tip[:, 0])
-    wall_c, solc = _timed(lambda: central(cfl), 1)
-    rows.append(dict(name=f"central (explicit, CFL {cfl:g})", sol=solc, wall=wall_c, err=ec,
-                     baseline=True))
+    for cfl in (0.9, 0.5):      # the largest stable step first, then half of it
+        wall_c, solc = _timed(lambda cfl=cfl: central(cfl), 1)
+        ec = _err(solc, ref_l.tip[:, 0])
+        rows.append(dict(name=f"central (explicit, CFL {cfl:g})", sol=solc, wall=wall_c,
+                         err=ec, baseline=ec <= TARGET))
+        if ec <= TARGET:
+            break
     return rows, ref_err, ref_c
 
 
@@ -122,7 +128,7 @@ def main() -> None:
           f"({s.time_to_si(ref.t[-1]):.0f} s), 50 elements, mode 1, 0.01 m tip")
     print(f"reference: gauss4 rtol=1e-11, {ref.nsteps} steps; its own error "
           f"(vs rtol=3e-12) {ref_err:.1e}; error = relative L2 of the tip on {N_OUT} points")
-    base = next(r for r in rows if r.get("baseline"))
+    base = next((r for r in rows if r.get("baseline")), rows[-1])
     hdr = (f"{'scheme':34s} {'steps':>8s} {'rejected':>8s} {'solves':>8s} {'wall [s]':>9s} "
            f"{'error':>9s} {'steps/base':>10s} {'wall/base':>9s}")
     print(hdr)
