@@ -7,6 +7,8 @@ from . import (  # rom registers the [rom] scenario section
     initial,
     integrate,
     rom,
+    sweep,  # registers [sweep]
+    wind,  # registers [wind]
 )
 from .deployment import (
     Deployment,
@@ -40,11 +42,36 @@ from .scenario import (
     scenario_from_dict,
     schema_markdown,
 )
+from .sweep import SweepResult, frequency_sweep
 from .system import TABLE1, System, table1
+from .wind import (
+    AeroModel,
+    RepresentativeProfile,
+    SumWind,
+    TableProfile,
+    UniformGust,
+    UniformWind,
+    aero_model,
+    monitor_inclination,
+    tip_load,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "wind",
+    "sweep",
+    "AeroModel",
+    "aero_model",
+    "RepresentativeProfile",
+    "TableProfile",
+    "UniformWind",
+    "UniformGust",
+    "SumWind",
+    "tip_load",
+    "monitor_inclination",
+    "frequency_sweep",
+    "SweepResult",
     "banded",
     "deployment",
     "fem",

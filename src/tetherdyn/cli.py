@@ -20,6 +20,8 @@ COMMANDS: list[str] = [
     "reproduce",
     "report",
     "rom",
+    "sweep",
+    "case_study",
 ]
 
 

@@ -30,7 +30,7 @@ from .errors import InputError, require_finite
 from .fem import Discretization, discretize
 from .integrate import Solution, simulate
 from .scenario import Field, Section, register_section
-from .wind import AeroModel, UniformGust, WindField, tip_load
+from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 
 __all__ = [
     "SweepResult",
@@ -40,6 +40,7 @@ __all__ = [
     "SWEEP",
     "sweep_from_scenario",
     "sweep_figure",
+    "figure_13",
     "figure_14",
     "figure_15",
 ]
@@ -71,6 +72,20 @@ class SweepResult:
     resonance_times: np.ndarray
     solution: Solution | None = None
     info: dict = field(default_factory=dict)
+    peak_inclination_deg: np.ndarray | None = None
+    inclination_limit_deg: float = 5.0
+
+    @property
+    def warning(self) -> str | None:
+        """One line when some column leaves the small-angle range, else None."""
+        p = self.peak_inclination_deg
+        if p is None or not np.any(p > self.inclination_limit_deg):
+            return None
+        bad = p > self.inclination_limit_deg
+        return (f"warning: {int(bad.sum())} of {p.size} gust frequencies drive the tether "
+                f"beyond the small-angle limit {self.inclination_limit_deg:g} deg (up to "
+                f"{float(p.max()):.3g} deg); the linear response scales with the gust "
+                "amplitude, lower it for physical offsets")
 
     def to_dataset(self):
         """The sweep as a labelled ``xarray.Dataset`` (NetCDF-ready)."""
@@ -110,6 +125,10 @@ class SweepResult:
                              s.length_to_si(self.deployment.length(np.nan_to_num(
                                  rt, nan=self.deployment.horizon[0]))), np.nan),
                     "m", "tether length at the resonance time"),
+                "peak_inclination_deg": var(("frequency",), self.peak_inclination_deg
+                                            if self.peak_inclination_deg is not None
+                                            else np.full(self.frequencies.size, np.nan),
+                                            "deg", "largest tether inclination"),
                 "peak_envelope_m": var(("frequency",),
                                        s.length_to_si(_nanmax0(self.envelope)), "m",
                                        "largest envelope over the deployment"),
@@ -132,7 +151,14 @@ class SweepResult:
         ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
         ds.attrs.update(netcdf_attrs(self.deployment.as_attrs()))
         ds.attrs.update(netcdf_attrs(self.info))
+        ds.attrs["inclination_warning"] = self.warning or ""
         return ds
+
+
+def _peak_inclination(sol: Solution) -> np.ndarray:
+    """Largest element inclination [deg] over the run, per column (k,)."""
+    th = np.abs(inclination(sol.q, sol.disc.mesh.nodes, sol.length))
+    return np.degrees(th.max(axis=(0, 1)))
 
 
 def _nanmax0(a: np.ndarray) -> np.ndarray:
@@ -208,6 +234,10 @@ def frequency_sweep(
     rtol: float = 1e-6,
     atol: float = 1e-12,
     lumped: bool = False,
+    adaptive: bool = False,
+    steps_per_period: float = 32.0,
+    options: dict | None = None,
+    inclination_limit: float = 5.0,
     callback=None,
 ) -> SweepResult:
     """Tip response to uniform gusts ``amplitude sin(w t)`` for each ``w`` in ``frequencies``.
@@ -241,8 +271,22 @@ def frequency_sweep(
         Advance all frequencies as columns of one integration (True) or one by one.
     output_points:
         Number of output times (default: at least 24 per period of the fastest gust).
+    adaptive, steps_per_period:
+        Step choice. By default (``adaptive=False``, no ``dt``) the step is fixed at
+        ``1 / steps_per_period`` of the shortest period among the gusts and the first
+        natural frequency over the deployment: a gust switched on at ``t = 0`` kicks
+        every mode, and an error-controlled step would then follow modes far above the
+        gusts for the whole run. The A-stable, symplectic default scheme keeps those
+        unresolved modes bounded (they carry little tip motion); the resolved response
+        has a phase error of about ``(w dt)^4 / 4320`` per step for the 4th-order Gauss
+        scheme (3e-7 at 32 steps per period). ``adaptive=True`` uses ``rtol``/``atol``.
     t_span, method, dt, rtol, atol, callback:
         Passed to :func:`tetherdyn.integrate.simulate` (nondimensional times).
+    inclination_limit:
+        Small-angle limit [deg] of the warning (:attr:`SweepResult.warning`).
+    options:
+        Further keyword options of :func:`tetherdyn.integrate.simulate` (``max_step``,
+        ``resolve_modes``, ...); unknown names are refused there.
     """
     model = model if model is not None else AeroModel("paper")
     if not isinstance(disc, Discretization):
@@ -278,6 +322,23 @@ def frequency_sweep(
         opts["method"] = method
     if dt is not None:
         opts["dt"] = dt
+    reserved = set(opts) | {"load", "callback", "q0", "v0", "deployment"}
+    for key, value in dict(options or {}).items():
+        if key in reserved:
+            raise InputError(f"sweep: option {key!r} is set by the sweep itself")
+        opts[key] = value
+
+    te = np.linspace(t0, t1, int(eigen_points))
+    load0 = tip_load(model, UniformGust(0.0, 1.0), deployment)
+    nat = natural_frequencies(deployment, disc, te, modes=modes,
+                              added_mass=load0.added_mass if stability_added_mass else 0.0,
+                              damping=load0.damping_at(t0) if stability_added_mass else 0.0,
+                              lumped=lumped)
+    if dt is None and not adaptive:
+        if not steps_per_period > 0:
+            raise InputError("sweep: steps_per_period must be positive")
+        w_fast = max(float(wn.max()), float(np.max(nat[:, 0])))
+        opts["dt"] = 2.0 * np.pi / (steps_per_period * w_fast)
 
     def run(a, w, cb):
         gust = UniformGust(a, w)
@@ -291,8 +352,9 @@ def frequency_sweep(
         sol = run(amps, ws, callback)
         tip_all, energy_all = sol.tip, sol.total
         t_out = sol.t
+        peak = _peak_inclination(sol)
     else:
-        tips, ens, sol = [], [], None
+        tips, ens, peaks, sol = [], [], [], None
         for j in range(amps.size):
             cb = None
             if callback is not None:
@@ -301,9 +363,11 @@ def frequency_sweep(
             sj = run(amps[j:j + 1], ws[j:j + 1], cb)
             tips.append(sj.tip[:, 0])
             ens.append(sj.total[:, 0])
+            peaks.append(_peak_inclination(sj)[0])
             sol = sj if sol is None else sol
             t_out = sj.t
         tip_all, energy_all = np.column_stack(tips), np.column_stack(ens)
+        peak = np.array(peaks)
     tip = tip_all[:, :k] - (tip_all[:, k:] if with_steady else 0.0)
     env = np.full_like(tip, np.nan)
     for j in range(k):
@@ -311,20 +375,16 @@ def frequency_sweep(
             env[:, j] = _envelope(t_out, tip[:, j], method=envelope_method)
         except InputError:
             pass    # fewer than two half-cycles: envelope undefined for this column
-    te = np.linspace(t0, t1, int(eigen_points))
-    load0 = tip_load(model, UniformGust(0.0, 1.0), deployment)
-    nat = natural_frequencies(deployment, disc, te, modes=modes,
-                              added_mass=load0.added_mass if stability_added_mass else 0.0,
-                              damping=load0.damping_at(t0) if stability_added_mass else 0.0,
-                              lumped=lumped)
     rt = crossing_times(te, nat, wn)
     info = {"aero_model": model.name, "batched": int(batched), "elements": n,
+            "step": float(opts.get("dt", np.nan)),
             "stability_added_mass": int(stability_added_mass),
             "envelope_method": envelope_method, "columns": int(amps.size)}
     return SweepResult(deployment=deployment, frequencies=wn, amplitude=amp, t=t_out,
                        length=deployment.length(t_out), tip=tip, envelope=env,
                        energy=energy_all[:, :k], eigen_times=te, natural=nat,
-                       resonance_times=rt, solution=sol if batched else None, info=info)
+                       resonance_times=rt, solution=sol if batched else None, info=info,
+                       peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit)
 
 
 # ---------------------------------------------------------------------- scenarios
@@ -411,15 +471,23 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
             w = np.geomspace(w[0], w[-1], count) if w.size > 1 else w
     if sv["frequency_count"] is not None:
         w = np.linspace(w[0], w[-1], count)
-    opts = scenario.integrator_options(dep)
+    opts = dict(scenario.integrator_options(dep))
+    t_span = opts.pop("t_span")
+    opts.pop("t_eval", None)          # the sweep samples the fastest gust itself
+    opts.pop("slope_limit", None)     # a sweep runs through (the monitor reports)
+    lumped = bool(opts.pop("lumped", False))
+    rtol, atol = opts.pop("rtol"), opts.pop("atol")
+    method, dt = opts.pop("method", None), opts.pop("dt", None)
+    opts = {k: v for k, v in opts.items() if v is not None}
     return frequency_sweep(
         dep, w, amplitude=amp, model=model, steady_wind=steady, disc=disc,
         modes=sv["modes"], eigen_points=min(60, sv["eigen_points"]) if reduced
         else sv["eigen_points"],
         stability_added_mass=wv["stability_added_mass"], envelope_method=sv["envelope_method"],
+        inclination_limit=wv["inclination_limit_deg"],
         batched=sv["batched"] if batched is None else batched,
-        t_span=opts["t_span"], method=opts.get("method"), dt=opts.get("dt"),
-        rtol=opts["rtol"], atol=opts["atol"], lumped=opts["lumped"], callback=callback,
+        t_span=t_span, method=method, dt=dt, rtol=rtol, atol=atol, lumped=lumped,
+        options=opts, callback=callback,
     )
 
 
@@ -496,3 +564,10 @@ def figure_15(scenario, *, mesh: int | None = None, reduced: bool = False):
     """Paper Fig. 15: harmonic gust during a descent at vt = -0.0025."""
     return _figure(scenario, mesh=mesh, reduced=reduced,
                    title="Fig. 15: gust u/c = 0.1 sin(w t), descent vt = -0.0025")
+
+
+def figure_13(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 13 (steady wind, no sweep): drawn by :func:`tetherdyn.casestudy.figure_13`."""
+    from .casestudy import figure_13 as draw  # noqa: PLC0415
+
+    return draw(scenario, mesh=mesh, reduced=reduced)

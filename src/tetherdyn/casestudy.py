@@ -1,0 +1,452 @@
+"""Forced response in wind and the paper's two case studies (section VII, Figs. 13, 16-17).
+
+:func:`forced_response` runs a scenario with its ``[wind]`` section: the aerodynamic
+model's added mass and damping join the aerostat, its force drives the tip, the run
+starts from the static deflection under the wind at the start (``wind.start =
+"equilibrium"``) or from ``[initial]``, and the tether's inclination is checked against
+the small-angle limit along the run.
+
+:func:`run_case_study` adds the quasi-static eigenvalue history and the verdict: stable
+over the whole deployment, or unstable from ``t*`` (finite-element value for the run's
+mesh, with the added mass and aerodynamic damping when ``wind.stability_added_mass``),
+beside the continuum ``t*`` where the effective base tension vanishes. The two packaged
+case studies (``scenarios/case_study_1.toml``, ``case_study_2.toml``) are the Table 1
+aerostat climbing at 1.2 m/s with a smooth start and stop, (I) to 5 km, (II) with the
+cruise held until 10 000 s (toward 12 km), in the packaged representative wind profile.
+
+The paper's measured wind profile is not published; the representative profile gives a
+different offset, but the stability verdicts do not depend on the wind (the wind enters
+only as a force: the linear model's stiffness does not see it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .integrate import Solution, TipLoad, simulate
+from .wind import (
+    AeroModel,
+    Inclination,
+    WindField,
+    monitor_inclination,
+    tip_load,
+    wind_from_scenario,
+)
+
+__all__ = [
+    "ForcedResponse",
+    "forced_response",
+    "CaseStudy",
+    "run_case_study",
+    "case_study_path",
+    "required_buoyancy",
+    "case_study_figure",
+    "forced_response_figure",
+    "figure_13",
+    "figure_16",
+    "figure_17",
+]
+
+SCENARIOS = Path(__file__).resolve().parent / "scenarios"
+
+OVERRUN = 0.01
+"""A run that the stability analysis predicts to diverge is continued for this fraction
+of ``t*`` past ``t*`` and stopped (the linear model is meaningless beyond)."""
+
+
+# ================================================================ forced response
+@dataclass(frozen=True, eq=False)
+class ForcedResponse:
+    """A run in wind: the solution, its inputs, and the inclination check."""
+
+    scenario: object
+    wind: WindField | None
+    model: AeroModel
+    load: TipLoad
+    solution: Solution
+    inclination: Inclination
+    start: str
+
+    @property
+    def system(self):
+        return self.solution.deployment.system
+
+    @property
+    def deployment(self):
+        return self.solution.deployment
+
+    def wind_at_aerostat(self) -> np.ndarray:
+        """Wind speed [m/s] at the aerostat at each output time (first column)."""
+        s = self.system
+        if self.wind is None:
+            return np.zeros_like(self.solution.t)
+        u = self.wind.speed(s.length_to_si(self.solution.length), s.time_to_si(self.solution.t))
+        return u if u.ndim == 1 else u[:, 0]
+
+    def to_dataset(self):
+        """The run as a labelled dataset with the wind and inclination series."""
+        from .results import netcdf_attrs, to_dataset  # noqa: PLC0415
+
+        ds = to_dataset(self.solution, attrs=self.scenario.as_attrs())
+        series = ("time",) if self.inclination.max_deg.shape[1] == 1 else ("time", "case")
+        squeeze = (lambda a: a[:, 0]) if series == ("time",) else (lambda a: a)
+        ds["inclination_max_deg"] = (series, squeeze(self.inclination.max_deg),
+                                     {"units": "deg", "long_name": "largest element "
+                                      "inclination from the vertical"})
+        ds["inclination_tip_deg"] = (series, squeeze(self.inclination.tip_deg),
+                                     {"units": "deg", "long_name": "inclination of the top "
+                                      "element"})
+        ds["wind_speed_m_s"] = (("time",), self.wind_at_aerostat(),
+                                {"units": "m/s", "long_name": "wind speed at the aerostat"})
+        info = {"wind": self.wind.describe() if self.wind is not None else "none",
+                "start": self.start, "inclination_limit_deg": self.inclination.limit_deg,
+                "inclination_peak_deg": self.inclination.peak_deg,
+                "inclination_warning": self.inclination.warning or ""}
+        info.update(self.model.as_attrs())
+        ds.attrs.update(netcdf_attrs(info))
+        return ds
+
+
+def _prepare(scenario, mesh):
+    if mesh is not None:
+        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
+    s = scenario.build_system()
+    dep = scenario.build_deployment(s)
+    disc = scenario.build_discretization()
+    wind, model = wind_from_scenario(scenario, s)
+    if wind is not None and wind.columns is not None:
+        raise InputError("forced response: the wind has several columns; use a sweep")
+    if wind is None:
+        load = TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
+                       damping=float(s.damping_to_nondim(model.stokes_damping(s))))
+    else:
+        load = tip_load(model, wind, dep)
+    return scenario, s, dep, disc, wind, model, load
+
+
+def forced_response(scenario, *, mesh: int | None = None, t_end: float | None = None,
+                    callback=None) -> ForcedResponse:
+    """Integrate a scenario with its ``[wind]`` section (see the module docstring).
+
+    ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a path; ``mesh``
+    overrides the number of elements; ``t_end`` (nondimensional) ends the run earlier
+    than the scenario does; ``callback(t, fraction)`` reports progress.
+    """
+    from . import initial  # noqa: PLC0415
+    from .scenario import Scenario, load_scenario  # noqa: PLC0415
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    scenario, s, dep, disc, wind, model, load = _prepare(scenario, mesh)
+    opts = scenario.integrator_options(dep)
+    t0 = opts["t_span"][0]
+    if t_end is not None and t_end < opts["t_span"][1]:
+        if not t_end > t0:
+            raise InputError("forced response: t_end must lie after the start")
+        opts["t_span"] = (t0, float(t_end))
+        te = opts.get("t_eval")
+        if te is not None:
+            te = np.asarray(te)
+            opts["t_eval"] = np.append(te[te < t_end], t_end)
+    start = scenario["wind"]["start"]
+    if start == "equilibrium":
+        f0 = float(np.atleast_1d(load.force(t0))[0]) if load.force is not None else 0.0
+        q0, v0 = initial.static_deflection(dep, disc, f0 * s.net_lift, t0=t0)
+    else:
+        q0, v0 = scenario.build_initial_state(dep, disc, added_mass=load.added_mass)
+    with np.errstate(over="ignore", invalid="ignore"):
+        sol = simulate(dep, q0, v0, disc=disc, load=load, callback=callback, **opts)
+    inc = monitor_inclination(sol, limit_deg=scenario["wind"]["inclination_limit_deg"])
+    return ForcedResponse(scenario, wind, model, load, sol, inc, start)
+
+
+# =================================================================== case studies
+def case_study_path(number: int | str) -> Path:
+    """The packaged scenario of case study 1 or 2."""
+    if str(number) not in ("1", "2"):
+        raise InputError(f"no case study {number!r}; choose 1 or 2")
+    return SCENARIOS / f"case_study_{number}.toml"
+
+
+def required_buoyancy(system, length_m: float, rate_m_s: float) -> float:
+    """Smallest buoyancy [N] whose effective base tension stays positive up to
+    ``length_m`` [m] at a cruise rate ``rate_m_s`` [m/s]: ``m g + rhoA (g L + v^2)``."""
+    s = system
+    return (s.aerostat_mass * s.gravity
+            + s.tether_mass_per_length * (s.gravity * length_m + rate_m_s**2))
+
+
+@dataclass(frozen=True, eq=False)
+class CaseStudy:
+    """A case study: the run in wind, the eigenvalue history and the verdict.
+
+    ``critical`` is the finite-element ``t*`` for the run's mesh (with the aerodynamic
+    added mass and damping when the scenario says so), ``continuum`` the converged
+    value; ``stable`` is True when neither is found inside the deployment.
+    """
+
+    name: str
+    forced: ForcedResponse
+    history: object
+    critical: object
+    continuum: object
+    info: dict = field(default_factory=dict)
+
+    @property
+    def stable(self) -> bool:
+        return not (self.critical.found or self.continuum.found)
+
+    @property
+    def simulated_onset_s(self) -> float | None:
+        """First output time [s] at which the run's potential energy is negative.
+
+        ``E_P = q^T K q / 2 < 0`` needs an indefinite ``K``: the divergence signature in
+        the simulation itself (DESIGN section 5), independent of the eigenvalue analysis.
+        None if it never happens.
+        """
+        sol = self.forced.solution
+        neg = np.flatnonzero(np.any(sol.potential < 0, axis=1))
+        return float(self.forced.system.time_to_si(sol.t[neg[0]])) if neg.size else None
+
+    @property
+    def verdict(self) -> str:
+        """One line: stable, or unstable from t* (s and m)."""
+        c, cc = self.critical, self.continuum
+        if self.stable:
+            return f"STABLE: {c.message}"
+        first = c if c.found else cc
+        line = (f"UNSTABLE: {first.kind} from t* = {first.t_s:.0f} s at L = "
+                f"{first.length_m:.0f} m ({self.forced.solution.disc.n}-element model)")
+        if cc.found:
+            line += f"; continuum t* = {cc.t_s:.0f} s at L = {cc.length_m:.0f} m"
+        return line
+
+    def summary(self) -> str:
+        """Lines a person can act on: verdict, wind offset, small-angle check, advice."""
+        f = self.forced
+        s, dep, sol = f.system, f.deployment, f.solution
+        t0, t1 = dep.horizon
+        L1 = s.length_to_si(float(dep.length(t1)))
+        tip = s.length_to_si(sol.tip[:, 0])
+        first = self.critical if self.critical.found else self.continuum
+        before = s.time_to_si(sol.t) <= (first.t_s if first.found else np.inf)
+        peak_inc = (float(np.max(f.inclination.max_deg[before])) if np.any(before)
+                    else f.inclination.peak_deg)
+        lines = [f"{self.name}: {dep.description}",
+                 f"  wind: {f.wind.describe() if f.wind is not None else 'none'}; "
+                 f"model {f.model.name} (added air mass {f.model.added_mass(s):.4g} kg, "
+                 f"{f.model.added_mass(s) / s.aerostat_mass:.2f} x the aerostat)",
+                 f"  verdict: {self.verdict}"]
+        if sol.status != 0:
+            stop = sol.message
+        elif s.time_to_si(sol.t[-1]) < dep.duration_s * (1 - 1e-9):
+            stop = (f"stopped {100 * OVERRUN:g} % of t* after the predicted t* (the linear "
+                    "model only grows past divergence)")
+        else:
+            stop = "reached the end of the deployment"
+        when = " before t*" if first.found else ""
+        lines.append(f"  run: {stop} at t = {s.time_to_si(sol.t[-1]):.0f} s; aerostat offset"
+                     f"{when} up to {np.max(np.abs(tip[before])):.3g} m, tether inclination "
+                     f"up to {peak_inc:.3g} deg")
+        onset = self.simulated_onset_s
+        if onset is not None:
+            lines.append(f"  simulation: divergence (potential energy < 0) from t = {onset:.0f} s "
+                         f"(L = {s.length_to_si(float(dep.length(s.time_to_nondim(onset)))):.0f}"
+                         " m)")
+        if f.inclination.warning:
+            lines.append(f"  {f.inclination.warning}")
+        if self.stable:
+            lines.append(f"  action: the profile is safe to its final length {L1:.0f} m; "
+                         "the quasi-static margin is shown in the eigenvalue history")
+        else:
+            first = self.critical if self.critical.found else self.continuum
+            v = max(abs(float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))), 0.0)
+            fb = required_buoyancy(s, L1, v)
+            cont = self.continuum.length_m if self.continuum.found else first.length_m
+            lines.append(
+                f"  action: stop the ascent below {math.floor(cont / 100) * 100:.0f} m (where "
+                f"the effective base tension vanishes), or raise the buoyancy to at least "
+                f"{fb / 1e3:.0f} kN (now {s.buoyancy / 1e3:.0f} kN) to reach {L1:.0f} m")
+        return "\n".join(lines)
+
+    def to_dataset(self):
+        """Run, eigenvalue history and verdict as one dataset (NetCDF-ready)."""
+        from .results import netcdf_attrs  # noqa: PLC0415
+
+        ds = self.forced.to_dataset()
+        h = self.history
+        eig = h.to_dataset()
+        eig = eig.rename({"time": "eigen_time", "time_s": "eigen_time_s",
+                          "time_nondim": "eigen_time_nondim", "length_m": "eigen_length_m"})
+        keep = ["eigen_length_m", "real_nondim", "imag_nondim", "growth_rate",
+                "angular_frequency", "efolding_time", "classification"]
+        for name in keep:
+            ds[f"eig_{name}" if not name.startswith("eigen") else name] = eig[name]
+        s = self.forced.system
+        ds["rate_profile_m_s"] = ds["rate_m_s"]
+        zmax = float(np.max(ds["length_m"].values))
+        z = np.linspace(0.0, max(zmax, 1.0), 201)
+        if self.forced.wind is not None:
+            u = self.forced.wind.speed(z, 0.0)
+        else:
+            u = np.zeros_like(z)
+        ds["wind_profile_m_s"] = (("altitude",), u, {"units": "m/s",
+                                                     "long_name": "wind speed (t = 0)"})
+        ds = ds.assign_coords(altitude_m=(("altitude",), z, {"units": "m"}))
+        info = {"case": self.name, "verdict": self.verdict, "stable": int(self.stable),
+                "simulated_onset_s": self.simulated_onset_s,
+                "critical_time_s": self.critical.t_s, "critical_length_m": self.critical.length_m,
+                "continuum_critical_time_s": self.continuum.t_s,
+                "continuum_critical_length_m": self.continuum.length_m}
+        info.update(self.info)
+        ds.attrs.update(netcdf_attrs(info))
+        del s
+        return ds
+
+
+def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
+                   callback=None) -> CaseStudy:
+    """Run case study ``1`` or ``2`` (or any wind scenario given as a path/Scenario).
+
+    Returns a :class:`CaseStudy` with the forced response, the eigenvalue history of
+    the first three modes at ``eigen_points`` instants, the finite-element and
+    continuum critical times and the verdict.
+    """
+    from . import stability  # noqa: PLC0415
+    from .scenario import Scenario, load_scenario  # noqa: PLC0415
+
+    if isinstance(which, Scenario):
+        sc, name = which, Path(which.source).stem
+    elif str(which) in ("1", "2"):
+        sc, name = load_scenario(case_study_path(which)), f"case study {'I' * int(which)}"
+    else:
+        sc, name = load_scenario(which), Path(str(which)).stem
+    if not isinstance(eigen_points, int) or eigen_points < 2:
+        raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
+    sc2, s, dep, disc, wind, model, load = _prepare(sc, mesh)
+    lumped = bool(sc2["mesh"]["lumped_mass"])
+    if sc2["wind"]["stability_added_mass"]:
+        am, damp = load.added_mass, load.damping
+    else:
+        am, damp = 0.0, 0.0
+    t0, t1 = dep.horizon
+    crit = stability.critical_time(dep, disc, k=3, lumped=lumped, added_mass=am, damping=damp)
+    cont = stability.continuum_critical_time(dep)
+    # past divergence the linear model only grows without bound: run to 1 % of t* beyond
+    # the predicted t*, enough for the simulation to show the divergence itself
+    t_end = crit.t + OVERRUN * (crit.t - t0) if crit.found else None
+    fr = forced_response(sc2, t_end=t_end, callback=callback)
+    times = np.linspace(t0, t1, eigen_points)
+    hist = stability.eigenvalues(dep, disc, times, k=3, lumped=lumped, added_mass=am,
+                                 damping=damp, vectors=False)
+    return CaseStudy(name, fr, hist, crit, cont,
+                     info={"eigen_points": eigen_points,
+                           "stability_added_mass": int(bool(am)),
+                           "run_overrun_fraction": OVERRUN if crit.found else 0.0})
+
+
+# ========================================================================= figures
+def case_study_figure(cs: CaseStudy, *, title: str = ""):
+    """Four panels (paper Figs. 16-17): wind profile, tip deflection, ascent rate, and the
+    real parts of the first three eigenvalues, with ``t*`` marked."""
+    from .plots import new_figure  # noqa: PLC0415
+
+    f = cs.forced
+    s, sol = f.system, f.solution
+    t_s = s.time_to_si(sol.t)
+    fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
+    ax_a, ax_b, ax_c, ax_d = axes.ravel()
+    zmax = float(np.max(s.length_to_si(sol.deployment.length(sol.deployment.ppoly.x))))
+    z = np.linspace(0.0, zmax, 300)
+    u = f.wind.speed(z, 0.0) if f.wind is not None else np.zeros_like(z)
+    ax_a.plot(u, z / 1e3)
+    ax_a.set_xlabel("wind speed [m/s]")
+    ax_a.set_ylabel("altitude [km]")
+    ax_a.set_title("(a) steady air-speed profile")
+    tip = s.length_to_si(sol.tip[:, 0])
+    ax_b.plot(t_s, tip)
+    first = cs.critical if cs.critical.found else cs.continuum
+    if first.found and np.any(t_s <= first.t_s):
+        lim = 3.0 * float(np.max(np.abs(tip[t_s <= first.t_s])))
+        if lim > 0 and np.max(np.abs(tip)) > lim:
+            ax_b.set_ylim(-lim, lim)    # the divergent growth would flatten the rest
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel("aerostat deflection [m]")
+    ax_b.set_title("(b) tip deflection")
+    tt = np.linspace(*sol.deployment.horizon, 800)
+    ax_c.plot(s.time_to_si(tt), s.rate_to_si(sol.deployment.rate(tt)))
+    ax_c.set_xlabel("time [s]")
+    ax_c.set_ylabel("ascent rate [m/s]")
+    ax_c.set_title("(c) ascent rate")
+    h = cs.history
+    for i in range(h.k):
+        ax_d.plot(h.t_s, h.lam_si[:, i].real, label=f"Re lambda{i + 1}")
+    ax_d.set_yscale("symlog", linthresh=1e-6)
+    ax_d.set_xlabel("time [s]")
+    ax_d.set_ylabel("Re lambda [1/s]")
+    ax_d.set_title("(d) first three eigenvalues")
+    ax_d.legend(fontsize=7)
+    for ct, style, label in ((cs.critical, "r:", "t* (FE)"), (cs.continuum, "k--",
+                                                             "t* (continuum)")):
+        if ct.found:
+            for ax in (ax_b, ax_c, ax_d):
+                ax.axvline(ct.t_s, color=style[0], ls=style[1:], lw=0.8, label=label)
+    ax_b.legend(fontsize=7) if cs.critical.found or cs.continuum.found else None
+    fig.suptitle(title or f"{cs.name}: {cs.verdict}", fontsize=8)
+    return fig
+
+
+def forced_response_figure(fr: ForcedResponse, *, title: str = ""):
+    """Two panels (paper Fig. 13): the steady air-speed profile and the tip deflection,
+    with the tether inclination on a twin axis."""
+    from .plots import new_figure  # noqa: PLC0415
+
+    s, sol = fr.system, fr.solution
+    fig, (ax_a, ax_b) = new_figure(nrows=1, ncols=2, width=9.0, height=3.4)
+    zmax = float(np.max(s.length_to_si(sol.length)))
+    z = np.linspace(0.0, max(zmax, 1.0), 300)
+    u = fr.wind.speed(z, 0.0) if fr.wind is not None else np.zeros_like(z)
+    ax_a.plot(u, z)
+    ax_a.set_xlabel("wind speed [m/s]")
+    ax_a.set_ylabel("altitude [m]")
+    ax_a.set_title("(a) steady air-speed profile")
+    t_s = s.time_to_si(sol.t)
+    ax_b.plot(t_s, s.length_to_si(sol.tip[:, 0]), label="tip deflection")
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel("aerostat deflection [m]")
+    ax_b.set_title("(b) tip deflection")
+    ax2 = ax_b.twinx()
+    ax2.plot(t_s, fr.inclination.max_deg[:, 0], "C1", lw=0.8, label="inclination")
+    ax2.set_ylabel("largest inclination [deg]")
+    fig.suptitle(title, fontsize=8)
+    return fig
+
+
+def figure_13(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 13: steady wind during an ascent at vt = 0.0025."""
+    fr = forced_response(scenario, mesh=mesh if mesh is not None else (20 if reduced else None))
+    fig = forced_response_figure(
+        fr, title=f"Fig. 13: steady wind, ascent vt = 0.0025; peak inclination "
+                  f"{fr.inclination.peak_deg:.2f} deg")
+    return fig, fr.to_dataset()
+
+
+def _case_figure(which, mesh, reduced):
+    cs = run_case_study(which, mesh=mesh if mesh is not None else (20 if reduced else None),
+                        eigen_points=60 if reduced else 120)
+    return case_study_figure(cs), cs.to_dataset()
+
+
+def figure_16(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 16: case study I (to 5 km); ``scenario`` a path, 1 or 2."""
+    return _case_figure(scenario, mesh, reduced)
+
+
+def figure_17(scenario, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 17: case study II (toward 12 km); ``scenario`` a path, 1 or 2."""
+    return _case_figure(scenario, mesh, reduced)

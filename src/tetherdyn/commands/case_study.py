@@ -1,0 +1,68 @@
+"""``tetherdyn case-study 1|2``: the paper's case studies (section VII, Figs. 16-17)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(sub) -> None:
+    """Add the ``case-study`` subcommand."""
+    p = sub.add_parser(
+        "case-study",
+        help="case study I (ascent to 5 km) or II (toward 12 km) in wind, with a verdict",
+        description=(
+            "Table 1 aerostat, smooth start-cruise-stop ascent at 1.2 m/s in the packaged "
+            "representative wind profile: (1) to 5 km, (2) with the cruise held until "
+            "10 000 s. Runs the forced response and the eigenvalue history, prints the "
+            "verdict (stable, or unstable from t* in seconds and metres) and writes the "
+            "figure and NetCDF. A scenario file may be given instead of 1 or 2."
+        ),
+    )
+    p.add_argument("case", metavar="1|2|SCENARIO.toml", help="case study number or file")
+    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
+                   metavar="DIR", help="folder for the files (default tetherdyn-out)")
+    p.add_argument("--mesh", type=int, metavar="N", help="number of elements (overrides)")
+    p.add_argument("--eigen-points", type=int, default=120, metavar="N",
+                   help="instants of the eigenvalue history (default 120)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(func=run)
+
+
+def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
+    """Run a case study and write ``case_study_N.nc`` / ``.png``; return it and the paths."""
+    from ..casestudy import case_study_figure, run_case_study
+    from ..errors import InputError
+    from ..plots import save_figure
+    from ..progress import progress_bar
+    from ..results import write_netcdf
+
+    if mesh is not None and mesh < 1:
+        raise InputError(f"--mesh must be a positive integer, got {mesh}")
+    if str(case) in ("1", "2"):
+        which = str(case)
+    elif Path(str(case)).suffix == ".toml":
+        which = Path(str(case))
+    else:
+        raise InputError(f"no case study {case!r}; choose 1, 2 or a scenario .toml file")
+    with progress_bar(description=f"case study {case}", quiet=quiet) as cb:
+        cs = run_case_study(which, mesh=mesh, eigen_points=eigen_points, callback=cb)
+    stem = f"case_study_{case}" if str(case) in ("1", "2") else Path(case).stem
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    nc = write_netcdf(cs.to_dataset(), out / f"{stem}.nc")
+    png = save_figure(case_study_figure(cs), out / f"{stem}.png")
+    return cs, nc, png
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand; the exit status is 0 whatever the verdict."""
+    import time
+
+    start = time.perf_counter()
+    cs, nc, png = run_case(args.case, args.output_dir, mesh=args.mesh,
+                           eigen_points=args.eigen_points, quiet=args.quiet)
+    if not args.quiet:
+        print(cs.summary())
+        print(f"  ({time.perf_counter() - start:.2f} s)\nwrote {nc}\nwrote {png}")
+    return 0

@@ -1,0 +1,74 @@
+"""``tetherdyn sweep``: resonance sweep of a scenario (paper Figs. 14-15)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+
+def register(sub) -> None:
+    """Add the ``sweep`` subcommand."""
+    p = sub.add_parser(
+        "sweep",
+        help="tip response to harmonic gusts at many frequencies over a deployment",
+        description=(
+            "Run the scenario's deployment under uniform gusts at every frequency of its "
+            "[sweep] section (all advanced together in one integration), and write the "
+            "tip-response envelope surface (time x frequency), the natural frequencies and "
+            "the resonance times to NetCDF, with the four-panel figure."
+        ),
+    )
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
+                   metavar="DIR", help="folder for sweep.nc and sweep.png "
+                   "(default tetherdyn-out)")
+    p.add_argument("--mesh", type=int, metavar="N", help="number of elements (overrides)")
+    p.add_argument("--one-by-one", action="store_true",
+                   help="integrate the frequencies one after another (for comparison)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep and write its files."""
+    import time
+
+    from ..errors import InputError
+    from ..plots import save_figure
+    from ..progress import progress_bar
+    from ..results import write_netcdf
+    from ..scenario import load_scenario
+    from ..sweep import sweep_figure, sweep_from_scenario
+
+    if args.mesh is not None and args.mesh < 1:
+        raise InputError(f"--mesh must be a positive integer, got {args.mesh}")
+    sc = load_scenario(args.scenario)
+    start = time.perf_counter()
+    with progress_bar(description="sweep", quiet=args.quiet) as cb:
+        res = sweep_from_scenario(sc, mesh=args.mesh, batched=not args.one_by_one,
+                                  callback=cb)
+    wall = time.perf_counter() - start
+    out = Path(args.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ds = res.to_dataset()
+    ds.attrs["wall_time_s"] = wall
+    nc = write_netcdf(ds, out / f"{Path(args.scenario).stem}_sweep.nc")
+    png = save_figure(sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"],
+                                   title=Path(args.scenario).stem), out /
+                      f"{Path(args.scenario).stem}_sweep.png")
+    if not args.quiet:
+        s = res.deployment.system
+        peak = ds["peak_envelope_m"].values
+        j = int(np.nanargmax(peak)) if np.any(np.isfinite(peak)) else 0
+        print(f"sweep of {res.frequencies.size} gust frequencies "
+              f"({res.frequencies.min():.4g}..{res.frequencies.max():.4g} w L0/c, "
+              f"{s.frequency_to_si(res.frequencies.min()):.4g}..."
+              f"{s.frequency_to_si(res.frequencies.max()):.4g} rad/s) in {wall:.2f} s")
+        print(f"largest response: {peak[j]:.4g} m at w L0/c = {res.frequencies[j]:.4g} "
+              f"(first resonance t* = {ds['resonance_time_s'].values[j, 0]:.4g} s)")
+        if res.warning:
+            print(res.warning)
+        print(f"wrote {nc}\nwrote {png}")
+    return 0
