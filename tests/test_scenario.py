@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -326,3 +327,37 @@ def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
     register_section(Section("pull", "Another tip load.", fields=(), tip_load=push))
     with pytest.raises(ScenarioError, match="tip load"):
         sc.run_scenario(scenario_from_dict(dict(s.raw) | {"pull": {}}))
+
+
+PACKAGED = sorted((Path(sc.__file__).parent / "scenarios").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", PACKAGED, ids=[p.name for p in PACKAGED])
+def test_packaged_scenarios_validate_and_build(path):
+    s = load_scenario(path)
+    d = s.build_deployment()
+    assert d.duration_s > 0 and s.build_discretization().n >= 1
+    assert s.integrator_options(d)["t_eval"].size >= 2
+
+
+def test_example_table_scenario_starts_in_static_equilibrium():
+    """The packaged winch example: released from the static shape of a 500 N tip force;
+    the tip starts at rest at the deflection of that shape."""
+    s = load_scenario(Path(sc.__file__).parent / "scenarios" / "example_winch_table.toml")
+    s = s.updated({"integrator": {"t_end_s": 2.0, "output_interval_s": None,
+                                  "output_points": 3}, "mesh": {"elements": 8}})
+    sol = sc.run_scenario(s)
+    dep = sol.deployment
+    q0, _ = s.build_initial_state(dep, sol.disc)
+    assert np.allclose(sol.q[0, :, 0], q0) and np.all(sol.v[0] == 0)
+    # (P y')' = 0, P y'(L) = f with the effective tension (spline start: rate v, accel. a)
+    # P(x) = F - m a - rhoA v^2 - rhoA (g + a) (L - x):  y(L) = f/B ln(P(L)/P(0)),
+    # B = rhoA (g + a); linear elements with exact stiffness integrals are nodally exact.
+    # Neglected: the transport term rhoA a y_x, relative size rhoA |a| L / F ~ 5e-6.
+    sy, f = dep.system, 500.0
+    L, v, a = (float(x) for x in dep.state_si(0.0))
+    rho = sy.tether_mass_per_length
+    B = rho * (sy.gravity + a)
+    top = sy.net_lift - sy.aerostat_mass * a - rho * v**2
+    exact = f / B * math.log(top / (top - B * L))
+    assert math.isclose(sy.length_to_si(q0[-1]), exact, rel_tol=2e-5)
