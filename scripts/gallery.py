@@ -68,9 +68,11 @@ def _fmt(x: float | None, spec: str = ".2g") -> str:
 # differs). ``numbers(src)`` returns the values the texts quote, read from the data.
 
 def _numbers_2(src):
-    gaps = [_rel_gap(curve(src, 2, "FE envelope", p), curve(src, 2, "WKB A0", p))
-            for p in "abcd"]
-    return {"gap": _fmt(max((g for g in gaps if g is not None), default=None))}
+    gaps = {p: _rel_gap(curve(src, 2, "FE envelope", p), curve(src, 2, "WKB A0", p))
+            for p in "abcd"}
+    out = {f"gap_{p}": _fmt(g, ".1e") for p, g in gaps.items()}
+    out["gap"] = _fmt(max((g for g in gaps.values() if g is not None), default=None))
+    return out
 
 
 def _numbers_3(src):
@@ -139,8 +141,10 @@ CAPTIONS: dict[int, dict] = {
         ours="The same four cases: FE tip deflection (grey), its envelope through the "
              "half-cycle peaks, the envelope of the one-mode model integrated numerically "
              "and the WKB `A0`. The amplitude grows while lengthening and falls while "
-             "shortening (adiabatic invariant `E / psi`); the largest relative gap "
-             "between the FE envelope and `A0` is {gap}.",
+             "shortening (adiabatic invariant `E / psi`). Largest relative gap between the "
+             "FE envelope and `A0`: {gap_a} (a), {gap_b} (b), {gap_c} (c), {gap_d} (d); the "
+             "largest gaps come at the end of the shortening runs, where `l -> 0.05` and "
+             "the deployment is no longer slow compared with the vibration.",
         differences=[
             "The shortening runs start from `l = 11` (the end of the lengthening run) and "
             "stop at `l = 0.05`: the paper does not state their initial length.",
@@ -150,7 +154,8 @@ CAPTIONS: dict[int, dict] = {
             "Consistent mass matrix and the adaptive implicit integrator instead of the "
             "paper's lumped mass and explicit Newmark scheme (no visible effect).",
         ],
-        verdict="quantitative: FE envelope and WKB `A0` agree to {gap} (relative)",
+        verdict="quantitative: FE envelope and WKB `A0` agree to {gap} (relative) or "
+                "better",
     ),
     3: dict(
         paper="First natural frequency from the FE eigenvalue analysis with the one-mode "
