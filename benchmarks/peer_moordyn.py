@@ -25,15 +25,19 @@ How MoorDyn represents the problem
   2.5e-7 relative; with 1 cm the frequency at 5000 m moves by about 7e-6), EA chosen for
   a strain of 1e-4 at the aerostat (the stretch then shifts MoorDyn's converged
   frequency by a few 1e-6; the benchmark also runs a 10x softer tether), no bending stiffness,
-  drag, added mass or internal damping (MoorDyn's strain-rate damping acts on the
-  pay-out's own stretch rate and would add a spurious tension); the unstretched length
-  and mass per unstretched length are set so that the stretched static tether has the
-  exact length L and mass 3.75 kg/m x L;
+  drag or added mass; the unstretched length and mass per unstretched length are set so
+  that the stretched static tether has the exact length L and mass 3.75 kg/m x L;
 * the initial state (exact static lumped equilibrium plus the lateral shape, and for the
   pay-out the nodes' axial velocities) is written as a MoorDyn state file and loaded;
-* time integration: MoorDyn's 4th-order Runge-Kutta (stable without damping) at 0.8 of
-  its stability limit set by the axial wave speed ``sqrt(EA / rhoA)`` over a segment;
-  during the pay-out the step is re-set (rarely) each time the segments have grown 5 %;
+* time integration, with the step set by the axial wave speed ``sqrt(EA / rhoA)`` across
+  a segment (``omega_max = 2 sqrt(EA / rhoA) / segment``): at fixed length MoorDyn's
+  default 2nd-order Runge-Kutta with critical internal damping of the axial waves
+  (BA = -1; it does not touch the lateral motion) at ``omega_max dt = 0.6 x 2.785 = 1.67``,
+  inside RK2's limit 2 for critically damped waves (0.8 x 2.785 diverges); during the pay-out
+  internal damping must be off (it acts on the pay-out's own stretch rate and would add
+  a tension of ``zeta sqrt(EA rhoA) v / N``, percent-level), so there MoorDyn's RK4,
+  stable without damping, at ``omega_max dt = 0.8 x 2.785``, the step re-set (rarely)
+  each time the segments have grown 5 %;
 * the pay-out uses MoorDyn's unstretched-length rate (``SetLineUnstretchedLengthVel``),
   which rescales all segments' rest lengths uniformly: the material does not move
   along the tether, so there are no axial-transport (Coriolis, centripetal) terms.
@@ -70,8 +74,10 @@ AMPLITUDE = 1e-3           # lateral amplitude at the aerostat / L
 N_PERIODS = 8              # fixed-length runs last this many exact periods
 TIP_STRAIN = 1e-4          # MoorDyn EA = F / TIP_STRAIN
 LINE_DIAMETER = 1e-3       # m
-SAFETY = 0.8               # MoorDyn step / RK4 stability limit
 RK4_LIMIT = 2.785          # RK4 stability limit on the imaginary axis, omega dt
+# MoorDyn time scheme, internal damping (BA/-zeta) and step as a fraction of RK4_LIMIT
+MOORDYN_FIXED = ("RK2", -1.0, 0.6)      # fixed length: default scheme, critical damping
+MOORDYN_PAYOUT = ("RK4", 0.0, 0.8)      # pay-out: no damping (see the module docstring)
 GROWTH = 1.05              # pay-out: re-set MoorDyn's step when segments grow by 5 %
 LATE_LENGTH = 700.0        # m: pay-out accuracy measured from here on
 PIECE_GROWTH = 1.25        # pay-out: re-set tetherdyn's step when the tether grows 25 %
@@ -150,7 +156,7 @@ def _best_of(fn, repeats: int):
 # ------------------------------------------------------------------------ tetherdyn
 def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
                   steps_per_period: int, duration: float, rate: float = 0.0,
-                  lumped: bool = True, repeats: int = 3) -> Run:
+                  lumped: bool = True, repeats: int = 5) -> Run:
     """tetherdyn: ``n_elements`` linear elements, fixed implicit steps of ``T1 / steps_per_period``.
 
     ``T1`` is the exact first period at the current length. At fixed ``length`` [m] one
@@ -254,14 +260,15 @@ def _num(x: float) -> str:
     return f"{float(x):.17g}"
 
 
-def _input_file(system: System, st: _LumpedStatic, n: int, dtm: float, depth: float) -> str:
+def _input_file(system: System, st: _LumpedStatic, n: int, dtm: float, depth: float,
+                scheme: str, damping: float) -> str:
     volume = system.buoyancy / (system.air_density * system.gravity)
     return f"""--------------------- MoorDyn Input File -------------------------------------
 tetherdyn peer benchmark: vertical aerostat tether in air
 ---------------------- LINE TYPES -----------------------------------------------
 TypeName  Diam  Mass/m  EA  BA/-zeta  EI  Cd  Ca  CdAx  CaAx
 (name)  (m)  (kg/m)  (N)  (N-s/-)  (N-m^2)  (-)  (-)  (-)  (-)
-tether  {_num(LINE_DIAMETER)}  {_num(st.mass_per_length)}  {_num(st.ea)}  0  0  0  0  0  0
+tether  {_num(LINE_DIAMETER)}  {_num(st.mass_per_length)}  {_num(st.ea)}  {damping:g}  0  0  0  0  0
 ---------------------- POINTS ---------------------------------------------------
 ID  Attachment  X  Y  Z  M  V  CdA  CA
 (#)  (-)  (m)  (m)  (m)  (kg)  (m^3)  (m^2)  (-)
@@ -276,7 +283,7 @@ ID  LineType  AttachA  AttachB  UnstrLen  NumSegs  Outputs
 {_num(depth)}  WtrDpth
 {_num(system.air_density)}  WtrDnsty
 {_num(system.gravity)}  g
-RK4  tScheme
+{scheme}  tScheme
 0  writeLog
 ------------------------- need this line ----------------------------------------
 """
@@ -313,7 +320,7 @@ def _read_state(path: Path) -> tuple[bytes, list[np.ndarray]]:
 def run_moordyn(system: System, case: str, length: float, n_segments: int,
                 duration: float, rate: float = 0.0, tip_strain: float = TIP_STRAIN,
                 repeats: int = 1) -> Run:
-    """MoorDyn: ``n_segments`` segments, RK4 at 0.8 of its stability limit.
+    """MoorDyn: ``n_segments`` segments, scheme and step of ``MOORDYN_FIXED`` / ``_PAYOUT``.
 
     ``length`` [m] (initial length for a pay-out at ``rate`` [m/s]), ``duration`` [s],
     ``tip_strain``: the tether's strain at the aerostat, which sets EA.
@@ -326,10 +333,11 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
     depth = 2.0 * (length + abs(rate) * duration) + 100.0
     st = _lumped_static(system, length, n_segments, tip_strain)
     speed = math.sqrt(st.ea / st.mass_per_length)          # axial wave speed [m/s]
+    scheme, damping, safety = MOORDYN_FIXED if rate == 0.0 else MOORDYN_PAYOUT
 
     def stable_dt(unstretched):
         seg = unstretched / n_segments
-        return SAFETY * RK4_LIMIT * seg / (2.0 * speed)
+        return safety * RK4_LIMIT * seg / (2.0 * speed)
 
     dtm0 = stable_dt(st.unstretched)
     shape = exact.mode_shape(np.clip(st.z / st.z[-1], 0.0, 1.0),
@@ -339,7 +347,7 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
     rate_u = rate * st.unstretched / length
     work = Path(tempfile.mkdtemp(prefix="tetherdyn-moordyn-"))
     infile = work / "tether.txt"
-    infile.write_text(_input_file(system, st, n_segments, dtm0, depth))
+    infile.write_text(_input_file(system, st, n_segments, dtm0, depth, scheme, damping))
     log = work / "console.log"
     dtms = [dtm0]
 
@@ -513,7 +521,7 @@ def _agreement(rows: list[Result]) -> list[str]:
 
 MOORDYN_SEGMENTS = (10, 20)
 # tetherdyn runs: (elements, steps per exact first period)
-TETHERDYN_RUNS = ((10, 20), (20, 20), (20, 40), (40, 40))
+TETHERDYN_RUNS = ((10, 20), (15, 20), (20, 20), (30, 20), (20, 40), (30, 40), (40, 40))
 
 
 def main() -> None:
@@ -542,12 +550,15 @@ def main() -> None:
           "discrete string), material\n    moving along the tether during pay-out "
           "(Coriolis, centripetal and mass-inflow terms).\n"
           "  Neither: drag, added mass, bending stiffness or damping.")
-    print(f"Steps: MoorDyn RK4 at {SAFETY} of its stability limit (axial waves, speed "
-          "sqrt(EA/rhoA), across one segment);\n"
-          "  tetherdyn 2-stage Gauss (order 4, implicit) at "
-          + " or ".join(sorted({f"{spp}" for _, spp in TETHERDYN_RUNS}))
-          + " steps per exact first period (re-set every 25 % of growth in the pay-out).\n"
-          "Wall time: best of 3 (tetherdyn), 2 (MoorDyn fixed length), 1 (MoorDyn pay-out); "
+    fixed_cfg, payout_cfg = MOORDYN_FIXED, MOORDYN_PAYOUT
+    spps = " or ".join(sorted({f"{spp}" for _, spp in TETHERDYN_RUNS}))
+    print(f"Steps: MoorDyn at omega_max dt = {fixed_cfg[2] * RK4_LIMIT:.2f} (fixed length: "
+          f"{fixed_cfg[0]}, critical axial damping) and {payout_cfg[2] * RK4_LIMIT:.2f} "
+          f"(pay-out: {payout_cfg[0]},\n  no damping), omega_max = 2 sqrt(EA/rhoA) / segment "
+          "(axial waves);\n"
+          f"  tetherdyn 2-stage Gauss (order 4, implicit) at {spps} steps per exact first "
+          "period (re-set every 25 % of growth in the pay-out).\n"
+          "Wall time: best of 5 (tetherdyn) and of 2 (MoorDyn) repeats; "
           "the machine is shared, so\n  timings are noisy (a busy neighbour slows both codes "
           "alike only on average).")
     fixed: list[Result] = []
@@ -578,7 +589,7 @@ def main() -> None:
     drifts = {}
     for n in MOORDYN_SEGMENTS:
         r, tm, d = evaluate_payout(run_moordyn(system, case, PAYOUT_START, n, PAYOUT_DURATION,
-                                               rate=PAYOUT_RATE), system)
+                                               rate=PAYOUT_RATE, repeats=2), system)
         payout.append(r)
         drifts[f"MoorDyn N={n}"] = (tm, d)
     for n, spp in TETHERDYN_RUNS:
@@ -599,12 +610,14 @@ def main() -> None:
     for name, (tm, d) in drifts.items():
         vals = np.interp(at, PAYOUT_START + PAYOUT_RATE * tm, d)
         print(f"    {name:<18} " + "  ".join(f"{x:+.2e}" for x in vals))
-    early = [float(np.interp(at[0], PAYOUT_START + PAYOUT_RATE * tm, d))
-             for tm, d in drifts.values()]
-    print(f"  The early drift (from {min(early):+.1e} to {max(early):+.1e} at {at[0]:g} m over "
-          "all runs of both codes) is mostly the tether's\n  departure from quasi-static "
-          "vibration while paying out at short length (not discretisation error); the "
-          f"accuracy\n  column uses L >= {LATE_LENGTH:g} m.")
+    finest = [list(drifts)[len(MOORDYN_SEGMENTS) - 1], list(drifts)[-1]]
+    early = ", ".join(
+        f"{name} {np.interp(at[0], PAYOUT_START + PAYOUT_RATE * tm, d):+.1e}"
+        for name, (tm, d) in ((k, drifts[k]) for k in finest))
+    print(f"  At {at[0]:g} m the finest runs of both codes drift alike ({early}), more than "
+          "their fixed-length errors:\n  the tether paying out at short length is not "
+          "quite quasi-static. That part is physics, not discretisation\n  error; the "
+          f"accuracy column uses L >= {LATE_LENGTH:g} m.")
 
     L = LENGTHS_M[-1]
     soft = TIP_STRAIN * 10.0
@@ -628,7 +641,7 @@ def main() -> None:
                          for spp in sorted({spp for _, spp in TETHERDYN_RUNS}))
     print("Expected accuracy: both codes integrate the same lumped-mass string, whose "
           "frequency error falls as 1/N^2;\n  on top come tetherdyn's time error "
-          f"-(omega dt)^4/720 ({time_err} steps per period), MoorDyn's\n  (negligible) RK4 "
+          f"-(omega dt)^4/720 ({time_err} steps per period), MoorDyn's\n  (negligible) "
           "time error, and MoorDyn's stretch (compare the sensitivity rows).")
 
 
