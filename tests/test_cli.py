@@ -145,6 +145,18 @@ def test_bad_input_one_line(tmp_path, capsys, case):
     assert not (tmp_path / "x.nc").exists()
 
 
+def test_bad_output_names(tmp_path, capsys):
+    scen = tmp_path / "hold.toml"
+    scen.write_text(HOLD)
+    code, _, err = run(["simulate", scen, "--plot", tmp_path / "f.xyz"], capsys)
+    assert code != 0 and len(err.strip().splitlines()) == 1 and "image format" in err
+    (tmp_path / "adir.nc").mkdir()
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "adir.nc", "-q"], capsys)
+    assert code != 0 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert list((tmp_path / "adir.nc").iterdir()) == [] and sorted(
+        p.name for p in tmp_path.iterdir()) == ["adir.nc", "hold.toml"]
+
+
 def test_missing_scenario_file(tmp_path, capsys):
     code, _, err = run(["simulate", tmp_path / "none.toml", "-o", tmp_path / "x.nc"], capsys)
     assert code != 0 and len(err.strip().splitlines()) == 1 and "no such file" in err

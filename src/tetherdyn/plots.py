@@ -15,10 +15,12 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .errors import InputError
 from .results import atomic_path
 
 __all__ = [
-    "STYLE", "style", "new_figure", "save_figure", "plot_simulation", "plot_tip", "plot_energies",
+    "STYLE", "style", "new_figure", "figure_format", "save_figure",
+    "plot_simulation", "plot_tip", "plot_energies",
 ]
 
 STYLE: dict[str, object] = {
@@ -57,10 +59,24 @@ def new_figure(*, nrows: int = 1, ncols: int = 1, width: float = 6.4,
     return fig, axes
 
 
+def figure_format(path: str | Path) -> str:
+    """The image format of ``path`` from its suffix (``png`` if none).
+
+    Raises :class:`~tetherdyn.errors.InputError` for a format matplotlib cannot write;
+    call it before a long computation whose figure goes to ``path``.
+    """
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    supported = FigureCanvasAgg.get_supported_filetypes()
+    if fmt not in supported:
+        raise InputError(f"figure {path}: unknown image format {fmt!r}; use one of "
+                         f"{', '.join(sorted(supported))}")
+    return fmt
+
+
 def save_figure(fig: Figure, path: str | Path, *, dpi: float | None = None) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix: .png, .pdf, .svg) atomically."""
     dest = Path(path)
-    fmt = dest.suffix.lstrip(".").lower() or "png"
+    fmt = figure_format(dest)
     if fig.canvas is None or not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
     with style(), atomic_path(dest) as tmp:

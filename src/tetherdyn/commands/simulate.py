@@ -61,7 +61,7 @@ def scenario_outputs(scenario, *, netcdf: Path | None = None, csv: Path | None =
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                           description: str = "simulate"):
     """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
-    from ..plots import plot_simulation, save_figure
+    from ..plots import figure_format, plot_simulation, save_figure
     from ..progress import progress_bar
     from ..results import summary, to_dataset, write_csv, write_netcdf
     from ..scenario import run_scenario
@@ -69,6 +69,8 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: give -o OUT.nc or set "
                          "[output] netcdf")
+    if outputs.plot is not None:
+        figure_format(outputs.plot)  # refuse an unknown image format before the run
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
         solution = run_scenario(scenario, callback=callback)
