@@ -22,6 +22,8 @@ COMMANDS: list[str] = [
     "rom",
     "sweep",
     "case_study",
+    "chart",
+    "plan",
 ]
 
 

@@ -1,0 +1,161 @@
+"""Lift planning: how high can this aerostat go at this rate, and what lift does a
+target elevation need (paper Fig. 10b read backwards, DESIGN section 1).
+
+The elevation of the aerostat is the tether length (vertical tether, roller at ground
+level). The safe ceiling at rate ``v`` and acceleration ``a`` is the length at which the
+frozen system diverges: in the continuum, where the effective base tension
+``F - m a - rhoA (g + a) L - rhoA v^2`` vanishes (:func:`tetherdyn.exact.divergence_length`);
+in a finite-element model of ``n`` elements where its stiffness becomes singular
+(:func:`tetherdyn.stability.critical_length`), which is higher by about half an element.
+The continuum value is the physical ceiling and the one used for margins; the FE value
+is reported beside it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+from . import exact
+from .errors import InputError, require_finite, require_positive
+from .fem import Discretization, discretize
+from .stability import critical_length
+from .system import System
+
+__all__ = [
+    "SafeElevation", "RequiredLift", "max_safe_elevation", "required_buoyancy", "describe_plan",
+]
+
+
+@dataclass(frozen=True)
+class SafeElevation:
+    """Maximum safe elevation [m]: ``continuum_m`` (physical) and ``fe_m`` (FE model of
+    ``n_elements``), at ``rate_m_s`` and ``acceleration_m_s2``."""
+
+    continuum_m: float
+    fe_m: float
+    n_elements: int
+    rate_m_s: float
+    acceleration_m_s2: float
+
+
+@dataclass(frozen=True)
+class RequiredLift:
+    """Buoyancy [N] that puts the safe ceiling at ``target_elevation_m``.
+
+    ``buoyancy_n`` (continuum, closed form) and ``fe_buoyancy_n`` (FE model);
+    ``net_lift_n`` the continuum net lift; ``margin_n`` = current buoyancy minus the
+    required one (negative: more lift is needed).
+    """
+
+    target_elevation_m: float
+    buoyancy_n: float
+    fe_buoyancy_n: float
+    net_lift_n: float
+    current_buoyancy_n: float
+    margin_n: float
+    n_elements: int
+
+
+def _check_rate(rate: float) -> float:
+    v = require_finite("rate", rate)
+    if v <= 0:
+        raise InputError(
+            f"rate {v:g} m/s does not pay the tether out: a reel-in empties the tether "
+            "before any divergence (descents flutter; there is no safe ceiling to plan)"
+        )
+    return v
+
+
+def _disc(n_elements: int | Discretization) -> Discretization:
+    return n_elements if isinstance(n_elements, Discretization) else discretize(n_elements)
+
+
+def max_safe_elevation(system: System, rate: float, acceleration: float = 0.0, *,
+                       n_elements: int | Discretization = 50) -> SafeElevation:
+    """Maximum safe elevation [m] at pay-out ``rate`` [m/s] and ``acceleration`` [m/s^2].
+
+    The rate and acceleration are those held while passing the ceiling (frozen
+    coefficients, as in the deployment chart).
+    """
+    v = _check_rate(rate)
+    a = require_finite("acceleration", acceleration)
+    disc = _disc(n_elements)
+    cont = exact.divergence_length(system, v, a)
+    lfe = float(critical_length(disc, system.Ft, system.rate_to_nondim(v),
+                                acceleration=system.acceleration_to_nondim(a), mt=system.mt))
+    fe = system.length_to_si(lfe) if lfe > 0 else 0.0
+    return SafeElevation(cont, fe, disc.n, v, a)
+
+
+def required_buoyancy(system: System, target_elevation: float, rate: float,
+                      acceleration: float = 0.0, *,
+                      n_elements: int | Discretization = 50) -> RequiredLift:
+    """Buoyancy [N] whose safe ceiling at ``rate`` [m/s] and ``acceleration`` [m/s^2] is
+    ``target_elevation`` [m].
+
+    Continuum (closed form): ``F_b = m g + m a + rhoA ((g + a) L + v^2)``. FE: the root
+    in ``F_b`` of ``h*_FE(F_b) = L`` (Brent's method; ``h*`` grows with the lift).
+    """
+    L = require_positive("target_elevation", target_elevation, "m")
+    v = _check_rate(rate)
+    a = require_finite("acceleration", acceleration)
+    disc = _disc(n_elements)
+    s = system
+    if s.gravity + a <= 0:
+        raise InputError(f"acceleration {a:g} m/s^2 does not exceed -g")
+    rho = s.tether_mass_per_length
+    weight = s.aerostat_mass * s.gravity
+    fb = weight + s.aerostat_mass * a + rho * ((s.gravity + a) * L + v * v)
+    fb = max(fb, weight * (1 + 1e-12))
+
+    def excess(b):
+        ss = s.with_buoyancy(b)
+        lfe = float(critical_length(disc, ss.Ft, ss.rate_to_nondim(v),
+                                    acceleration=ss.acceleration_to_nondim(a), mt=ss.mt))
+        return ss.length_to_si(lfe) - L
+
+    lo = weight * (1 + 1e-9) + max(0.0, s.aerostat_mass * a)
+    lo = max(lo, weight * (1 + 1e-9))
+    hi = max(2 * fb, lo * 1.01)
+    if excess(lo) >= 0:
+        fe = lo
+    else:
+        while excess(hi) < 0:
+            hi *= 2
+        fe = brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=1e-13)
+    net = fb - weight
+    return RequiredLift(L, fb, fe, net, s.buoyancy, s.buoyancy - fb, disc.n)
+
+
+def describe_plan(system: System, target_elevation: float, rate: float,
+                  acceleration: float = 0.0, *, n_elements: int = 50) -> str:
+    """The plan in words: ceiling, margin to the target and the lift the target needs."""
+    h = max_safe_elevation(system, rate, acceleration, n_elements=n_elements)
+    r = required_buoyancy(system, target_elevation, rate, acceleration,
+                          n_elements=n_elements)
+    L = r.target_elevation_m
+    margin = h.continuum_m - L
+    lines = [
+        f"system: tether {system.tether_mass_per_length:g} kg/m, aerostat {system.aerostat_mass:g}"
+        f" kg, buoyancy {system.buoyancy / 1e3:g} kN (net lift {system.net_lift / 1e3:.6g} kN)",
+        f"deployment: rate {h.rate_m_s:g} m/s, acceleration {h.acceleration_m_s2:g} m/s^2",
+        f"maximum safe elevation: {h.continuum_m:.6g} m (continuum); "
+        f"{h.fe_m:.6g} m ({h.n_elements}-element model)",
+    ]
+    if margin >= 0:
+        lines.append(f"target {L:.6g} m: reachable safely, margin {margin:.6g} m "
+                     f"({100 * margin / L:.3g} % of the target)")
+    else:
+        lines.append(f"target {L:.6g} m: NOT reachable safely, short by {-margin:.6g} m "
+                     f"({100 * -margin / L:.3g} % of the target)")
+    sign = "spare" if r.margin_n >= 0 else "missing"
+    lines.append(
+        f"buoyancy needed for the target: {r.buoyancy_n / 1e3:.6g} kN (continuum; net lift "
+        f"{r.net_lift_n / 1e3:.6g} kN), {r.fe_buoyancy_n / 1e3:.6g} kN ({r.n_elements}-element "
+        f"model); {abs(r.margin_n) / 1e3:.4g} kN {sign} "
+        f"({100 * abs(r.margin_n) / system.buoyancy:.3g} % of the current "
+        f"{system.buoyancy / 1e3:g} kN)"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,75 @@
+"""Deployment charts (paper Fig. 10)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tetherdyn as td
+from tetherdyn import charts, exact
+from tetherdyn.cli import main
+from tetherdyn.errors import InputError
+from tetherdyn.results import read_netcdf
+from tetherdyn.tables import read_columns
+
+S = td.table1()
+
+
+def test_chart_matches_closed_forms():
+    rates = np.linspace(0.5, 60.0, 7)
+    buoy = [400e3, 500e3, 700e3]
+    ds = charts.deployment_chart(S, rates, buoy, 50)
+    for i, fb in enumerate(buoy):
+        s = S.with_buoyancy(fb)
+        for j, v in enumerate(rates):
+            fe = exact.fe_divergence_length(s, v, 50)
+            co = exact.divergence_length(s, v)
+            assert abs(ds["fe_elevation"].values[i, j] / fe - 1) < 1e-12
+            assert abs(ds["continuum_elevation"].values[i, j] / co - 1) < 1e-12
+            t_fe = (fe - S.reference_length) / v
+            assert abs(ds["fe_critical_time"].values[i, j] / t_fe - 1) < 1e-12
+            assert abs(ds["fe_critical_time_nondim"].values[i, j]
+                       - s.time_to_nondim(t_fe)) < 1e-9 * s.time_to_nondim(t_fe)
+            assert abs(ds["rate_nondim"].values[i, j] - s.rate_to_nondim(v)) < 1e-15
+
+
+def test_chart_agrees_with_critical_time_of_the_deployment():
+    """One chart point against the full critical_time on the deployment it describes."""
+    from tetherdyn import stability as st
+
+    v = 30.0
+    ds = charts.deployment_chart(S, [v], [500e3], 20)
+    lfe = ds["fe_elevation"].values[0, 0]
+    dep = td.constant_rate(S, v, 1.2 * lfe / v)
+    ct = st.critical_time(dep, 20, fast_path=False)
+    assert abs(ct.t_s / ds["fe_critical_time"].values[0, 0] - 1) < 1e-9
+
+
+def test_chart_rates_faster_than_the_wave_speed_are_unstable_at_once():
+    ds = charts.deployment_chart(S, [1.2 * S.wave_speed], None, 10)
+    assert ds["continuum_critical_time"].values[0, 0] == 0.0
+    assert ds["fe_critical_time"].values[0, 0] == 0.0
+
+
+def test_chart_bad_input():
+    with pytest.raises(InputError, match="empties the tether"):
+        charts.deployment_chart(S, [-1.0, 1.0], None, 10)
+    with pytest.raises(InputError, match="weight"):
+        charts.deployment_chart(S, [1.0], [1e3], 10)
+    with pytest.raises(TypeError):
+        charts.deployment_chart(S, [1.0], None, 10, elements=3)
+
+
+def test_chart_command_writes_files(tmp_path, capsys):
+    rc = main(["chart", "--buoyancy", "450kN", "500000", "--rates", "5", "--rate-min", "1",
+               "--rate-max", "5", "--elements", "20", "-o", str(tmp_path)])
+    assert rc == 0
+    ds = read_netcdf(tmp_path / "chart.nc")
+    assert ds["fe_elevation"].shape == (2, 5)
+    cols = read_columns(tmp_path / "chart.csv", ("buoyancy_n", "rate_m_s", "fe_elevation_m"))
+    assert cols[0].size == 10
+    assert np.allclose(cols[2], ds["fe_elevation"].values.reshape(-1))
+    assert (tmp_path / "chart.png").stat().st_size > 1000
+    rc = main(["chart", "--rate-min", "-1", "-o", str(tmp_path)])
+    assert rc == 2
+    assert "rate" in capsys.readouterr().err
