@@ -303,8 +303,80 @@ def _numbers_13(src):
             if "inclination_peak_deg" in a else "n/a"}
 
 
-NUMBERS = {13: _numbers_13, 2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6,
-           16: _numbers_case(16), 17: _numbers_case(17)}
+def _numbers_sweep(n):
+    def numbers(src):
+        import xarray as xr
+
+        p = src / f"fig{n}_results.nc"
+        if not p.exists():
+            return {}
+        with xr.open_dataset(p) as ds:
+            w1 = ds["natural_frequency"].values[:, 0]
+            out = {"w1_start": _fmt(float(w1[0]), ".2g"), "w1_end": _fmt(float(w1[-1]), ".2g"),
+                   "gust_m_s": _fmt(float(ds.attrs.get("gust_amplitude_m_s", np.nan)), ".3g"),
+                   "peak_deg": _fmt(float(np.nanmax(ds["peak_inclination_deg"].values)),
+                                    ".2g"),
+                   "L0": _fmt(float(ds.attrs.get("system.reference_length", np.nan)), "g")}
+            env = ds["peak_envelope_m"].values
+            w = ds["frequency_nondim"].values
+            out["w_peak"] = _fmt(float(w[int(np.nanargmax(env))]), ".2g")
+        return out
+    return numbers
+
+
+CAPTIONS[14] = dict(
+    paper="Harmonic gust `u = 0.1 sin(w_f tbar)` (nondimensional) during an ascent at "
+          "`vt = 0.0025`: (a) the first three natural frequencies falling with time, "
+          "(b) the tip response at `w_f = 0.0075` resonating when `w_1` crosses `w_f`, "
+          "(c) the total energy jumping there, (d) the frequency-response surface (the "
+          "envelope over time and `w_f`), large for `0 < w_f < 0.03`.",
+    ours="The same ascent (`L0 = {L0} m`, `l` from 1 to 51, 50 elements), 100 gust "
+         "frequencies advanced together as columns of one integration. `w_1` falls from "
+         "{w1_start} to {w1_end}; the tip resonates when `w_1(t)` sweeps through the gust "
+         "frequency (b, red line), and the surface (d) has its ridge along `w_1(t)` "
+         "(white), strongest at `w_f = {w_peak}`.",
+    differences=[
+        "Added mass: the aerodynamic added mass `C_a m_f` (4.5 times the aerostat's "
+        "mass for a 30 m sphere) is in the equations of the forced response, and we "
+        "carry it into the eigenvalue analysis consistently. The paper's Fig. 14a starts "
+        "near `w_1 = 0.016`, the frequency without it; ours starts at {w1_start}. The "
+        "paper's highlighted `w_f = 0.0075` is therefore never met by our `w_1`; we "
+        "highlight `w_f = 0.0045`, which it crosses early in the ascent.",
+        "Amplitude: `u = 0.1 c` is a {gust_m_s} m/s gust. The linear model then "
+        "predicts inclinations up to {peak_deg} deg, far outside its small-angle range "
+        "(the run warns). Shapes and resonance times are meaningful; magnitudes scale "
+        "with the amplitude and are not physical at this one.",
+        "The paper's run length and `L0` are not stated; we use `L0 = 1 m` to `l = 51`.",
+    ],
+    verdict="qualitative: resonance where `w_1(t)` meets `w_f`, ridge of the response "
+            "surface along `w_1(t)`; frequencies lower than the paper's by the added mass",
+)
+CAPTIONS[15] = dict(
+    paper="The same for a descent at `vt = -0.0025`: `w_1` grows from 0.08 (a); at "
+          "`w_f = 0.1` the amplitude grows from the time `w_1 = w_f` (b); the energy grows "
+          "faster still (c); no large response for `w_f > 0.3` (d).",
+    ours="`L0 = {L0} m`, `l` from 1 to 0.1, 50 elements, 100 gust frequencies. `w_1` "
+         "rises from {w1_start} to {w1_end}; the response at `w_f = 0.1` (b) and the "
+         "surface (d, ridge along `w_1(t)`, strongest at `w_f = {w_peak}`) show the "
+         "resonance of the first mode as its frequency sweeps upward; the energy grows "
+         "while the tether shortens (c).",
+    differences=[
+        "`L0` is not stated for the descents. With `L0 = 25 m` the bare Table 1 system's "
+        "first frequency at the start is the paper's 0.08; with the aerodynamic added "
+        "mass, which we keep in the eigenvalue analysis for consistency with the "
+        "response, it is {w1_start}, so the resonance sits at lower `w_f` than the "
+        "paper's.",
+        "Gust amplitude `0.1 c` = {gust_m_s} m/s drives the linear model to "
+        "{peak_deg} deg of inclination (outside its range, as for Fig. 14).",
+    ],
+    verdict="qualitative: resonance of the first mode as `w_1(t)` sweeps up through "
+            "`w_f`; no response far above `w_1`, as in the paper",
+)
+
+
+NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6, 13: _numbers_13,
+           14: _numbers_sweep(14), 15: _numbers_sweep(15), 16: _numbers_case(16),
+           17: _numbers_case(17)}
 
 
 # ---------------------------------------------------------------------------- page
