@@ -21,8 +21,10 @@ that uses it and registers it once at import::
     ))
 
 and builds its objects from ``scenario["wind"]`` (a read-only mapping of validated
-values with defaults filled in). The module must be imported by ``tetherdyn/__init__.py``
-so that its section is known whenever scenarios are read.
+values with defaults filled in). A section whose module has not been imported yet is
+found anyway: a scenario naming an unregistered section triggers the import of every
+module of the package before it is refused. A section describing loads on the aerostat
+sets ``tip_load=`` so that :func:`run_scenario` (and ``tetherdyn simulate``) applies them.
 
 Errors (unknown section or key, with the closest valid name; wrong type or unit; a
 missing required key; both keys of a pair; malformed TOML with file and line) are
