@@ -13,6 +13,7 @@ BENCHMARKS: list[str] = [
     "bench_rom",
     "bench_integrate",
     "peer_moordyn",
+    "bench_wind",
 ]
 
 

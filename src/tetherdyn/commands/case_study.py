@@ -66,3 +66,40 @@ def run(args: argparse.Namespace) -> int:
         print(cs.summary())
         print(f"  ({time.perf_counter() - start:.2f} s)\nwrote {nc}\nwrote {png}")
     return 0
+
+
+def case_study_and_chart(out_dir: Path, *, quiet: bool = False) -> str:
+    """Case study II and the Table 1 deployment chart, for ``tetherdyn demo``.
+
+    Writes ``case_study_2.nc/.png`` and ``deployment_chart.nc/.csv/.png`` into
+    ``out_dir`` and returns the summary lines (verdict, action, safe elevations).
+    """
+    import numpy as np
+
+    from ..charts import chart_figure, deployment_chart, write_chart_csv
+    from ..plots import save_figure
+    from ..results import write_netcdf
+    from ..system import table1
+
+    cs, nc, png = run_case("2", out_dir, quiet=quiet)
+    s = table1()
+    rates = np.round(np.arange(0.2, 3.01, 0.1), 10)
+    buoyancies = np.array([400e3, 500e3, 600e3])
+    chart = deployment_chart(s, rates, buoyancies, 50)
+    out = Path(out_dir)
+    files = [nc, png,
+             write_netcdf(chart, out / "deployment_chart.nc"),
+             write_chart_csv(chart, out / "deployment_chart.csv"),
+             save_figure(chart_figure(chart, title="Table 1 aerostat: deployment chart"),
+                         out / "deployment_chart.png")]
+    j = int(np.argmin(np.abs(rates - 1.2)))
+    lines = [cs.summary(), "deployment chart (Table 1 aerostat, constant-rate ascent from "
+             "1 m, 50 elements / continuum):"]
+    for i, fb in enumerate(buoyancies):
+        lines.append(f"  F_b = {fb / 1e3:.0f} kN at 1.2 m/s: safe to "
+                     f"{float(chart['continuum_elevation'].values[i, j]):.0f} m "
+                     f"(continuum; {float(chart['fe_elevation'].values[i, j]):.0f} m with "
+                     f"50 elements), reached after "
+                     f"{float(chart['continuum_critical_time'].values[i, j]):.0f} s")
+    lines += [f"wrote {p}" for p in files]
+    return "\n".join(lines)

@@ -18,7 +18,9 @@ def register(sub) -> None:
             "The paper's Table 1 aerostat paid out at 1.2 m/s with a smooth 60 s start and "
             "stop from 1 m to 9 km (50 elements, first mode with 0.01 m tip deflection). "
             "Writes demo.nc, demo.png and summary.txt to the output folder and prints the "
-            f"summary. Scenario: {DEMO_SCENARIO.name} in the package."
+            f"summary. Scenario: {DEMO_SCENARIO.name} in the package. Then runs case study "
+            "II (ascent toward 12 km in wind: verdict and action) and the Table 1 "
+            "deployment chart (case_study_2.* and deployment_chart.*)."
         ),
     )
     p.add_argument("--out", type=Path, default=Path("tetherdyn-out"), metavar="DIR",
@@ -41,4 +43,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text)
         print(f"wrote {outputs.netcdf}, {outputs.plot}, {outputs.summary}")
+    from .case_study import case_study_and_chart  # case study II and the deployment chart
+
+    wind_text = case_study_and_chart(out, quiet=args.quiet)
+    if not args.quiet:
+        print(wind_text)
     return 1 if int(ds.attrs["status"]) < 0 else 0
