@@ -51,11 +51,15 @@ class Verdict:
     continuum_critical_time_s, continuum_critical_length_m:
         The same for the continuum limit: the first instant the effective base tension
         ``P(0, t) - rhoA Ldot^2`` vanishes (``None`` when it stays positive).
-    safe_ceiling_m:
-        Continuum divergence length ``L*`` at the deployment's fastest pay-out rate.
-    required_net_lift_n, required_buoyancy_n:
-        Smallest net lift ``F`` (and buoyancy ``F_b = F + m g``) for which the effective
-        base tension stays positive over the whole deployment.
+    safe_ceiling_m, safe_ceiling_fe_m:
+        Maximum safe elevation at the deployment's fastest pay-out rate: continuum
+        divergence length ``L*`` and the finite-element model's
+        (:func:`tetherdyn.planning.max_safe_elevation`).
+    required_net_lift_n, required_buoyancy_n, required_buoyancy_fe_n:
+        Net lift ``F`` and buoyancy ``F_b = F + m g`` whose safe ceiling at that rate is
+        the deployment's greatest length (continuum closed form; FE model), from
+        :func:`tetherdyn.planning.required_buoyancy`. ``None`` for a deployment that
+        never pays out (a reel-in or a hold has no divergence to plan for).
     """
 
     stable: bool
@@ -63,10 +67,12 @@ class Verdict:
     critical_length_m: float | None
     continuum_critical_time_s: float | None
     continuum_critical_length_m: float | None
-    safe_ceiling_m: float
-    required_net_lift_n: float
-    required_buoyancy_n: float
+    safe_ceiling_m: float | None
+    required_net_lift_n: float | None
+    required_buoyancy_n: float | None
     mode: str = "none"
+    safe_ceiling_fe_m: float | None = None
+    required_buoyancy_fe_n: float | None = None
 
 
 @dataclass(frozen=True)
@@ -130,19 +136,16 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     lam = hist.lam
     crit = stability.critical_time(dep, disc, lumped=lumped)
     cont = stability.continuum_critical_time(dep)
-    tt = np.linspace(t0, t1, 4001)
-    L, v, a = dep.state_si(s.time_to_si(tt))
-    rho = s.tether_mass_per_length
-    # smallest net lift keeping the effective base tension P(0) - rhoA v^2 positive
-    need = rho * (s.gravity + a) * L + s.aerostat_mass * a + rho * v * v
-    req_F = float(np.max(need))
-    vmax = float(np.max(v))
-    try:
-        from .exact import divergence_length
+    from . import planning
 
-        ceiling = divergence_length(s, max(vmax, 0.0))
-    except InputError:
-        ceiling = 0.0
+    tt = np.linspace(t0, t1, 4001)
+    L, v, _ = dep.state_si(s.time_to_si(tt))
+    vmax = float(np.max(v))
+    if vmax > 0:                       # a pay-out: ceiling and lift at its fastest rate
+        ceiling = planning.max_safe_elevation(s, vmax, n_elements=disc)
+        need = planning.required_buoyancy(s, float(np.max(L)), vmax, n_elements=disc)
+    else:                              # reel-in or hold: nothing diverges, no ceiling
+        ceiling = need = None
     t_fe_s = float(crit.t_s - s.time_to_si(t0)) if crit.found else None
     verdict = Verdict(
         stable=not crit.found,
@@ -150,9 +153,11 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         critical_length_m=float(crit.length_m) if crit.found else None,
         continuum_critical_time_s=float(cont.t_s - s.time_to_si(t0)) if cont.found else None,
         continuum_critical_length_m=float(cont.length_m) if cont.found else None,
-        safe_ceiling_m=float(ceiling),
-        required_net_lift_n=req_F,
-        required_buoyancy_n=req_F + s.aerostat_mass * s.gravity,
+        safe_ceiling_m=None if ceiling is None else float(ceiling.continuum_m),
+        safe_ceiling_fe_m=None if ceiling is None else float(ceiling.fe_m),
+        required_net_lift_n=None if need is None else float(need.net_lift_n),
+        required_buoyancy_n=None if need is None else float(need.buoyancy_n),
+        required_buoyancy_fe_n=None if need is None else float(need.fe_buoyancy_n),
         mode=crit.kind,
     )
 
@@ -313,9 +318,13 @@ def render_html(report: Report) -> str:
         ("Length at t* (finite elements)", _fmt(v.critical_length_m, "m")),
         ("Critical time t* (continuum limit)", _fmt(v.continuum_critical_time_s, "s")),
         ("Length at t* (continuum limit)", _fmt(v.continuum_critical_length_m, "m")),
-        ("Safe ceiling at the fastest pay-out rate", _fmt(v.safe_ceiling_m, "m")),
-        ("Required net lift F for this deployment", _fmt(v.required_net_lift_n, "N")),
-        ("Required buoyancy F_b for this deployment", _fmt(v.required_buoyancy_n, "N")),
+        ("Safe ceiling at the fastest pay-out rate (continuum)", _fmt(v.safe_ceiling_m, "m")),
+        ("Safe ceiling at the fastest pay-out rate (finite elements)",
+         _fmt(v.safe_ceiling_fe_m, "m")),
+        ("Required net lift F to reach the greatest length (continuum)",
+         _fmt(v.required_net_lift_n, "N")),
+        ("Required buoyancy F_b (continuum)", _fmt(v.required_buoyancy_n, "N")),
+        ("Required buoyancy F_b (finite elements)", _fmt(v.required_buoyancy_fe_n, "N")),
     ]
     out = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
