@@ -32,12 +32,13 @@ How MoorDyn represents the problem
 * time integration, with the step set by the axial wave speed ``sqrt(EA / rhoA)`` across
   a segment (``omega_max = 2 sqrt(EA / rhoA) / segment``): at fixed length MoorDyn's
   default 2nd-order Runge-Kutta with critical internal damping of the axial waves
-  (BA = -1; it does not touch the lateral motion) at ``omega_max dt = 0.6 x 2.785 = 1.67``,
-  inside RK2's limit 2 for critically damped waves (0.8 x 2.785 diverges); during the pay-out
-  internal damping must be off (it acts on the pay-out's own stretch rate and would add
-  a tension of ``zeta sqrt(EA rhoA) v / N``, percent-level), so there MoorDyn's RK4,
-  stable without damping, at ``omega_max dt = 0.8 x 2.785``, the step re-set (rarely)
-  each time the segments have grown 5 %;
+  (BA = -1; it does not touch the lateral motion) at ``omega_max dt = 0.6 x 2 sqrt(2)``
+  = 1.70, inside RK2's limit 2 for critically damped waves (0.8 x 2 sqrt(2) diverges).
+  During the pay-out internal damping must be off (it acts on the pay-out's own stretch
+  rate and would add a tension ``zeta sqrt(EA rhoA) v / N``, percent-level), so there
+  MoorDyn's RK4, stable without damping, at ``omega_max dt = 0.8 x 2 sqrt(2)`` (its
+  limit on the imaginary axis is 2 sqrt(2)), the step re-set (rarely) each time the
+  segments have grown 5 %;
 * the pay-out uses MoorDyn's unstretched-length rate (``SetLineUnstretchedLengthVel``),
   which rescales all segments' rest lengths uniformly: the material does not move
   along the tether, so there are no axial-transport (Coriolis, centripetal) terms.
@@ -74,7 +75,7 @@ AMPLITUDE = 1e-3           # lateral amplitude at the aerostat / L
 N_PERIODS = 8              # fixed-length runs last this many exact periods
 TIP_STRAIN = 1e-4          # MoorDyn EA = F / TIP_STRAIN
 LINE_DIAMETER = 1e-3       # m
-RK4_LIMIT = 2.785          # RK4 stability limit on the imaginary axis, omega dt
+RK4_LIMIT = 2.0 * math.sqrt(2.0)   # RK4 stability limit on the imaginary axis, omega dt
 # MoorDyn time scheme, internal damping (BA/-zeta) and step as a fraction of RK4_LIMIT
 MOORDYN_FIXED = ("RK2", -1.0, 0.6)      # fixed length: default scheme, critical damping
 MOORDYN_PAYOUT = ("RK4", 0.0, 0.8)      # pay-out: no damping (see the module docstring)
