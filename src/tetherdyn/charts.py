@@ -211,6 +211,11 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
         ax[1].plot(t, lam[:, j].imag, f"C{j}")
     unit = " [1/s]" if si else ""
     ax[0].axhline(0.0, color="k", lw=0.6)
+    big = float(np.nanmax(np.abs(lam.real))) if lam.size else 0.0
+    if big > 0:
+        ax[0].set_yscale("symlog", linthresh=max(1e-300, 1e-3 * big))
+    if np.all(lam.imag >= 0) and np.any(lam.imag > 0):
+        ax[1].set_yscale("symlog", linthresh=max(1e-300, float(np.min(lam.imag[lam.imag > 0]))))
     ax[0].set(ylabel="Re lambda" + unit)
     ax[1].set(ylabel="Im lambda" + unit, xlabel="time [s]" if si else "tbar")
     ax[0].legend(fontsize=7)
@@ -222,3 +227,139 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
     if title:
         fig.suptitle(title)
     return fig
+
+
+# ====================================================== paper figures from scenarios
+def _scenario(scenario, mesh: int | None = None):
+    from .scenario import Scenario, load_scenario  # noqa: PLC0415
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if mesh is not None:
+        sc = sc.updated({"mesh": {"elements": int(mesh)}})
+    return sc
+
+
+def stability_analysis(scenario, *, mesh: int | None = None, progress: bool = False):
+    """Eigenvalue history and critical times of a scenario's deployment.
+
+    Returns ``(history, critical, continuum)``: the :class:`EigenHistory` on
+    ``[stability] instants`` equally spaced instants, the FE :class:`CriticalTime` and the
+    continuum one. Uses the scenario's mesh, lumping and the ``[stability]`` options.
+    """
+    from . import stability as st  # noqa: PLC0415
+
+    sc = _scenario(scenario, mesh)
+    s = sc.build_system()
+    dep = sc.build_deployment(s)
+    disc = sc.build_discretization()
+    v = sc["stability"]
+    opts = dict(lumped=bool(sc["mesh"]["lumped_mass"]),
+                added_mass=s.mass_to_nondim(v["tip_added_mass_kg"]),
+                damping=s.damping_to_nondim(v["tip_damping_n_s_m"]))
+    k = min(v["modes"], disc.n)
+    times = np.linspace(*dep.horizon, v["instants"])
+    hist = st.eigenvalues(dep, disc, times, k, method=v["method"], progress=progress, **opts)
+    crit = st.critical_time(dep, disc, k=k, method=v["method"], **opts)
+    cont = st.continuum_critical_time(dep)
+    return hist, crit, cont
+
+
+def _mark(ax, crit, cont):
+    if crit.found:
+        ax.axvline(crit.t, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
+    if cont.found:
+        ax.axvline(cont.t, color="r", ls=":", lw=0.7, label="t* continuum")
+
+
+def _eigen_figures(scenarios, mesh, progress):
+    figs = []
+    for sc in scenarios if isinstance(scenarios, list | tuple) else [scenarios]:
+        hist, crit, cont = stability_analysis(sc, mesh=mesh, progress=progress)
+        vt = float(hist.rate[0])
+        fig = eigenvalue_figure(hist, title=f"vt = {vt:g}: {crit.message}")
+        for a in fig.axes:
+            _mark(a, crit, cont)
+        figs.append(fig)
+    return figs
+
+
+def _time_figures(scenarios, mesh, reduced, what):
+    from . import stability as st  # noqa: PLC0415
+    from .plots import new_figure  # noqa: PLC0415
+    from .scenario import run_scenario  # noqa: PLC0415
+
+    figs = []
+    for item in scenarios if isinstance(scenarios, list | tuple) else [scenarios]:
+        sc = _scenario(item, mesh)
+        if reduced:
+            sc = sc.updated({"integrator": {"rtol": 1e-5}})
+        s = sc.build_system()
+        dep = sc.build_deployment(s)
+        disc = sc.build_discretization()
+        sol = run_scenario(sc)
+        crit = st.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
+        cont = st.continuum_critical_time(dep)
+        vt = float(dep.rate(dep.horizon[0]))
+        fig, ax = new_figure(width=6.4, height=3.2)
+        if what == "deflection":
+            node = min(sc["stability"]["node"], disc.n)
+            ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
+            ax.set_ylabel("deflection eta = y / L0")
+            inset = ax.inset_axes([0.08, 0.55, 0.35, 0.4])
+            inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
+            inset.set_title("total energy", fontsize=7)
+            inset.tick_params(labelsize=6)
+        elif what == "energies":
+            ax.plot(sol.t, sol.total[:, 0], label="total E")
+            ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
+            ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
+            ax.set_ylabel("energy / (F L0)")
+            ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
+        else:  # scaled tip
+            ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
+            ax.set_ylabel("q_end / l")
+        _mark(ax, crit, cont)
+        ax.set_xlabel("time tbar = t c / L0")
+        ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
+        ax.legend(fontsize=7)
+        figs.append(fig)
+    return figs
+
+
+def figure_7(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 7: deflection of the lowest free node (the paper's node 2) with the
+    total energy inset, ascents at vt = 0.2 ... 0.5; FE and continuum t* marked."""
+    return _time_figures(scenarios, mesh, reduced, "deflection")
+
+
+def figure_8(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 8: total, kinetic and potential energy through the onset of
+    divergence (E_P turns negative first)."""
+    return _time_figures(scenarios, mesh, reduced, "energies")
+
+
+def figure_9(scenarios, *, mesh: int | None = None, progress: bool = False):
+    """Paper Fig. 9: real and imaginary parts of the first three eigenvalues, ascents."""
+    return _eigen_figures(scenarios, mesh, progress)
+
+
+def figure_11(scenarios, *, mesh: int | None = None, progress: bool = False):
+    """Paper Fig. 11: the first three eigenvalues during descents (flutter)."""
+    return _eigen_figures(scenarios, mesh, progress)
+
+
+def figure_12(scenarios, *, mesh: int | None = None, reduced: bool = False):
+    """Paper Fig. 12: the aerostat's deflection relative to the changing length, q_end/l,
+    during descents."""
+    return _time_figures(scenarios, mesh, reduced, "scaled")
+
+
+def figure_10(scenario, *, mesh: int | None = None):
+    """Paper Fig. 10: deployment charts for the scenario's system and the buoyancies and
+    rates of its ``[stability]`` section; returns the figure and the chart dataset."""
+    sc = _scenario(scenario, mesh)
+    v = sc["stability"]
+    ds = deployment_chart(sc.build_system(),
+                          np.linspace(v["rate_min_m_s"], v["rate_max_m_s"], v["rates"]),
+                          list(v["buoyancies_n"]), sc["mesh"]["elements"])
+    return chart_figure(ds, title="Deployment charts"), ds

@@ -24,6 +24,7 @@ COMMANDS: list[str] = [
     "case_study",
     "chart",
     "plan",
+    "stability",
 ]
 
 
