@@ -171,3 +171,44 @@ def test_entry_point_has_no_traceback(tmp_path):
     assert r.returncode != 0
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert str(p) in r.stderr and "line 1" in r.stderr
+
+
+WIND = """
+[system]
+preset = "table1"
+
+[deployment]
+kind = "hold"
+duration_s = 10.0
+initial_length_m = 200.0
+
+[mesh]
+elements = 6
+
+[wind]
+profile = "uniform"
+speed_m_s = 5.0
+model = "drag"
+start = "equilibrium"
+
+[integrator]
+output_points = 11
+"""
+
+
+def test_simulate_applies_the_wind(tmp_path, capsys):
+    """A held tether started in the equilibrium of a steady wind stays there, deflected
+    downwind; the wind section is not ignored."""
+    import tetherdyn.scenario as sc
+    from tetherdyn.errors import ScenarioError
+
+    p = tmp_path / "wind.toml"
+    p.write_text(WIND)
+    code, _, err = run(["simulate", p, "-o", tmp_path / "w.nc", "-q"], capsys)
+    assert code == 0, err
+    ds = read_netcdf(tmp_path / "w.nc")
+    tip = ds["tip_deflection_m"].values
+    assert tip[0] > 0 and np.max(np.abs(tip - tip[0])) < 1e-6 * tip[0]
+    assert np.allclose(ds["wind_speed_m_s"].values, 5.0)
+    with pytest.raises(ScenarioError, match="wind"):
+        sc.run_scenario(sc.load_scenario(p))

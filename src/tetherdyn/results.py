@@ -285,6 +285,8 @@ def summary(ds: xr.Dataset, *, wall_time: float | None = None) -> str:
     status = {0: "ok", 1: "stopped by event"}.get(int(ds.attrs.get("status", -1)), "failed")
     msg = ds.attrs.get("message", "")
     lines.append(f"status:              {status}: {msg}")
+    if ds.attrs.get("inclination_warning"):
+        lines.append(str(ds.attrs["inclination_warning"]))
     if not math.isfinite(float(tip[i].max())):
         lines.append("warning:             non-finite deflection in the results")
     return "\n".join(lines)

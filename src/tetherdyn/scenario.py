@@ -678,6 +678,11 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_dict(data, folder=p.resolve().parent, source=str(p))
 
 
+_APPLIED_ELSEWHERE = {"wind": "tetherdyn.casestudy.forced_response"}
+"""Sections whose effect on a run needs more than a tip load (the wind also sets the
+initial state); :func:`run_scenario` refuses them rather than ignore them."""
+
+
 def run_scenario(
     scenario: Scenario,
     *,
@@ -693,6 +698,12 @@ def run_scenario(
     """
     from .integrate import simulate  # noqa: PLC0415
 
+    if load is None:
+        for name, runner in _APPLIED_ELSEWHERE.items():
+            if name in scenario and not any(sec.tip_load for sec in sections()
+                                            if sec.name == name):
+                raise ScenarioError(f"{scenario.source}: [{name}] is applied by {runner} "
+                                    "(run_scenario would ignore it)")
     system = scenario.build_system()
     dep = scenario.build_deployment(system)
     disc = scenario.build_discretization()

@@ -73,9 +73,15 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         figure_format(outputs.plot)  # refuse an unknown image format before the run
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
-        solution = run_scenario(scenario, callback=callback)
+        if "wind" in scenario:  # wind: tip force, added mass and the starting equilibrium
+            from ..casestudy import forced_response
+
+            ds = forced_response(scenario, callback=callback).to_dataset()
+        else:
+            ds = to_dataset(run_scenario(scenario, callback=callback),
+                            attrs=scenario.as_attrs())
     wall = time.perf_counter() - start
-    ds = to_dataset(solution, attrs=scenario.as_attrs() | {"wall_time_s": wall})
+    ds.attrs["wall_time_s"] = wall
     text = summary(ds, wall_time=wall)
     if outputs.netcdf is not None:
         write_netcdf(ds, outputs.netcdf)
