@@ -7,9 +7,11 @@ from . import (  # rom registers the [rom] scenario section
     initial,
     integrate,
     rom,
+    stability,  # registers [stability]
     sweep,  # registers [sweep]
     wind,  # registers [wind]
 )
+from .charts import deployment_chart
 from .deployment import (
     Deployment,
     concatenate,
@@ -30,6 +32,7 @@ from .exact import (
 )
 from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
 from .integrate import Solution, TipLoad, simulate
+from .planning import max_safe_elevation, required_buoyancy
 from .results import read_netcdf, to_dataset, write_csv, write_netcdf
 from .rom import compare_with_fe, one_mode_response, wkb
 from .scenario import (
@@ -41,6 +44,17 @@ from .scenario import (
     run_scenario,
     scenario_from_dict,
     schema_markdown,
+)
+from .stability import (
+    CriticalTime,
+    EigenHistory,
+    classify,
+    continuum_critical_time,
+    converged_critical_time,
+    critical_length,
+    critical_time,
+    effective_base_tension,
+    eigenvalues,
 )
 from .sweep import SweepResult, frequency_sweep
 from .system import TABLE1, System, table1
@@ -122,4 +136,17 @@ __all__ = [
     "one_mode_response",
     "wkb",
     "compare_with_fe",
+    "stability",
+    "EigenHistory",
+    "CriticalTime",
+    "eigenvalues",
+    "classify",
+    "critical_time",
+    "critical_length",
+    "effective_base_tension",
+    "continuum_critical_time",
+    "converged_critical_time",
+    "deployment_chart",
+    "max_safe_elevation",
+    "required_buoyancy",
 ]
