@@ -429,7 +429,12 @@ def forced_response_figure(fr: ForcedResponse, *, title: str = ""):
 
 def figure_13(scenario, *, mesh: int | None = None, reduced: bool = False):
     """Paper Fig. 13: steady wind during an ascent at vt = 0.0025."""
-    fr = forced_response(scenario, mesh=mesh if mesh is not None else (20 if reduced else None))
+    from .scenario import Scenario, load_scenario  # noqa: PLC0415
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if reduced:
+        sc = sc.updated({"integrator": {"rtol": 1e-4}})
+    fr = forced_response(sc, mesh=mesh if mesh is not None else (20 if reduced else None))
     fig = forced_response_figure(
         fr, title=f"Fig. 13: steady wind, ascent vt = 0.0025; peak inclination "
                   f"{fr.inclination.peak_deg:.2f} deg")
