@@ -14,6 +14,7 @@ BENCHMARKS: list[str] = [
     "bench_integrate",
     "peer_moordyn",
     "bench_wind",
+    "bench_stability",
 ]
 
 
