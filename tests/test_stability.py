@@ -248,3 +248,27 @@ def test_classify():
     lam = np.array([[0.0 + 1.0j, -1e-3 + 2.0j], [1e-3 + 1.0j, -1 + 2j], [1e-4 + 0j, -1 + 0j],
                     [1e-12 + 1j, -1e-3 + 0j]])
     assert list(st.classify(lam)) == ["stable", "flutter", "divergence", "stable"]
+
+
+# ----------------------------------------------------------------- command line
+def test_stability_command(tmp_path, capsys):
+    from tetherdyn.cli import main
+    from tetherdyn.results import read_netcdf
+
+    sc = tmp_path / "ascent.toml"
+    sc.write_text(
+        '[system]\npreset = "table1"\n'
+        '[deployment]\nkind = "constant_rate"\nrate_nondim = 0.2\nduration_nondim = 56000\n'
+        "[mesh]\nelements = 12\n"
+        "[stability]\ninstants = 30\nmodes = 2\n"
+    )
+    assert main(["stability", str(sc), "-o", str(tmp_path), "-q"]) == 0
+    ds = read_netcdf(tmp_path / "ascent_eigenvalues.nc")
+    assert ds["real_nondim"].shape == (30, 2)
+    ref = exact.fe_divergence_length(S, S.rate_to_si(0.2), 12)
+    assert abs(ds.attrs["critical_length_m"] / ref - 1) < 1e-10
+    assert (tmp_path / "ascent_eigenvalues.png").exists()
+    assert (tmp_path / "ascent_eigenvalues.csv").read_text().startswith("# divergence at t*")
+    sc.write_text(sc.read_text() + "mode = 3\n")
+    assert main(["stability", str(sc), "-o", str(tmp_path), "-q"]) == 2
+    assert "mode" in capsys.readouterr().err
