@@ -24,11 +24,11 @@ from tetherdyn.system import table1
 S100 = table1(reference_length=100.0)   # mt = 40: first period ~ 40 time units at l = 1
 
 
-def _fixed_length_mode(n=10, system=S100):
+def _fixed_length_mode(n=10, system=S100, lumped=False):
     """Hold at L0; first mode of the discrete (K, M) from a dense eigen-solve."""
     d = hold(system, duration=system.time_to_si(200.0))
     disc = fem.discretize(n)
-    M, _, K = fem.matrices(disc, 1.0, 0.0, 0.0, system.Ft, system.mt)
+    M, _, K = fem.matrices(disc, 1.0, 0.0, 0.0, system.Ft, system.mt, lumped=lumped)
     w2, vec = sla.eigh(banded.to_dense(K), banded.to_dense(M))
     phi = vec[:, 0] / vec[-1, 0] * 0.01
     return d, disc, phi, math.sqrt(w2[0]), (M, K)
@@ -61,9 +61,10 @@ def test_fast_matrices_equal_fem_matrices():
 @pytest.mark.parametrize(("method", "order", "steps"), [
     ("gauss4", 4, (8, 16, 32)),
     ("newmark", 2, (32, 64, 128)),
+    ("central", 2, (800, 1600, 3200)),     # below the stability limit
 ])
 def test_order_fixed_length_against_exact_mode(method, order, steps):
-    d, disc, phi, w, _ = _fixed_length_mode()
+    d, disc, phi, w, _ = _fixed_length_mode(lumped=method == "central")
     period = 2 * math.pi / w
     T = 2.25 * period          # |sin(w T)| = 1: a phase error shows at first order
     errs = []
