@@ -305,7 +305,7 @@ def _time_figures(scenarios, mesh, reduced, what):
             node = min(sc["stability"]["node"], disc.n)
             ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
             ax.set_ylabel("deflection eta = y / L0")
-            inset = ax.inset_axes([0.08, 0.55, 0.35, 0.4])
+            inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
             inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
             inset.set_title("total energy", fontsize=7)
             inset.tick_params(labelsize=6)
@@ -320,8 +320,8 @@ def _time_figures(scenarios, mesh, reduced, what):
             ax.set_ylabel("q_end / l")
         _mark(ax, crit, cont)
         ax.set_xlabel("time tbar = t c / L0")
+        ax.legend(fontsize=7, loc="upper left")
         ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
-        ax.legend(fontsize=7)
         figs.append(fig)
     return figs
 

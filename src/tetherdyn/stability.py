@@ -837,7 +837,9 @@ def continuum_critical_time(deployment: Deployment) -> CriticalTime:
             if g(min(b - a, x + 1e-9 * (b - a))) <= 0 or x >= (b - a) * (1 - 1e-12):
                 t = float(a + x)
                 return _result(deployment, t, DIVERGENCE, "continuum", None)
-    return _result(deployment, None, "none", "continuum", None)
+    return _result(deployment, None, "none", "continuum", None,
+                   "; the effective base tension stays positive (the continuum criterion "
+                   "detects divergence only)")
 
 
 @dataclass(frozen=True)
