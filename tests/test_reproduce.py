@@ -83,3 +83,67 @@ def test_registry_names_every_figure_of_the_paper():
     assert sorted(FIGURES) == list(range(2, 18))
     for n in FIGURES:
         assert scenario_files(n), f"figure {n} has no scenario file"
+
+
+def _curves(ds: xr.Dataset, panel: str):
+    """Every plotted line ``(x, y, attrs)`` of panel ``panel`` (all panels for "")."""
+    prefix = f"{panel}_" if panel else ""
+    out = []
+    for v in ds.data_vars:
+        if v.startswith(prefix) and v.endswith("_y") and v[:-2] + "_x" in ds:
+            x, y = ds[v[:-2] + "_x"].values, ds[v].values
+            if x.size >= 5 and np.all(np.isfinite(x)) and np.all(np.isfinite(y)):
+                out.append((x, y, dict(ds[v].attrs)))
+    return out
+
+
+def _matches(curves, rate_of, value_of, scales=(1.0,)):
+    """True if some curve is the graph of ``value(rate)``, in either orientation and in
+    one of the given unit scales (e.g. m or km): agreement to 1e-6 relative."""
+    for x, y, _ in curves:
+        for rates, values in ((x, y), (y, x)):
+            for sc in scales:
+                r = rate_of(rates)
+                ok = np.isfinite(r) & (r > 0) & (r < 0.95)
+                if ok.sum() < 5:
+                    continue
+                expect = value_of(r[ok]) * sc
+                if np.allclose(values[ok], expect, rtol=1e-6, atol=0):
+                    return True
+    return False
+
+
+def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
+    """Fig. 10 on a reduced mesh: the plotted stability boundary and safe elevation are
+    the continuum closed form ``l* = Ft (1 - vt^2)`` and, on the n-element mesh, the FE
+    form ``l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)`` (DESIGN section 5)."""
+    n = 8
+    manifest = _run(tmp_path, "--figure", "10", "--mesh", str(n), "--reduced", "--jobs", "1")
+    rec = manifest["figures"][0]
+    assert rec["status"] == "ok", rec
+    out = tmp_path / "out"
+    for name in rec["images"]:
+        w, h = _png_size(out / name)
+        assert w > 300 and h > 150
+    ds = xr.open_dataset(out / "fig10.nc")
+    s = table1()
+    h = 1.0 / n
+    lc = lambda vt: s.Ft * (1.0 - vt**2)                                    # noqa: E731
+    lfe = lambda vt: s.Ft * (1.0 - vt**2 * (1 - h + h * h / 3)) / (1 - h / 2)  # noqa: E731
+    panels = sorted({v.split("_")[0] for v in ds.data_vars if len(v.split("_")[0]) == 1})
+    pa = _curves(ds, panels[0] if panels else "")
+    ident = lambda r: r                                                     # noqa: E731
+    si_rate = lambda r: s.rate_to_nondim(r)                                 # noqa: E731
+    # (a) t*(vt) = (l* - 1) / vt: nondimensional, or seconds against m/s
+    t_c = lambda vt: (lc(vt) - 1.0) / vt                                    # noqa: E731
+    t_fe = lambda vt: (lfe(vt) - 1.0) / vt                                  # noqa: E731
+    assert (_matches(pa, ident, t_c) or _matches(pa, si_rate, t_c, (s.time_scale,))), \
+        "no continuum boundary t*(vt) in panel a"
+    assert (_matches(pa, ident, t_fe) or _matches(pa, si_rate, t_fe, (s.time_scale,))), \
+        f"no {n}-element boundary t*(vt) in panel a"
+    # (b) the safe elevation of the Table 1 system, l* L0 (m or km, or nondimensional)
+    pb = _curves(ds, panels[1] if len(panels) > 1 else "")
+    scales = (1.0, s.reference_length, s.reference_length / 1e3)
+    assert (_matches(pb, ident, lc, scales) or _matches(pb, si_rate, lc, scales)), \
+        "no continuum safe elevation h*(vt) for F_b = 500 kN in panel b"
+    ds.close()
