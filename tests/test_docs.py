@@ -54,7 +54,8 @@ def test_cli_reference_covers_every_command():
 
     text = (ROOT / "docs" / "cli.md").read_text()
     for name in COMMANDS:
-        assert re.search(rf"^## `tetherdyn {re.escape(name)}`", text, re.M), name
+        command = name.replace("_", "-")  # module case_study registers `case-study`
+        assert re.search(rf"^## `tetherdyn {re.escape(command)}`", text, re.M), name
 
 
 def test_validation_orders_match_theory():
