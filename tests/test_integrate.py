@@ -62,6 +62,7 @@ def test_fast_matrices_equal_fem_matrices():
     ("gauss4", 4, (8, 16, 32)),
     ("newmark", 2, (32, 64, 128)),
     ("central", 2, (800, 1600, 3200)),     # below the stability limit
+    ("galpha", 2, (32, 64, 128)),
 ])
 def test_order_fixed_length_against_exact_mode(method, order, steps):
     d, disc, phi, w, _ = _fixed_length_mode(lumped=method == "central")
@@ -79,6 +80,7 @@ def test_order_fixed_length_against_exact_mode(method, order, steps):
 @pytest.mark.parametrize(("method", "order", "dts"), [
     ("gauss4", 4, (4.0, 2.0, 1.0)),
     ("newmark", 2, (1.0, 0.5, 0.25)),
+    ("galpha", 2, (1.0, 0.5, 0.25)),
 ])
 def test_order_deploying_against_refined_run(method, order, dts):
     # l, ldot and lddot all change: the matrices are re-assembled within each step
@@ -127,6 +129,27 @@ def test_newmark_conserves_energy_at_fixed_length():
     tol = 10 * sol.nsteps * np.linalg.cond(A) * np.finfo(float).eps
     assert np.max(np.abs(E - E[0])) < tol * abs(E[0])
     assert tol < 1e-9
+
+
+def test_galpha_damps_unresolved_modes_by_rho_infinity():
+    # the highest mode at omega dt = 100: the amplification matrix has a (nearly double)
+    # root of modulus rho_infinity, so over steps 20..40 the amplitude decays by
+    # rho^20 times at most the algebraic factor 40/20 of a double root
+    d = hold(S100, duration=S100.time_to_si(10000.0))
+    disc = fem.discretize(10)
+    M, _, K = fem.matrices(disc, 1.0, 0.0, 0.0, S100.Ft, S100.mt)
+    w2, vec = sla.eigh(banded.to_dense(K), banded.to_dense(M))
+    phi, w = vec[:, -1] * 1e-6, math.sqrt(w2[-1])
+    span = (0.0, 40 * 100.0 / w)
+    for rho in (0.5, 0.8):
+        sol = simulate(d, phi, disc=disc, method="galpha", dt=100.0 / w, rho_infinity=rho,
+                       t_span=span, slope_limit=None)
+        A = np.sqrt(sol.total[:, 0])
+        ratio = (A[40] / A[20]) ** (1.0 / 20)
+        assert 0.9 * rho < ratio < rho * 2.0 ** (1.0 / 20) * 1.1, (rho, ratio)
+    sol = simulate(d, phi, disc=disc, method="newmark", dt=100.0 / w, t_span=span,
+                   slope_limit=None)
+    assert abs(sol.total[-1, 0] / sol.total[0, 0] - 1.0) < 1e-10
 
 
 def test_reference_length_does_not_change_si_results():
@@ -304,6 +327,7 @@ def test_resolve_modes_caps_the_step():
     (dict(t_eval=[-5.0, 1.0]), "t_eval"),
     (dict(method="central", lumped=False), "lumped"),
     (dict(resolve_modes=0), "resolve_modes"),
+    (dict(method="galpha", rho_infinity=1.5), "rho_infinity"),
 ])
 def test_bad_inputs_raise_one_line(kwargs, words):
     d, disc, phi, _, _ = _fixed_length_mode()

@@ -18,6 +18,9 @@ Methods (``method=``):
     Newmark's average-acceleration (trapezoidal) scheme: order 2, A-stable, conserves
     the energy of a fixed-length string exactly. Adaptive steps use the classical local
     error estimate ``(beta - 1/6) dt^2 (a_{n+1} - a_n)`` of the displacement.
+``"galpha"``
+    Generalized-alpha (Chung & Hulbert): order 2, unconditionally stable, with a chosen
+    spectral radius ``rho_infinity`` damping the unresolved high modes.
 ``"central"``
     The paper's explicit scheme (Newmark ``beta = 0, gamma = 1/2``, central differences
     for the velocity) with lumped mass. Only conditionally stable: the adaptive step is
@@ -51,9 +54,10 @@ __all__ = ["TipLoad", "Solution", "simulate", "METHODS"]
 METHODS: dict[str, str] = {
     "gauss4": "2-stage Gauss-Legendre collocation (order 4, implicit, A-stable)",
     "newmark": "Newmark average acceleration (order 2, implicit, A-stable)",
+    "galpha": "generalized-alpha (order 2, implicit, damps unresolved high modes)",
     "central": "explicit central differences with lumped mass (order 2, CFL-limited)",
 }
-_ORDER = {"gauss4": 4, "newmark": 2, "central": 2}
+_ORDER = {"gauss4": 4, "newmark": 2, "galpha": 2, "central": 2}
 
 _GBSV = get_lapack_funcs("gbsv", (np.zeros(1),))
 _GBMV = get_blas_funcs("gbmv", (np.zeros(1),))
@@ -362,6 +366,47 @@ class _Newmark:
         return q1, v1, a1
 
 
+class _GeneralizedAlpha:
+    """Generalized-alpha (Chung & Hulbert 1993) with spectral radius ``rho`` at infinity.
+
+    ``M a_{n+1-am} + G v_{n+1-af} + K q_{n+1-af} = f`` with ``M, G, K, f`` at
+    ``t_n + (1 - af) h`` and Newmark updates; second order, unconditionally stable,
+    damping the unresolved high modes by ``rho`` per step (``rho = 1``: no damping).
+    ``a`` is the algorithmic acceleration. Like every generalized-alpha scheme started
+    from the true acceleration, an unresolved mode overshoots in the first steps
+    before it decays.
+    """
+
+    def __init__(self, model: _Model, rho: float):
+        self.m = model
+        self.am = (2.0 * rho - 1.0) / (rho + 1.0)
+        self.af = rho / (rho + 1.0)
+        self.gamma = 0.5 - self.am + self.af
+        self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
+        self.order = 2
+
+    def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+        m, am, af, gm, bt = self.m, self.am, self.af, self.gamma, self.beta
+        ta = t + (1.0 - af) * h
+        ell, g, kk = m.coefficients(ta)
+        dmp = m.damping(ta)
+        cg = (1.0 - af) * gm * h
+        ck = (1.0 - af) * bt * h * h
+        W = np.array([[(1.0 - am) * ell, cg * g + ck * kk[0], ck * kk[1], ck * kk[2],
+                       ck * kk[3], (1.0 - am) * m.tip_mass + cg * dmp],
+                      [ell, 0.0, 0.0, 0.0, 0.0, m.tip_mass],
+                      [0.0, g, 0.0, 0.0, 0.0, dmp],
+                      [0.0, *kk, 0.0]])
+        out = (W @ m.basis).reshape(4, 3, m.n)
+        qp = q + h * v + ((0.5 - bt) * h * h) * a
+        vp = v + ((1.0 - gm) * h) * a
+        rhs = (-am * _matvec(out[1], a) - _matvec(out[2], (1.0 - af) * vp + af * v)
+               - _matvec(out[3], (1.0 - af) * qp + af * q))
+        rhs[-1] += m.force_at(ta)
+        a1 = _solve3(out[0], rhs)
+        return qp + (bt * h * h) * a1, vp + (gm * h) * a1, a1
+
+
 def _omega_max_bound(m_diag: np.ndarray, K: np.ndarray) -> float:
     """Gershgorin bound on the largest ``omega``, ``omega^2 = eig(M^-1 K)``, M diagonal."""
     r = np.abs(K[1])
@@ -422,6 +467,7 @@ def simulate(
     resolve_modes: int | None = None,
     steps_per_period: float = 20.0,
     cfl: float = 0.9,
+    rho_infinity: float = 0.8,
 ) -> Solution:
     """Integrate the tether from ``(q0, v0)`` over ``t_span`` (nondimensional time).
 
@@ -439,7 +485,8 @@ def simulate(
         ``(t_start, t_end)`` nondimensional, inside the deployment's horizon
         (default: the whole horizon).
     method:
-        ``"gauss4"`` (default), ``"newmark"`` or ``"central"`` (see :data:`METHODS`).
+        ``"gauss4"`` (default), ``"newmark"``, ``"galpha"`` or ``"central"``
+        (see :data:`METHODS`).
     dt:
         Fixed nondimensional step (the span is divided into equal steps no longer than
         ``dt``); default adaptive.
@@ -470,6 +517,9 @@ def simulate(
         ``resolve_modes`` of the frozen system (updated when ``l`` changes by 5 %).
     cfl:
         Safety factor on the stability limit ``2 / omega_max`` of ``"central"``.
+    rho_infinity:
+        Spectral radius of ``"galpha"`` for unresolved modes, in ``[0, 1]``
+        (1: no numerical damping).
 
     Returns
     -------
@@ -518,6 +568,9 @@ def simulate(
         raise InputError(f"resolve_modes must be an integer from 1 to {disc.n}, "
                          f"got {resolve_modes!r}")
     steps_per_period = require_positive("steps_per_period", steps_per_period)
+    rho_infinity = float(rho_infinity)
+    if not 0.0 <= rho_infinity <= 1.0:
+        raise InputError(f"rho_infinity must be in [0, 1], got {rho_infinity:g}")
     q, v = check_state(disc, q0, v0)
     n, k = q.shape
     if t_eval is not None:
@@ -536,6 +589,8 @@ def simulate(
                    adaptive=dt is None, slope_limit=slope_limit, length_floor=length_floor,
                    max_step=max_step, first_step=first_step, resolve_modes=resolve_modes,
                    steps_per_period=steps_per_period, cfl=cfl, n_elements=n, columns=k)
+    if method == "galpha":
+        options["rho_infinity"] = rho_infinity
     dz = 1.0 / disc.mesh.h[:, None]                  # 1 / element size
 
     # --- length floor: the first time l falls to the floor is known from the profile
@@ -563,6 +618,8 @@ def simulate(
     nsolves = 0
     if method == "gauss4":
         stepper = _Gauss4(model)
+    elif method == "galpha":
+        stepper = _GeneralizedAlpha(model, rho_infinity)
     else:
         stepper = _Newmark(model, 0.25 if method == "newmark" else 0.0)
     M0, G0, K0 = model.matrices(t0)
@@ -698,10 +755,14 @@ def simulate(
                     if fixed or method == "central":
                         err = 0.0
                     else:
-                        eq = (hs * hs / 12.0) * (a1 - a)
+                        # displacement error of the Newmark family (beta - 1/6) dt^2 da
+                        eq = (abs(stepper.beta - 1.0 / 6.0) * hs * hs) * (a1 - a)
                         sq = scale(q, q1)
                         err = float(np.max(np.sqrt(np.sum((eq / sq) ** 2, axis=0) / n)))
-                    segs = [(t, q, v, a, t + hs, q1, v1, a1)]
+                    if method == "galpha":              # algorithmic acceleration
+                        segs = [(t, q, v, None, t + hs, q1, v1, None)]
+                    else:
+                        segs = [(t, q, v, a, t + hs, q1, v1, a1)]
             except np.linalg.LinAlgError:
                 status, event = -1, "non_finite"
                 message = (f"singular step matrix at t = {s.time_to_si(t):.6g} s: the system "
