@@ -497,7 +497,9 @@ def simulate(
     t_eval:
         Output times (nondimensional, increasing, inside ``t_span``); the state there
         is interpolated (cubic Hermite) between accepted steps. Default: every accepted
-        step (at most about 20000 rows: past that every second, fourth, ... step).
+        step (at most about 20000 rows: past that every second, fourth, ... step). A run
+        stopped by an event returns the ``t_eval`` points before the event; with the
+        default output the event state is the last row.
     lumped:
         Lumped string mass (default: consistent for the implicit schemes; ``"central"``
         always uses lumped mass).
