@@ -124,9 +124,11 @@ def test_resonance_peak_at_the_natural_frequency():
                             S.force_to_nondim(1.5 * mf * U * S.frequency_to_si(w)
                                               - 1j * c_si * U))[-1])
         for w in ws])
-    # residual transients of the higher modes (damped only through the tip) and the
-    # envelope's sampling bias: a percent
-    np.testing.assert_allclose(amp, exact_amp, rtol=0.02)
+    # mode-1 transient decayed (exp(-zeta w1 t) < 1e-7 over the averaging window); left:
+    # the higher modes' transients (damped only through the tip, small tip participation)
+    # and the envelope's parabolic-peak sampling error at >= 24 samples per period
+    # (~1e-4): a tenth of a percent
+    np.testing.assert_allclose(amp, exact_amp, rtol=1e-3)
     w_peak = ws[np.argmax(amp)]
     assert abs(w_peak - w1) <= (ws[1] - ws[0]) + 2 * zeta**2 * w1
     # the sweep's natural frequency is the damped one of the same stability analysis
