@@ -37,14 +37,17 @@ def _dataset(src: Path, n: int):
     return _DATA[n]
 
 
-def curve(src: Path, n: int, label: str, panel: str = ""):
-    """``(x, y)`` of the curve labelled ``label`` in figure ``n`` (panel prefix), or None."""
+def curve(src: Path, n: int, label: str, panel: str = "", axes: int | None = None):
+    """``(x, y)`` of the curve labelled ``label`` in figure ``n`` (panel prefix, axes
+    index within the panel's figure), or None."""
     ds = _dataset(src, n)
     if ds is None:
         return None
     prefix = f"{panel}_" if panel else ""
     for v in ds.data_vars:
-        if v.startswith(prefix) and v.endswith("_y") and ds[v].attrs.get("label") == label:
+        a = ds[v].attrs
+        if (v.startswith(prefix) and v.endswith("_y") and a.get("label") == label
+                and (axes is None or int(a.get("axes_index", -1)) == axes)):
             return ds[v[:-2] + "_x"].values, ds[v].values
     return None
 
@@ -374,9 +377,145 @@ CAPTIONS[15] = dict(
 )
 
 
-NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6, 13: _numbers_13,
-           14: _numbers_sweep(14), 15: _numbers_sweep(15), 16: _numbers_case(16),
-           17: _numbers_case(17)}
+def _numbers_7(src):
+    out = {}
+    for p in "abcd":
+        fe = curve(src, 7, "t* FE (divergence)", p)
+        co = curve(src, 7, "t* continuum", p)
+        out[f"fe_{p}"] = _fmt(None if fe is None else fe[0][0], ".4g")
+        out[f"c_{p}"] = _fmt(None if co is None else co[0][0], ".4g")
+    return out
+
+
+def _numbers_10(src):
+    import xarray as xr
+
+    p = src / "fig10_results.nc"
+    if not p.exists():
+        return {}
+    with xr.open_dataset(p) as ds:
+        sel = ds.sel(buoyancy=500e3)
+        rate = ds["rate"].values
+        c = np.interp(1.2, rate, sel["continuum_elevation"].values)
+        fe = np.interp(1.2, rate, sel["fe_elevation"].values)
+        return {"h_c": _fmt(c, ".0f"), "h_fe": _fmt(fe, ".0f"),
+                "n": str(ds.attrs.get("n_elements", "n/a")),
+                "vt12": _fmt(float(np.interp(1.2, rate, sel["rate_nondim"].values)), ".2g")}
+
+
+def _numbers_11(src):
+    out = {}
+    for p in "ab":
+        re1 = curve(src, 11, "mode 1", p, axes=0)
+        re2 = curve(src, 11, "mode 2", p, axes=0)
+        if re1 is not None and re2 is not None:
+            out[f"re1_{p}"] = _fmt(float(re1[1][0]), ".2g")
+            out[f"re2_{p}"] = _fmt(float(re2[1][0]), ".2g")
+            out[f"re2end_{p}"] = _fmt(float(re2[1][-1]), ".2g")
+    return out
+
+
+CAPTIONS[7] = dict(
+    paper="Deflection `q_2` of node 2 (the lowest free node) with the total energy "
+          "(inset) for ascents at `vt = 0.2, 0.3, 0.4, 0.5`: after a critical time `t*` "
+          "`q_2` stops oscillating and grows rapidly, `t*` falls as `vt` grows, and the "
+          "total energy turns negative and heads to `-inf`.",
+    ours="The same four ascents from `L0 = 1 m` with 50 elements, started on the first "
+         "mode and run to 1.1 `t*`. Node 2 departs at the FE critical time `t*` = "
+         "{fe_a}, {fe_b}, {fe_c}, {fe_d} (a-d; continuum limit {c_a}, {c_b}, {c_c}, "
+         "{c_d}); the total energy (inset) turns negative after `t*`.",
+    differences=[
+        "Mesh and initial state are not stated in the paper; we use 50 elements and the "
+        "first mode with a tip deflection `1e-3 L0`. The FE `t*` exceeds the continuum "
+        "value by about half an element's worth of length (first order in `h`, "
+        "[validation.md](validation.md) section 3).",
+        "These rates (61-153 m/s) are far above practical ones (1-2 m/s); they are the "
+        "paper's choice to make `rhoA v^2` matter.",
+    ],
+    verdict="qualitative (onset at `t*`, `t*` falling with `vt`, negative energy); our "
+            "`t*` values {fe_a} ... {fe_d} are the eigenvalue (FE) ones",
+)
+CAPTIONS[8] = dict(
+    paper="Total, kinetic and potential energy for `vt = 0.2` and 0.3: `E_P` turns "
+          "negative before `E`, `E_K` stays positive and rises sharply after `t*`.",
+    ours="Same runs as Fig. 7a, b (symlog scale): the potential energy `q^T K q / 2` "
+         "turns negative after the FE `t*` (marked), drags the total below zero, while "
+         "the kinetic energy stays positive and grows with the divergent motion.",
+    differences=[
+        "The paper's `M` is lumped (diagonal); ours is consistent. Both are positive "
+        "definite, so `E_K >= 0` either way.",
+    ],
+    verdict="qualitative, as in the paper",
+)
+CAPTIONS[9] = dict(
+    paper="Real and imaginary parts of the first three eigenvalues for ascents at "
+          "`vt = 0.2 ... 0.5`: divergence when `lambda_1 = 0` at `t*`, the time found in "
+          "Fig. 7.",
+    ours="The tracked first three eigenvalues of the frozen quadratic eigenvalue problem "
+         "(50 elements). All real parts are negative (the lengthening tether is damped) "
+         "until the first pair meets the real axis and one root crosses zero at the FE "
+         "`t*`, the instant `K` turns singular, and then the second and third modes "
+         "follow.",
+    differences=[
+        "Mesh (50 elements) not stated in the paper; the crossing time is mesh "
+        "dependent as in Fig. 7.",
+    ],
+    verdict="qualitative; the crossing agrees with the divergence of Fig. 7 and with "
+            "the closed-form first-element criterion",
+)
+CAPTIONS[10] = dict(
+    paper="Deployment charts: (a) stable and unstable regimes in the `(tbar, vt)` plane; "
+          "(b) the maximum elevation achievable at a constant rate, higher for larger "
+          "net lift. The text reads 10 km at 1.2 m/s (`vt ~ 0.004`) for `F_b = 500 kN`.",
+    ours="Both charts for `F_b` = 400-700 kN, nondimensional (top) and in SI (bottom: "
+         "hours against m/s, km against m/s), the {n}-element FE curve beside the "
+         "continuum closed form `L* = (F - rhoA v^2) / (rhoA g)`. At 1.2 m/s "
+         "(`vt = {vt12}`) and 500 kN the safe ceiling is {h_c} m (continuum) and {h_fe} "
+         "m ({n} elements).",
+    differences=[
+        "The paper's 10 km is a rounded reading of its chart; the exact continuum value is "
+        "{h_c} m, set almost entirely by the vanishing of the base tension, "
+        "`F / (rhoA g)` = 9592 m (`rhoA v^2` is 5.4 N against 353 kN).",
+        "FE curves depend on the mesh (first order in `h`); the paper's mesh is not "
+        "stated.",
+    ],
+    verdict="quantitative: safe ceiling {h_c} m at 1.2 m/s for 500 kN (paper: "
+            "about 10 km)",
+)
+CAPTIONS[11] = dict(
+    paper="Real and imaginary parts of the first three eigenvalues for descents at "
+          "`vt = -1e-4` and `-1e-3`: all real parts positive (flutter), tiny for the "
+          "first mode, growing without bound for modes 2-3 as `l -> 0`, as do the "
+          "frequencies.",
+    ours="Descents from `l = 1` to `l = 0.01` (`L0 = 1 m`, 50 elements). Real parts "
+         "start at `Re lambda_1 = {re1_a}`, `Re lambda_2 = {re2_a}` (a) and "
+         "`{re1_b}`, `{re2_b}` (b) and grow as `l -> 0` (to `{re2end_a}` and "
+         "`{re2end_b}` for mode 2); the frequencies grow too.",
+    differences=[
+        "The paper does not state `L0` for the descents; we take `L0 = 1 m` and descend "
+        "from `l = 1`. The growth rate of the first mode scales with `|vt| mu / (2 (mu l "
+        "+ mt))` (DESIGN section 5), tiny with `mt = 4000`; modes 2-3 carry little "
+        "aerostat motion and grow much faster, as in the paper.",
+    ],
+    verdict="qualitative: flutter from the start, growth rates and frequencies "
+            "increasing as `l -> 0`",
+)
+CAPTIONS[12] = dict(
+    paper="The aerostat's deflection divided by the changing length, `q_end / l`, for "
+          "descents at `vt = -1e-4` and `-1e-3`: scaled this way the growth (flutter) "
+          "predicted by Fig. 11 is visible, although `q_end` itself decays (Fig. 2b).",
+    ours="Same descents as Fig. 11 simulated from the first mode: `q_end / l` oscillates "
+         "with a growing amplitude and frequency as `l -> 0`.",
+    differences=[
+        "`L0` not stated in the paper (we use `L0 = 1 m`, from `l = 1` to `l = 0.01`).",
+    ],
+    verdict="qualitative, as in the paper",
+)
+
+
+NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6, 7: _numbers_7,
+           10: _numbers_10, 11: _numbers_11, 13: _numbers_13, 14: _numbers_sweep(14),
+           15: _numbers_sweep(15), 16: _numbers_case(16), 17: _numbers_case(17)}
 
 
 # ---------------------------------------------------------------------------- page
