@@ -221,6 +221,24 @@ def test_columns_equal_separate_runs():
     np.testing.assert_allclose(ad.q[-1], ref.q[-1], atol=1e-5 * np.max(np.abs(ref.q[-1])))
 
 
+def test_many_columns_equal_separate_runs():
+    # more than 8 columns take the by-diagonals right-hand side
+    d = constant_rate(S100, rate=3.0, duration=S100.time_to_si(30.0))
+    disc = fem.discretize(6)
+    q0, v0 = mode(d, disc, mode=1, tip_amplitude=1.0)
+    k = 12
+    rng = np.random.default_rng(3)
+    c = rng.standard_normal(k)
+    amps = 1e-4 * rng.standard_normal(k)
+    batch = simulate(d, q0[:, None] * c, v0[:, None] * c, disc=disc, dt=0.5,
+                     load=TipLoad(force=lambda t: amps * math.sin(0.2 * t)))
+    for j in (0, 7, 11):
+        one = simulate(d, q0 * c[j], v0 * c[j], disc=disc, dt=0.5,
+                       load=TipLoad(force=lambda t, a=amps[j]: a * math.sin(0.2 * t)))
+        np.testing.assert_allclose(batch.q[:, :, j], one.q[:, :, 0], rtol=0,
+                                   atol=1e-12 * np.max(np.abs(one.q)))
+
+
 def test_dense_output_and_energies():
     d, disc, phi, w, (M, K) = _fixed_length_mode()
     te = np.sort(np.random.default_rng(0).uniform(0.0, 150.0, 37))

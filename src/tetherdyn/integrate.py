@@ -317,9 +317,17 @@ class _Gauss4:
         x_in = np.empty((kc, n, 2))
         x_in[:, :, 0] = q.T
         x_in[:, :, 1] = v.T
-        rhs = np.empty((2 * n, kc), order="F")
-        for c in range(kc):
-            rhs[:, c] = _GBMV(2 * n, 2 * n, 3, 3, -1.0, sb.T, x_in[c].ravel())
+        if kc <= 8:
+            rhs = np.empty((2 * n, kc), order="F")
+            for c in range(kc):
+                rhs[:, c] = _GBMV(2 * n, 2 * n, 3, 3, -1.0, sb.T, x_in[c].ravel())
+        else:                                            # many columns: by diagonals
+            xx = x_in.reshape(kc, 2 * n).T               # (2n, k), interleaved
+            rhs = np.zeros((2 * n, kc), order="F")
+            for r in range(7):                           # entry (j + r - 3, j) in row r
+                o = r - 3
+                lo, hi = max(0, -o), min(2 * n, 2 * n - o)
+                rhs[lo + o:hi + o] -= sb[lo:hi, r, None] * xx[lo:hi]
         rhs[-2] += f[0]
         rhs[-1] += f[1]
         _, _, x, info = _GBSV(3, 3, ab.T, rhs, overwrite_ab=1, overwrite_b=1)
