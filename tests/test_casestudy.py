@@ -162,3 +162,17 @@ eigen_points = 5
     assert main(["sweep", str(bad), "-o", str(out), "-q"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "drag" in err[0]
+
+
+def test_scenario_without_wind_runs_the_bare_tether_from_its_initial_state():
+    from tetherdyn import initial
+
+    data = {"system": {"preset": "table1"},
+            "deployment": {"kind": "constant_rate", "rate_m_s": 1.2, "duration_s": 50.0},
+            "mesh": {"elements": 6}, "initial": {"kind": "mode", "tip_amplitude_m": 0.01},
+            "integrator": {"output_points": 11}}
+    fr = forced_response(scenario_from_dict(data))
+    assert fr.load.added_mass == 0.0 and fr.load.force is None and fr.start == "initial"
+    q0, _ = initial.mode(fr.deployment, fr.solution.disc, mode=1, tip_amplitude=0.01,
+                         t0=fr.deployment.horizon[0])
+    np.testing.assert_allclose(fr.solution.q[0, :, 0], q0, rtol=1e-12)

@@ -121,7 +121,9 @@ def _prepare(scenario, mesh):
     wind, model = wind_from_scenario(scenario, s)
     if wind is not None and wind.columns is not None:
         raise InputError("forced response: the wind has several columns; use a sweep")
-    if wind is None:
+    if "wind" not in scenario:
+        load = TipLoad()          # no [wind] section: the bare tether, as `simulate` runs it
+    elif wind is None:
         load = TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
                        damping=float(s.damping_to_nondim(model.stokes_damping(s))))
     else:
@@ -153,7 +155,7 @@ def forced_response(scenario, *, mesh: int | None = None, t_end: float | None = 
         if te is not None:
             te = np.asarray(te)
             opts["t_eval"] = np.append(te[te < t_end], t_end)
-    start = scenario["wind"]["start"]
+    start = scenario["wind"]["start"] if "wind" in scenario else "initial"
     if start == "equilibrium":
         f0 = float(np.atleast_1d(load.force(t0))[0]) if load.force is not None else 0.0
         q0, v0 = initial.static_deflection(dep, disc, f0 * s.net_lift, t0=t0)
@@ -237,11 +239,13 @@ class CaseStudy:
         before = s.time_to_si(sol.t) <= (first.t_s if first.found else np.inf)
         peak_inc = (float(np.max(f.inclination.max_deg[before])) if np.any(before)
                     else f.inclination.peak_deg)
-        lines = [f"{self.name}: {dep.description}",
-                 f"  wind: {f.wind.describe() if f.wind is not None else 'none'}; "
-                 f"model {f.model.name} (added air mass {f.model.added_mass(s):.4g} kg, "
-                 f"{f.model.added_mass(s) / s.aerostat_mass:.2f} x the aerostat)",
-                 f"  verdict: {self.verdict}"]
+        if "wind" in f.scenario:
+            air = (f"  wind: {f.wind.describe() if f.wind is not None else 'none'}; "
+                   f"model {f.model.name} (added air mass {f.model.added_mass(s):.4g} kg, "
+                   f"{f.model.added_mass(s) / s.aerostat_mass:.2f} x the aerostat)")
+        else:
+            air = "  wind: no [wind] section (no aerodynamic load)"
+        lines = [f"{self.name}: {dep.description}", air, f"  verdict: {self.verdict}"]
         if sol.status != 0:
             stop = sol.message
         elif s.time_to_si(sol.t[-1]) < dep.duration_s * (1 - 1e-9):
