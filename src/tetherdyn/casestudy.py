@@ -265,8 +265,14 @@ class CaseStudy:
         if f.inclination.warning:
             lines.append(f"  {f.inclination.warning}")
         if self.stable:
-            lines.append(f"  action: the profile is safe to its final length {L1:.0f} m; "
+            lines.append(f"  action: the profile is stable to its final length {L1:.0f} m; "
                          "the quasi-static margin is shown in the eigenvalue history")
+            if f.inclination.exceeded:
+                lines.append(f"  caution: the wind tilts the tether past "
+                             f"{f.inclination.limit_deg:g} deg from L = "
+                             f"{f.inclination.first_length_m:.0f} m; above that the linear "
+                             "model's offsets are not reliable (check with a nonlinear "
+                             "model or limit the exposure)")
         else:
             first = self.critical if self.critical.found else self.continuum
             v = max(abs(float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))), 0.0)
