@@ -81,3 +81,21 @@ def test_validation_orders_match_theory():
     expect = {"gauss4": 4.0, "newmark": 2.0, "central": 2.0}
     fine = {m: float(p) for m, p in rows}                           # finest step of each
     assert fine and all(abs(fine[m] - expect[m]) < 0.1 for m in expect)
+
+
+def test_gallery_shows_every_figure_of_the_paper_from_the_committed_images():
+    """docs/gallery.md has a section per paper figure (2-17) whose images exist in
+    docs/figures/ and are named for the figure (copied from `tetherdyn reproduce`)."""
+    from tetherdyn.reproduce import FIGURES
+
+    text = (ROOT / "docs" / "gallery.md").read_text()
+    for n in FIGURES:
+        m = re.search(rf"^## Fig\. {n}: (.*?)(?=^## |\Z)", text, re.S | re.M)
+        assert m, f"no gallery section for Fig. {n}"
+        imgs = re.findall(r"!\[[^\]]*\]\(figures/([^)]+)\)", m.group(1))
+        assert imgs, f"Fig. {n} has no image in the gallery"
+        for name in imgs:
+            assert re.fullmatch(rf"fig{n}[a-z]?\.png", name), name
+            assert (ROOT / "docs" / "figures" / name).stat().st_size > 1000
+        assert "**Paper.**" in m.group(1) and "**Differences and reasons.**" in m.group(1)
+    assert re.search(r"took \d+ s", text)            # the measured wall time is stated
