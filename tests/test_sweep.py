@@ -140,7 +140,7 @@ def test_resonance_peak_at_the_natural_frequency():
 def test_batched_columns_equal_one_by_one_runs():
     disc, model, ma, c_nd, w1 = _setup(n=8)
     d = dep.hold(S, S.time_to_si(200.0), length=L)
-    ws = S.frequency_to_si(w1 * np.array([0.5, 0.9, 1.3, 2.0]))
+    ws = S.frequency_to_si(w1 * np.linspace(0.5, 2.0, 12))   # > 8 columns: wide path
     kw = dict(amplitude=2.0, model=model, disc=disc, modes=1, eigen_points=2, dt=0.25,
               output_points=801)
     a = frequency_sweep(d, ws, batched=True, **kw)
