@@ -75,6 +75,8 @@ def test_missing_required():
     d = with_("deployment")
     del d["deployment"]["rate_m_s"]
     assert "rate_m_s or rate_nondim" in error(d)
+    msg = error({"system": {"preset": "table1"}, "deployment": {"rate_m_s": 1.0}})
+    assert "missing kind" in msg and "start_cruise_stop" in msg
 
 
 def test_both_of_a_pair():

@@ -310,6 +310,9 @@ def _validate_section(sec: Section, raw: Mapping[str, Any], folder: Path) -> dic
         values[key] = _convert(value, f, f"{sec.name}.{key}", folder)
     given = set(raw)
     kind = values.get(sec.discriminator) if sec.discriminator else None
+    if sec.discriminator and kind is None:
+        raise ScenarioError(f"[{sec.name}]: missing {sec.discriminator} (one of "
+                            f"{', '.join(map(str, sec.lookup(sec.discriminator).choices))})")
     if sec.discriminator:
         for key in given:
             f = sec.lookup(key)
