@@ -30,6 +30,9 @@ from .errors import InputError
 
 __all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
 
+OVERRUN = 0.02
+"""A divergent run is simulated to this fraction of the elapsed time past ``t*``."""
+
 SMALL_ANGLE_DEG = 5.0
 """Tether inclination [deg] beyond which the small-angle model is flagged (scenarios with
 a ``[wind]`` section use its ``inclination_limit_deg``)."""
@@ -130,11 +133,40 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     t0, t1 = dep.horizon
     warnings: list[str] = []
 
+    # -- tip response: with a [wind] section the forced response of the case-study
+    #    module (wind loads on the aerostat), otherwise the scenario's free response
+    from .progress import progress_bar
+    from .wind import monitor_inclination
+
+    # Divergence is K turning singular, whatever the mass and damping on the aerostat, so
+    # its time is known before the run; past it the linear model only grows without
+    # bound, so the simulation ends OVERRUN (as a fraction of the elapsed time) after it.
+    crit = stability.critical_time(dep, disc, lumped=lumped)
+    t_end = None
+    if crit.kind == "divergence" and crit.t > t0:
+        t_end = min(t1, crit.t + OVERRUN * (crit.t - t0))
+    eig_opts = {}
+    with progress_bar(description="simulate", quiet=not progress) as callback:
+        with np.errstate(over="ignore", invalid="ignore"):   # divergent runs overflow
+            if "wind" in sc:
+                from .casestudy import forced_response
+
+                fr = forced_response(sc, callback=callback, t_end=t_end)
+                sol, incl = fr.solution, fr.inclination
+                if sc["wind"]["stability_added_mass"]:
+                    eig_opts = dict(added_mass=fr.load.added_mass, damping=fr.load.damping)
+            else:
+                run = sc if t_end is None or t_end >= t1 else sc.updated(
+                    {"integrator": {"t_end_nondim": t_end, "t_end_s": None}})
+                sol = run_scenario(run, callback=callback)
+                incl = monitor_inclination(sol, limit_deg=SMALL_ANGLE_DEG)
+
     # -- eigenvalue history, the FE critical time and the continuum limit
     tq = np.linspace(t0, t1, eigen_points)
-    hist = stability.eigenvalues(dep, disc, tq, 3, lumped=lumped, vectors=False)
+    hist = stability.eigenvalues(dep, disc, tq, 3, lumped=lumped, vectors=False, **eig_opts)
     lam = hist.lam
-    crit = stability.critical_time(dep, disc, lumped=lumped)
+    if eig_opts:      # flutter (and the classification) may depend on them
+        crit = stability.critical_time(dep, disc, lumped=lumped, **eig_opts)
     cont = stability.continuum_critical_time(dep)
     from . import planning
 
@@ -161,18 +193,9 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         mode=crit.kind,
     )
 
-    # -- tip response
-    from .progress import progress_bar
-
-    with progress_bar(description="simulate", quiet=not progress) as callback:
-        sol = run_scenario(sc, callback=callback)
     ts = s.time_to_si(sol.t - t0)
     tip_m = s.length_to_si(sol.tip[:, 0])
-    from .wind import monitor_inclination
-
-    limit = (float(sc["wind"]["inclination_limit_deg"]) if "wind" in sc
-             else SMALL_ANGLE_DEG)
-    incl = monitor_inclination(sol, limit_deg=limit)
+    limit = incl.limit_deg
     incl_deg = incl.max_deg[:, 0]
     if incl.exceeded:
         warnings.append(
@@ -226,7 +249,9 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     fig, axs = plt.subplots(3, 1, figsize=(7.5, 6.5), sharex=True)
     axs[0].plot(ts, tip_m, lw=0.8)
     axs[0].set_ylabel("tip deflection [m]")
-    axs[0].set_title("Tip (aerostat) response")
+    axs[0].set_title("Tip (aerostat) response" + (
+        f" (run ends {100 * OVERRUN:g} % past t*)" if t_end is not None and t_end < t1
+        else ""))
     axs[1].plot(ts, incl_deg, lw=0.8)
     axs[1].axhline(limit, color="r", ls=":", lw=0.8,
                    label="small-angle limit")
@@ -237,8 +262,10 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     axs[2].set_xlabel("time since start [s]")
     for ax in axs:
         ax.grid(alpha=0.3)
+        if t_fe_s is not None:
+            ax.axvline(t_fe_s, color="k", ls="--", lw=0.8)
     figs.append(("Tip response: aerostat deflection, largest tether inclination and the "
-                 "tether length.", _png(fig)))
+                 "tether length (dashed: the finite-element critical time t*).", _png(fig)))
     plt.close(fig)
 
     inputs = [
