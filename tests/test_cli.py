@@ -101,6 +101,23 @@ def test_simulate_outputs_from_scenario_and_summary(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "run" / "res").iterdir()) == ["a.csv", "a.nc"]
 
 
+def test_set_overrides(tmp_path, capsys):
+    scen = tmp_path / "hold.toml"
+    scen.write_text(HOLD)
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "s.nc", "-q", "--set",
+                        "mesh.elements=4", "--set", "integrator.output_points = 5",
+                        "--set", "initial.kind=rest", "--set", "initial.tip_amplitude_m="],
+                       capsys)
+    assert code == 0, err
+    ds = read_netcdf(tmp_path / "s.nc")
+    assert ds.sizes["node"] == 4 and ds.sizes["time"] == 5
+    assert np.all(ds["deflection_m"].values == 0.0)  # at rest it stays at rest
+    code, _, err = run(["simulate", scen, "--set", "mesh.element=4"], capsys)
+    assert code != 0 and "'elements'" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run(["simulate", scen, "--set", "elements=4"], capsys)
+    assert code != 0 and "SECTION.KEY=VALUE" in err
+
+
 def test_demo(tmp_path, capsys):
     code, out, err = run(["demo", "--out", tmp_path / "d", "--quiet"], capsys)
     assert code == 0, err

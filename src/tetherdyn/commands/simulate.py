@@ -29,9 +29,37 @@ def register(sub) -> None:
     p.add_argument("--csv", type=Path, metavar="OUT.csv", help="CSV file of the time series")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
                    help="figure of tip deflection and energies (.png, .pdf, .svg)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   dest="overrides",
+                   help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
+                        "bare word is a string; SECTION.KEY= removes the key); repeatable")
     p.add_argument("--quiet", "-q", action="store_true",
                    help="no progress bar and no summary on stdout")
     p.set_defaults(func=run)
+
+
+def parse_overrides(items: list[str]) -> dict[str, dict]:
+    """``["mesh.elements=10", ...]`` -> ``{"mesh": {"elements": 10}}`` (TOML values;
+    an empty value gives ``None``, which removes the key)."""
+    import tomllib
+
+    from ..errors import ScenarioError
+
+    changes: dict[str, dict] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        section, dot, name = key.strip().partition(".")
+        if not sep or not dot or not section or not name:
+            raise ScenarioError(f"--set {item!r}: expected SECTION.KEY=VALUE")
+        if not text.strip():
+            value = None  # SECTION.KEY= removes the key
+        else:
+            try:
+                value = tomllib.loads(f"v = {text.strip()}")["v"]
+            except tomllib.TOMLDecodeError:
+                value = text.strip()  # a bare word: a string
+        changes.setdefault(section, {})[name.strip()] = value
+    return changes
 
 
 @dataclass(frozen=True)
@@ -102,6 +130,8 @@ def run(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.overrides:
+        scenario = scenario.updated(parse_overrides(args.overrides))
     outputs = scenario_outputs(scenario, netcdf=args.output, csv=args.csv, plot=args.plot)
     ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
     if not args.quiet:
