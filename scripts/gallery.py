@@ -546,10 +546,13 @@ def render(src: Path, figdir: Path, doc: Path = DOC) -> str:
             else f"a {manifest['mesh']}-element mesh")
     if manifest.get("reduced"):
         mode += ", reduced runs"
+    busy = sum(r.get("seconds", 0.0) for r in recs.values())
     lines += [
         f"**Run time.** The whole set, {len(recs)} figures, took {wall:.0f} s "
         f"({wall / 60:.1f} min) of wall time with `--jobs {manifest.get('jobs')}` on the "
-        f"project's 2-core machine ({mode}).",
+        f"project's 2-core machine ({mode}); the figures' own run times add up to "
+        f"{busy:.0f} s. Command: `tetherdyn reproduce --out tetherdyn-out/reproduce` "
+        "(`make reproduce`), then `python scripts/gallery.py`.",
         "",
         "## Summary",
         "",
