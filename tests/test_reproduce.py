@@ -147,3 +147,26 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     assert (_matches(pb, ident, lc, scales) or _matches(pb, si_rate, lc, scales)), \
         "no continuum safe elevation h*(vt) for F_b = 500 kN in panel b"
     ds.close()
+
+
+def test_parallel_run_matches_serial_run(tmp_path):
+    """Figures made in worker processes (--jobs 2) carry the same data as in-process."""
+    par = _run(tmp_path / "par", "--figure", "4", "10", "--mesh", "8", "--reduced",
+               "--jobs", "2")
+    assert [r["status"] for r in par["figures"]] == ["ok", "ok"]
+    assert par["jobs"] == 2 and par["wall_seconds"] > 0
+    _run(tmp_path / "ser", "--figure", "10", "--mesh", "8", "--reduced", "--jobs", "1")
+    a = xr.open_dataset(tmp_path / "par" / "out" / "fig10.nc")
+    b = xr.open_dataset(tmp_path / "ser" / "out" / "fig10.nc")
+    assert set(a.data_vars) == set(b.data_vars) and len(a.data_vars) > 4
+    for v in a.data_vars:
+        np.testing.assert_array_equal(a[v].values, b[v].values)
+    a.close()
+    b.close()
+
+
+def test_bad_jobs_is_one_line_error(capsys, tmp_path):
+    assert main(["reproduce", "--figure", "4", "--jobs", "0", "--out", str(tmp_path),
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "jobs" in err[0]
