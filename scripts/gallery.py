@@ -179,8 +179,9 @@ CAPTIONS: dict[int, dict] = {
     4: dict(
         paper="Shape of the first FE eigenmode in `z = x / L` (dashed) against the "
               "assumed mode `sin(pi z / 2)` (solid).",
-        ours="The FE first mode at `l = 1`, normalised to unit tip deflection, against "
-             "`sin(pi z / 2)`. With `mt = 4000` tether lengths of mass on top, the true "
+        ours="The FE first mode at the start (`l = 1`) and at the end (`l = 11`) of the "
+             "lengthening run, normalised to unit tip deflection, against `sin(pi z / 2)`. "
+             "With `mt = 4000` tether lengths of mass on top, the true "
              "mode is almost a straight line `phi ~ z` (the tether swings like a taut "
              "string below a heavy mass), clearly different from the sine.",
         differences=["None beyond the mesh (20 elements; the paper does not state its "
