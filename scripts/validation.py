@@ -253,7 +253,7 @@ def reduced_order() -> list[str]:
             rows.append([f"{vt:+g}", f"{sol.t[i] - t0:.4g}", f"{sol.length[i]:.4g}",
                          f"{s.length_to_si(env[i]) * 100:.4f}",
                          f"{s.length_to_si(w.envelope[i]) * 100:.4f}",
-                         _e((env[i] - w.envelope[i]) / w.envelope[i])])
+                         f"{(env[i] - w.envelope[i]) / w.envelope[i]:.1e}"])
     return out + _table(["vt", "tbar - t0", "l", "FE envelope [cm]", "WKB A0 [cm]",
                          "rel. diff."], rows) + [""]
 
