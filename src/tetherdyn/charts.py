@@ -211,11 +211,14 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
         ax[1].plot(t, lam[:, j].imag, f"C{j}")
     unit = " [1/s]" if si else ""
     ax[0].axhline(0.0, color="k", lw=0.6)
-    big = float(np.nanmax(np.abs(lam.real))) if lam.size else 0.0
-    if big > 0:
-        ax[0].set_yscale("symlog", linthresh=max(1e-300, 1e-3 * big))
-    if np.all(lam.imag >= 0) and np.any(lam.imag > 0):
-        ax[1].set_yscale("symlog", linthresh=max(1e-300, float(np.min(lam.imag[lam.imag > 0]))))
+    re = np.abs(lam.real[np.isfinite(lam.real)])
+    if np.any(re > 0):
+        big = float(re.max())
+        ax[0].set_yscale("symlog", linthresh=max(float(re[re > 0].min()), 1e-9 * big))
+    im = lam.imag[np.isfinite(lam.imag)]
+    if np.any(im > 0) and np.all(im >= 0):
+        ax[1].set_yscale("symlog", linthresh=float(im[im > 0].min()))
+        ax[1].set_ylim(bottom=0.0)
     ax[0].set(ylabel="Re lambda" + unit)
     ax[1].set(ylabel="Im lambda" + unit, xlabel="time [s]" if si else "tbar")
     ax[0].legend(fontsize=7)
