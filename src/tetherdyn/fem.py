@@ -39,6 +39,7 @@ __all__ = [
     "discretize",
     "Matrices",
     "matrices",
+    "stiffness_coefficients",
     "energies",
     "FORMS",
 ]
@@ -228,6 +229,18 @@ class Matrices:
         return iter((self.M, self.G, self.K))
 
 
+def stiffness_coefficients(l, ldot, lddot, Ft: float, mt: float):
+    """Coefficients of the basis matrices in ``K``: the one place ``K`` is defined.
+
+    ``K = c_transport * transport + c_centrifugal * centrifugal + c_stiffness *
+    stiffness + c_weight * weight`` with ``c_transport = lddot``, ``c_centrifugal =
+    -ldot^2 / l``, ``c_stiffness = (1 - mt lddot) / l`` (tip tension) and ``c_weight =
+    -(1/Ft + lddot)``. Works on floats (the integrator's hot loop) and arrays alike.
+    ``M = l * mass (+ tip mass)`` and ``G = 2 ldot * transport (+ tip damping)``.
+    """
+    return lddot, -ldot * ldot / l, (1.0 - mt * lddot) / l, -(1.0 / Ft + lddot)
+
+
 def matrices(
     disc: Discretization,
     l,  # noqa: E741
@@ -273,9 +286,9 @@ def matrices(
     base_mass = disc.lumped_mass if lumped else disc.mass
     M = l * base_mass
     G = (2.0 * ldot) * disc.transport
-    tip_tension = (1.0 - mtt * lddot) / l
-    K = (lddot * disc.transport - (ldot**2 / l) * disc.centrifugal
-         + tip_tension * disc.stiffness - (1.0 / Ft + lddot) * disc.weight)
+    k_tr, k_ce, k_st, k_we = stiffness_coefficients(l, ldot, lddot, Ft, mtt)
+    K = (k_tr * disc.transport + k_ce * disc.centrifugal
+         + k_st * disc.stiffness + k_we * disc.weight)
     M = np.array(M)
     G = np.array(G)
     M[..., 1, -1] += mt + tip_added_mass

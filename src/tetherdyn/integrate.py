@@ -47,7 +47,7 @@ from scipy.optimize import brentq
 
 from .deployment import Deployment
 from .errors import InputError, require_positive
-from .fem import Discretization, discretize
+from .fem import Discretization, discretize, stiffness_coefficients
 
 __all__ = ["TipLoad", "Solution", "simulate", "METHODS"]
 
@@ -160,7 +160,8 @@ class _Model:
     """Fast evaluation of ``M, G, K`` and the load along a deployment.
 
     ``M, G, K`` are the linear combination of the five constant basis matrices of
-    :func:`tetherdyn.fem.matrices` (same coefficients; a test checks they agree), so a
+    :func:`tetherdyn.fem.matrices`, with ``K``'s coefficients from the same
+    :func:`tetherdyn.fem.stiffness_coefficients`, so a
     step evaluates the profile at its stage times in plain floats and forms every matrix
     it needs with one small matrix product.
     """
@@ -209,8 +210,7 @@ class _Model:
     def coefficients(self, t: float):
         """Basis coefficients ``(l, 2 ldot)`` of ``M, G`` and ``(lddot, kc, ks, kw)`` of ``K``."""
         ell, ld, ldd = self.state(t)
-        return ell, 2.0 * ld, (ldd, -ld * ld / ell, (1.0 - self.mt * ldd) / ell,
-                               -(1.0 / self.Ft + ldd))
+        return ell, 2.0 * ld, stiffness_coefficients(ell, ld, ldd, self.Ft, self.mt)
 
     def damping(self, t: float) -> float:
         return self.const_damping if self.const_damping is not None else self.load.damping_at(t)
@@ -238,8 +238,7 @@ class _Model:
         ell, ld, ldd = self.pp(ts), self.pp(ts, 1), self.pp(ts, 2)
         z = np.zeros_like(ell)
         WM = np.stack([ell, z, z, z, z, z + self.tip_mass], axis=1)
-        WK = np.stack([z, ldd, -ld**2 / ell, (1.0 - self.mt * ldd) / ell,
-                       -(1.0 / self.Ft + ldd), z], axis=1)
+        WK = np.stack([z, *stiffness_coefficients(ell, ld, ldd, self.Ft, self.mt), z], axis=1)
         M = (WM @ self.basis).reshape(-1, 3, self.n)
         K = (WK @ self.basis).reshape(-1, 3, self.n)
         return M, K
