@@ -15,6 +15,7 @@ BENCHMARKS: list[str] = [
     "peer_moordyn",
     "bench_wind",
     "bench_stability",
+    "bench_reproduce",
 ]
 
 
