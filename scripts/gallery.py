@@ -286,9 +286,9 @@ CAPTIONS[13] = dict(
          "oscillations about the shifted mean; peak tether inclination "
          "{inclination_peak_deg} deg.",
     differences=[
-        "Wind profile: the measured profile is not published; the packaged "
-        "representative profile is weaker at low altitude than the paper's, so the "
-        "inclination ({inclination_peak_deg} deg) is smaller than the paper's 1.5 deg.",
+        "Wind profile: the measured profile is not published; with the packaged "
+        "representative profile the magnitudes differ (peak inclination "
+        "{inclination_peak_deg} deg here, about 1.5 deg in the paper).",
         "The paper's `L0`, run length and initial state for this figure are not stated; "
         "we start from rest at `L0 = 1 m` and run to 3 km.",
         "The paper's eq. 29 takes `Du/Dt = u_t + u u_z`; for a horizontal wind that varies "
@@ -406,7 +406,10 @@ def _numbers_10(src):
 
 def _numbers_11(src):
     out = {}
-    for p in "ab":
+    s = _table1()
+    for p, vt in (("a", 1e-4), ("b", 1e-3)):
+        # first-mode growth rate estimate (DESIGN section 5), mu = 1/3, at l = 1
+        out[f"est_{p}"] = _fmt(vt * (1 / 3) / (2 * (1 / 3 + s.mt)), ".2g")
         re1 = curve(src, 11, "mode 1", p, axes=0)
         re2 = curve(src, 11, "mode 2", p, axes=0)
         if re1 is not None and re2 is not None:
@@ -491,15 +494,18 @@ CAPTIONS[11] = dict(
     ours="Descents from `l = 1` to `l = 0.01` (`L0 = 1 m`, 50 elements). Real parts "
          "start at `Re lambda_1 = {re1_a}`, `Re lambda_2 = {re2_a}` (a) and "
          "`{re1_b}`, `{re2_b}` (b) and grow as `l -> 0` (to `{re2end_a}` and "
-         "`{re2end_b}` for mode 2); the frequencies grow too.",
+         "`{re2end_b}` for mode 2); the frequencies grow too. The first mode's growth rate "
+         "is the one the tether's own mass feeds, `|vt| mu / (2 (mu l + mt))` with "
+         "`mu ~ 1/3` (DESIGN section 5): {est_a} and {est_b} at the start.",
     differences=[
         "The paper does not state `L0` for the descents; we take `L0 = 1 m` and descend "
         "from `l = 1`. The growth rate of the first mode scales with `|vt| mu / (2 (mu l "
         "+ mt))` (DESIGN section 5), tiny with `mt = 4000`; modes 2-3 carry little "
         "aerostat motion and grow much faster, as in the paper.",
     ],
-    verdict="qualitative: flutter from the start, growth rates and frequencies "
-            "increasing as `l -> 0`",
+    verdict="qualitative (flutter from the start, growth rates and frequencies "
+            "increasing as `l -> 0`); quantitative for the first mode's growth rate, "
+            "{re1_a} against the estimate {est_a} at `vt = -1e-4`",
 )
 CAPTIONS[12] = dict(
     paper="The aerostat's deflection divided by the changing length, `q_end / l`, for "
