@@ -175,3 +175,24 @@ def test_scenario_report_in_browser(chromium, tmp_path):
 
     pix = mpimg.imread(shot)
     assert pix.shape[0] > 500 and np.std(pix[..., :3]) > 0.05   # a page, not a blank
+
+
+def test_wind_scenario_verdict_and_planning_numbers():
+    """Case study I (wind, 1.2 m/s to 5 km) is stable; the page's ceiling and lift are
+    the continuum closed forms L* = (F - rhoA v^2) / (rhoA g) and
+    F_b = m g + rhoA (g L + v^2) (DESIGN section 5)."""
+    from tetherdyn.report import build_report, render_html
+
+    rep = build_report(SCENARIOS / "fig16_case_study_1.toml", mesh=10, eigen_points=20)
+    v = rep.verdict
+    s = __import__("tetherdyn").table1()
+    rho, g, vel, L = s.tether_mass_per_length, s.gravity, 1.2, 5000.0
+    assert v.stable and v.critical_time_s is None and v.mode == "none"
+    assert v.safe_ceiling_m == pytest.approx((s.net_lift - rho * vel**2) / (rho * g),
+                                             rel=1e-9)
+    assert v.required_buoyancy_n == pytest.approx(
+        s.aerostat_mass * g + rho * (g * L + vel**2), rel=1e-9)
+    assert v.safe_ceiling_fe_m > v.safe_ceiling_m          # FE diverges later (h / 2)
+    assert len(rep.figures) == 2
+    html_text = render_html(rep)
+    assert "STABLE" in html_text and "fig16_case_study_1.toml" in html_text
