@@ -142,6 +142,8 @@ def _sparse_qep(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
 
     L = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
     ncv = min(2 * n, max(2 * nev + 1, 20))
+    if v0 is None:  # a fixed start vector: the same input gives the same output
+        v0 = np.random.default_rng(0).standard_normal(2 * n)
     try:
         nu, Z = eigs(L, k=nev, which="LM", v0=v0, ncv=ncv, tol=tol, maxiter=20 * n + 1000)
     except ArpackNoConvergence as exc:
