@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``case-study`` subcommand."""
@@ -22,10 +24,10 @@ def register(sub) -> None:
     p.add_argument("case", metavar="1|2|SCENARIO.toml", help="case study number or file")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
                    metavar="DIR", help="folder for the files (default tetherdyn-out)")
-    p.add_argument("--mesh", type=int, metavar="N", help="number of elements (overrides)")
+    add_mesh_option(p)
     p.add_argument("--eigen-points", type=int, default=120, metavar="N",
                    help="instants of the eigenvalue history (default 120)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    add_quiet_option(p)
     p.set_defaults(func=run)
 
 
@@ -37,8 +39,8 @@ def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
     from ..progress import progress_bar
     from ..results import write_netcdf
 
-    if mesh is not None and mesh < 1:
-        raise InputError(f"--mesh must be a positive integer, got {mesh}")
+    check_positive("--mesh", mesh)
+    check_positive("--eigen-points", eigen_points)
     if str(case) in ("1", "2"):
         which = str(case)
     elif Path(str(case)).suffix == ".toml":

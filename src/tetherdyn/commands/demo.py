@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ._common import add_quiet_option
+
 DEMO_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
 """The packaged demo scenario."""
 
@@ -25,8 +27,7 @@ def register(sub) -> None:
     )
     p.add_argument("--out", type=Path, default=Path("tetherdyn-out"), metavar="DIR",
                    help="output folder (default: %(default)s)")
-    p.add_argument("--quiet", "-q", action="store_true",
-                   help="no progress bar and no summary on stdout")
+    add_quiet_option(p, "no progress bar and no summary on stdout")
     p.set_defaults(func=run)
 
 

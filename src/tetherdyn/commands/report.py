@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``report`` subcommand."""
@@ -21,11 +23,10 @@ def register(sub) -> None:
     p.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
     p.add_argument("-o", "--output", default="report.html", metavar="FILE",
                    help="HTML file to write (default: %(default)s)")
-    p.add_argument("--mesh", type=int, default=None, metavar="N",
-                   help="number of finite elements instead of the scenario's")
+    add_mesh_option(p)
     p.add_argument("--eigen-points", type=int, default=120, metavar="K",
                    help="instants at which eigenvalues are computed (default: %(default)s)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_quiet_option(p, "no progress bar")
     p.set_defaults(func=run)
 
 
@@ -33,7 +34,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from ..report import write_report
 
+    check_positive("--mesh", args.mesh)
+    check_positive("--eigen-points", args.eigen_points)
     path = write_report(args.scenario, args.output, mesh=args.mesh,
-                        eigen_points=args.eigen_points, progress=not args.no_progress)
+                        eigen_points=args.eigen_points, progress=not args.quiet)
     print(f"wrote {path}", file=sys.stderr)
     return 0

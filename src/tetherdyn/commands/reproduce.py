@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``reproduce`` subcommand."""
@@ -23,12 +25,11 @@ def register(sub) -> None:
                    help="output directory (default: %(default)s)")
     p.add_argument("--jobs", "-j", type=int, default=None, metavar="J",
                    help="worker processes (default: number of CPUs)")
-    p.add_argument("--mesh", type=int, default=None, metavar="N",
-                   help="number of finite elements, overriding the scenarios' (fast runs)")
+    add_mesh_option(p)
     p.add_argument("--reduced", action="store_true",
                    help="cheaper runs for a quick look: coarse mesh, fewer sweep points")
     p.add_argument("--list", action="store_true", help="list the figures and exit")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_quiet_option(p, "no progress bar")
     p.set_defaults(func=run)
 
 
@@ -36,12 +37,14 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand; exit status 1 when a figure failed."""
     from ..reproduce import FIGURES, reproduce
 
+    check_positive("--mesh", args.mesh)
+    check_positive("--jobs", args.jobs)
     if args.list:
         for n, spec in FIGURES.items():
             print(f"Fig. {n:2d}  {spec.title}")
         return 0
     records = reproduce(args.figures, out_dir=args.out, jobs=args.jobs, mesh=args.mesh,
-                        reduced=args.reduced, progress=not args.no_progress)
+                        reduced=args.reduced, progress=not args.quiet)
     bad = 0
     for r in records:
         files = ", ".join(r.images) if r.images else "-"

@@ -6,6 +6,8 @@ import argparse
 import csv
 from pathlib import Path
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``rom`` subcommand."""
@@ -26,15 +28,13 @@ def register(sub) -> None:
     p.add_argument("-o", "--output-dir", type=Path, default=None, metavar="DIR",
                    help="folder for the figures and the table (default: the scenario's "
                         "[output] directory)")
-    p.add_argument("--mesh", type=int, default=None, metavar="N",
-                   help="number of finite elements instead of the scenario's")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no table")
+    add_mesh_option(p)
+    add_quiet_option(p, "no progress bar, no table")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparisons; exit status 0."""
-    from ..errors import InputError
     from ..plots import save_figure
     from ..progress import progress_bar
     from ..results import atomic_path
@@ -46,8 +46,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from ..scenario import load_scenario
 
-    if args.mesh is not None and args.mesh < 1:
-        raise InputError(f"--mesh must be a positive number of elements, got {args.mesh}")
+    check_positive("--mesh", args.mesh)
     rows: dict[str, dict[str, float]] = {}
     written: list[Path] = []
     folder = None

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ._common import add_quiet_option
 
 
 def register(sub) -> None:
@@ -33,8 +34,7 @@ def register(sub) -> None:
                    dest="overrides",
                    help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
                         "bare word is a string; SECTION.KEY= removes the key); repeatable")
-    p.add_argument("--quiet", "-q", action="store_true",
-                   help="no progress bar and no summary on stdout")
+    add_quiet_option(p, "no progress bar and no summary on stdout")
     p.set_defaults(func=run)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``stability`` subcommand."""
@@ -23,10 +25,10 @@ def register(sub) -> None:
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
                    metavar="DIR", help="output folder (default tetherdyn-out)")
-    p.add_argument("--mesh", type=int, metavar="N", help="number of elements (overrides)")
+    add_mesh_option(p)
     p.add_argument("--instants", type=int, metavar="N", help="instants of the history")
     p.add_argument("--simulate", action="store_true", help="also run the time simulation")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    add_quiet_option(p)
     p.set_defaults(func=run)
 
 
@@ -36,17 +38,14 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from ..charts import _time_figures, eigenvalue_figure, stability_analysis
-    from ..errors import InputError
     from ..plots import save_figure
     from ..results import atomic_path, write_netcdf
     from ..scenario import load_scenario
 
-    if args.mesh is not None and args.mesh < 1:
-        raise InputError(f"--mesh must be a positive integer, got {args.mesh}")
+    check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
     if args.instants is not None:
-        if args.instants < 1:
-            raise InputError(f"--instants must be a positive integer, got {args.instants}")
+        check_positive("--instants", args.instants)
         sc = sc.updated({"stability": {"instants": args.instants}})
     stem = Path(args.scenario).stem
     out = Path(args.output_dir)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._common import add_mesh_option, add_quiet_option, check_positive
+
 
 def register(sub) -> None:
     """Add the ``sweep`` subcommand."""
@@ -24,10 +26,10 @@ def register(sub) -> None:
     p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
                    metavar="DIR", help="folder for sweep.nc and sweep.png "
                    "(default tetherdyn-out)")
-    p.add_argument("--mesh", type=int, metavar="N", help="number of elements (overrides)")
+    add_mesh_option(p)
     p.add_argument("--one-by-one", action="store_true",
                    help="integrate the frequencies one after another (for comparison)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    add_quiet_option(p)
     p.set_defaults(func=run)
 
 
@@ -35,15 +37,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the sweep and write its files."""
     import time
 
-    from ..errors import InputError
     from ..plots import save_figure
     from ..progress import progress_bar
     from ..results import write_netcdf
     from ..scenario import load_scenario
     from ..sweep import sweep_figure, sweep_from_scenario
 
-    if args.mesh is not None and args.mesh < 1:
-        raise InputError(f"--mesh must be a positive integer, got {args.mesh}")
+    check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
     start = time.perf_counter()
     with progress_bar(description="sweep", quiet=args.quiet) as cb:
