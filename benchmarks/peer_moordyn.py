@@ -56,11 +56,11 @@ import shutil
 import struct
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from timing import best_of
 
 from tetherdyn import deployment, exact, fem
 from tetherdyn.integrate import simulate
@@ -143,17 +143,6 @@ class Run:
     steps_per_period: int = 0   # tetherdyn: steps per exact first period
 
 
-def _best_of(fn, repeats: int):
-    """Run ``fn`` ``repeats`` times: (best wall time [s], best CPU time [s], last result)."""
-    wall, cpu, out = math.inf, math.inf, None
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
-        wall = min(wall, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return wall, cpu, out
-
-
 # ------------------------------------------------------------------------ tetherdyn
 def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
                   steps_per_period: int, duration: float, rate: float = 0.0,
@@ -197,7 +186,7 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
             q, v = sol.q[-1, :, 0], sol.v[-1, :, 0]
         return np.concatenate(ts), np.concatenate(xs), np.concatenate(vs)
 
-    wall, cpu, (t, x, xd) = _best_of(go, repeats)
+    wall, cpu, (t, x, xd) = best_of(go, repeats)
     step = f"{steps[0]:.3g}" if len(steps) == 1 else f"{steps[0]:.2g}-{steps[-1]:.2g}"
     return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall, cpu,
                s.time_to_si(t), s.length_to_si(x), xd * s.velocity_scale,
@@ -393,7 +382,7 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
         return ts, xs, vs
 
     try:
-        wall, cpu, (t, x, v) = _best_of(go, repeats)
+        wall, cpu, (t, x, v) = best_of(go, repeats)
     except RuntimeError as exc:
         tail = log.read_text(errors="replace")[-2000:] if log.exists() else ""
         raise RuntimeError(f"MoorDyn run ({case}, N={n_segments}) failed: {exc}\n"
