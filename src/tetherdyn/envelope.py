@@ -98,10 +98,9 @@ def _check(t, x) -> tuple[np.ndarray, np.ndarray]:
 
 def _peaks(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     sign = np.sign(x)
-    # runs of one sign (zeros join the preceding run)
-    for i in range(1, sign.size):
-        if sign[i] == 0:
-            sign[i] = sign[i - 1]
+    # runs of one sign (zeros join the preceding run): carry the last non-zero sign forward
+    last = np.maximum.accumulate(np.where(sign != 0, np.arange(sign.size), 0))
+    sign = sign[last]
     starts = np.concatenate([[0], np.flatnonzero(np.diff(sign) != 0) + 1])
     ends = np.concatenate([starts[1:], [x.size]])
     ax = np.abs(x)
