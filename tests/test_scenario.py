@@ -331,6 +331,21 @@ def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
         sc.run_scenario(scenario_from_dict(dict(s.raw) | {"pull": {}}))
 
 
+def test_section_run_by_elsewhere_is_refused_not_ignored(monkeypatch):
+    """A section that names the function running it (``run_by``) stops run_scenario
+    with that name instead of being silently left out of the run."""
+    monkeypatch.setattr(sc, "_SECTIONS", dict(sc._SECTIONS))
+    register_section(Section("gadget", "Needs its own runner.", fields=(),
+                             run_by="somewhere.run_gadget"))
+    s = scenario_from_dict({
+        "system": {"preset": "table1"},
+        "deployment": {"kind": "hold", "duration_s": 1.0},
+        "gadget": {},
+    })
+    with pytest.raises(ScenarioError, match=r"\[gadget\] is applied by somewhere\.run_gadget"):
+        sc.run_scenario(s)
+
+
 PACKAGED = sorted((Path(sc.__file__).parent / "scenarios").glob("*.toml"))
 
 

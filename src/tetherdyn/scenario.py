@@ -24,7 +24,8 @@ and builds its objects from ``scenario["wind"]`` (a read-only mapping of validat
 values with defaults filled in). A section whose module has not been imported yet is
 found anyway: a scenario naming an unregistered section triggers the import of every
 module of the package before it is refused. A section describing loads on the aerostat
-sets ``tip_load=`` so that :func:`run_scenario` (and ``tetherdyn simulate``) applies them.
+sets ``tip_load=`` so that :func:`run_scenario` (and ``tetherdyn simulate``) applies them;
+one whose effect needs more than a tip load names the function that runs it in ``run_by=``.
 
 Errors (unknown section or key, with the closest valid name; wrong type or unit; a
 missing required key; both keys of a pair; malformed TOML with file and line) are
@@ -154,6 +155,12 @@ class Section:
         Optional ``tip_load(scenario, deployment) -> TipLoad`` building the loads on
         the aerostat that this section describes (e.g. wind); :func:`run_scenario`
         applies it when the section is present in the scenario.
+    run_by:
+        Dotted name of the function that runs a scenario with this section, when the
+        section's effect needs more than a tip load (the wind also sets the initial
+        state): ``run_by(scenario, *, callback=None)`` returning a result with
+        ``.to_dataset()``. :func:`run_scenario` refuses such a section rather than
+        ignore it; ``tetherdyn simulate`` hands the scenario to this function.
     """
 
     name: str
@@ -165,6 +172,7 @@ class Section:
     requires: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
     check: Callable[[dict], None] | None = None
     tip_load: Callable[[Scenario, _dep.Deployment], Any] | None = None
+    run_by: str | None = None
 
     def __post_init__(self) -> None:
         names = [f.name for f in self.fields]
@@ -681,11 +689,6 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_dict(data, folder=p.resolve().parent, source=str(p))
 
 
-_APPLIED_ELSEWHERE = {"wind": "tetherdyn.casestudy.forced_response"}
-"""Sections whose effect on a run needs more than a tip load (the wind also sets the
-initial state); :func:`run_scenario` refuses them rather than ignore them."""
-
-
 def run_scenario(
     scenario: Scenario,
     *,
@@ -702,11 +705,10 @@ def run_scenario(
     from .integrate import simulate  # noqa: PLC0415
 
     if load is None:
-        for name, runner in _APPLIED_ELSEWHERE.items():
-            if name in scenario and not any(sec.tip_load for sec in sections()
-                                            if sec.name == name):
-                raise ScenarioError(f"{scenario.source}: [{name}] is applied by {runner} "
-                                    "(run_scenario would ignore it)")
+        for sec in sections():
+            if sec.run_by is not None and sec.tip_load is None and sec.name in scenario:
+                raise ScenarioError(f"{scenario.source}: [{sec.name}] is applied by "
+                                    f"{sec.run_by} (run_scenario would ignore it)")
     system = scenario.build_system()
     dep = scenario.build_deployment(system)
     disc = scenario.build_discretization()

@@ -103,6 +103,7 @@ __all__ = [
     "Inclination",
     "monitor_inclination",
     "WIND",
+    "gust_amplitude",
     "wind_from_scenario",
 ]
 
@@ -706,7 +707,18 @@ WIND = register_section(Section(
     alternatives=(("gust_amplitude_m_s", "gust_amplitude_nondim"),
                   ("gust_frequency_rad_s", "gust_frequency_nondim")),
     check=_check_wind,
+    run_by="tetherdyn.casestudy.forced_response",
 ))
+
+
+def gust_amplitude(values, system: System) -> float | None:
+    """Gust amplitude U [m/s] of a validated ``[wind]`` section (``gust_amplitude_m_s``
+    or ``gust_amplitude_nondim`` times the wave speed), None when neither is given."""
+    if values["gust_amplitude_m_s"] is not None:
+        return values["gust_amplitude_m_s"]
+    if values["gust_amplitude_nondim"] is not None:
+        return values["gust_amplitude_nondim"] * system.velocity_scale
+    return None
 
 
 def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, AeroModel]:
@@ -730,9 +742,7 @@ def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, Aero
                                             extrapolate=v["extrapolate"]))
         elif prof == "uniform":
             fields.append(UniformWind(v["speed_m_s"]))
-        amp = (v["gust_amplitude_m_s"] if v["gust_amplitude_m_s"] is not None
-               else None if v["gust_amplitude_nondim"] is None
-               else v["gust_amplitude_nondim"] * system.velocity_scale)
+        amp = gust_amplitude(v, system)
         has_freq = v["gust_frequency_rad_s"] is not None or v["gust_frequency_nondim"] is not None
         if amp is not None and has_freq:
             w = (v["gust_frequency_rad_s"] if v["gust_frequency_rad_s"] is not None

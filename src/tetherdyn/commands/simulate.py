@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 from dataclasses import dataclass
@@ -92,7 +93,7 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     from ..plots import figure_format, plot_simulation, save_figure
     from ..progress import progress_bar
     from ..results import summary, to_dataset, write_csv, write_netcdf
-    from ..scenario import run_scenario
+    from ..scenario import run_scenario, sections
 
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: give -o OUT.nc or set "
@@ -101,10 +102,12 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         figure_format(outputs.plot)  # refuse an unknown image format before the run
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
-        if "wind" in scenario:  # wind: tip force, added mass and the starting equilibrium
-            from ..casestudy import forced_response
-
-            ds = forced_response(scenario, callback=callback).to_dataset()
+        runners = [sec.run_by for sec in sections()
+                   if sec.run_by is not None and sec.name in scenario]
+        if runners:  # e.g. [wind]: tip force, added mass and the starting equilibrium
+            module, _, name = runners[0].rpartition(".")
+            runner = getattr(importlib.import_module(module), name)
+            ds = runner(scenario, callback=callback).to_dataset()
         else:
             ds = to_dataset(run_scenario(scenario, callback=callback),
                             attrs=scenario.as_attrs())
