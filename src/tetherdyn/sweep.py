@@ -438,7 +438,7 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
     elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
     """
     from .errors import ScenarioError  # noqa: PLC0415
-    from .wind import wind_from_scenario  # noqa: PLC0415
+    from .wind import gust_amplitude, wind_from_scenario  # noqa: PLC0415
 
     if mesh is not None:
         scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
@@ -450,9 +450,7 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
     sv, wv = scenario["sweep"], scenario["wind"]
     if "sweep" not in scenario:
         raise ScenarioError(f"{scenario.source}: missing section [sweep]")
-    amp = (wv["gust_amplitude_m_s"] if wv["gust_amplitude_m_s"] is not None
-           else None if wv["gust_amplitude_nondim"] is None
-           else wv["gust_amplitude_nondim"] * s.velocity_scale)
+    amp = gust_amplitude(wv, s)
     if amp is None:
         raise ScenarioError(f"{scenario.source}: [wind]: a sweep needs gust_amplitude_m_s or "
                             "gust_amplitude_nondim")
