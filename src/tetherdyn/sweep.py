@@ -40,7 +40,6 @@ __all__ = [
     "SWEEP",
     "sweep_from_scenario",
     "sweep_figure",
-    "figure_13",
     "figure_14",
     "figure_15",
 ]
@@ -562,10 +561,3 @@ def figure_15(scenario, *, mesh: int | None = None, reduced: bool = False):
     """Paper Fig. 15: harmonic gust during a descent at vt = -0.0025."""
     return _figure(scenario, mesh=mesh, reduced=reduced,
                    title="Fig. 15: gust u/c = 0.1 sin(w t), descent vt = -0.0025")
-
-
-def figure_13(scenario, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 13 (steady wind, no sweep): drawn by :func:`tetherdyn.casestudy.figure_13`."""
-    from .casestudy import figure_13 as draw  # noqa: PLC0415
-
-    return draw(scenario, mesh=mesh, reduced=reduced)
