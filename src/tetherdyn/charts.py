@@ -33,6 +33,7 @@ __all__ = [
     "write_chart_csv",
     "chart_figure",
     "eigenvalue_figure",
+    "run_with_critical_times",
 ]
 
 
@@ -286,47 +287,68 @@ def _eigen_figures(scenarios, mesh, progress):
     return figs
 
 
-def _time_figures(scenarios, mesh, reduced, what):
+def run_with_critical_times(scenario, *, mesh: int | None = None,
+                            integrator: dict | None = None):
+    """Integrate a scenario in time and find its critical times (paper Figs. 6-8, 12).
+
+    ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a file; ``mesh`` replaces
+    its number of elements and ``integrator`` updates its ``[integrator]`` section (e.g.
+    ``{"rtol": 1e-5}`` for a reduced run). Returns ``(scenario, deployment, disc,
+    solution, critical, continuum)``: the scenario as run, its deployment and
+    discretization, the :class:`~tetherdyn.integrate.Solution`, the finite-element
+    :class:`~tetherdyn.stability.CriticalTime` (the scenario's mass lumping) and the
+    continuum one. Times are nondimensional (``critical.t``, ``solution.t``).
+    """
     from . import stability as st  # noqa: PLC0415
-    from .plots import new_figure  # noqa: PLC0415
     from .scenario import run_scenario  # noqa: PLC0415
 
-    figs = []
-    for item in scenarios if isinstance(scenarios, list | tuple) else [scenarios]:
-        sc = _scenario(item, mesh)
-        if reduced:
-            sc = sc.updated({"integrator": {"rtol": 1e-5}})
-        s = sc.build_system()
-        dep = sc.build_deployment(s)
-        disc = sc.build_discretization()
-        sol = run_scenario(sc)
-        crit = st.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
-        cont = st.continuum_critical_time(dep)
-        vt = float(dep.rate(dep.horizon[0]))
-        fig, ax = new_figure(width=6.4, height=3.2)
-        if what == "deflection":
-            node = min(sc["stability"]["node"], disc.n)
-            ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
-            ax.set_ylabel("deflection eta = y / L0")
-            inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
-            inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
-            inset.set_title("total energy", fontsize=7)
-            inset.tick_params(labelsize=6)
-        elif what == "energies":
-            ax.plot(sol.t, sol.total[:, 0], label="total E")
-            ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
-            ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
-            ax.set_ylabel("energy / (F L0)")
-            ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
-        else:  # scaled tip
-            ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
-            ax.set_ylabel("q_end / l")
-        _mark(ax, crit, cont)
-        ax.set_xlabel("time tbar = t c / L0")
-        ax.legend(fontsize=7, loc="upper left")
-        ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
-        figs.append(fig)
-    return figs
+    sc = _scenario(scenario, mesh)
+    if integrator:
+        sc = sc.updated({"integrator": dict(integrator)})
+    dep = sc.build_deployment(sc.build_system())
+    disc = sc.build_discretization()
+    sol = run_scenario(sc)
+    crit = st.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
+    cont = st.continuum_critical_time(dep)
+    return sc, dep, disc, sol, crit, cont
+
+
+def _time_figure(sc, dep, disc, sol, crit, cont, what):
+    """One time-domain figure (``what``: deflection, energies or scaled) of a run of
+    :func:`run_with_critical_times`."""
+    from .plots import new_figure  # noqa: PLC0415
+
+    vt = float(dep.rate(dep.horizon[0]))
+    fig, ax = new_figure(width=6.4, height=3.2)
+    if what == "deflection":
+        node = min(sc["stability"]["node"], disc.n)
+        ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
+        ax.set_ylabel("deflection eta = y / L0")
+        inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
+        inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
+        inset.set_title("total energy", fontsize=7)
+        inset.tick_params(labelsize=6)
+    elif what == "energies":
+        ax.plot(sol.t, sol.total[:, 0], label="total E")
+        ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
+        ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
+        ax.set_ylabel("energy / (F L0)")
+        ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
+    else:  # scaled tip
+        ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
+        ax.set_ylabel("q_end / l")
+    _mark(ax, crit, cont)
+    ax.set_xlabel("time tbar = t c / L0")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
+    return fig
+
+
+def _time_figures(scenarios, mesh, reduced, what):
+    integrator = {"rtol": 1e-5} if reduced else None
+    return [_time_figure(*run_with_critical_times(item, mesh=mesh, integrator=integrator),
+                         what)
+            for item in (scenarios if isinstance(scenarios, list | tuple) else [scenarios])]
 
 
 def figure_7(scenarios, *, mesh: int | None = None, reduced: bool = False):

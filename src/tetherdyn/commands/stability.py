@@ -37,7 +37,12 @@ def run(args: argparse.Namespace) -> int:
     import csv
     import time
 
-    from ..charts import _time_figures, eigenvalue_figure, stability_analysis
+    from ..charts import (
+        _time_figure,
+        eigenvalue_figure,
+        run_with_critical_times,
+        stability_analysis,
+    )
     from ..plots import save_figure
     from ..results import atomic_path, write_netcdf
     from ..scenario import load_scenario
@@ -81,9 +86,9 @@ def run(args: argparse.Namespace) -> int:
     if args.simulate or sc["stability"]["simulate"]:
         rate = float(hist.rate[0])
         kinds = ["deflection", "energies"] if rate > 0 else ["scaled"]
+        run_ = run_with_critical_times(sc, mesh=args.mesh)  # one integration, all figures
         for what in kinds:
-            (f,) = _time_figures([sc], args.mesh, False, what)
-            files.append(save_figure(f, out / f"{stem}_{what}.png"))
+            files.append(save_figure(_time_figure(*run_, what), out / f"{stem}_{what}.png"))
     if not args.quiet:
         print(f"{stem}: {hist.k} modes at {hist.t.size} instants, {hist.options['n_elements']} "
               f"elements ({hist.method} solver) in {wall:.3g} s")
