@@ -42,17 +42,26 @@ def _run(tmp_path: Path, *args: str) -> dict:
     return manifest
 
 
-def test_time_domain_figure_2_envelope_follows_the_adiabatic_invariant(tmp_path):
-    """Fig. 2 on a reduced mesh: four panels; the WKB envelope is eq. 21 and the FE
-    envelope follows it (slow deployment, vt = 5e-4)."""
-    manifest = _run(tmp_path, "--figure", "2", "--mesh", "8", "--reduced", "--jobs", "1")
+def _reproduce_one(tmp_path: Path, figure: int, mesh: int = 8):
+    """Make one figure on a reduced mesh; check it succeeded with PNG images of a
+    plausible size; return its manifest record and the dataset of its plotted data."""
+    manifest = _run(tmp_path, "--figure", str(figure), "--mesh", str(mesh), "--reduced",
+                    "--jobs", "1")
     rec = manifest["figures"][0]
-    assert rec["status"] == "ok" and rec["images"] == [f"fig2{p}.png" for p in "abcd"]
+    assert rec["status"] == "ok", rec
+    assert rec["images"], rec
     out = tmp_path / "out"
     for name in rec["images"]:
         w, h = _png_size(out / name)
         assert w > 300 and h > 150
-    ds = xr.open_dataset(out / "fig2.nc")
+    return rec, xr.open_dataset(out / f"fig{figure}.nc")
+
+
+def test_time_domain_figure_2_envelope_follows_the_adiabatic_invariant(tmp_path):
+    """Fig. 2 on a reduced mesh: four panels; the WKB envelope is eq. 21 and the FE
+    envelope follows it (slow deployment, vt = 5e-4)."""
+    rec, ds = _reproduce_one(tmp_path, 2)
+    assert rec["images"] == [f"fig2{p}.png" for p in "abcd"]
     s = table1()
     alpha, gamma = math.pi**2 / 4, -(math.pi**2 / 8 + 0.5) / s.Ft
     def invariant(ell):                     # (alpha/l + gamma)(2 mt + l): A0 ~ its -1/4
@@ -118,14 +127,7 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     the continuum closed form ``l* = Ft (1 - vt^2)`` and, on the n-element mesh, the FE
     form ``l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)`` (DESIGN section 5)."""
     n = 8
-    manifest = _run(tmp_path, "--figure", "10", "--mesh", str(n), "--reduced", "--jobs", "1")
-    rec = manifest["figures"][0]
-    assert rec["status"] == "ok", rec
-    out = tmp_path / "out"
-    for name in rec["images"]:
-        w, h = _png_size(out / name)
-        assert w > 300 and h > 150
-    ds = xr.open_dataset(out / "fig10.nc")
+    _, ds = _reproduce_one(tmp_path, 10, n)
     s = table1()
     h = 1.0 / n
     lc = lambda vt: s.Ft * (1.0 - vt**2)                                    # noqa: E731
