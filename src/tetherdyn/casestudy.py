@@ -274,8 +274,7 @@ class CaseStudy:
                              "model's offsets are not reliable (check with a nonlinear "
                              "model or limit the exposure)")
         else:
-            first = self.critical if self.critical.found else self.continuum
-            v = max(abs(float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))), 0.0)
+            v = float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))
             fb = required_buoyancy(s, L1, v)
             cont = self.continuum.length_m if self.continuum.found else first.length_m
             lines.append(
@@ -297,7 +296,6 @@ class CaseStudy:
                 "angular_frequency", "efolding_time", "classification"]
         for name in keep:
             ds[f"eig_{name}" if not name.startswith("eigen") else name] = eig[name]
-        s = self.forced.system
         ds["rate_profile_m_s"] = ds["rate_m_s"]
         zmax = float(np.max(ds["length_m"].values))
         z = np.linspace(0.0, max(zmax, 1.0), 201)
@@ -315,7 +313,6 @@ class CaseStudy:
                 "continuum_critical_length_m": self.continuum.length_m}
         info.update(self.info)
         ds.attrs.update(netcdf_attrs(info))
-        del s
         return ds
 
 
