@@ -498,21 +498,13 @@ def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
     tension vanishes) are marked. Time in ``tbar`` with seconds on the top axis;
     deflections ``y / L0``. ``reduced`` integrates to a looser tolerance.
     """
-    from . import stability
+    from .charts import run_with_critical_times
     from .plots import new_figure
-    from .scenario import Scenario, load_scenario, run_scenario
 
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if mesh is not None:
-        sc = sc.updated({"mesh": {"elements": int(mesh)}})
-    if reduced:
-        sc = sc.updated({"integrator": {"rtol": 1e-5, "output_points": 2001}})
-    s = sc.build_system()
-    dep = sc.build_deployment(s)
-    disc = sc.build_discretization()
-    sol = run_scenario(sc)
-    crit = stability.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
-    cont = stability.continuum_critical_time(dep)
+    _, dep, disc, sol, crit, cont = run_with_critical_times(
+        scenario, mesh=mesh,
+        integrator={"rtol": 1e-5, "output_points": 2001} if reduced else None)
+    s = dep.system
     t, q = sol.t, sol.q[:, :, 0]
     n = disc.n
     lower = [k for k in range(min(5, n))]                 # free nodes 1..5 (paper: 2..6)
