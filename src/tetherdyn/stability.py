@@ -70,6 +70,7 @@ roller at zero elevation, small deflections).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -739,16 +740,22 @@ def critical_time(
 
     opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
 
+    # Cached per instant: the margin f, the stiffness g and the classification after a
+    # root all look at the same instants (grid points, bracket ends).
+    @functools.cache
+    def frozen(t):
+        return _frozen(deployment, disc, t, **opts)
+
+    @functools.cache
     def lams(t):
-        M, G, K = _frozen(deployment, disc, t, **opts)
-        lam, _ = qep_eigenvalues(M, G, K, k, method=method, extra=2)
+        lam, _ = qep_eigenvalues(*frozen(t), k, method=method, extra=2)
         return lam
 
     def f(t):
         return _margin(lams(t), rtol)
 
     def g(t):
-        return _stiffness_min_eig(_frozen(deployment, disc, t, **opts).K)
+        return _stiffness_min_eig(frozen(t).K)
 
     grid = np.union1d(np.linspace(t0, t1, samples), deployment.ppoly.x)
     grid = grid[(grid >= t0) & (grid <= t1)]
