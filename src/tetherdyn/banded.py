@@ -9,31 +9,41 @@ A tridiagonal ``n x n`` matrix ``A`` is stored as an array ``ab`` of shape ``(3,
     ab[2, j] = A[j+1, j]   (lower diagonal; ab[2, n-1] unused, kept 0)
 
 Every matrix of the finite-element model is kept in this form; dense copies are made
-only for small eigen-solves and for tests.
+only for small eigen-solves and for tests. :func:`matvec` and :func:`solve` are the
+ones the time integrator calls every step, so they avoid per-call overhead.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import solve_banded
+from scipy.linalg import LinAlgError, get_lapack_funcs
 
 __all__ = ["matvec", "to_dense", "to_sparse", "from_dense", "solve", "transpose", "quadratic"]
 
 
 def matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``A @ x`` for one banded matrix ``ab`` (3, n) and ``x`` of shape (n,) or (n, k)."""
-    y = ab[1].reshape((-1,) + (1,) * (x.ndim - 1)) * x
-    up = ab[0, 1:].reshape((-1,) + (1,) * (x.ndim - 1))
-    lo = ab[2, :-1].reshape((-1,) + (1,) * (x.ndim - 1))
-    y[:-1] += up * x[1:]
-    y[1:] += lo * x[:-1]
+    """``A @ x`` for banded ``ab`` (3, n) or a stack (..., 3, n).
+
+    ``x`` has the stack's leading axes, then ``n``, then any column axes: (n,) or
+    (n, k) for one matrix, (nt, n) or (nt, n, k) for a stack of ``nt``.
+    """
+    if x.ndim == ab.ndim:                                # columns (..., n, k)
+        y = ab[..., 1, :, None] * x
+        y[..., :-1, :] += ab[..., 0, 1:, None] * x[..., 1:, :]
+        y[..., 1:, :] += ab[..., 2, :-1, None] * x[..., :-1, :]
+    elif x.ndim == ab.ndim - 1:                          # vectors (..., n)
+        y = ab[..., 1, :] * x
+        y[..., :-1] += ab[..., 0, 1:] * x[..., 1:]
+        y[..., 1:] += ab[..., 2, :-1] * x[..., :-1]
+    else:
+        raise ValueError(f"matvec: x of shape {x.shape} does not fit matrices {ab.shape}")
     return y
 
 
 def quadratic(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``x^T A x`` (column-wise for ``x`` of shape (n, k))."""
-    return np.sum(x * matvec(ab, x), axis=0)
+    """``x^T A x`` (column-wise, and per matrix of a stack; shapes as :func:`matvec`)."""
+    return np.sum(x * matvec(ab, x), axis=ab.ndim - 2)
 
 
 def transpose(ab: np.ndarray) -> np.ndarray:
@@ -73,7 +83,22 @@ def to_sparse(ab: np.ndarray) -> sp.csc_matrix:
     return sp.diags([ab[2, :-1], ab[1], ab[0, 1:]], [-1, 0, 1], shape=(n, n), format="csc")
 
 
+_GTSV = get_lapack_funcs("gtsv", (np.zeros(1),))
+
+
 def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve ``A x = b`` for a banded ``A`` (O(n)); ``b`` may have several columns."""
-    return solve_banded((1, 1), ab, b, overwrite_ab=False, overwrite_b=False,
-                        check_finite=False)
+    """Solve ``A x = b`` for one banded ``A`` (O(n)); ``b`` of shape (n,) or (n, k).
+
+    LAPACK ``?gtsv`` (Gaussian elimination with partial pivoting) called directly:
+    the routine :func:`scipy.linalg.solve_banded` uses for a tridiagonal matrix,
+    without its checks and copies (several times faster at the sizes of a time step).
+    Neither input is modified. Raises :class:`numpy.linalg.LinAlgError` if ``A`` is
+    singular.
+    """
+    b = np.asarray(b)
+    gtsv = _GTSV if ab.dtype == b.dtype == np.float64 else get_lapack_funcs("gtsv", (ab, b))
+    *_, x, info = gtsv(ab[2, :-1], ab[1], ab[0, 1:], b, overwrite_dl=False,
+                       overwrite_d=False, overwrite_du=False, overwrite_b=False)
+    if info != 0:
+        raise LinAlgError("singular matrix" if info > 0 else f"gtsv: illegal argument {-info}")
+    return x

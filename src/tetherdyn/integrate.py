@@ -45,6 +45,7 @@ from scipy.interpolate import PPoly
 from scipy.linalg import get_blas_funcs, get_lapack_funcs
 from scipy.optimize import brentq
 
+from . import banded
 from .deployment import Deployment
 from .errors import InputError, require_positive
 from .fem import Discretization, discretize, stiffness_coefficients
@@ -244,26 +245,6 @@ class _Model:
         return M, K
 
 
-def _matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Banded (3, n) times (n, k)."""
-    y = ab[1][:, None] * x
-    y[:-1] += ab[0, 1:, None] * x[1:]
-    y[1:] += ab[2, :-1, None] * x[:-1]
-    return y
-
-
-def _solve3(ab3: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve a tridiagonal system (banded (3, n)) with right-hand sides (n, k)."""
-    n = ab3.shape[1]
-    work = np.empty((n, 4))
-    work[:, 1:] = ab3.T
-    _, _, x, info = _GBSV(1, 1, work.T, b if b.flags.f_contiguous else np.asfortranarray(b),
-                          overwrite_ab=1, overwrite_b=1)
-    if info != 0:
-        raise np.linalg.LinAlgError("singular step matrix")
-    return x
-
-
 # ---------------------------------------------------------------------- the steppers
 class _Gauss4:
     """2-stage Gauss-Legendre collocation on the second-order system."""
@@ -362,9 +343,9 @@ class _Newmark:
         out = (W @ m.basis).reshape(3, 3, m.n)
         qp = q + h * v + ((0.5 - self.beta) * h * h) * a
         vp = v + (0.5 * h) * a
-        rhs = -_matvec(out[1], vp) - _matvec(out[2], qp)
+        rhs = -banded.matvec(out[1], vp) - banded.matvec(out[2], qp)
         rhs[-1] += m.force_at(t1)
-        a1 = _solve3(out[0], rhs)
+        a1 = banded.solve(out[0], rhs)
         q1 = qp + bh2 * a1
         v1 = vp + (0.5 * h) * a1
         self.last_K = out[2]
@@ -407,10 +388,10 @@ class _GeneralizedAlpha:
         out = (W @ m.basis).reshape(4, 3, m.n)
         qp = q + h * v + ((0.5 - bt) * h * h) * a
         vp = v + ((1.0 - gm) * h) * a
-        rhs = (-am * _matvec(out[1], a) - _matvec(out[2], (1.0 - af) * vp + af * v)
-               - _matvec(out[3], (1.0 - af) * qp + af * q))
+        rhs = (-am * banded.matvec(out[1], a) - banded.matvec(out[2], (1.0 - af) * vp + af * v)
+               - banded.matvec(out[3], (1.0 - af) * qp + af * q))
         rhs[-1] += m.force_at(ta)
-        a1 = _solve3(out[0], rhs)
+        a1 = banded.solve(out[0], rhs)
         return qp + (bt * h * h) * a1, vp + (gm * h) * a1, a1
 
 
@@ -632,9 +613,9 @@ def simulate(
     else:
         stepper = _Newmark(model, 0.25 if method == "newmark" else 0.0)
     M0, G0, K0 = model.matrices(t0)
-    rhs0 = -_matvec(G0, v) - _matvec(K0, q)
+    rhs0 = -banded.matvec(G0, v) - banded.matvec(K0, q)
     rhs0[-1] += model.force_at(t0)
-    a = _solve3(M0, rhs0)
+    a = banded.solve(M0, rhs0)
     nsolves += 1
     order = _ORDER[method]
     expo = 1.0 / (order + 1)
@@ -694,8 +675,8 @@ def simulate(
             # quotients of q and v; the lowest frozen frequency for a state at rest)
             w = 0.0
             for x in (q, v):
-                xm = np.sum(x * _matvec(M0, x), axis=0)
-                xk = np.abs(np.sum(x * _matvec(K0, x), axis=0))
+                xm = banded.quadratic(M0, x)
+                xk = np.abs(banded.quadratic(K0, x))
                 ok = xm > 0
                 if np.any(ok):
                     w = max(w, float(np.max(np.sqrt(xk[ok] / xm[ok]))))
