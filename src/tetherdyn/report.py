@@ -111,12 +111,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     progress:
         Show a progress bar for the time integration.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
     from . import stability
+    from .plots import new_figure
     from .scenario import Scenario, load_scenario, run_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -224,7 +220,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     # -- figures
     figs = []
     tq_s = s.time_to_si(tq - t0)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
+    fig, (ax1, ax2) = new_figure(nrows=2, width=7.5, height=5.5, sharex=True)
     for k in range(lam.shape[1]):
         ax1.plot(tq_s, s.frequency_to_si(lam[:, k].real), label=f"mode {k + 1}")
         ax2.plot(tq_s, s.frequency_to_si(lam[:, k].imag), label=f"mode {k + 1}")
@@ -244,9 +240,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     ax1.set_title("Eigenvalue history (quasi-static, first three modes)")
     figs.append(("Eigenvalue history: real part (growth rate) and imaginary part "
                  "(frequency) of the first three eigenvalues.", _png(fig)))
-    plt.close(fig)
 
-    fig, axs = plt.subplots(3, 1, figsize=(7.5, 6.5), sharex=True)
+    fig, axs = new_figure(nrows=3, width=7.5, height=6.5, sharex=True)
     axs[0].plot(ts, tip_m, lw=0.8)
     axs[0].set_ylabel("tip deflection [m]")
     axs[0].set_title("Tip (aerostat) response" + (
@@ -266,7 +261,6 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
             ax.axvline(t_fe_s, color="k", ls="--", lw=0.8)
     figs.append(("Tip response: aerostat deflection, largest tether inclination and the "
                  "tether length (dashed: the finite-element critical time t*).", _png(fig)))
-    plt.close(fig)
 
     inputs = [
         ("tether mass per length rhoA", f"{s.tether_mass_per_length:g}", "kg/m"),
@@ -396,9 +390,10 @@ def render_html(report: Report) -> str:
 def write_report(scenario, path: str | Path, *, mesh: int | None = None,
                  eigen_points: int = 120, progress: bool = False) -> Path:
     """Build the report of ``scenario`` and write it to ``path`` (HTML); return the path."""
+    from .results import atomic_path
+
     rep = build_report(scenario, mesh=mesh, eigen_points=eigen_points, progress=progress)
     p = Path(path)
-    if p.parent and not p.parent.exists():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(render_html(rep), encoding="utf-8")
+    with atomic_path(p) as tmp:
+        tmp.write_text(render_html(rep), encoding="utf-8")
     return p
