@@ -85,6 +85,7 @@ from . import banded
 from .deployment import Deployment
 from .errors import InputError
 from .fem import Discretization, discretize, matrices
+from .progress import progress_bar
 from .system import System
 
 __all__ = [
@@ -437,7 +438,8 @@ def eigenvalues(
     rtol:
         Relative eigenvalue tolerance for the classification.
     progress:
-        Show a progress bar on stderr.
+        Show a progress bar (on stderr, when it is a terminal; see
+        :func:`tetherdyn.progress.progress_bar`).
     """
     disc = _as_disc(disc)
     _check_k(k, disc.n)
@@ -453,16 +455,15 @@ def eigenvalues(
     used = method if method != "auto" else ("dense" if n <= _DENSE_MAX_N else "sparse")
     opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
     tracker = _Tracker(deployment, disc, k, used, opts)
-    it = range(nt)
-    if progress:
-        from tqdm import tqdm  # noqa: PLC0415
-        it = tqdm(it, desc="eigenvalues", unit="instant", leave=False)
-    for i in it:
-        sel_lam, sel_X, err = tracker.advance(float(t[i]))
-        lam_out[i] = sel_lam
-        err_out[i] = err
-        if vec_out is not None:
-            vec_out[i] = sel_X
+    with progress_bar(description="eigenvalues", quiet=not progress) as advance:
+        for i in range(nt):
+            sel_lam, sel_X, err = tracker.advance(float(t[i]))
+            lam_out[i] = sel_lam
+            err_out[i] = err
+            if vec_out is not None:
+                vec_out[i] = sel_X
+            if advance is not None:
+                advance(float(t[i]), (i + 1) / nt)
     ell, ld, ldd = deployment.state(t)
     return EigenHistory(
         t=t, lam=lam_out, vectors=vec_out, error=err_out,
