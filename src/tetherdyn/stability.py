@@ -676,7 +676,6 @@ def _pencil_min_eig(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     Bisection on the Sturm count (Sylvester inertia of ``A - mu B``) to a relative
     width of ``4 eps``.
     """
-    nj = A.shape[0]
     # Bounds: Rayleigh quotient of e_1 is an upper bound; a lower bound from the
     # diagonal dominance of B: mu_min >= -||A||_inf / lambda_min(B) (expanded if needed).
     hi = A[:, 1, 0] / B[1, 0]
@@ -694,7 +693,6 @@ def _pencil_min_eig(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         lo = np.where(below, lo, mid)
         if np.all(hi - lo <= 4 * np.finfo(float).eps * np.maximum(np.abs(hi), np.abs(lo))):
             break
-    del nj
     return 0.5 * (lo + hi)
 
 
