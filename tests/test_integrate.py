@@ -51,11 +51,20 @@ def test_fast_matrices_equal_fem_matrices():
                                tip_added_mass=3.0, tip_damping=0.7)
             for a, b in zip(m.matrices(t), ref, strict=True):
                 np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
-        Ms, Ks = m.mass_stiffness(np.array([0.0, 4.0]))
-        ref = fem.matrices(disc, *d.state(np.array([0.0, 4.0])), S100.Ft, S100.mt,
-                           lumped=lumped, tip_added_mass=3.0)
-        np.testing.assert_allclose(Ms, ref.M, rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(Ks, ref.K, rtol=1e-13, atol=1e-13)
+        # energies at the output times: 1/2 v^T M v and 1/2 q^T K q, dense algebra
+        rng = np.random.default_rng(3)
+        q0, v0 = 1e-3 * rng.standard_normal((2, disc.n, 2))
+        sol = simulate(d, q0, v0, disc=disc, t_span=(0.0, 4.0), t_eval=[0.0, 1.5, 4.0],
+                       lumped=lumped, load=load, slope_limit=None)
+        for i, t in enumerate(sol.t):
+            ell, ld, ldd = (float(x) for x in d.state(t))
+            M, _, K = (banded.to_dense(a) for a in fem.matrices(
+                disc, ell, ld, ldd, S100.Ft, S100.mt, lumped=lumped, tip_added_mass=3.0))
+            q, v = sol.q[i], sol.v[i]
+            np.testing.assert_allclose(sol.kinetic[i], 0.5 * np.sum(v * (M @ v), axis=0),
+                                       rtol=1e-13)
+            np.testing.assert_allclose(sol.potential[i], 0.5 * np.sum(q * (K @ q), axis=0),
+                                       rtol=1e-13)
 
 
 @pytest.mark.parametrize(("method", "order", "steps"), [

@@ -299,7 +299,8 @@ def matrices(
 def energies(M: np.ndarray, K: np.ndarray, q: np.ndarray, v: np.ndarray):
     """Kinetic ``1/2 v^T M v`` and potential ``1/2 q^T K q`` energy (paper eq. 25).
 
-    ``M``, ``K`` banded (3, n); ``q``, ``v`` of shape (n,) or (n, k). Nondimensional
+    ``M``, ``K`` banded (3, n); ``q``, ``v`` of shape (n,) or (n, k); or stacks
+    (nt, 3, n) with states (nt, n) or (nt, n, k), one per instant. Nondimensional
     (multiply by ``F L0`` for joules). Returns ``(kinetic, potential)``.
     """
     return 0.5 * banded.quadratic(M, v), 0.5 * banded.quadratic(K, q)

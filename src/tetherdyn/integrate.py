@@ -48,7 +48,7 @@ from scipy.optimize import brentq
 from . import banded
 from .deployment import Deployment
 from .errors import InputError, require_positive
-from .fem import Discretization, discretize, stiffness_coefficients
+from .fem import Discretization, discretize, energies, matrices, stiffness_coefficients
 
 __all__ = ["TipLoad", "Solution", "simulate", "METHODS"]
 
@@ -184,7 +184,6 @@ class _Model:
         self.const_damping = None if callable(load.damping) else float(load.damping)
         self.force = load.force
         pp = deployment.ppoly
-        self.pp = pp
         self.x = [float(v) for v in pp.x]
         c = pp.c
         deg = c.shape[0] - 1
@@ -233,16 +232,6 @@ class _Model:
                       [0, *kk, 0]], dtype=float)
         out = (W @ self.basis).reshape(3, 3, self.n)
         return out[0], out[1], out[2]
-
-    def mass_stiffness(self, ts: np.ndarray):
-        """``M`` and ``K`` stacks (nt, 3, n) at many times (for energies)."""
-        ell, ld, ldd = self.pp(ts), self.pp(ts, 1), self.pp(ts, 2)
-        z = np.zeros_like(ell)
-        WM = np.stack([ell, z, z, z, z, z + self.tip_mass], axis=1)
-        WK = np.stack([z, *stiffness_coefficients(ell, ld, ldd, self.Ft, self.mt), z], axis=1)
-        M = (WM @ self.basis).reshape(-1, 3, self.n)
-        K = (WK @ self.basis).reshape(-1, 3, self.n)
-        return M, K
 
 
 # ---------------------------------------------------------------------- the steppers
@@ -848,27 +837,17 @@ def simulate(
     tt = np.array(out_t)
     Q = np.array(out_q).reshape(-1, n, k)
     V = np.array(out_v).reshape(-1, n, k)
+    # energies at the output times (paper eq. 25)
+    ell, ld, ldd = deployment.state(tt)
     kin = np.zeros((tt.size, k))
     pot = np.zeros((tt.size, k))
-    for i0 in range(0, tt.size, 2000):
+    for i0 in range(0, tt.size, 2000):                  # chunks bound the (nt, 3, n) stacks
         sl_ = slice(i0, i0 + 2000)
-        Mt, Kt = model.mass_stiffness(tt[sl_])
+        Mt, _, Kt = matrices(disc, ell[sl_], ld[sl_], ldd[sl_], s.Ft, s.mt, lumped=lumped,
+                             tip_added_mass=float(load.added_mass))
         with np.errstate(over="ignore", invalid="ignore"):
-            kin[sl_] = 0.5 * _stacked_quadratic(Mt, V[sl_])
-            pot[sl_] = 0.5 * _stacked_quadratic(Kt, Q[sl_])
-    if tt.size:
-        ell, ld, ldd = deployment.state(tt)
-    else:
-        ell = ld = ldd = np.zeros(0)
+            kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
     return Solution(t=tt, q=Q, v=V, length=ell, rate=ld, acceleration=ldd, kinetic=kin,
                     potential=pot, status=status, message=message, deployment=deployment,
                     disc=disc, event=event, t_event=t_event, nsteps=nsteps, nrejected=nrej,
                     method=method, options=options, nsolves=nsolves)
-
-
-def _stacked_quadratic(A: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """``x^T A x`` for banded stacks ``A`` (nt, 3, n) and ``X`` (nt, n, k) -> (nt, k)."""
-    Y = A[:, 1, :, None] * X
-    Y[:, :-1] += A[:, 0, 1:, None] * X[:, 1:]
-    Y[:, 1:] += A[:, 2, :-1, None] * X[:, :-1]
-    return np.sum(X * Y, axis=1)
