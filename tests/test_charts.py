@@ -73,3 +73,5 @@ def test_chart_command_writes_files(tmp_path, capsys):
     rc = main(["chart", "--rate-min", "-1", "-o", str(tmp_path)])
     assert rc == 2
     assert "rate" in capsys.readouterr().err
+    assert main(["chart", "--rates", "0", "-o", str(tmp_path)]) == 2
+    assert "--rates must be a positive integer" in capsys.readouterr().err

@@ -56,3 +56,5 @@ def test_plan_command(capsys):
     assert "margin" in capsys.readouterr().out
     assert main(["plan", "--target-elevation", "12 furlongs", "--rate", "1.2"]) == 2
     assert "furlongs" in capsys.readouterr().err
+    assert main(["plan", "--target-elevation", "5km", "--rate", "1.2", "--elements", "0"]) == 2
+    assert "--elements must be a positive integer" in capsys.readouterr().err

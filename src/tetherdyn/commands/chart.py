@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ._common import check_positive
 from .plan import add_system_options, parse_quantity, system_from_args
 
 
@@ -47,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
     b = [parse_quantity(x, "N", "--buoyancy") for x in args.buoyancy]
     vmin = parse_quantity(args.rate_min, "m/s", "--rate-min")
     vmax = parse_quantity(args.rate_max, "m/s", "--rate-max")
-    if args.rates < 1 or args.elements < 1:
-        raise InputError("--rates and --elements must be positive integers")
+    check_positive("--rates", args.rates)
+    check_positive("--elements", args.elements)
     if not 0 < vmin <= vmax:
         raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s")
     start = time.perf_counter()

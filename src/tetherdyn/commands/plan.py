@@ -86,11 +86,10 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the plan."""
-    from ..errors import InputError
     from ..planning import describe_plan
+    from ._common import check_positive
 
-    if args.elements < 1:
-        raise InputError(f"--elements must be a positive integer, got {args.elements}")
+    check_positive("--elements", args.elements)
     print(describe_plan(system_from_args(args),
                         parse_quantity(args.target_elevation, "m", "--target-elevation"),
                         parse_quantity(args.rate, "m/s", "--rate"),
