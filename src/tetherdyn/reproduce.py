@@ -70,8 +70,7 @@ class FigureSpec:
     panels:
         Panel letter -> what the panel shows.
     target:
-        ``"module:function"`` that draws the figure; ``alternatives`` are tried in order
-        when the first is not importable.
+        ``"module:function"`` that draws the figure.
     time_domain:
         True when the figure integrates the equations of motion in time.
     scenario_names:
@@ -82,7 +81,6 @@ class FigureSpec:
     title: str
     panels: Mapping[str, str]
     target: str
-    alternatives: tuple[str, ...] = ()
     time_domain: bool = False
     scenario_names: tuple[str, ...] = ()
 
@@ -92,9 +90,9 @@ class FigureSpec:
         return f"fig{self.number}"
 
 
-def _spec(number, title, panels, target, *alts, time_domain=False, scenarios=()):
+def _spec(number, title, panels, target, *, time_domain=False, scenarios=()):
     return FigureSpec(number=number, title=title, panels=dict(panels), target=target,
-                      alternatives=tuple(alts), time_domain=time_domain,
+                      time_domain=time_domain,
                       scenario_names=tuple(scenarios))
 
 
@@ -104,53 +102,53 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(2, "Tip response of the finite-element solution with the WKB envelope A0",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_2", "tetherdyn.envelope:figure_2", time_domain=True),
+          "tetherdyn.rom:figure_2", time_domain=True),
     _spec(3, "First natural frequency: finite elements and the one-mode estimate psibar",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_3", "tetherdyn.envelope:figure_3"),
+          "tetherdyn.rom:figure_3"),
     _spec(4, "First eigenmode shape (finite elements) against sin(pi z / 2)",
           {"a": "mode shape on z = x / L"},
-          "tetherdyn.rom:figure_4", "tetherdyn.envelope:figure_4"),
+          "tetherdyn.rom:figure_4"),
     _spec(5, "Energy of the first eigenmode: finite elements and the WKB energy",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_5", "tetherdyn.envelope:figure_5", time_domain=True),
+          "tetherdyn.rom:figure_5", time_domain=True),
     _spec(6, "Nodal displacements of an ascent at vt = 0.0175 through divergence",
           {"a": "lower nodes", "b": "lower nodes near onset", "c": "upper nodes",
            "d": "upper nodes near onset"},
-          "tetherdyn.stability:figure_6", "tetherdyn.reproduce:figure_6", time_domain=True),
+          "tetherdyn.reproduce:figure_6", time_domain=True),
     _spec(7, "Deflection of node 2 and total energy for ascents at vt = 0.2 ... 0.5",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
-          "tetherdyn.charts:figure_7", "tetherdyn.stability:figure_7", time_domain=True),
+          "tetherdyn.charts:figure_7", time_domain=True),
     _spec(8, "Total, kinetic and potential energy for ascents at vt = 0.2 and 0.3",
           {"a": "vt = 0.2", "b": "vt = 0.3"},
-          "tetherdyn.charts:figure_8", "tetherdyn.stability:figure_8", time_domain=True),
+          "tetherdyn.charts:figure_8", time_domain=True),
     _spec(9, "Real and imaginary parts of the first three eigenvalues, ascent",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
-          "tetherdyn.charts:figure_9", "tetherdyn.stability:figure_9"),
+          "tetherdyn.charts:figure_9"),
     _spec(10, "Deployment charts",
           {"a": "stability boundary t*(vt) in the (tbar, vt) plane",
            "b": "maximum safe elevation h*(vt) for several buoyancies"},
-          "tetherdyn.charts:figure_10", "tetherdyn.stability:figure_10"),
+          "tetherdyn.charts:figure_10"),
     _spec(11, "Real and imaginary parts of the first three eigenvalues, descent",
           {"a": "vt = -1e-4", "b": "vt = -1e-3"},
-          "tetherdyn.charts:figure_11", "tetherdyn.stability:figure_11"),
+          "tetherdyn.charts:figure_11"),
     _spec(12, "Aerostat deflection relative to the changing length, q_end / l, descent",
           {"a": "vt = -1e-4", "b": "vt = -1e-3"},
-          "tetherdyn.charts:figure_12", "tetherdyn.stability:figure_12", time_domain=True),
+          "tetherdyn.charts:figure_12", time_domain=True),
     _spec(13, "Steady wind: the air-speed profile and the tip response, ascent vt = 0.0025",
           {"a": "steady air-speed profile", "b": "tip deflection"},
-          "tetherdyn.casestudy:figure_13", "tetherdyn.wind:figure_13", time_domain=True),
+          "tetherdyn.casestudy:figure_13", time_domain=True),
     _spec(14, "Harmonic gust u = 0.1 sin(w t) during an ascent at vt = 0.0025",
           {"a": "first three natural frequencies",
            "b": "tip response at one gust frequency (paper: 0.0075)",
            "c": "total energy", "d": "frequency-response surface"},
-          "tetherdyn.sweep:figure_14", "tetherdyn.wind:figure_14", time_domain=True),
+          "tetherdyn.sweep:figure_14", time_domain=True),
     _spec(15, "Harmonic gust u = 0.1 sin(w t) during a descent at |vt| = 0.0025",
           {"a": "first three natural frequencies", "b": "tip response at w = 0.1",
            "c": "total energy", "d": "frequency-response surface"},
-          "tetherdyn.sweep:figure_15", "tetherdyn.wind:figure_15", time_domain=True),
+          "tetherdyn.sweep:figure_15", time_domain=True),
     _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
           {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
            "d": "first three eigenvalues"},
@@ -188,24 +186,20 @@ def scenario_files(number: int, directory: Path | None = None) -> list[Path]:
 def resolve(number: int) -> Callable:
     """Import and return the function that draws figure ``number``.
 
-    Raises :class:`InputError` naming every target tried when none is importable.
+    Raises :class:`InputError` when the spec's target is not importable.
     """
     spec = _spec_for(number)
-    tried = []
-    for target in (spec.target, *spec.alternatives):
-        mod_name, _, func_name = target.partition(":")
-        try:
-            module = importlib.import_module(mod_name)
-        except ModuleNotFoundError as exc:
-            if exc.name and mod_name.startswith(exc.name):
-                tried.append(f"{target} (no module)")
-                continue
+    mod_name, _, func_name = spec.target.partition(":")
+    try:
+        module = importlib.import_module(mod_name)
+    except ModuleNotFoundError as exc:
+        if not (exc.name and mod_name.startswith(exc.name)):
             raise
-        func = getattr(module, func_name, None)
-        if callable(func):
-            return func
-        tried.append(f"{target} (no function)")
-    raise InputError(f"figure {number}: no figure function available; tried " + ", ".join(tried))
+        module = None
+    func = getattr(module, func_name, None)
+    if not callable(func):
+        raise InputError(f"figure {number}: no figure function {spec.target}")
+    return func
 
 
 # --------------------------------------------------------------------- plotted data
@@ -331,21 +325,6 @@ class FigureRecord:
     target: str = ""
 
 
-def _save(fig, path: Path) -> None:
-    try:
-        from .plots import save_figure
-    except ImportError:
-        save_figure = None
-    if save_figure is not None:
-        try:
-            save_figure(fig, path)
-            if path.exists():
-                return
-        except TypeError:
-            pass
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-
-
 def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
                reduced: bool = False, scenario_dir: Path | None = None) -> FigureRecord:
     """Make figure ``number`` into ``out_dir``; never raises for a failing figure.
@@ -361,6 +340,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
+    from .plots import save_figure
 
     spec = _spec_for(number)
     out = Path(out_dir)
@@ -383,7 +364,7 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         parts = []
         for suffix, fig in figs:
             name = f"{spec.stem}{suffix}.png"
-            _save(fig, out / name)
+            save_figure(fig, out / name)
             rec.images.append(name)
             ds_fig = plotted_data(fig, figure=f"{spec.stem}{suffix}")
             parts.append(_prefixed(ds_fig, suffix) if suffix else ds_fig)
