@@ -571,7 +571,7 @@ def compare_with_fe(
     samples_per_period: float = 40.0,
     modal_instants: int = 200,
     envelope_method: str = "peaks",
-    lumped: bool = False,
+    lumped: bool | None = None,
     method: str | None = None,
     rtol: float = 1e-7,
     atol: float | None = None,
@@ -585,7 +585,9 @@ def compare_with_fe(
     run uses :func:`tetherdyn.integrate.simulate` (``method``, ``rtol``, ``atol``;
     default absolute tolerance ``1e-9`` of the tip amplitude); envelopes use
     :func:`tetherdyn.envelope.envelope` (``envelope_method``); the FE first mode is
-    evaluated at ``modal_instants`` equally spaced instants (:func:`first_mode`).
+    evaluated at ``modal_instants`` equally spaced instants (:func:`first_mode`), with
+    the mass matrix (consistent or lumped) the run used (``lumped=None``: the
+    integrator's default for ``method``).
     """
     from . import integrate  # noqa: PLC0415
     from .envelope import envelope  # noqa: PLC0415
@@ -610,6 +612,7 @@ def compare_with_fe(
     if sol.status != 0:
         raise IntegrationError(f"finite-element run stopped early: {sol.message}")
     t = sol.t
+    lumped = bool(sol.options["lumped"])
     fe_tip = sol.tip[:, 0]
     rom = one_mode_response(deployment, amp, float(v0[-1]), model=model, t_eval=t,
                             t_span=(t[0], t[-1]))
@@ -714,14 +717,13 @@ def comparison_from_scenario(scenario, *, mesh: int | None = None, reduced: bool
     dep = scenario.build_deployment(s)
     disc = scenario.build_discretization()
     opts = scenario.integrator_options(dep)
-    lumped = bool(opts.get("lumped", opts.get("method") == "central"))
     q0, v0 = scenario.build_initial_state(dep, disc)
     r = scenario["rom"]
     return compare_with_fe(
         dep, q0, v0, disc=disc, model=r["model"], t_span=opts["t_span"],
         samples_per_period=24.0 if reduced else r["samples_per_period"],
         modal_instants=min(60, r["modal_instants"]) if reduced else r["modal_instants"],
-        envelope_method=r["envelope"], lumped=lumped, method=opts.get("method"),
+        envelope_method=r["envelope"], lumped=opts.get("lumped"), method=opts.get("method"),
         rtol=opts["rtol"], callback=callback,
     )
 
