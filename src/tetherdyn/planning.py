@@ -117,7 +117,6 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
         return ss.length_to_si(lfe) - L
 
     lo = weight * (1 + 1e-9) + max(0.0, s.aerostat_mass * a)
-    lo = max(lo, weight * (1 + 1e-9))
     hi = max(2 * fb, lo * 1.01)
     if excess(lo) >= 0:
         fe = lo
