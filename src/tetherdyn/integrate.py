@@ -195,7 +195,13 @@ class _Model:
         self.nint = c.shape[1]
 
     def state(self, t: float) -> tuple[float, float, float]:
-        """``(l, ldot, lddot)`` at one time, in plain floats."""
+        """``(l, ldot, lddot)`` at one time, in plain floats.
+
+        The same piecewise polynomial as :meth:`Deployment.state` (end pieces
+        extrapolated, as ``PPoly`` does), evaluated by Horner's rule on the
+        coefficients unpacked in ``__init__``: about 0.6 us against 11 us for the
+        three ``PPoly`` calls, and a ``gauss4`` step needs it at two stage times.
+        """
         i = bisect.bisect_right(self.x, t) - 1
         i = 0 if i < 0 else (self.nint - 1 if i >= self.nint else i)
         tau = t - self.x[i]
