@@ -32,21 +32,28 @@ edit it by hand.
 
 def render() -> str:
     """The Markdown text of docs/cli.md."""
-    os.environ["COLUMNS"] = WIDTH  # argparse wraps help at the terminal width
     from tetherdyn.cli import build_parser
 
-    parser = build_parser()
-    parser.prog = "tetherdyn"
-    out = [INTRO, "```text", parser.format_help().rstrip(), "```", ""]
-    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    for action in subs:
-        helps = {c.dest: c.help for c in action._choices_actions}
-        for name in sorted(action.choices):
-            sp = action.choices[name]
-            out += [f"## `tetherdyn {name}`", ""]
-            if helps.get(name):
-                out += [helps[name][0].upper() + helps[name][1:] + ".", ""]
-            out += ["```text", sp.format_help().rstrip(), "```", ""]
+    saved = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = WIDTH  # argparse wraps help at the terminal width
+    try:
+        parser = build_parser()
+        parser.prog = "tetherdyn"
+        out = [INTRO, "```text", parser.format_help().rstrip(), "```", ""]
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        for action in subs:
+            helps = {c.dest: c.help for c in action._choices_actions}
+            for name in sorted(action.choices):
+                sp = action.choices[name]
+                out += [f"## `tetherdyn {name}`", ""]
+                if helps.get(name):
+                    out += [helps[name][0].upper() + helps[name][1:] + ".", ""]
+                out += ["```text", sp.format_help().rstrip(), "```", ""]
+    finally:  # leave the caller's environment (e.g. the test process) as it was
+        if saved is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = saved
     return "\n".join(out)
 
 
