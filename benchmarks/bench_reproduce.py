@@ -4,8 +4,8 @@ Baseline: the figures made one after another in this process (``jobs=1``). Compa
 the same figures over 2 worker processes (``jobs=2``, the project's 2-core machine).
 Accuracy: the plotted data of each figure (``figN.nc``) must agree between the runs; the
 table prints the largest difference of every plotted curve relative to the curve's
-largest value (0, or round-off amplified by a divergent run where a sparse eigensolver
-with a random start vector sets the initial mode).
+largest value (0 expected: worker processes compute the same numbers; round-off
+amplified by a divergent run would show here).
 
     python benchmarks/bench_reproduce.py            # a representative subset
     python benchmarks/bench_reproduce.py --all      # every figure (a few minutes)
