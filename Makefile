@@ -36,7 +36,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/tetherdyn reproduce --out tetherdyn-out/reproduce
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks scripts
 
 clean:
 	rm -rf $(VENV) tetherdyn-out .pytest_cache
