@@ -487,7 +487,7 @@ class _Tracker:
 
     def __init__(self, deployment, disc, k, method, opts):
         self.dep, self.disc, self.k, self.method, self.opts = deployment, disc, k, method, opts
-        self.t = None
+        self.t = self.t2 = None
         self.lam = self.lam2 = None
         self.X = None
         self.substeps = 0
@@ -520,8 +520,8 @@ class _Tracker:
         return (M, G, K), lam, X
 
     def _step(self, t, depth):
-        pred = self.lam if self.lam2 is None else 2 * self.lam - self.lam2
-        if self.lam is not None and self.lam2 is not None and self.t2 != self.t:
+        pred = self.lam  # linear extrapolation from the last two instants, where there are two
+        if self.lam2 is not None and self.t2 != self.t:
             pred = self.lam + (self.lam - self.lam2) * (t - self.t) / (self.t - self.t2)
         mats, lam, X = self._candidates(t, pred if self.lam is not None else [])
         if self.lam is None:
@@ -538,8 +538,6 @@ class _Tracker:
 
     def advance(self, t):
         """Track to ``t``; returns ``(lam (k,), X (n, k), error (k,))``."""
-        if self.lam is None:
-            self.t2 = None
         mats, lam, X = self._step(t, 0)
         return lam, X, _residual_error(*mats, lam, X)
 
