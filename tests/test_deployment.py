@@ -74,6 +74,17 @@ def test_constant_rate():
     assert dep.time_at_length(S.length_to_nondim(1e6)) is None
 
 
+def test_time_at_length_first_crossing_and_after():
+    # L = 200 - 2 t + 0.01 t^2 [m]: 150 m at t = 100 (1 -+ 1/sqrt(2)) s
+    dep = constant_acceleration(S, 0.02, 300.0, initial_length=200.0, initial_rate=-2.0)
+    l150 = S.length_to_nondim(150.0)
+    t_a, t_b = 100.0 * (1.0 - 0.5 ** 0.5), 100.0 * (1.0 + 0.5 ** 0.5)
+    assert S.time_to_si(dep.time_at_length(l150)) == pytest.approx(t_a, rel=1e-12)
+    t = dep.time_at_length(l150, after=S.time_to_nondim(100.0))
+    assert S.time_to_si(t) == pytest.approx(t_b, rel=1e-12)
+    assert dep.time_at_length(l150, after=S.time_to_nondim(200.0)) is None
+
+
 def test_constant_acceleration_from_rest_and_from_a_rate():
     dep = constant_acceleration(S, 0.02, 100.0, initial_length=30.0)
     t = np.linspace(0.0, 100.0, 5)

@@ -64,7 +64,8 @@ class Deployment:
             raise InputError("deployment: the horizon must have positive duration")
         lmin, tmin = _minimum(self.ppoly, t0, t1)
         if lmin <= 0.0:
-            ts = self.system.time_to_si(_first_nonpositive(self.ppoly, t0, t1))
+            tz = t0 if self.ppoly(t0) <= 0.0 else self.time_at_length(0.0)
+            ts = self.system.time_to_si(t1 if tz is None else tz)
             raise InputError(
                 f"deployment: the tether length reaches zero at t = {ts:.6g} s "
                 f"(inside the horizon of {self.system.time_to_si(t1 - t0):.6g} s)"
@@ -120,9 +121,15 @@ class Deployment:
         """Nondimensional acceleration ``lddot`` at nondimensional times ``t``."""
         return self.ppoly(np.asarray(t, dtype=float), 2)
 
-    def time_at_length(self, l_target: float) -> float | None:
-        """First nondimensional time at which ``l`` equals ``l_target`` (None if never)."""
+    def time_at_length(self, l_target: float, *, after: float | None = None) -> float | None:
+        """First nondimensional time at which ``l`` equals ``l_target`` (None if never).
+
+        Searched from ``after`` (nondimensional; default the start of the horizon) to
+        the end of the horizon.
+        """
         t0, t1 = self.horizon
+        if after is not None:
+            t0 = max(t0, float(after))
         shifted = PPoly(self.ppoly.c.copy(), self.ppoly.x.copy())
         shifted.c[-1] -= l_target
         r = shifted.roots(extrapolate=False)
@@ -162,14 +169,6 @@ def _minimum(pp: PPoly, t0: float, t1: float) -> tuple[float, float]:
     vals = pp(cand_a)
     k = int(np.argmin(vals))
     return float(vals[k]), float(cand_a[k])
-
-
-def _first_nonpositive(pp: PPoly, t0: float, t1: float) -> float:
-    if pp(t0) <= 0:
-        return t0
-    r = pp.roots(extrapolate=False)
-    r = r[(r >= t0) & (r <= t1)]
-    return float(r.min()) if r.size else t1
 
 
 def _si_pieces_to_nondim(system: System, c_si: np.ndarray, x_si: np.ndarray) -> PPoly:

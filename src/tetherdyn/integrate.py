@@ -41,7 +41,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import PPoly
 from scipy.linalg import get_blas_funcs, get_lapack_funcs
 from scipy.optimize import brentq
 
@@ -584,13 +583,9 @@ def simulate(
         if model.state(t0)[0] <= length_floor:
             t_end, floor_hit = t0, True
         else:
-            pp = deployment.ppoly
-            shifted = PPoly(pp.c.copy(), pp.x.copy())
-            shifted.c[-1] -= length_floor
-            r = shifted.roots(extrapolate=False)
-            r = r[(r > t0) & (r <= t1)]
-            if r.size:
-                t_end, floor_hit = float(r.min()), True
+            t_hit = deployment.time_at_length(length_floor, after=t0)
+            if t_hit is not None and t_hit <= t1:
+                t_end, floor_hit = t_hit, True
 
     if slope_limit is not None:
         s0, e0, _ = _slope(q, dz, model.state(t0)[0])
