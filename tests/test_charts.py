@@ -75,3 +75,28 @@ def test_chart_command_writes_files(tmp_path, capsys):
     assert "rate" in capsys.readouterr().err
     assert main(["chart", "--rates", "0", "-o", str(tmp_path)]) == 2
     assert "--rates must be a positive integer" in capsys.readouterr().err
+
+
+def test_run_with_critical_times_and_the_simulate_figures(tmp_path):
+    """One integration of a short ascent through divergence: the FE t* is the closed-form
+    critical length reached at the constant rate, and ``tetherdyn stability --simulate``
+    writes the deflection and energy figures of that run."""
+    sc = tmp_path / "ascent.toml"
+    sc.write_text(
+        '[system]\npreset = "table1"\n'
+        '[deployment]\nkind = "constant_rate"\nrate_nondim = 0.2\nduration_nondim = 56000\n'
+        "[mesh]\nelements = 8\n"
+        '[initial]\nkind = "mode"\nmode = 1\ntip_amplitude_nondim = 1e-3\n'
+        "[integrator]\nrtol = 1e-5\noutput_points = 201\n"
+        "[events]\nslope_limit_rad = false\n"
+        "[stability]\ninstants = 10\nmodes = 2\n"
+    )
+    run, dep, disc, sol, crit, cont = charts.run_with_critical_times(sc, mesh=6)
+    assert disc.n == 6 and run["mesh"]["elements"] == 6
+    lstar = exact.fe_divergence_length(S, S.rate_to_si(0.2), 6) / S.reference_length
+    assert crit.kind == "divergence" and abs(crit.length / lstar - 1) < 1e-12
+    assert abs(cont.length_m / exact.divergence_length(S, S.rate_to_si(0.2)) - 1) < 1e-12
+    assert sol.t[0] == dep.horizon[0] and abs(sol.t[-1] - dep.horizon[1]) < 1e-9 * sol.t[-1]
+    assert main(["stability", str(sc), "-o", str(tmp_path), "-q", "--simulate"]) == 0
+    for what in ("eigenvalues", "deflection", "energies"):
+        assert (tmp_path / f"ascent_{what}.png").stat().st_size > 1000
