@@ -176,9 +176,9 @@ def _upper(lam: np.ndarray, X: np.ndarray):
 
 def _residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
     """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column."""
-    Mx = banded.matvec(M.astype(complex), X)
-    Gx = banded.matvec(G.astype(complex), X)
-    Kx = banded.matvec(K.astype(complex), X)
+    Mx = banded.matvec(M, X)
+    Gx = banded.matvec(G, X)
+    Kx = banded.matvec(K, X)
     r = lam**2 * Mx + lam * Gx + Kx
     dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
     with np.errstate(divide="ignore", invalid="ignore"):
