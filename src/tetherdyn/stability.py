@@ -71,6 +71,7 @@ roller at zero elevation, small deflections).
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -848,6 +849,12 @@ def continuum_critical_time(deployment: Deployment) -> CriticalTime:
                    "detects divergence only)")
 
 
+# The keyword-only options of critical_time, which converged_critical_time passes on.
+_CRITICAL_TIME_OPTIONS = frozenset(
+    name for name, p in inspect.signature(critical_time).parameters.items()
+    if p.kind is inspect.Parameter.KEYWORD_ONLY)
+
+
 @dataclass(frozen=True)
 class ConvergenceStudy:
     """FE critical times on refined uniform meshes and their extrapolation to ``h -> 0``.
@@ -878,12 +885,11 @@ def converged_critical_time(
     """FE ``t*`` on uniform meshes refined by a constant ratio, observed order,
     Richardson extrapolation to zero element size, and the continuum value.
 
-    ``options`` are passed to :func:`critical_time` (``k``, ``lumped``, ``added_mass``,
-    ``damping``, ``method``, ``samples``, ``rtol``); unknown names are refused.
+    ``options`` are passed to :func:`critical_time` (its keyword-only options: ``k``,
+    ``lumped``, ``added_mass``, ``damping``, ``method``, ``samples``, ``rtol``,
+    ``fast_path``); unknown names are refused.
     """
-    allowed = {"k", "lumped", "added_mass", "damping", "method", "samples", "rtol",
-               "fast_path"}
-    bad = set(options) - allowed
+    bad = set(options) - _CRITICAL_TIME_OPTIONS
     if bad:
         raise InputError(f"converged_critical_time: unknown option(s) {sorted(bad)}")
     ns = tuple(int(n) for n in n_elements)
