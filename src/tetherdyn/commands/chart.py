@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import check_positive
+from ._common import add_quiet_option, check_positive
 from .plan import add_system_options, parse_quantity, system_from_args
 
 
@@ -29,7 +29,7 @@ def register(sub) -> None:
     p.add_argument("--elements", type=int, default=50, metavar="N", help="FE elements")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
                    metavar="DIR", help="output folder (default tetherdyn-out)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no summary")
+    add_quiet_option(p, "no summary")
     p.set_defaults(func=run)
 
 
