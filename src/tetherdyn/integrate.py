@@ -97,13 +97,6 @@ class TipLoad:
         """Damping coefficient at time ``t``."""
         return float(self.damping(t)) if callable(self.damping) else float(self.damping)
 
-    def force_at(self, t: float, n: int, k: int) -> np.ndarray:
-        """Load vector of shape ``(n, k)`` at time ``t`` (only the tip entry non-zero)."""
-        f = np.zeros((n, k))
-        if self.force is not None:
-            f[-1, :] = self.force(t)
-        return f
-
 
 @dataclass(frozen=True, eq=False)
 class Solution:
@@ -243,9 +236,6 @@ class _Model:
 class _Gauss4:
     """2-stage Gauss-Legendre collocation on the second-order system."""
 
-    order = 4
-    has_acceleration = False
-
     def __init__(self, model: _Model):
         self.m = model
         n = model.n
@@ -317,12 +307,9 @@ class _Gauss4:
 class _Newmark:
     """Newmark family: ``beta = 1/4`` (average acceleration) or ``beta = 0`` (central)."""
 
-    has_acceleration = True
-
     def __init__(self, model: _Model, beta: float):
         self.m = model
         self.beta = beta
-        self.order = 2
 
     def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray):
         m = self.m
@@ -365,7 +352,6 @@ class _GeneralizedAlpha:
         self.af = rho / (rho + 1.0)
         self.gamma = 0.5 - self.am + self.af
         self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
-        self.order = 2
 
     def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray):
         m, am, af, gm, bt = self.m, self.am, self.af, self.gamma, self.beta
