@@ -346,6 +346,23 @@ def test_section_run_by_elsewhere_is_refused_not_ignored(monkeypatch):
         sc.run_scenario(s)
 
 
+@pytest.mark.parametrize("method, lumped", [(None, None), (None, True), (None, False),
+                                            ("central", None), ("central", True),
+                                            ("newmark", None)])
+def test_lumped_mass_is_the_one_the_run_uses(method, lumped):
+    """Scenario.lumped_mass (what analyses of the scenario use) is the mass lumping the
+    integrator actually applied, as recorded in the Solution's options."""
+    raw = {"system": {"preset": "table1"},
+           "deployment": {"kind": "hold", "duration_s": 0.5, "initial_length_m": 50.0},
+           "mesh": {"elements": 4}, "integrator": {"output_points": 3}}
+    if method is not None:
+        raw["integrator"]["method"] = method
+    if lumped is not None:
+        raw["mesh"]["lumped_mass"] = lumped
+    s = scenario_from_dict(raw)
+    assert sc.run_scenario(s).options["lumped"] is s.lumped_mass
+
+
 PACKAGED = sorted((Path(sc.__file__).parent / "scenarios").glob("*.toml"))
 
 

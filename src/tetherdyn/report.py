@@ -125,7 +125,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     s = sc.build_system()
     dep = sc.build_deployment(s)
     disc = sc.build_discretization()
-    lumped = bool(sc["mesh"]["lumped_mass"])
+    lumped = sc.lumped_mass
     t0, t1 = dep.horizon
     warnings: list[str] = []
 

@@ -402,6 +402,14 @@ class Scenario:
                     sec[key] = value
         return scenario_from_dict(raw, folder=self.folder, source=self.source)
 
+    @property
+    def lumped_mass(self) -> bool:
+        """Whether the run lumps the string mass: ``[mesh] lumped_mass`` if given, else
+        the integrator's rule (lumped for the explicit ``central`` scheme only). Analyses
+        of the scenario (eigenvalues, critical times) use the same matrices as its run."""
+        given = self["mesh"]["lumped_mass"]
+        return self["integrator"]["method"] == "central" if given is None else bool(given)
+
     # ---------------------------------------------------------------- builders
     def build_system(self) -> System:
         """The :class:`~tetherdyn.system.System` of ``[system]``."""
@@ -487,9 +495,7 @@ class Scenario:
         v = self["initial"]
         s = deployment.system
         t0 = deployment.horizon[0]
-        lumped = self["mesh"]["lumped_mass"]
-        if lumped is None:
-            lumped = self["integrator"]["method"] == "central"
+        lumped = self.lumped_mass
         kind = v["kind"]
         try:
             if kind == "rest":
