@@ -131,9 +131,9 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
 def describe_plan(system: System, target_elevation: float, rate: float,
                   acceleration: float = 0.0, *, n_elements: int = 50) -> str:
     """The plan in words: ceiling, margin to the target and the lift the target needs."""
-    h = max_safe_elevation(system, rate, acceleration, n_elements=n_elements)
-    r = required_buoyancy(system, target_elevation, rate, acceleration,
-                          n_elements=n_elements)
+    disc = _disc(n_elements)  # one discretization for both
+    h = max_safe_elevation(system, rate, acceleration, n_elements=disc)
+    r = required_buoyancy(system, target_elevation, rate, acceleration, n_elements=disc)
     L = r.target_elevation_m
     margin = h.continuum_m - L
     lines = [
