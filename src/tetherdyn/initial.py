@@ -42,7 +42,7 @@ def _frozen(deployment: Deployment, disc: Discretization, t0: float | None, lump
     ell, ld, ldd = (float(x) for x in deployment.state(t))
     M, G, K = matrices(disc, ell, ld, ldd, s.Ft, s.mt, lumped=lumped,
                        tip_added_mass=added_mass)
-    return t, ld, M, G, K
+    return ld, M, G, K
 
 
 def check_state(disc: Discretization | int, q0, v0=None) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +131,7 @@ def mode(
     if not isinstance(mode, int | np.integer) or not 1 <= mode <= n:
         raise InputError(f"mode must be an integer from 1 to {n}, got {mode!r}")
     amp = deployment.system.length_to_nondim(require_finite("tip_amplitude", tip_amplitude))
-    _, ld, M, G, K = _frozen(deployment, disc, t0, lumped, added_mass)
+    ld, M, G, K = _frozen(deployment, disc, t0, lumped, added_mass)
     if ld == 0.0:
         if n <= _DENSE_MAX:
             w2, vec = sla.eig(banded.to_dense(K), banded.to_dense(M))
@@ -171,7 +171,7 @@ def static_deflection(
     s = deployment.system
     f = np.zeros(disc.n)
     f[-1] = s.force_to_nondim(require_finite("tip_force", tip_force))
-    _, _, _, _, K = _frozen(deployment, disc, t0, False, 0.0)
+    *_, K = _frozen(deployment, disc, t0, False, 0.0)
     q = banded.solve(K, f)
     if not np.all(np.isfinite(q)):
         raise InputError("static_deflection: the frozen stiffness is singular (divergence)")
