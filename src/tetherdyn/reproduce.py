@@ -400,11 +400,11 @@ def _prefixed(ds, suffix: str):
 
 @contextlib.contextmanager
 def _progress(total: int, enabled: bool):
-    """Yield ``advance(done, note)`` driving a figures bar on stderr (or doing nothing)."""
+    """Yield ``advance(done)`` driving a figures bar on stderr (or doing nothing)."""
     from .progress import progress_bar
 
     with progress_bar(description="figures", quiet=not enabled, delay=0.0) as callback:
-        def advance(done: int, note: str = "") -> None:
+        def advance(done: int) -> None:
             if callback is not None:
                 callback(float(done), done / total)
 
