@@ -176,3 +176,14 @@ def test_scenario_without_wind_runs_the_bare_tether_from_its_initial_state():
     q0, _ = initial.mode(fr.deployment, fr.solution.disc, mode=1, tip_amplitude=0.01,
                          t0=fr.deployment.horizon[0])
     np.testing.assert_allclose(fr.solution.q[0, :, 0], q0, rtol=1e-12)
+
+
+def test_descent_in_wind_flutters_from_the_start_and_runs_the_whole_deployment():
+    """A descent is flutter-unstable from t0 (DESIGN section 5): the verdict says so and,
+    unlike divergence, the run is not cut short at t* (that would leave no run at all)."""
+    path = case_study_path("1").parent / "fig15_gust_descent.toml"
+    cs = run_case_study(load_scenario(path).updated({"mesh": {"elements": 8}}), eigen_points=10)
+    t0, t1 = cs.forced.solution.deployment.horizon
+    assert cs.critical.kind == "flutter" and cs.critical.t == pytest.approx(t0)
+    assert not cs.stable and "flutter" in cs.verdict
+    assert cs.forced.solution.t[-1] == pytest.approx(t1)

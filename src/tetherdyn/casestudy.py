@@ -336,7 +336,7 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     if not isinstance(eigen_points, int) or eigen_points < 2:
         raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
     sc2, s, dep, disc, wind, model, load = _prepare(sc, mesh)
-    lumped = bool(sc2["mesh"]["lumped_mass"])
+    lumped = sc2.lumped_mass
     if sc2["wind"]["stability_added_mass"]:
         am, damp = load.added_mass, load.damping
     else:
@@ -345,8 +345,10 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     crit = stability.critical_time(dep, disc, k=3, lumped=lumped, added_mass=am, damping=damp)
     cont = stability.continuum_critical_time(dep)
     # past divergence the linear model only grows without bound: run to 1 % of t* beyond
-    # the predicted t*, enough for the simulation to show the divergence itself
-    t_end = crit.t + OVERRUN * (crit.t - t0) if crit.found else None
+    # the predicted t*, enough for the simulation to show the divergence itself. Flutter
+    # (a descent, unstable from the start) grows slowly: the whole deployment is run.
+    overrun = crit.found and crit.kind == "divergence" and crit.t > t0
+    t_end = crit.t + OVERRUN * (crit.t - t0) if overrun else None
     fr = forced_response(sc2, t_end=t_end, callback=callback)
     times = np.linspace(t0, t1, eigen_points)
     hist = stability.eigenvalues(dep, disc, times, k=3, lumped=lumped, added_mass=am,
@@ -354,7 +356,7 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     return CaseStudy(name, fr, hist, crit, cont,
                      info={"eigen_points": eigen_points,
                            "stability_added_mass": int(bool(am)),
-                           "run_overrun_fraction": OVERRUN if crit.found else 0.0})
+                           "run_overrun_fraction": OVERRUN if overrun else 0.0})
 
 
 # ========================================================================= figures
