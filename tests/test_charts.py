@@ -100,3 +100,24 @@ def test_run_with_critical_times_and_the_simulate_figures(tmp_path):
     assert main(["stability", str(sc), "-o", str(tmp_path), "-q", "--simulate"]) == 0
     for what in ("eigenvalues", "deflection", "energies"):
         assert (tmp_path / f"ascent_{what}.png").stat().st_size > 1000
+
+
+def test_stability_analysis_uses_the_lumping_of_the_run():
+    """A central-scheme scenario without [mesh] lumped_mass is integrated with the lumped
+    string mass, so its eigen-analysis is that of the lumped matrices, not the consistent
+    ones."""
+    from tetherdyn import stability as st
+    from tetherdyn.scenario import scenario_from_dict
+
+    raw = {"system": {"preset": "table1"},
+           "deployment": {"kind": "constant_rate", "rate_nondim": 0.2, "duration_nondim": 1e3},
+           "mesh": {"elements": 8}, "integrator": {"method": "central"},
+           "stability": {"instants": 2, "modes": 2}}
+    sc = scenario_from_dict(raw)
+    assert sc.lumped_mass
+    hist, _, _ = charts.stability_analysis(sc)
+    dep = sc.build_deployment(sc.build_system())
+    for lumped in (True, False):
+        ref = st.eigenvalues(dep, 8, hist.t, 2, lumped=lumped)
+        same = np.allclose(hist.lam, ref.lam, rtol=1e-12, atol=0)
+        assert same == lumped

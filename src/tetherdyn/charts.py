@@ -257,7 +257,7 @@ def stability_analysis(scenario, *, mesh: int | None = None, progress: bool = Fa
     dep = sc.build_deployment(s)
     disc = sc.build_discretization()
     v = sc["stability"]
-    opts = dict(lumped=bool(sc["mesh"]["lumped_mass"]),
+    opts = dict(lumped=sc.lumped_mass,
                 added_mass=s.mass_to_nondim(v["tip_added_mass_kg"]),
                 damping=s.damping_to_nondim(v["tip_damping_n_s_m"]))
     k = min(v["modes"], disc.n)
@@ -308,7 +308,7 @@ def run_with_critical_times(scenario, *, mesh: int | None = None,
     dep = sc.build_deployment(sc.build_system())
     disc = sc.build_discretization()
     sol = run_scenario(sc)
-    crit = st.critical_time(dep, disc, lumped=bool(sc["mesh"]["lumped_mass"]))
+    crit = st.critical_time(dep, disc, lumped=sc.lumped_mass)
     cont = st.continuum_critical_time(dep)
     return sc, dep, disc, sol, crit, cont
 
