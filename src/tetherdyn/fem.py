@@ -289,9 +289,7 @@ def matrices(
     k_tr, k_ce, k_st, k_we = stiffness_coefficients(l, ldot, lddot, Ft, mtt)
     K = (k_tr * disc.transport + k_ce * disc.centrifugal
          + k_st * disc.stiffness + k_we * disc.weight)
-    M = np.array(M)
-    G = np.array(G)
-    M[..., 1, -1] += mt + tip_added_mass
+    M[..., 1, -1] += mt + tip_added_mass                 # M, G: fresh products, writable
     G[..., 1, -1] += tip_damping
     return Matrices(M, G, K)
 
