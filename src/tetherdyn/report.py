@@ -30,14 +30,6 @@ from .errors import InputError
 
 __all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
 
-OVERRUN = 0.02
-"""A divergent run is simulated to this fraction of the elapsed time past ``t*``."""
-
-SMALL_ANGLE_DEG = 5.0
-"""Tether inclination [deg] beyond which the small-angle model is flagged (scenarios with
-a ``[wind]`` section use its ``inclination_limit_deg``)."""
-
-
 @dataclass(frozen=True)
 class Verdict:
     """Stability of a deployment (all times in seconds from the start, lengths in m).
@@ -111,9 +103,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     progress:
         Show a progress bar for the time integration.
     """
-    from . import stability
     from .plots import new_figure
-    from .scenario import Scenario, load_scenario, run_scenario
+    from .scenario import Scenario, load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mesh is not None:
@@ -129,41 +120,18 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     t0, t1 = dep.horizon
     warnings: list[str] = []
 
-    # -- tip response: with a [wind] section the forced response of the case-study
-    #    module (wind loads on the aerostat), otherwise the scenario's free response
+    # -- the run, the eigenvalue history, the FE critical time and the continuum limit:
+    #    the case-study analysis (with a [wind] section the forced response in wind,
+    #    otherwise the scenario's free response; a divergent run ends shortly after t*)
+    from .casestudy import OVERRUN, run_case_study
     from .progress import progress_bar
-    from .wind import monitor_inclination
 
-    # Divergence is K turning singular, whatever the mass and damping on the aerostat, so
-    # its time is known before the run; past it the linear model only grows without
-    # bound, so the simulation ends OVERRUN (as a fraction of the elapsed time) after it.
-    crit = stability.critical_time(dep, disc, lumped=lumped)
-    t_end = None
-    if crit.kind == "divergence" and crit.t > t0:
-        t_end = min(t1, crit.t + OVERRUN * (crit.t - t0))
-    eig_opts = {}
     with progress_bar(description="simulate", quiet=not progress) as callback:
-        with np.errstate(over="ignore", invalid="ignore"):   # divergent runs overflow
-            if "wind" in sc:
-                from .casestudy import forced_response
-
-                fr = forced_response(sc, callback=callback, t_end=t_end)
-                sol, incl = fr.solution, fr.inclination
-                if sc["wind"]["stability_added_mass"]:
-                    eig_opts = dict(added_mass=fr.load.added_mass, damping=fr.load.damping)
-            else:
-                run = sc if t_end is None or t_end >= t1 else sc.updated(
-                    {"integrator": {"t_end_nondim": t_end, "t_end_s": None}})
-                sol = run_scenario(run, callback=callback)
-                incl = monitor_inclination(sol, limit_deg=SMALL_ANGLE_DEG)
-
-    # -- eigenvalue history, the FE critical time and the continuum limit
-    tq = np.linspace(t0, t1, eigen_points)
-    hist = stability.eigenvalues(dep, disc, tq, 3, lumped=lumped, vectors=False, **eig_opts)
-    lam = hist.lam
-    if eig_opts:      # flutter (and the classification) may depend on them
-        crit = stability.critical_time(dep, disc, lumped=lumped, **eig_opts)
-    cont = stability.continuum_critical_time(dep)
+        cs = run_case_study(sc, eigen_points=eigen_points, callback=callback)
+    sol, incl = cs.forced.solution, cs.forced.inclination
+    hist, crit, cont = cs.history, cs.critical, cs.continuum
+    cut_short = cs.info["run_overrun_fraction"] > 0
+    lam, tq = hist.lam, hist.t
     from . import planning
 
     tt = np.linspace(t0, t1, 4001)
@@ -245,8 +213,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     axs[0].plot(ts, tip_m, lw=0.8)
     axs[0].set_ylabel("tip deflection [m]")
     axs[0].set_title("Tip (aerostat) response" + (
-        f" (run ends {100 * OVERRUN:g} % past t*)" if t_end is not None and t_end < t1
-        else ""))
+        f" (run ends {100 * OVERRUN:g} % past t*)" if cut_short else ""))
     axs[1].plot(ts, incl_deg, lw=0.8)
     axs[1].axhline(limit, color="r", ls=":", lw=0.8,
                    label="small-angle limit")
