@@ -335,3 +335,11 @@ def test_fe_divergence_length_converges_to_the_continuum_at_first_order():
         lead = s.length_to_si(s.Ft) * (0.5 + 0.5 * vt**2) / ns
         np.testing.assert_allclose(d / lead, 1.0, rtol=2.0 / ns[0])
         assert np.all(np.abs(d / lead - 1) < 2.0 / ns)
+
+
+def test_discretize_returns_a_discretization_unchanged():
+    from tetherdyn.fem import discretize, graded_mesh
+
+    d = discretize(graded_mesh(7, 3.0))
+    assert discretize(d) is d
+    assert discretize(7).mesh.n == 7 and discretize(d.mesh).mesh is d.mesh

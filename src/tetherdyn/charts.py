@@ -87,7 +87,7 @@ def deployment_chart(
                                  dtype=float))
     if b.ndim != 1 or b.size == 0 or not np.all(np.isfinite(b)):
         raise InputError("buoyancies must be a non-empty list of finite numbers [N]")
-    disc = n_elements if isinstance(n_elements, Discretization) else discretize(n_elements)
+    disc = discretize(n_elements)
     L0 = system.reference_length if initial_length is None else float(initial_length)
     if not L0 > 0:
         raise InputError(f"initial_length must be positive, got {L0:g} m")

@@ -197,8 +197,14 @@ class Discretization:
         return self.mesh.n
 
 
-def discretize(mesh: Mesh | int) -> Discretization:
-    """Assemble the basis matrices of ``mesh`` (or of a uniform mesh of ``n`` elements)."""
+def discretize(mesh: Mesh | int | Discretization) -> Discretization:
+    """Assemble the basis matrices of ``mesh`` (or of a uniform mesh of ``n`` elements).
+
+    A :class:`Discretization` is returned as it is, so every function that takes "a
+    number of elements or a discretization" calls this and nothing else.
+    """
+    if isinstance(mesh, Discretization):
+        return mesh
     if not isinstance(mesh, Mesh):
         mesh = uniform_mesh(mesh)
     mats = {name: assemble(form, mesh) for name, form in FORMS.items()}

@@ -31,10 +31,6 @@ __all__ = ["mode", "static_deflection", "rest", "from_arrays", "check_state",
 _DENSE_MAX = 400  # largest n solved with a dense eigen-solve
 
 
-def _disc(disc: Discretization | int) -> Discretization:
-    return disc if isinstance(disc, Discretization) else discretize(disc)
-
-
 def _frozen(deployment: Deployment, disc: Discretization, t0: float | None, lumped: bool,
             added_mass: float):
     t = deployment.horizon[0] if t0 is None else float(deployment.check_times(t0))
@@ -50,7 +46,7 @@ def check_state(disc: Discretization | int, q0, v0=None) -> tuple[np.ndarray, np
 
     ``q0`` of shape ``(n,)`` or ``(n, k)``; ``v0`` the same shape or None (rest).
     """
-    n = _disc(disc).n
+    n = discretize(disc).n
     try:
         q = np.array(q0, dtype=float)
     except (TypeError, ValueError):
@@ -126,7 +122,7 @@ def mode(
     nondimensional, as in :class:`~tetherdyn.integrate.TipLoad`. Use the same
     ``lumped`` as the simulation.
     """
-    disc = _disc(disc)
+    disc = discretize(disc)
     n = disc.n
     if not isinstance(mode, int | np.integer) or not 1 <= mode <= n:
         raise InputError(f"mode must be an integer from 1 to {n}, got {mode!r}")
@@ -167,7 +163,7 @@ def static_deflection(
 
     ``K`` frozen at nondimensional ``t0`` (default: start of the profile); ``v0 = 0``.
     """
-    disc = _disc(disc)
+    disc = discretize(disc)
     s = deployment.system
     f = np.zeros(disc.n)
     f[-1] = s.force_to_nondim(require_finite("tip_force", tip_force))
@@ -180,7 +176,7 @@ def static_deflection(
 
 def rest(disc: Discretization | int) -> tuple[np.ndarray, np.ndarray]:
     """The straight tether at rest."""
-    n = _disc(disc).n
+    n = discretize(disc).n
     return np.zeros(n), np.zeros(n)
 
 

@@ -501,8 +501,7 @@ def simulate(
 
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
-    if not isinstance(disc, Discretization):
-        disc = discretize(disc)
+    disc = discretize(disc)
     if lumped is None:
         lumped = method == "central"
     if method == "central" and not lumped:

@@ -68,10 +68,6 @@ def _check_rate(rate: float) -> float:
     return v
 
 
-def _disc(n_elements: int | Discretization) -> Discretization:
-    return n_elements if isinstance(n_elements, Discretization) else discretize(n_elements)
-
-
 def max_safe_elevation(system: System, rate: float, acceleration: float = 0.0, *,
                        n_elements: int | Discretization = 50) -> SafeElevation:
     """Maximum safe elevation [m] at pay-out ``rate`` [m/s] and ``acceleration`` [m/s^2].
@@ -81,7 +77,7 @@ def max_safe_elevation(system: System, rate: float, acceleration: float = 0.0, *
     """
     v = _check_rate(rate)
     a = require_finite("acceleration", acceleration)
-    disc = _disc(n_elements)
+    disc = discretize(n_elements)
     cont = exact.divergence_length(system, v, a)
     lfe = float(critical_length(disc, system.Ft, system.rate_to_nondim(v),
                                 acceleration=system.acceleration_to_nondim(a), mt=system.mt))
@@ -101,7 +97,7 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
     L = require_positive("target_elevation", target_elevation, "m")
     v = _check_rate(rate)
     a = require_finite("acceleration", acceleration)
-    disc = _disc(n_elements)
+    disc = discretize(n_elements)
     s = system
     if s.gravity + a <= 0:
         raise InputError(f"acceleration {a:g} m/s^2 does not exceed -g")
@@ -131,7 +127,7 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
 def describe_plan(system: System, target_elevation: float, rate: float,
                   acceleration: float = 0.0, *, n_elements: int = 50) -> str:
     """The plan in words: ceiling, margin to the target and the lift the target needs."""
-    disc = _disc(n_elements)  # one discretization for both
+    disc = discretize(n_elements)  # one discretization for both
     h = max_safe_elevation(system, rate, acceleration, n_elements=disc)
     r = required_buoyancy(system, target_elevation, rate, acceleration, n_elements=disc)
     L = r.target_elevation_m

@@ -592,8 +592,7 @@ def compare_with_fe(
     from . import integrate  # noqa: PLC0415
     from .envelope import envelope  # noqa: PLC0415
 
-    if not isinstance(disc, fem.Discretization):
-        disc = fem.discretize(disc)
+    disc = fem.discretize(disc)
     q0 = np.asarray(q0, dtype=float).reshape(-1)
     v0 = np.zeros_like(q0) if v0 is None else np.asarray(v0, dtype=float).reshape(-1)
     if q0.shape != (disc.n,) or v0.shape != (disc.n,):

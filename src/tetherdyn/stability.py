@@ -399,10 +399,6 @@ def _check_options(added_mass: float, damping) -> None:
         raise InputError(f"damping must be finite, got {damping!r}")
 
 
-def _as_disc(disc: Discretization | int) -> Discretization:
-    return disc if isinstance(disc, Discretization) else discretize(disc)
-
-
 def eigenvalues(
     deployment: Deployment,
     disc: Discretization | int,
@@ -442,7 +438,7 @@ def eigenvalues(
         Show a progress bar (on stderr, when it is a terminal; see
         :func:`tetherdyn.progress.progress_bar`).
     """
-    disc = _as_disc(disc)
+    disc = discretize(disc)
     _check_k(k, disc.n)
     method = _check_method(method)
     _check_options(added_mass, damping)
@@ -636,7 +632,7 @@ def critical_length(disc: Discretization | int, Ft: float, rate, *,  # noqa: N80
     is the smallest positive real generalized eigenvalue (dense, small ``n``).
     Returns ``<= 0`` where ``K`` is singular or indefinite at every length.
     """
-    disc = _as_disc(disc)
+    disc = discretize(disc)
     vt = np.asarray(rate, dtype=float)
     at = float(acceleration)
     if at == 0.0:
@@ -717,7 +713,7 @@ def critical_time(
     lowest modes is located by :func:`scipy.optimize.brentq`. See the module docstring.
     ``fast_path=False`` forces the general path (for checking one against the other).
     """
-    disc = _as_disc(disc)
+    disc = discretize(disc)
     _check_k(k, disc.n)
     method = _check_method(method)
     _check_options(added_mass, damping)

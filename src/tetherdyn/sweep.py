@@ -288,8 +288,7 @@ def frequency_sweep(
         ``resolve_modes``, ...); unknown names are refused there.
     """
     model = model if model is not None else AeroModel("paper")
-    if not isinstance(disc, Discretization):
-        disc = discretize(disc)
+    disc = discretize(disc)
     s = deployment.system
     w_si = np.atleast_1d(np.asarray(frequencies, dtype=float))
     if w_si.ndim != 1 or w_si.size == 0 or not np.all(np.isfinite(w_si)) or np.any(w_si <= 0):
