@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from timing import best_of
 
 from tetherdyn import fem, initial
 from tetherdyn.deployment import start_cruise_stop
@@ -33,14 +34,6 @@ def _demo():
     return s, d, disc, te
 
 
-def _timed(fn, repeats):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
 
 def _err(sol, ref):
     return float(np.linalg.norm(sol.tip[:, 0] - ref) / np.linalg.norm(ref))
@@ -53,7 +46,7 @@ def _tune(run, values, ref):
     """
     last = None
     for x in values:
-        wall, sol = _timed(lambda x=x: run(x), 1)
+        wall, _, sol = best_of(lambda x=x: run(x), 1)
         e = _err(sol, ref)
         last = (x, sol, e, wall)
         if e <= TARGET:
@@ -75,7 +68,7 @@ def demo_table() -> list[dict]:
         return simulate(d, *cons, disc=disc, method="gauss4", rtol=rtol, t_eval=te)
 
     rtol, sol, e, _ = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip[:, 0])
-    wall, sol = _timed(lambda: gauss(rtol), 3)
+    wall, _, sol = best_of(lambda: gauss(rtol), 3)
     rows.append(dict(name=f"gauss4 adaptive rtol={rtol:g}", sol=sol, wall=wall, err=e))
 
     def newmark(rtol):
@@ -89,7 +82,7 @@ def demo_table() -> list[dict]:
         return simulate(d, *lump, disc=disc, method="central", cfl=cfl, t_eval=te)
 
     for cfl in (0.9, 0.5):      # the largest stable step first, then half of it
-        wall_c, solc = _timed(lambda cfl=cfl: central(cfl), 1)
+        wall_c, _, solc = best_of(lambda cfl=cfl: central(cfl), 1)
         ec = _err(solc, ref_l.tip[:, 0])
         rows.append(dict(name=f"central (explicit, CFL {cfl:g})", sol=solc, wall=wall_c,
                          err=ec, baseline=ec <= TARGET))
@@ -114,7 +107,7 @@ def per_step_table(ns=(50, 200, 800), nsteps=200) -> list[tuple]:
                                 t_span=span, t_eval=[span[1]], slope_limit=None,
                                 lumped=True)
 
-            wall, sol = _timed(run, 3)
+            wall, _, sol = best_of(run, 3)
             row.append(wall / sol.nsolves * 1e6)
         out.append(tuple(row))
     return out

@@ -8,22 +8,12 @@ on the same output times.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from timing import best_of
 
 from tetherdyn import fem, initial, integrate, rom, table1
 from tetherdyn.deployment import constant_rate
 from tetherdyn.envelope import envelope
-
-
-def _timed(fn, repeat=3):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> None:
@@ -33,12 +23,12 @@ def main() -> None:
     q0, v0 = initial.mode(dep, disc, mode=1, tip_amplitude=1e-3)
     t = rom.output_times(dep)
 
-    t_fe, sol = _timed(lambda: integrate.simulate(dep, q0, v0, disc=disc, t_eval=t, rtol=1e-7,
-                                                  atol=1e-12, slope_limit=None), repeat=1)
+    t_fe, _, sol = best_of(lambda: integrate.simulate(dep, q0, v0, disc=disc, t_eval=t, rtol=1e-7,
+                                                  atol=1e-12, slope_limit=None), repeats=1)
     env_fe = envelope(t, sol.tip[:, 0])
-    t_rom, one = _timed(lambda: rom.one_mode_response(dep, q0[-1], v0[-1], t_eval=t))
-    t_wkb, w = _timed(lambda: rom.wkb(dep, t, amplitude=q0[-1]))
-    t_env, env_rom = _timed(lambda: envelope(t, one.q))
+    t_rom, _, one = best_of(lambda: rom.one_mode_response(dep, q0[-1], v0[-1], t_eval=t))
+    t_wkb, _, w = best_of(lambda: rom.wkb(dep, t, amplitude=q0[-1]))
+    t_env, _, env_rom = best_of(lambda: envelope(t, one.q))
 
     def err(a):
         r = np.abs(a / env_fe - 1)
