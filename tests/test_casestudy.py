@@ -61,12 +61,11 @@ def test_case_study_2_diverges_during_the_cruise_at_the_predicted_time():
     assert np.mean(cs.forced.solution.tip[before, 0]) > 0
 
 
-def test_figure_scenarios_match_the_case_study_files():
-    d = case_study_path(1).parent
+def test_figures_16_and_17_are_drawn_from_the_case_study_files():
+    from tetherdyn.reproduce import scenario_files
+
     for i, n in ((1, 16), (2, 17)):
-        a = load_scenario(d / f"case_study_{i}.toml")
-        b = load_scenario(d / f"fig{n}_case_study_{i}.toml")
-        assert dict(a.raw) == dict(b.raw)
+        assert scenario_files(n) == [case_study_path(i)]
 
 
 def test_forced_response_from_equilibrium_in_a_uniform_wind_stays_put():

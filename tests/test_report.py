@@ -183,7 +183,7 @@ def test_wind_scenario_verdict_and_planning_numbers():
     F_b = m g + rhoA (g L + v^2) (DESIGN section 5)."""
     from tetherdyn.report import build_report, render_html
 
-    rep = build_report(SCENARIOS / "fig16_case_study_1.toml", mesh=10, eigen_points=20)
+    rep = build_report(SCENARIOS / "case_study_1.toml", mesh=10, eigen_points=20)
     v = rep.verdict
     s = __import__("tetherdyn").table1()
     rho, g, vel, L = s.tether_mass_per_length, s.gravity, 1.2, 5000.0
@@ -195,4 +195,4 @@ def test_wind_scenario_verdict_and_planning_numbers():
     assert v.safe_ceiling_fe_m > v.safe_ceiling_m          # FE diverges later (h / 2)
     assert len(rep.figures) == 2
     html_text = render_html(rep)
-    assert "STABLE" in html_text and "fig16_case_study_1.toml" in html_text
+    assert "STABLE" in html_text and "case_study_1.toml" in html_text

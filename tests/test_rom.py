@@ -318,17 +318,15 @@ def test_rom_command_bad_scenario_is_one_line(tmp_path, capsys, change, message)
 
 
 def test_paper_figure_scenarios_load_and_agree():
-    from tetherdyn.reproduce import SCENARIO_DIR
+    from tetherdyn.reproduce import SCENARIO_DIR, scenario_files
     from tetherdyn.scenario import load_scenario
 
-    def body(p):
-        return [ln for ln in p.read_text().splitlines() if not ln.startswith("#")]
-
+    # Figs. 3 and 5 are drawn from the runs of Fig. 2, Fig. 4 from its first panel
+    assert scenario_files(3) == scenario_files(5) == scenario_files(2)
+    assert scenario_files(4) == scenario_files(2)[:1]
     for panel in ("a_lengthening_rate", "b_shortening_rate", "c_lengthening_acceleration",
                   "d_shortening_acceleration"):
-        files = [SCENARIO_DIR / f"fig{n:02d}{panel}.toml" for n in (2, 3, 5)]
-        assert body(files[0]) == body(files[1]) == body(files[2])
-        sc = load_scenario(files[0])
+        sc = load_scenario(SCENARIO_DIR / f"fig02{panel}.toml")
         dep = sc.build_deployment()
         ell = dep.length(np.array(dep.horizon))
         s = dep.system
@@ -342,7 +340,6 @@ def test_paper_figure_scenarios_load_and_agree():
         else:                               # descents start above L0 and stop before l -> 0
             assert ell[0] > 1.0 and 0.0 < ell[1] < 0.11
         assert s.mt == pytest.approx(4000.0)
-    load_scenario(SCENARIO_DIR / "fig04_mode_shape.toml")
 
 
 def test_paper_set_differs_only_through_chi_and_the_rate_term():

@@ -74,7 +74,8 @@ class FigureSpec:
     time_domain:
         True when the figure integrates the equations of motion in time.
     scenario_names:
-        Scenario file names when they do not follow the ``figNN_*.toml`` pattern.
+        Scenario file names when they do not follow the ``figNN_*.toml`` pattern (a
+        figure drawn from the runs of another figure names that figure's files).
     """
 
     number: int
@@ -97,6 +98,9 @@ def _spec(number, title, panels, target, *, time_domain=False, scenarios=()):
 
 
 _RATE = "constant rate vt = 5e-4"
+# Figures drawn from the same runs as another figure share its scenario files.
+_FIG2 = ("fig02a_lengthening_rate.toml", "fig02b_shortening_rate.toml",
+         "fig02c_lengthening_acceleration.toml", "fig02d_shortening_acceleration.toml")
 _ACC = "constant acceleration at = 5e-7"
 FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(2, "Tip response of the finite-element solution with the WKB envelope A0",
@@ -106,14 +110,14 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(3, "First natural frequency: finite elements and the one-mode estimate psibar",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_3"),
+          "tetherdyn.rom:figure_3", scenarios=_FIG2),
     _spec(4, "First eigenmode shape (finite elements) against sin(pi z / 2)",
           {"a": "mode shape on z = x / L"},
-          "tetherdyn.rom:figure_4"),
+          "tetherdyn.rom:figure_4", scenarios=_FIG2[:1]),
     _spec(5, "Energy of the first eigenmode: finite elements and the WKB energy",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_5", time_domain=True),
+          "tetherdyn.rom:figure_5", time_domain=True, scenarios=_FIG2),
     _spec(6, "Nodal displacements of an ascent at vt = 0.0175 through divergence",
           {"a": "lower nodes", "b": "lower nodes near onset", "c": "upper nodes",
            "d": "upper nodes near onset"},
@@ -123,7 +127,8 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
           "tetherdyn.charts:figure_7", time_domain=True),
     _spec(8, "Total, kinetic and potential energy for ascents at vt = 0.2 and 0.3",
           {"a": "vt = 0.2", "b": "vt = 0.3"},
-          "tetherdyn.charts:figure_8", time_domain=True),
+          "tetherdyn.charts:figure_8", time_domain=True,
+          scenarios=("fig07a_ascent_vt02.toml", "fig07b_ascent_vt03.toml")),
     _spec(9, "Real and imaginary parts of the first three eigenvalues, ascent",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
           "tetherdyn.charts:figure_9"),
@@ -152,10 +157,10 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
           {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
            "d": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_16", time_domain=True),
+          "tetherdyn.casestudy:figure_16", time_domain=True, scenarios=("case_study_1.toml",)),
     _spec(17, "Case study II: the same ascent aimed at 12 km",
           {"a": "tip deflection", "b": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_17", time_domain=True),
+          "tetherdyn.casestudy:figure_17", time_domain=True, scenarios=("case_study_2.toml",)),
 ]}
 
 
