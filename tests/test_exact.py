@@ -17,7 +17,7 @@ from scipy import special
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq
 
-from tetherdyn import InputError, table1
+from tetherdyn import InputError, exact, table1
 from tetherdyn.exact import (
     characteristic_function,
     continuum_frequencies,
@@ -279,3 +279,11 @@ def test_divergence_lengths():
         divergence_length(s, 2 * s.wave_speed)
     with pytest.raises(InputError, match="-g"):
         divergence_length(s, 1.0, -20.0)
+
+
+@pytest.mark.parametrize("rate, acceleration", [(0.0, 0.0), (1.2, 0.0), (40.0, 0.05)])
+def test_divergence_buoyancy_inverts_divergence_length(rate, acceleration):
+    s = table1()
+    fb = exact.divergence_buoyancy(s, 12_000.0, rate, acceleration)
+    assert exact.divergence_length(s.with_buoyancy(fb), rate, acceleration) == pytest.approx(
+        12_000.0, rel=1e-13)

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import exact
 from .errors import InputError
 from .integrate import Solution, TipLoad, simulate
 from .wind import (
@@ -44,7 +45,6 @@ __all__ = [
     "CaseStudy",
     "run_case_study",
     "case_study_path",
-    "required_buoyancy",
     "case_study_figure",
     "forced_response_figure",
     "figure_13",
@@ -175,13 +175,6 @@ def case_study_path(number: int | str) -> Path:
     return SCENARIOS / f"case_study_{number}.toml"
 
 
-def required_buoyancy(system, length_m: float, rate_m_s: float) -> float:
-    """Smallest buoyancy [N] whose effective base tension stays positive up to
-    ``length_m`` [m] at a cruise rate ``rate_m_s`` [m/s]: ``m g + rhoA (g L + v^2)``."""
-    s = system
-    return (s.aerostat_mass * s.gravity
-            + s.tether_mass_per_length * (s.gravity * length_m + rate_m_s**2))
-
 
 @dataclass(frozen=True, eq=False)
 class CaseStudy:
@@ -275,7 +268,7 @@ class CaseStudy:
                              "model or limit the exposure)")
         else:
             v = float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))
-            fb = required_buoyancy(s, L1, v)
+            fb = exact.divergence_buoyancy(s, L1, v)
             cont = self.continuum.length_m if self.continuum.found else first.length_m
             lines.append(
                 f"  action: stop the ascent below {math.floor(cont / 100) * 100:.0f} m (where "

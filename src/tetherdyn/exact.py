@@ -61,6 +61,7 @@ __all__ = [
     "static_deflection",
     "static_deflection_nondim",
     "divergence_length",
+    "divergence_buoyancy",
     "fe_divergence_length",
 ]
 
@@ -339,6 +340,18 @@ def divergence_length(system: System, rate: float, acceleration: float = 0.0) ->
             f"tension (F - m a - rhoA v^2 = {num:g} N): divergent at any length"
         )
     return num / (s.tether_mass_per_length * ga)
+
+
+def divergence_buoyancy(system: System, length: float, rate: float,
+                        acceleration: float = 0.0) -> float:
+    """Buoyancy [N] whose continuum divergence length is ``length`` [m]: the inverse of
+    :func:`divergence_length`, ``F_b = m g + m a + rhoA ((g + a) L + v^2)``."""
+    L = require_finite("length", length)
+    v = require_finite("rate", rate)
+    a = require_finite("acceleration", acceleration)
+    s = system
+    return (s.aerostat_mass * (s.gravity + a)
+            + s.tether_mass_per_length * ((s.gravity + a) * L + v * v))
 
 
 def fe_divergence_length(system: System, rate: float, n_elements: int | Mesh) -> float:

@@ -101,9 +101,8 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
     s = system
     if s.gravity + a <= 0:
         raise InputError(f"acceleration {a:g} m/s^2 does not exceed -g")
-    rho = s.tether_mass_per_length
     weight = s.aerostat_mass * s.gravity
-    fb = weight + s.aerostat_mass * a + rho * ((s.gravity + a) * L + v * v)
+    fb = exact.divergence_buoyancy(s, L, v, a)
     fb = max(fb, weight * (1 + 1e-12))
 
     def excess(b):
