@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from tetherdyn import exact
-from tetherdyn.casestudy import OVERRUN, case_study_path, forced_response, run_case_study
+from tetherdyn.casestudy import OVERRUN, case_study_path, run_case_study
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError, ScenarioError
-from tetherdyn.scenario import load_scenario, scenario_from_dict
+from tetherdyn.scenario import forced_response, load_scenario, scenario_from_dict
 
 FAST = {"integrator": {"rtol": 1e-4, "output_points": 801}}
 

@@ -335,14 +335,17 @@ def test_section_run_by_elsewhere_is_refused_not_ignored(monkeypatch):
     """A section that names the function running it (``run_by``) stops run_scenario
     with that name instead of being silently left out of the run."""
     monkeypatch.setattr(sc, "_SECTIONS", dict(sc._SECTIONS))
-    register_section(Section("gadget", "Needs its own runner.", fields=(),
-                             run_by="somewhere.run_gadget"))
+
+    def run_gadget(scenario, *, callback=None):
+        raise AssertionError("run_scenario must not call the section's runner")
+
+    register_section(Section("gadget", "Needs its own runner.", fields=(), run_by=run_gadget))
     s = scenario_from_dict({
         "system": {"preset": "table1"},
         "deployment": {"kind": "hold", "duration_s": 1.0},
         "gadget": {},
     })
-    with pytest.raises(ScenarioError, match=r"\[gadget\] is applied by somewhere\.run_gadget"):
+    with pytest.raises(ScenarioError, match=r"\[gadget\] is applied by .*\.run_gadget"):
         sc.run_scenario(s)
 
 

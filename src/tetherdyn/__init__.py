@@ -1,15 +1,15 @@
 """tetherdyn: dynamics and deployment stability of tethered aerostats."""
 
-from . import (  # rom registers the [rom] scenario section
+from . import (
     banded,
     deployment,
     fem,
     initial,
     integrate,
     rom,
-    stability,  # registers [stability]
-    sweep,  # registers [sweep]
-    wind,  # registers [wind]
+    stability,
+    sweep,
+    wind,
 )
 from .charts import deployment_chart
 from .deployment import (

@@ -27,21 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import exact
+from . import exact, stability
 from .errors import InputError
-from .integrate import Solution, TipLoad, simulate
-from .wind import (
-    AeroModel,
-    Inclination,
-    WindField,
-    monitor_inclination,
-    tip_load,
-    wind_from_scenario,
-)
+from .scenario import ForcedResponse, Scenario, _prepare, forced_response, load_scenario
 
 __all__ = [
-    "ForcedResponse",
-    "forced_response",
     "CaseStudy",
     "run_case_study",
     "case_study_path",
@@ -57,114 +47,6 @@ SCENARIOS = Path(__file__).resolve().parent / "scenarios"
 OVERRUN = 0.01
 """A run that the stability analysis predicts to diverge is continued for this fraction
 of ``t*`` past ``t*`` and stopped (the linear model is meaningless beyond)."""
-
-
-# ================================================================ forced response
-@dataclass(frozen=True, eq=False)
-class ForcedResponse:
-    """A run in wind: the solution, its inputs, and the inclination check."""
-
-    scenario: object
-    wind: WindField | None
-    model: AeroModel
-    load: TipLoad
-    solution: Solution
-    inclination: Inclination
-    start: str
-
-    @property
-    def system(self):
-        return self.solution.deployment.system
-
-    @property
-    def deployment(self):
-        return self.solution.deployment
-
-    def wind_at_aerostat(self) -> np.ndarray:
-        """Wind speed [m/s] at the aerostat at each output time (first column)."""
-        s = self.system
-        if self.wind is None:
-            return np.zeros_like(self.solution.t)
-        u = self.wind.speed(s.length_to_si(self.solution.length), s.time_to_si(self.solution.t))
-        return u if u.ndim == 1 else u[:, 0]
-
-    def to_dataset(self):
-        """The run as a labelled dataset with the wind and inclination series."""
-        from .results import netcdf_attrs, to_dataset  # noqa: PLC0415
-
-        ds = to_dataset(self.solution, attrs=self.scenario.as_attrs())
-        series = ("time",) if self.inclination.max_deg.shape[1] == 1 else ("time", "case")
-        squeeze = (lambda a: a[:, 0]) if series == ("time",) else (lambda a: a)
-        ds["inclination_max_deg"] = (series, squeeze(self.inclination.max_deg),
-                                     {"units": "deg", "long_name": "largest element "
-                                      "inclination from the vertical"})
-        ds["inclination_tip_deg"] = (series, squeeze(self.inclination.tip_deg),
-                                     {"units": "deg", "long_name": "inclination of the top "
-                                      "element"})
-        ds["wind_speed_m_s"] = (("time",), self.wind_at_aerostat(),
-                                {"units": "m/s", "long_name": "wind speed at the aerostat"})
-        info = {"wind": self.wind.describe() if self.wind is not None else "none",
-                "start": self.start, "inclination_limit_deg": self.inclination.limit_deg,
-                "inclination_peak_deg": self.inclination.peak_deg,
-                "inclination_warning": self.inclination.warning or ""}
-        info.update(self.model.as_attrs())
-        ds.attrs.update(netcdf_attrs(info))
-        return ds
-
-
-def _prepare(scenario, mesh):
-    if mesh is not None:
-        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
-    s = scenario.build_system()
-    dep = scenario.build_deployment(s)
-    disc = scenario.build_discretization()
-    wind, model = wind_from_scenario(scenario, s)
-    if wind is not None and wind.columns is not None:
-        raise InputError("forced response: the wind has several columns; use a sweep")
-    if "wind" not in scenario:
-        load = TipLoad()          # no [wind] section: the bare tether, as `simulate` runs it
-    elif wind is None:
-        load = TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
-                       damping=float(s.damping_to_nondim(model.stokes_damping(s))))
-    else:
-        load = tip_load(model, wind, dep)
-    return scenario, s, dep, disc, wind, model, load
-
-
-def forced_response(scenario, *, mesh: int | None = None, t_end: float | None = None,
-                    callback=None) -> ForcedResponse:
-    """Integrate a scenario with its ``[wind]`` section (see the module docstring).
-
-    ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a path; ``mesh``
-    overrides the number of elements; ``t_end`` (nondimensional) ends the run earlier
-    than the scenario does; ``callback(t, fraction)`` reports progress.
-    """
-    from . import initial  # noqa: PLC0415
-    from .scenario import Scenario, load_scenario  # noqa: PLC0415
-
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
-    scenario, s, dep, disc, wind, model, load = _prepare(scenario, mesh)
-    opts = scenario.integrator_options(dep)
-    t0 = opts["t_span"][0]
-    if t_end is not None and t_end < opts["t_span"][1]:
-        if not t_end > t0:
-            raise InputError("forced response: t_end must lie after the start")
-        opts["t_span"] = (t0, float(t_end))
-        te = opts.get("t_eval")
-        if te is not None:
-            te = np.asarray(te)
-            opts["t_eval"] = np.append(te[te < t_end], t_end)
-    start = scenario["wind"]["start"] if "wind" in scenario else "initial"
-    if start == "equilibrium":
-        f0 = float(np.atleast_1d(load.force(t0))[0]) if load.force is not None else 0.0
-        q0, v0 = initial.static_deflection(dep, disc, f0 * s.net_lift, t0=t0)
-    else:
-        q0, v0 = scenario.build_initial_state(dep, disc, added_mass=load.added_mass)
-    with np.errstate(over="ignore", invalid="ignore"):
-        sol = simulate(dep, q0, v0, disc=disc, load=load, callback=callback, **opts)
-    inc = monitor_inclination(sol, limit_deg=scenario["wind"]["inclination_limit_deg"])
-    return ForcedResponse(scenario, wind, model, load, sol, inc, start)
 
 
 # =================================================================== case studies
@@ -317,9 +199,6 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     the first three modes at ``eigen_points`` instants, the finite-element and
     continuum critical times and the verdict.
     """
-    from . import stability  # noqa: PLC0415
-    from .scenario import Scenario, load_scenario  # noqa: PLC0415
-
     if isinstance(which, Scenario):
         sc, name = which, Path(which.source).stem
     elif str(which) in ("1", "2"):

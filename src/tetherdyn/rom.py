@@ -61,9 +61,9 @@ the first natural frequency ``Im lam_1`` of the frozen system from
 :func:`tetherdyn.stability.eigenvalues` against ``psi`` and ``psibar`` (Fig. 3), the
 first mode shape against ``sin(pi z / 2)`` (Fig. 4) and the energy of the first mode
 (:class:`FirstMode` defines it) against eq. 24 (Fig. 5); :func:`discrepancies` sums
-them up in numbers. :func:`comparison_from_scenario` does the same from a scenario file
-(section ``[rom]``), and ``figure_2`` ... ``figure_5`` draw the paper's figures for
-``tetherdyn reproduce``.
+them up in numbers. :func:`tetherdyn.scenario.comparison_from_scenario` does the same
+from a scenario file (section ``[rom]``), and ``figure_2`` ... ``figure_5`` draw the
+paper's figures for ``tetherdyn reproduce``.
 
 Everything here is nondimensional (DESIGN section 2): times ``tbar``, frequencies per
 unit ``tbar``, deflections ``/L0``, energies ``/(F L0)``.
@@ -98,8 +98,6 @@ __all__ = [
     "one_mode_response",
     "WKB",
     "wkb",
-    "ROM_SECTION",
-    "comparison_from_scenario",
     "comparison_figures",
     "discrepancy_table",
     "plot_envelope",
@@ -668,65 +666,6 @@ def discrepancies(c: Comparison) -> dict[str, float]:
     }
 
 
-# ------------------------------------------------------------------ scenarios, figures
-def _rom_section():
-    from .scenario import Field, Section, register_section, sections  # noqa: PLC0415
-
-    if any(sec.name == "rom" for sec in sections()):
-        from .scenario import section  # noqa: PLC0415
-
-        return section("rom")
-    return register_section(Section(
-        "rom",
-        "Comparison of the finite elements with the one-mode model and WKB asymptotics "
-        "(`tetherdyn rom`, paper Figs. 2-5).",
-        fields=(
-            Field("model", "str", "", "galerkin",
-                  "Coefficient set of the one-mode model: galerkin (projected from the "
-                  "finite-element weak form) or paper (eq. 15 as printed).",
-                  choices=MODELS),
-            Field("envelope", "str", "", "peaks",
-                  "Envelope extraction: peaks (interpolated half-cycle peaks) or hilbert.",
-                  choices=("peaks", "hilbert")),
-            Field("samples_per_period", "float", "1", 40.0,
-                  "Output samples per shortest one-mode period.", positive=True),
-            Field("modal_instants", "int", "1", 200,
-                  "Instants at which the FE first mode (frequency, shape, energy) is "
-                  "evaluated.", positive=True),
-        ),
-    ))
-
-
-ROM_SECTION = _rom_section()
-
-
-def comparison_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
-                             callback=None) -> Comparison:
-    """:func:`compare_with_fe` for a :class:`~tetherdyn.scenario.Scenario`.
-
-    The FE initial state is the scenario's ``[initial]`` (normally the first mode);
-    integrator method and tolerances come from ``[integrator]``, the mesh from
-    ``[mesh]`` (or ``mesh`` elements), the options from ``[rom]``. ``reduced`` asks for
-    a cheaper run (at most 8 elements, 24 samples per period, 60 modal instants).
-    """
-    if mesh is not None or reduced:
-        n = mesh if mesh is not None else min(8, scenario["mesh"]["elements"])
-        scenario = scenario.updated({"mesh": {"elements": int(n)}})
-    s = scenario.build_system()
-    dep = scenario.build_deployment(s)
-    disc = scenario.build_discretization()
-    opts = scenario.integrator_options(dep)
-    q0, v0 = scenario.build_initial_state(dep, disc)
-    r = scenario["rom"]
-    return compare_with_fe(
-        dep, q0, v0, disc=disc, model=r["model"], t_span=opts["t_span"],
-        samples_per_period=24.0 if reduced else r["samples_per_period"],
-        modal_instants=min(60, r["modal_instants"]) if reduced else r["modal_instants"],
-        envelope_method=r["envelope"], lumped=opts.get("lumped"), method=opts.get("method"),
-        rtol=opts["rtol"], callback=callback,
-    )
-
-
 _TBAR = "time tbar = t c / L0"
 
 
@@ -811,7 +750,7 @@ def discrepancy_table(rows: dict[str, dict[str, float]]) -> str:
 
 
 def _paper_figure(key: str, scenarios, mesh: int | None, reduced: bool):
-    from .scenario import load_scenario  # noqa: PLC0415
+    from .scenario import comparison_from_scenario, load_scenario  # noqa: PLC0415
 
     paths = [scenarios] if not isinstance(scenarios, list | tuple) else list(scenarios)
     figs = []

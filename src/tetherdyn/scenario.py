@@ -1,31 +1,31 @@
 """Scenario files: validated TOML descriptions of a run.
 
 A scenario is a TOML file of *sections* (``[system]``, ``[deployment]``, ``[mesh]``,
-``[integrator]``, ``[initial]``, ``[events]``, ``[output]``, and any section another
-module registers). Each section is a list of :class:`Field` s, every field with a type,
-a unit, a default, its allowed values and a one-line meaning; one schema drives the
-validation, the defaults and the Markdown reference (:func:`schema_markdown`).
+``[integrator]``, ``[initial]``, ``[events]``, ``[output]``, and the sections of the
+analyses: ``[rom]``, ``[stability]``, ``[sweep]``, ``[wind]``). Each section is a list
+of :class:`Field` s, every field with a type, a unit, a default, its allowed values and
+a one-line meaning; one schema drives the validation, the defaults and the Markdown
+reference (:func:`schema_markdown`).
 
 Dimensional keys carry their unit in the name (``rate_m_s``, ``duration_s``); the
 paper's nondimensional alternatives end in ``_nondim`` (``rate_nondim`` is ``vt``). Of
 each such pair at most one may be given.
 
-Extending the schema: a module that needs its own section defines it next to the code
-that uses it and registers it once at import::
+Every section is defined in this module, at the bottom (the numerics modules know
+nothing of scenarios); :func:`register_section` adds one more::
 
-    from .scenario import Field, Section, register_section
-
-    WIND = register_section(Section(
-        "wind", "Wind on the aerostat.",
+    GIZMO = register_section(Section(
+        "gizmo", "A gadget on the aerostat.",
         fields=(Field("speed_m_s", "float", "m/s", 0.0, "steady wind speed"),),
     ))
 
-and builds its objects from ``scenario["wind"]`` (a read-only mapping of validated
-values with defaults filled in). A section whose module has not been imported yet is
-found anyway: a scenario naming an unregistered section triggers the import of every
-module of the package before it is refused. A section describing loads on the aerostat
-sets ``tip_load=`` so that :func:`run_scenario` (and ``tetherdyn simulate``) applies them;
-one whose effect needs more than a tip load names the function that runs it in ``run_by=``.
+and code builds its objects from ``scenario["gizmo"]`` (a read-only mapping of validated
+values with defaults filled in). A section describing loads on the aerostat sets
+``tip_load=`` so that :func:`run_scenario` (and ``tetherdyn simulate``) applies them; one
+whose effect needs more than a tip load names the function that runs it in ``run_by=``
+(``[wind]``: :func:`forced_response`). The functions that build and run the analyses'
+sections (:func:`forced_response`, :func:`wind_from_scenario`,
+:func:`comparison_from_scenario`) live here too.
 
 Errors (unknown section or key, with the closest valid name; wrong type or unit; a
 missing required key; both keys of a pair; malformed TOML with file and line) are
@@ -46,9 +46,32 @@ from typing import Any
 import numpy as np
 
 from . import deployment as _dep
+from . import initial as _init
+from . import integrate
 from .errors import InputError, ScenarioError
 from .fem import Discretization, discretize, graded_mesh, uniform_mesh
+from .integrate import Solution, TipLoad, simulate
+from .results import netcdf_attrs, to_dataset
+from .rom import MODELS as ROM_MODELS
+from .rom import Comparison, compare_with_fe
+from .stability import _METHODS as _EIGEN_METHODS
 from .system import System, table1
+from .tables import check_abscissa, read_columns
+from .wind import INTERPOLATIONS as WIND_INTERPOLATIONS
+from .wind import MODELS as WIND_MODELS
+from .wind import (
+    AeroModel,
+    Inclination,
+    RepresentativeProfile,
+    SumWind,
+    TableProfile,
+    UniformGust,
+    UniformWind,
+    WindField,
+    default_table,
+    monitor_inclination,
+    tip_load,
+)
 
 __all__ = [
     "Field",
@@ -61,6 +84,15 @@ __all__ = [
     "scenario_from_dict",
     "schema_markdown",
     "run_scenario",
+    "ForcedResponse",
+    "forced_response",
+    "wind_from_scenario",
+    "gust_amplitude",
+    "comparison_from_scenario",
+    "ROM",
+    "STABILITY",
+    "SWEEP",
+    "WIND",
 ]
 
 FIELD_TYPES = ("float", "int", "bool", "str", "path", "list[float]", "false")
@@ -156,7 +188,7 @@ class Section:
         the aerostat that this section describes (e.g. wind); :func:`run_scenario`
         applies it when the section is present in the scenario.
     run_by:
-        Dotted name of the function that runs a scenario with this section, when the
+        The function that runs a scenario with this section, when the
         section's effect needs more than a tip load (the wind also sets the initial
         state): ``run_by(scenario, *, callback=None)`` returning a result with
         ``.to_dataset()``. :func:`run_scenario` refuses such a section rather than
@@ -172,7 +204,7 @@ class Section:
     requires: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
     check: Callable[[dict], None] | None = None
     tip_load: Callable[[Scenario, _dep.Deployment], Any] | None = None
-    run_by: str | None = None
+    run_by: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         names = [f.name for f in self.fields]
@@ -232,25 +264,6 @@ def section(name: str) -> Section:
         return _SECTIONS[name]
     except KeyError:
         raise ScenarioError(f"unknown section [{name}]" + _suggest(name, list(_SECTIONS))) from None
-
-
-_SKIP_MODULES = {"cli", "commands", "__main__", "scenario"}
-
-
-def _import_all_modules() -> None:
-    """Import every module of the package so that every section is registered.
-
-    Used when a scenario names a section not registered yet (its module was not
-    imported) and for the reference documentation.
-    """
-    import importlib  # noqa: PLC0415
-    import pkgutil  # noqa: PLC0415
-
-    import tetherdyn  # noqa: PLC0415
-
-    for info in pkgutil.iter_modules(tetherdyn.__path__):
-        if info.name not in _SKIP_MODULES and not info.name.startswith("_"):
-            importlib.import_module(f"tetherdyn.{info.name}")
 
 
 def _suggest(name: str, candidates: list[str]) -> str:
@@ -490,8 +503,6 @@ class Scenario:
         ``added_mass`` (nondimensional) joins the aerostat in the mode shape. Built
         by :mod:`tetherdyn.initial`.
         """
-        from . import initial as _init  # noqa: PLC0415
-
         v = self["initial"]
         s = deployment.system
         t0 = deployment.horizon[0]
@@ -550,8 +561,6 @@ class Scenario:
         if self["mesh"]["lumped_mass"] is not None:
             opts["lumped"] = self["mesh"]["lumped_mass"]
         if v["method"] is not None:
-            from . import integrate  # noqa: PLC0415
-
             methods = getattr(integrate, "METHODS", None)
             if methods is not None and v["method"] not in methods:
                 raise ScenarioError(
@@ -624,8 +633,6 @@ def _check_system(v: dict) -> None:
 
 def _deflection_from_table(path: Path, disc: Discretization) -> np.ndarray:
     """Deflection [m] at the free nodes from a CSV ``zeta,deflection_m`` (linear interp.)."""
-    from .tables import check_abscissa, read_columns  # noqa: PLC0415
-
     zeta, y = read_columns(path, ("zeta", "deflection_m"))
     check_abscissa(zeta, "zeta", f"table {path}")
     if zeta[0] > 0 or zeta[-1] < 1:
@@ -641,15 +648,11 @@ def scenario_from_dict(
     Relative paths are resolved against ``folder``; ``source`` names the scenario in
     messages.
     """
-    import tetherdyn  # noqa: F401, PLC0415 - importing the package registers every section
-
     folder = Path(folder).resolve()
     if not isinstance(data, Mapping):
         raise ScenarioError(f"{source}: a scenario is a table of sections")
     values: dict[str, Mapping[str, Any]] = {}
     given: dict[str, frozenset[str]] = {}
-    if any(name not in _SECTIONS for name in data):
-        _import_all_modules()
     for name in data:
         if name not in _SECTIONS:
             raise ScenarioError(
@@ -708,13 +711,12 @@ def run_scenario(
     Its added mass also shapes a modal initial state. Returns the
     :class:`~tetherdyn.integrate.Solution`.
     """
-    from .integrate import simulate  # noqa: PLC0415
-
     if load is None:
         for sec in sections():
             if sec.run_by is not None and sec.tip_load is None and sec.name in scenario:
+                runner = f"{sec.run_by.__module__}.{sec.run_by.__qualname__}"
                 raise ScenarioError(f"{scenario.source}: [{sec.name}] is applied by "
-                                    f"{sec.run_by} (run_scenario would ignore it)")
+                                    f"{runner} (run_scenario would ignore it)")
     system = scenario.build_system()
     dep = scenario.build_deployment(system)
     disc = scenario.build_discretization()
@@ -733,6 +735,182 @@ def run_scenario(
                     **scenario.integrator_options(dep))
 
 
+# ------------------------------------------------ runners of the analyses' sections
+def gust_amplitude(values, system: System) -> float | None:
+    """Gust amplitude U [m/s] of a validated ``[wind]`` section (``gust_amplitude_m_s``
+    or ``gust_amplitude_nondim`` times the wave speed), None when neither is given."""
+    if values["gust_amplitude_m_s"] is not None:
+        return values["gust_amplitude_m_s"]
+    if values["gust_amplitude_nondim"] is not None:
+        return values["gust_amplitude_nondim"] * system.velocity_scale
+    return None
+
+
+def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, AeroModel]:
+    """The wind field (None when ``[wind]`` has neither profile nor gust) and the model.
+
+    A gust amplitude without a frequency (as in a ``[sweep]`` scenario, whose section
+    gives the frequencies) adds no gust here.
+    """
+    v = scenario["wind"]
+    fields: list[WindField] = []
+    try:
+        prof = v["profile"]
+        if prof == "representative":
+            fields.append(RepresentativeProfile())
+        elif prof == "table":
+            if v["table"] is not None:
+                fields.append(TableProfile.from_csv(v["table"], interpolation=v["interpolation"],
+                                                    extrapolate=v["extrapolate"]))
+            else:
+                fields.append(default_table(interpolation=v["interpolation"],
+                                            extrapolate=v["extrapolate"]))
+        elif prof == "uniform":
+            fields.append(UniformWind(v["speed_m_s"]))
+        amp = gust_amplitude(v, system)
+        has_freq = v["gust_frequency_rad_s"] is not None or v["gust_frequency_nondim"] is not None
+        if amp is not None and has_freq:
+            w = (v["gust_frequency_rad_s"] if v["gust_frequency_rad_s"] is not None
+                 else system.frequency_to_si(v["gust_frequency_nondim"]))
+            fields.append(UniformGust(amp, w, v["gust_phase_rad"]))
+        model = AeroModel(v["model"], v["added_mass_coefficient"], v["drag_coefficient"],
+                          v["viscosity_pa_s"])
+    except InputError as exc:
+            raise ScenarioError(f"{scenario.source}: [wind]: {exc}") from None
+    if not fields:
+        return None, model
+    return (fields[0] if len(fields) == 1 else SumWind(tuple(fields))), model
+
+
+@dataclass(frozen=True, eq=False)
+class ForcedResponse:
+    """A run in wind: the solution, its inputs, and the inclination check."""
+
+    scenario: object
+    wind: WindField | None
+    model: AeroModel
+    load: TipLoad
+    solution: Solution
+    inclination: Inclination
+    start: str
+
+    @property
+    def system(self):
+        return self.solution.deployment.system
+
+    @property
+    def deployment(self):
+        return self.solution.deployment
+
+    def wind_at_aerostat(self) -> np.ndarray:
+        """Wind speed [m/s] at the aerostat at each output time (first column)."""
+        s = self.system
+        if self.wind is None:
+            return np.zeros_like(self.solution.t)
+        u = self.wind.speed(s.length_to_si(self.solution.length), s.time_to_si(self.solution.t))
+        return u if u.ndim == 1 else u[:, 0]
+
+    def to_dataset(self):
+        """The run as a labelled dataset with the wind and inclination series."""
+        ds = to_dataset(self.solution, attrs=self.scenario.as_attrs())
+        series = ("time",) if self.inclination.max_deg.shape[1] == 1 else ("time", "case")
+        squeeze = (lambda a: a[:, 0]) if series == ("time",) else (lambda a: a)
+        ds["inclination_max_deg"] = (series, squeeze(self.inclination.max_deg),
+                                     {"units": "deg", "long_name": "largest element "
+                                      "inclination from the vertical"})
+        ds["inclination_tip_deg"] = (series, squeeze(self.inclination.tip_deg),
+                                     {"units": "deg", "long_name": "inclination of the top "
+                                      "element"})
+        ds["wind_speed_m_s"] = (("time",), self.wind_at_aerostat(),
+                                {"units": "m/s", "long_name": "wind speed at the aerostat"})
+        info = {"wind": self.wind.describe() if self.wind is not None else "none",
+                "start": self.start, "inclination_limit_deg": self.inclination.limit_deg,
+                "inclination_peak_deg": self.inclination.peak_deg,
+                "inclination_warning": self.inclination.warning or ""}
+        info.update(self.model.as_attrs())
+        ds.attrs.update(netcdf_attrs(info))
+        return ds
+
+
+def _prepare(scenario, mesh):
+    if mesh is not None:
+        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
+    s = scenario.build_system()
+    dep = scenario.build_deployment(s)
+    disc = scenario.build_discretization()
+    wind, model = wind_from_scenario(scenario, s)
+    if wind is not None and wind.columns is not None:
+        raise InputError("forced response: the wind has several columns; use a sweep")
+    if "wind" not in scenario:
+        load = TipLoad()          # no [wind] section: the bare tether, as `simulate` runs it
+    elif wind is None:
+        load = TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
+                       damping=float(s.damping_to_nondim(model.stokes_damping(s))))
+    else:
+        load = tip_load(model, wind, dep)
+    return scenario, s, dep, disc, wind, model, load
+
+
+def forced_response(scenario, *, mesh: int | None = None, t_end: float | None = None,
+                    callback=None) -> ForcedResponse:
+    """Integrate a scenario with its ``[wind]`` section (see the module docstring).
+
+    ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a path; ``mesh``
+    overrides the number of elements; ``t_end`` (nondimensional) ends the run earlier
+    than the scenario does; ``callback(t, fraction)`` reports progress.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    scenario, s, dep, disc, wind, model, load = _prepare(scenario, mesh)
+    opts = scenario.integrator_options(dep)
+    t0 = opts["t_span"][0]
+    if t_end is not None and t_end < opts["t_span"][1]:
+        if not t_end > t0:
+            raise InputError("forced response: t_end must lie after the start")
+        opts["t_span"] = (t0, float(t_end))
+        te = opts.get("t_eval")
+        if te is not None:
+            te = np.asarray(te)
+            opts["t_eval"] = np.append(te[te < t_end], t_end)
+    start = scenario["wind"]["start"] if "wind" in scenario else "initial"
+    if start == "equilibrium":
+        f0 = float(np.atleast_1d(load.force(t0))[0]) if load.force is not None else 0.0
+        q0, v0 = _init.static_deflection(dep, disc, f0 * s.net_lift, t0=t0)
+    else:
+        q0, v0 = scenario.build_initial_state(dep, disc, added_mass=load.added_mass)
+    with np.errstate(over="ignore", invalid="ignore"):
+        sol = simulate(dep, q0, v0, disc=disc, load=load, callback=callback, **opts)
+    inc = monitor_inclination(sol, limit_deg=scenario["wind"]["inclination_limit_deg"])
+    return ForcedResponse(scenario, wind, model, load, sol, inc, start)
+
+
+def comparison_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
+                             callback=None) -> Comparison:
+    """:func:`compare_with_fe` for a :class:`~tetherdyn.scenario.Scenario`.
+
+    The FE initial state is the scenario's ``[initial]`` (normally the first mode);
+    integrator method and tolerances come from ``[integrator]``, the mesh from
+    ``[mesh]`` (or ``mesh`` elements), the options from ``[rom]``. ``reduced`` asks for
+    a cheaper run (at most 8 elements, 24 samples per period, 60 modal instants).
+    """
+    if mesh is not None or reduced:
+        n = mesh if mesh is not None else min(8, scenario["mesh"]["elements"])
+        scenario = scenario.updated({"mesh": {"elements": int(n)}})
+    s = scenario.build_system()
+    dep = scenario.build_deployment(s)
+    disc = scenario.build_discretization()
+    opts = scenario.integrator_options(dep)
+    q0, v0 = scenario.build_initial_state(dep, disc)
+    r = scenario["rom"]
+    return compare_with_fe(
+        dep, q0, v0, disc=disc, model=r["model"], t_span=opts["t_span"],
+        samples_per_period=24.0 if reduced else r["samples_per_period"],
+        modal_instants=min(60, r["modal_instants"]) if reduced else r["modal_instants"],
+        envelope_method=r["envelope"], lumped=opts.get("lumped"), method=opts.get("method"),
+        rtol=opts["rtol"], callback=callback,
+    )
+
+
 # ------------------------------------------------------------------- documentation
 def _fmt_default(f: Field) -> str:
     d = f.default
@@ -746,9 +924,7 @@ def _fmt_default(f: Field) -> str:
 
 
 def schema_markdown() -> str:
-    """A Markdown reference of every section and key (of every module of the package)."""
-    _import_all_modules()
-
+    """A Markdown reference of every section and key."""
     lines = [
         "# Scenario reference",
         "",
@@ -1000,4 +1176,163 @@ OUTPUT = register_section(Section(
         Field("plots", "str|false", "", False,
               "PNG file name of the tip-deflection and energy figure; false: none."),
     ),
+))
+
+
+# ------------------------------------------------------ sections of the analyses
+# In the order of docs/scenarios.md (core sections first, then by name).
+ROM = register_section(Section(
+    "rom",
+    "Comparison of the finite elements with the one-mode model and WKB asymptotics "
+    "(`tetherdyn rom`, paper Figs. 2-5).",
+    fields=(
+        Field("model", "str", "", "galerkin",
+              "Coefficient set of the one-mode model: galerkin (projected from the "
+              "finite-element weak form) or paper (eq. 15 as printed).",
+              choices=ROM_MODELS),
+        Field("envelope", "str", "", "peaks",
+              "Envelope extraction: peaks (interpolated half-cycle peaks) or hilbert.",
+              choices=("peaks", "hilbert")),
+        Field("samples_per_period", "float", "1", 40.0,
+              "Output samples per shortest one-mode period.", positive=True),
+        Field("modal_instants", "int", "1", 200,
+              "Instants at which the FE first mode (frequency, shape, energy) is "
+              "evaluated.", positive=True),
+    ),
+))
+
+
+STABILITY = register_section(Section(
+    "stability",
+    "Quasi-static eigen-analysis (`tetherdyn stability`) and deployment charts.",
+    fields=(
+        Field("instants", "int", "1", 500,
+              "Number of equally spaced instants of the eigenvalue history.", positive=True),
+        Field("modes", "int", "1", 3, "Number of tracked modes k.", positive=True),
+        Field("method", "str", "", "auto", "Eigen-solver.", choices=_EIGEN_METHODS),
+        Field("simulate", "bool", "", False,
+              "Also integrate the scenario in time (node deflection, energies, q_end/l)."),
+        Field("node", "int", "1", 1,
+              "Free node plotted in the time-domain figure (1 = lowest free node, the "
+              "paper's node 2).", positive=True),
+        Field("tip_added_mass_kg", "float", "kg", 0.0,
+              "Added mass on the aerostat's lateral motion in the eigen-analysis."),
+        Field("tip_damping_n_s_m", "float", "N s/m", 0.0,
+              "Lateral damping on the aerostat in the eigen-analysis."),
+        Field("buoyancies_n", "list[float]", "N", (400e3, 500e3, 600e3, 700e3),
+              "Buoyancies of the deployment chart."),
+        Field("rate_min_m_s", "float", "m/s", 0.1, "Smallest rate of the chart.",
+              positive=True),
+        Field("rate_max_m_s", "float", "m/s", 150.0, "Largest rate of the chart.",
+              positive=True),
+        Field("rates", "int", "1", 100, "Number of rates of the chart.", positive=True),
+    ),
+))
+
+
+def _check_sweep(v: dict) -> None:
+    lists = [k for k in ("frequencies_rad_s", "frequencies_nondim") if v[k] is not None]
+    if len(lists) != 1:
+        raise ScenarioError("[sweep]: give exactly one of frequencies_rad_s or "
+                            "frequencies_nondim")
+    w = v[lists[0]]
+    if len(w) == 0 or any(x <= 0 for x in w):
+        raise ScenarioError(f"sweep.{lists[0]} must hold positive frequencies")
+    if v["frequency_count"] is not None and len(w) != 2:
+        raise ScenarioError(f"[sweep]: with frequency_count, {lists[0]} is [lowest, highest]")
+    if v["frequency_count"] is None and list(w) != sorted(set(w)):
+        raise ScenarioError(f"sweep.{lists[0]} must be strictly increasing")
+
+
+SWEEP = register_section(Section(
+    "sweep",
+    "Resonance sweep: uniform gusts of the [wind] amplitude at a list of frequencies, "
+    "advanced together over the deployment (paper Figs. 14-15).",
+    fields=(
+        Field("frequencies_rad_s", "list[float]", "rad/s", None,
+              "Gust angular frequencies (or [lowest, highest] with frequency_count)."),
+        Field("frequencies_nondim", "list[float]", "1", None,
+              "Gust angular frequencies w L0 / c (or [lowest, highest])."),
+        Field("frequency_count", "int", "1", None,
+              "Number of equally spaced frequencies between the two given.", positive=True),
+        Field("highlight_nondim", "float", "1", None,
+              "Frequency whose time response is drawn (default: the middle one).",
+              positive=True),
+        Field("modes", "int", "1", 3, "Natural frequencies shown and crossed.", positive=True),
+        Field("eigen_points", "int", "1", 200, "Instants of the eigenvalue analysis.",
+              positive=True),
+        Field("envelope_method", "str", "", "peaks", "Envelope of the tip response.",
+              choices=("peaks", "hilbert")),
+        Field("batched", "bool", "", True,
+              "Advance all frequencies in one integration (false: one by one)."),
+    ),
+    check=_check_sweep,
+))
+
+
+_PROFILES = ("none", "representative", "table", "uniform")
+
+
+def _check_wind(v: dict) -> None:
+    for key in ("added_mass_coefficient", "drag_coefficient", "viscosity_pa_s"):
+        if v[key] < 0:
+            raise ScenarioError(f"wind.{key} must be non-negative, got {v[key]:g}")
+    if v["profile"] != "uniform" and v["speed_m_s"] is not None:
+        raise ScenarioError("wind.speed_m_s applies only to profile = \"uniform\"")
+    if v["profile"] == "uniform" and v["speed_m_s"] is None:
+        raise ScenarioError("[wind]: profile = \"uniform\" needs speed_m_s")
+    if v["profile"] != "table" and v["table"] is not None:
+        raise ScenarioError("wind.table applies only to profile = \"table\"")
+    gust = [v[k] is not None for k in ("gust_amplitude_m_s", "gust_amplitude_nondim")]
+    freq = [v[k] is not None for k in ("gust_frequency_rad_s", "gust_frequency_nondim")]
+    if any(freq) and not any(gust):
+        raise ScenarioError("[wind]: a gust frequency needs a gust amplitude")
+
+
+WIND = register_section(Section(
+    "wind",
+    "Wind on the aerostat: a steady altitude profile, a uniform harmonic gust "
+    "u = U sin(w t), and the aerodynamic model of the force on the sphere.",
+    fields=(
+        Field("profile", "str", "", "none",
+              "Steady profile: none; representative (analytic default, about 20 m/s at "
+              "6 km, not the paper's measured profile); table (CSV altitude_m,speed_m_s, "
+              "default the packaged representative table); uniform (speed_m_s).",
+              choices=_PROFILES),
+        Field("table", "path", "", None, "CSV file with columns altitude_m,speed_m_s."),
+        Field("interpolation", "str", "", "pchip",
+              "Table interpolation: pchip (monotone cubic, continuous shear) or linear.",
+              choices=WIND_INTERPOLATIONS),
+        Field("extrapolate", "bool", "", False,
+              "Hold the end values outside the table instead of stopping with an error."),
+        Field("speed_m_s", "float", "m/s", None, "Speed of a uniform steady wind."),
+        Field("gust_amplitude_m_s", "float", "m/s", None, "Gust amplitude U."),
+        Field("gust_amplitude_nondim", "float", "1", None,
+              "Gust amplitude U / c (the paper's 0.1)."),
+        Field("gust_frequency_rad_s", "float", "rad/s", None, "Gust angular frequency w."),
+        Field("gust_frequency_nondim", "float", "1", None,
+              "Gust angular frequency w L0 / c (the paper's w~)."),
+        Field("gust_phase_rad", "float", "rad", 0.0, "Gust phase at t = 0."),
+        Field("model", "str", "", "paper", "Aerodynamic model: " + "; ".join(
+            f"{k}: {v}" for k, v in WIND_MODELS.items()) + ".", choices=tuple(WIND_MODELS)),
+        Field("added_mass_coefficient", "float", "1", 0.5,
+              "C_a: added mass C_a m_f (1/2 for a sphere)."),
+        Field("drag_coefficient", "float", "1", 0.2,
+              "C_D of the quadratic drag on pi r^2 (model drag)."),
+        Field("viscosity_pa_s", "float", "Pa s", 0.0,
+              "Dynamic viscosity of the Stokes drag 6 pi mu r (models paper, inviscid)."),
+        Field("start", "str", "", "equilibrium",
+              "equilibrium: start from the static deflection under the wind force at the "
+              "start; initial: use the [initial] section.",
+              choices=("equilibrium", "initial")),
+        Field("inclination_limit_deg", "float", "deg", 5.0,
+              "Warn when the tether's inclination exceeds this (small-angle range).",
+              positive=True),
+        Field("stability_added_mass", "bool", "", True,
+              "Carry the added mass and aerodynamic damping into the eigenvalue analysis."),
+    ),
+    alternatives=(("gust_amplitude_m_s", "gust_amplitude_nondim"),
+                  ("gust_frequency_rad_s", "gust_frequency_nondim")),
+    check=_check_wind,
+    run_by=forced_response,
 ))

@@ -910,37 +910,3 @@ def converged_critical_time(
                             float(s.time_to_si(ext)), cont.t, cont.t_s, rel,
                             np.array([r.length_m for r in res]))
 
-
-# ================================================================ scenario section
-def _register_section():
-    from .scenario import Field, Section, register_section  # noqa: PLC0415
-
-    return register_section(Section(
-        "stability",
-        "Quasi-static eigen-analysis (`tetherdyn stability`) and deployment charts.",
-        fields=(
-            Field("instants", "int", "1", 500,
-                  "Number of equally spaced instants of the eigenvalue history.", positive=True),
-            Field("modes", "int", "1", 3, "Number of tracked modes k.", positive=True),
-            Field("method", "str", "", "auto", "Eigen-solver.", choices=_METHODS),
-            Field("simulate", "bool", "", False,
-                  "Also integrate the scenario in time (node deflection, energies, q_end/l)."),
-            Field("node", "int", "1", 1,
-                  "Free node plotted in the time-domain figure (1 = lowest free node, the "
-                  "paper's node 2).", positive=True),
-            Field("tip_added_mass_kg", "float", "kg", 0.0,
-                  "Added mass on the aerostat's lateral motion in the eigen-analysis."),
-            Field("tip_damping_n_s_m", "float", "N s/m", 0.0,
-                  "Lateral damping on the aerostat in the eigen-analysis."),
-            Field("buoyancies_n", "list[float]", "N", (400e3, 500e3, 600e3, 700e3),
-                  "Buoyancies of the deployment chart."),
-            Field("rate_min_m_s", "float", "m/s", 0.1, "Smallest rate of the chart.",
-                  positive=True),
-            Field("rate_max_m_s", "float", "m/s", 150.0, "Largest rate of the chart.",
-                  positive=True),
-            Field("rates", "int", "1", 100, "Number of rates of the chart.", positive=True),
-        ),
-    ))
-
-
-STABILITY_SECTION = _register_section()

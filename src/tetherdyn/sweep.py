@@ -26,10 +26,10 @@ import numpy as np
 
 from .deployment import Deployment
 from .envelope import envelope as _envelope
-from .errors import InputError, require_finite
+from .errors import InputError, ScenarioError, require_finite
 from .fem import Discretization, discretize
 from .integrate import Solution, simulate
-from .scenario import Field, Section, register_section
+from .scenario import gust_amplitude, wind_from_scenario
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 
 __all__ = [
@@ -37,7 +37,6 @@ __all__ = [
     "frequency_sweep",
     "natural_frequencies",
     "crossing_times",
-    "SWEEP",
     "sweep_from_scenario",
     "sweep_figure",
     "figure_14",
@@ -385,49 +384,6 @@ def frequency_sweep(
                        peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit)
 
 
-# ---------------------------------------------------------------------- scenarios
-def _check_sweep(v: dict) -> None:
-    from .errors import ScenarioError  # noqa: PLC0415
-
-    lists = [k for k in ("frequencies_rad_s", "frequencies_nondim") if v[k] is not None]
-    if len(lists) != 1:
-        raise ScenarioError("[sweep]: give exactly one of frequencies_rad_s or "
-                            "frequencies_nondim")
-    w = v[lists[0]]
-    if len(w) == 0 or any(x <= 0 for x in w):
-        raise ScenarioError(f"sweep.{lists[0]} must hold positive frequencies")
-    if v["frequency_count"] is not None and len(w) != 2:
-        raise ScenarioError(f"[sweep]: with frequency_count, {lists[0]} is [lowest, highest]")
-    if v["frequency_count"] is None and list(w) != sorted(set(w)):
-        raise ScenarioError(f"sweep.{lists[0]} must be strictly increasing")
-
-
-SWEEP = register_section(Section(
-    "sweep",
-    "Resonance sweep: uniform gusts of the [wind] amplitude at a list of frequencies, "
-    "advanced together over the deployment (paper Figs. 14-15).",
-    fields=(
-        Field("frequencies_rad_s", "list[float]", "rad/s", None,
-              "Gust angular frequencies (or [lowest, highest] with frequency_count)."),
-        Field("frequencies_nondim", "list[float]", "1", None,
-              "Gust angular frequencies w L0 / c (or [lowest, highest])."),
-        Field("frequency_count", "int", "1", None,
-              "Number of equally spaced frequencies between the two given.", positive=True),
-        Field("highlight_nondim", "float", "1", None,
-              "Frequency whose time response is drawn (default: the middle one).",
-              positive=True),
-        Field("modes", "int", "1", 3, "Natural frequencies shown and crossed.", positive=True),
-        Field("eigen_points", "int", "1", 200, "Instants of the eigenvalue analysis.",
-              positive=True),
-        Field("envelope_method", "str", "", "peaks", "Envelope of the tip response.",
-              choices=("peaks", "hilbert")),
-        Field("batched", "bool", "", True,
-              "Advance all frequencies in one integration (false: one by one)."),
-    ),
-    check=_check_sweep,
-))
-
-
 def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
                         batched: bool | None = None, callback=None) -> SweepResult:
     """Run the sweep a scenario describes (``[wind]`` gives amplitude, model, steady wind).
@@ -435,9 +391,6 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
     ``mesh`` overrides the number of elements; ``reduced`` takes a cheap run (at most 20
     elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
     """
-    from .errors import ScenarioError  # noqa: PLC0415
-    from .wind import gust_amplitude, wind_from_scenario  # noqa: PLC0415
-
     if mesh is not None:
         scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
     elif reduced:

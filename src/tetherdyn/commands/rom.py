@@ -41,10 +41,9 @@ def run(args: argparse.Namespace) -> int:
     from ..rom import (
         DISCREPANCIES,
         comparison_figures,
-        comparison_from_scenario,
         discrepancy_table,
     )
-    from ..scenario import load_scenario
+    from ..scenario import comparison_from_scenario, load_scenario
 
     check_positive("--mesh", args.mesh)
     rows: dict[str, dict[str, float]] = {}

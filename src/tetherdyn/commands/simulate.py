@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 from dataclasses import dataclass
@@ -105,9 +104,7 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         runners = [sec.run_by for sec in sections()
                    if sec.run_by is not None and sec.name in scenario]
         if runners:  # e.g. [wind]: tip force, added mass and the starting equilibrium
-            module, _, name = runners[0].rpartition(".")
-            runner = getattr(importlib.import_module(module), name)
-            ds = runner(scenario, callback=callback).to_dataset()
+            ds = runners[0](scenario, callback=callback).to_dataset()
         else:
             ds = to_dataset(run_scenario(scenario, callback=callback),
                             attrs=scenario.as_attrs())
