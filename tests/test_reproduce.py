@@ -87,12 +87,13 @@ def test_unknown_figure_is_one_line_error(capsys):
 
 
 def test_registry_names_every_figure_of_the_paper():
-    from tetherdyn.reproduce import FIGURES, resolve, scenario_files
+    from tetherdyn.reproduce import FIGURES, scenario_files
 
     assert sorted(FIGURES) == list(range(2, 18))
     for n in FIGURES:
         assert scenario_files(n), f"figure {n} has no scenario file"
-        assert resolve(n).__name__ == FIGURES[n].target.partition(":")[2]
+        assert callable(FIGURES[n].function), f"figure {n} has no figure function"
+        assert FIGURES[n].function.__name__ == f"figure_{n}"
 
 
 def _curves(ds: xr.Dataset, panel: str):

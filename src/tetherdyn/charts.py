@@ -1,4 +1,4 @@
-"""Deployment charts (paper Fig. 10) and the figures of the stability analysis.
+"""Deployment charts (paper Fig. 10) and the stability analysis of a scenario.
 
 :func:`deployment_chart` computes, for constant-rate ascents from ``L0`` and several
 buoyancies:
@@ -10,7 +10,8 @@ buoyancies:
 Both from the finite-element model (the critical length of the symmetric stiffness
 pencil, :func:`tetherdyn.stability.critical_length`, vectorised over the rates) and from
 the continuum closed form (:func:`tetherdyn.exact.divergence_length`), nondimensional
-and SI. Figures use :mod:`tetherdyn.plots`.
+and SI. :func:`stability_analysis` and :func:`run_with_critical_times` analyse a
+scenario; the figures are drawn by :mod:`tetherdyn.plots` and :mod:`tetherdyn.paper`.
 """
 
 from __future__ import annotations
@@ -25,14 +26,13 @@ from . import exact
 from .errors import InputError
 from .fem import Discretization, discretize
 from .results import atomic_path
-from .stability import EigenHistory, critical_length
+from .stability import critical_length
 from .system import System
 
 __all__ = [
     "deployment_chart",
     "write_chart_csv",
-    "chart_figure",
-    "eigenvalue_figure",
+    "stability_analysis",
     "run_with_critical_times",
 ]
 
@@ -166,73 +166,6 @@ def write_chart_csv(ds: xr.Dataset, path: str | Path) -> Path:
     return dest
 
 
-def chart_figure(ds: xr.Dataset, *, title: str | None = None):
-    """Paper Fig. 10 in nondimensional (top) and SI (bottom) axes; FE solid, continuum
-    dashed, one colour per buoyancy."""
-    from .plots import new_figure  # noqa: PLC0415
-
-    fig, ax = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
-    for i, fb in enumerate(ds["buoyancy"].values):
-        c = f"C{i}"
-        lab = f"F_b = {fb / 1e3:g} kN"
-        vt = ds["rate_nondim"].values[i]
-        v = ds["rate"].values
-        ax[0, 0].plot(ds["fe_critical_time_nondim"].values[i], vt, c, label=lab)
-        ax[0, 0].plot(ds["continuum_critical_time_nondim"].values[i], vt, c + "--")
-        ax[0, 1].plot(vt, ds["fe_elevation_nondim"].values[i], c, label=lab)
-        ax[0, 1].plot(vt, ds["continuum_elevation_nondim"].values[i], c + "--")
-        ax[1, 0].plot(ds["fe_critical_time"].values[i] / 3600.0, v, c, label=lab)
-        ax[1, 0].plot(ds["continuum_critical_time"].values[i] / 3600.0, v, c + "--")
-        ax[1, 1].plot(v, ds["fe_elevation"].values[i] / 1e3, c, label=lab)
-        ax[1, 1].plot(v, ds["continuum_elevation"].values[i] / 1e3, c + "--")
-    ax[0, 0].set_xscale("log")
-    ax[1, 0].set_xscale("log")
-    ax[0, 0].set(xlabel="critical time tbar*", ylabel="rate vt",
-                 title="(a) stable left of the boundary")
-    ax[0, 1].set(xlabel="rate vt", ylabel="h* / L0", title="(b) maximum safe elevation")
-    ax[1, 0].set(xlabel="critical time t* [h]", ylabel="rate [m/s]")
-    ax[1, 1].set(xlabel="rate [m/s]", ylabel="maximum safe elevation [km]")
-    ax[0, 1].legend(title=f"solid: {ds.attrs.get('n_elements')} elements, dashed: continuum",
-                    fontsize=7, title_fontsize=7)
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bool = False):
-    """Real and imaginary parts of the tracked eigenvalues against time (paper Figs. 9,
-    11): one line per mode; ``si`` for 1/s against seconds."""
-    from .plots import new_figure  # noqa: PLC0415
-
-    fig, ax = new_figure(nrows=2, ncols=1, width=6.4, height=5.2, sharex=True)
-    t = history.t_s if si else history.t
-    lam = history.lam_si if si else history.lam
-    for j in range(history.k):
-        ax[0].plot(t, lam[:, j].real, f"C{j}", label=f"mode {j + 1}")
-        ax[1].plot(t, lam[:, j].imag, f"C{j}")
-    unit = " [1/s]" if si else ""
-    ax[0].axhline(0.0, color="k", lw=0.6)
-    re = np.abs(lam.real[np.isfinite(lam.real)])
-    if np.any(re > 0):
-        big = float(re.max())
-        ax[0].set_yscale("symlog", linthresh=max(float(re[re > 0].min()), 1e-9 * big))
-    im = lam.imag[np.isfinite(lam.imag)]
-    if np.any(im > 0) and np.all(im >= 0):
-        ax[1].set_yscale("symlog", linthresh=float(im[im > 0].min()))
-        ax[1].set_ylim(bottom=0.0)
-    ax[0].set(ylabel="Re lambda" + unit)
-    ax[1].set(ylabel="Im lambda" + unit, xlabel="time [s]" if si else "tbar")
-    ax[0].legend(fontsize=7)
-    unstable = ~history.stable
-    if np.any(unstable):
-        t0 = t[np.argmax(unstable)]
-        for a in ax:
-            a.axvline(t0, color="r", lw=0.6, ls=":")
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
 # ====================================================== paper figures from scenarios
 def _scenario(scenario, mesh: int | None = None):
     from .scenario import Scenario, load_scenario  # noqa: PLC0415
@@ -268,25 +201,6 @@ def stability_analysis(scenario, *, mesh: int | None = None, progress: bool = Fa
     return hist, crit, cont
 
 
-def _mark(ax, crit, cont):
-    if crit.found:
-        ax.axvline(crit.t, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
-    if cont.found:
-        ax.axvline(cont.t, color="r", ls=":", lw=0.7, label="t* continuum")
-
-
-def _eigen_figures(scenarios, mesh, progress):
-    figs = []
-    for sc in scenarios if isinstance(scenarios, list | tuple) else [scenarios]:
-        hist, crit, cont = stability_analysis(sc, mesh=mesh, progress=progress)
-        vt = float(hist.rate[0])
-        fig = eigenvalue_figure(hist, title=f"vt = {vt:g}: {crit.message}")
-        for a in fig.axes:
-            _mark(a, crit, cont)
-        figs.append(fig)
-    return figs
-
-
 def run_with_critical_times(scenario, *, mesh: int | None = None,
                             integrator: dict | None = None):
     """Integrate a scenario in time and find its critical times (paper Figs. 6-8, 12).
@@ -311,80 +225,3 @@ def run_with_critical_times(scenario, *, mesh: int | None = None,
     crit = st.critical_time(dep, disc, lumped=sc.lumped_mass)
     cont = st.continuum_critical_time(dep)
     return sc, dep, disc, sol, crit, cont
-
-
-def _time_figure(sc, dep, disc, sol, crit, cont, what):
-    """One time-domain figure (``what``: deflection, energies or scaled) of a run of
-    :func:`run_with_critical_times`."""
-    from .plots import new_figure  # noqa: PLC0415
-
-    vt = float(dep.rate(dep.horizon[0]))
-    fig, ax = new_figure(width=6.4, height=3.2)
-    if what == "deflection":
-        node = min(sc["stability"]["node"], disc.n)
-        ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
-        ax.set_ylabel("deflection eta = y / L0")
-        inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
-        inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
-        inset.set_title("total energy", fontsize=7)
-        inset.tick_params(labelsize=6)
-    elif what == "energies":
-        ax.plot(sol.t, sol.total[:, 0], label="total E")
-        ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
-        ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
-        ax.set_ylabel("energy / (F L0)")
-        ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
-    else:  # scaled tip
-        ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
-        ax.set_ylabel("q_end / l")
-    _mark(ax, crit, cont)
-    ax.set_xlabel("time tbar = t c / L0")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
-    return fig
-
-
-def _time_figures(scenarios, mesh, reduced, what):
-    integrator = {"rtol": 1e-5} if reduced else None
-    return [_time_figure(*run_with_critical_times(item, mesh=mesh, integrator=integrator),
-                         what)
-            for item in (scenarios if isinstance(scenarios, list | tuple) else [scenarios])]
-
-
-def figure_7(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 7: deflection of the lowest free node (the paper's node 2) with the
-    total energy inset, ascents at vt = 0.2 ... 0.5; FE and continuum t* marked."""
-    return _time_figures(scenarios, mesh, reduced, "deflection")
-
-
-def figure_8(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 8: total, kinetic and potential energy through the onset of
-    divergence (E_P turns negative first)."""
-    return _time_figures(scenarios, mesh, reduced, "energies")
-
-
-def figure_9(scenarios, *, mesh: int | None = None, progress: bool = False):
-    """Paper Fig. 9: real and imaginary parts of the first three eigenvalues, ascents."""
-    return _eigen_figures(scenarios, mesh, progress)
-
-
-def figure_11(scenarios, *, mesh: int | None = None, progress: bool = False):
-    """Paper Fig. 11: the first three eigenvalues during descents (flutter)."""
-    return _eigen_figures(scenarios, mesh, progress)
-
-
-def figure_12(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 12: the aerostat's deflection relative to the changing length, q_end/l,
-    during descents."""
-    return _time_figures(scenarios, mesh, reduced, "scaled")
-
-
-def figure_10(scenario, *, mesh: int | None = None):
-    """Paper Fig. 10: deployment charts for the scenario's system and the buoyancies and
-    rates of its ``[stability]`` section; returns the figure and the chart dataset."""
-    sc = _scenario(scenario, mesh)
-    v = sc["stability"]
-    ds = deployment_chart(sc.build_system(),
-                          np.linspace(v["rate_min_m_s"], v["rate_max_m_s"], v["rates"]),
-                          list(v["buoyancies_n"]), sc["mesh"]["elements"])
-    return chart_figure(ds, title="Deployment charts"), ds

@@ -15,12 +15,18 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .casestudy import CaseStudy
 from .errors import InputError
 from .results import atomic_path
+from .rom import Comparison, mode_shape
+from .stability import EigenHistory
+from .sweep import SweepResult
 
 __all__ = [
     "STYLE", "style", "new_figure", "figure_format", "save_figure",
     "plot_simulation", "plot_tip", "plot_energies",
+    "comparison_figures", "plot_envelope", "plot_frequency", "plot_mode_shape", "plot_energy",
+    "chart_figure", "eigenvalue_figure", "sweep_figure", "case_study_figure",
 ]
 
 STYLE: dict[str, object] = {
@@ -140,4 +146,273 @@ def plot_simulation(ds: xr.Dataset, *, title: str | None = None) -> Figure:
         plot_energies(ds, ax_e)
         fig.suptitle(title if title is not None else ds.attrs.get("deployment", ""),
                      fontsize=9)
+    return fig
+
+
+# ------------------------------------------------ one-mode model against finite elements
+_TBAR = "time tbar = t c / L0"
+
+
+def plot_envelope(c: Comparison, ax) -> None:
+    """Fig. 2: FE aerostat deflection with its envelope, the WKB envelope A0."""
+    ax.plot(c.t, c.fe_tip, lw=0.5, color="0.6", label="FE tip deflection")
+    ax.plot(c.t, c.fe_envelope, color="C0", label="FE envelope")
+    ax.plot(c.t, c.rom_envelope, "--", color="C2", label="one-mode model envelope")
+    ax.plot(c.t, c.wkb.envelope, ":", color="C3", lw=1.6, label="WKB A0")
+    ax.plot(c.t, -c.wkb.envelope, ":", color="C3", lw=1.6)
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("tip deflection eta(1) = y / L0")
+    ax.legend(fontsize=7)
+
+
+def plot_frequency(c: Comparison, ax) -> None:
+    """Fig. 3: FE first natural frequency Im(lam_1) against psi and psibar."""
+    ax.plot(c.t_modal, c.modal.frequency, color="C0", label="FE Im(lam_1)")
+    ax.plot(c.t_modal, c.wkb_modal.frequency, "--", color="C3", label="WKB psi")
+    ax.plot(c.t_modal, c.wkb_modal.mean_frequency, ":", color="C1", lw=1.6,
+            label="paper's mean frequency psibar")
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("first natural frequency (per unit tbar)")
+    ax.legend(fontsize=7)
+
+
+def plot_mode_shape(c: Comparison, ax) -> None:
+    """Fig. 4: FE first mode at the start and the end (tip-normalised) against sin(pi z/2)."""
+    z = np.concatenate([[0.0], c.z])
+    zz = np.linspace(0.0, 1.0, 201)
+    ax.plot(z, np.concatenate([[0.0], c.fe_shape]), "o--", ms=3, color="C0",
+            label=f"FE first mode, l = {c.length[0]:.3g} (start)")
+    end = np.real(c.modal.shape[-1])
+    ax.plot(z, np.concatenate([[0.0], end]), "s:", ms=2.5, color="C1",
+            label=f"FE first mode, l = {c.wkb_modal.length[-1]:.3g} (end)")
+    ax.plot(zz, mode_shape(zz), color="C3", label="sin(pi z / 2)")
+    ax.set_xlabel("z = x / L")
+    ax.set_ylabel("mode shape (tip = 1)")
+    ax.legend(fontsize=7)
+
+
+def plot_energy(c: Comparison, ax) -> None:
+    """Fig. 5: energy of the FE first mode against the WKB energy (eq. 24)."""
+    ax.semilogy(c.t_modal, c.modal.energy, color="C0", label="FE first-mode energy")
+    ax.semilogy(c.t_modal, c.rom_energy, "--", color="C2", lw=0.8, label="one-mode model")
+    ax.semilogy(c.t_modal, c.wkb_modal.energy, ":", color="C3", lw=1.6, label="WKB E")
+    ax.set_xlabel(_TBAR)
+    ax.set_ylabel("energy / (F L0)")
+    ax.legend(fontsize=7)
+
+
+_PLOTS = {"envelope": plot_envelope, "frequency": plot_frequency,
+          "mode_shape": plot_mode_shape, "energy": plot_energy}
+
+
+def comparison_figures(c: Comparison, *, title: str = "") -> dict:
+    """One figure per comparison (keys ``envelope``, ``frequency``, ``mode_shape``,
+    ``energy``: paper Figs. 2, 3, 4, 5)."""
+    figs = {}
+    for key, plot in _PLOTS.items():
+        fig, ax = new_figure()
+        plot(c, ax)
+        if title:
+            ax.set_title(title, fontsize=8)
+        figs[key] = fig
+    return figs
+
+
+# ------------------------------------------------------------- stability, deployment charts
+def chart_figure(ds: xr.Dataset, *, title: str | None = None):
+    """Paper Fig. 10 in nondimensional (top) and SI (bottom) axes; FE solid, continuum
+    dashed, one colour per buoyancy."""
+    fig, ax = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
+    for i, fb in enumerate(ds["buoyancy"].values):
+        c = f"C{i}"
+        lab = f"F_b = {fb / 1e3:g} kN"
+        vt = ds["rate_nondim"].values[i]
+        v = ds["rate"].values
+        ax[0, 0].plot(ds["fe_critical_time_nondim"].values[i], vt, c, label=lab)
+        ax[0, 0].plot(ds["continuum_critical_time_nondim"].values[i], vt, c + "--")
+        ax[0, 1].plot(vt, ds["fe_elevation_nondim"].values[i], c, label=lab)
+        ax[0, 1].plot(vt, ds["continuum_elevation_nondim"].values[i], c + "--")
+        ax[1, 0].plot(ds["fe_critical_time"].values[i] / 3600.0, v, c, label=lab)
+        ax[1, 0].plot(ds["continuum_critical_time"].values[i] / 3600.0, v, c + "--")
+        ax[1, 1].plot(v, ds["fe_elevation"].values[i] / 1e3, c, label=lab)
+        ax[1, 1].plot(v, ds["continuum_elevation"].values[i] / 1e3, c + "--")
+    ax[0, 0].set_xscale("log")
+    ax[1, 0].set_xscale("log")
+    ax[0, 0].set(xlabel="critical time tbar*", ylabel="rate vt",
+                 title="(a) stable left of the boundary")
+    ax[0, 1].set(xlabel="rate vt", ylabel="h* / L0", title="(b) maximum safe elevation")
+    ax[1, 0].set(xlabel="critical time t* [h]", ylabel="rate [m/s]")
+    ax[1, 1].set(xlabel="rate [m/s]", ylabel="maximum safe elevation [km]")
+    ax[0, 1].legend(title=f"solid: {ds.attrs.get('n_elements')} elements, dashed: continuum",
+                    fontsize=7, title_fontsize=7)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bool = False):
+    """Real and imaginary parts of the tracked eigenvalues against time (paper Figs. 9,
+    11): one line per mode; ``si`` for 1/s against seconds."""
+    fig, ax = new_figure(nrows=2, ncols=1, width=6.4, height=5.2, sharex=True)
+    t = history.t_s if si else history.t
+    lam = history.lam_si if si else history.lam
+    for j in range(history.k):
+        ax[0].plot(t, lam[:, j].real, f"C{j}", label=f"mode {j + 1}")
+        ax[1].plot(t, lam[:, j].imag, f"C{j}")
+    unit = " [1/s]" if si else ""
+    ax[0].axhline(0.0, color="k", lw=0.6)
+    re = np.abs(lam.real[np.isfinite(lam.real)])
+    if np.any(re > 0):
+        big = float(re.max())
+        ax[0].set_yscale("symlog", linthresh=max(float(re[re > 0].min()), 1e-9 * big))
+    im = lam.imag[np.isfinite(lam.imag)]
+    if np.any(im > 0) and np.all(im >= 0):
+        ax[1].set_yscale("symlog", linthresh=float(im[im > 0].min()))
+        ax[1].set_ylim(bottom=0.0)
+    ax[0].set(ylabel="Re lambda" + unit)
+    ax[1].set(ylabel="Im lambda" + unit, xlabel="time [s]" if si else "tbar")
+    ax[0].legend(fontsize=7)
+    unstable = ~history.stable
+    if np.any(unstable):
+        t0 = t[np.argmax(unstable)]
+        for a in ax:
+            a.axvline(t0, color="r", lw=0.6, ls=":")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _mark(ax, crit, cont):
+    if crit.found:
+        ax.axvline(crit.t, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
+    if cont.found:
+        ax.axvline(cont.t, color="r", ls=":", lw=0.7, label="t* continuum")
+
+
+def _time_figure(sc, dep, disc, sol, crit, cont, what):
+    """One time-domain figure (``what``: deflection, energies or scaled) of a run of
+    :func:`run_with_critical_times`."""
+    vt = float(dep.rate(dep.horizon[0]))
+    fig, ax = new_figure(width=6.4, height=3.2)
+    if what == "deflection":
+        node = min(sc["stability"]["node"], disc.n)
+        ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
+        ax.set_ylabel("deflection eta = y / L0")
+        inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
+        inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
+        inset.set_title("total energy", fontsize=7)
+        inset.tick_params(labelsize=6)
+    elif what == "energies":
+        ax.plot(sol.t, sol.total[:, 0], label="total E")
+        ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
+        ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
+        ax.set_ylabel("energy / (F L0)")
+        ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
+    else:  # scaled tip
+        ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
+        ax.set_ylabel("q_end / l")
+    _mark(ax, crit, cont)
+    ax.set_xlabel("time tbar = t c / L0")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
+    return fig
+
+
+# ---------------------------------------------------------------- sweeps, case studies
+def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: str = ""):
+    """Four panels (paper Figs. 14-15): (a) natural frequencies against time with the
+    highlighted gust frequency and its resonance times; (b) the tip response at that
+    frequency with its envelope; (c) its total energy; (d) the envelope surface over
+    time and gust frequency with the natural-frequency curves."""
+    s = result.deployment.system
+    w = result.frequencies
+    j = int(np.argmin(np.abs(w - highlight))) if highlight is not None else w.size // 2
+    t_s = s.time_to_si(result.t)
+    te_s = s.time_to_si(result.eigen_times)
+    fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
+    ax_a, ax_b, ax_c, ax_d = axes.ravel()
+    for i in range(result.natural.shape[1]):
+        ax_a.plot(te_s, result.natural[:, i], label=f"w{i + 1}")
+    ax_a.axhline(w[j], color="k", ls="--", lw=0.8, label=f"gust w = {w[j]:.4g}")
+    for ts in result.resonance_times[j]:
+        if np.isfinite(ts):
+            for ax in (ax_a, ax_b, ax_c):
+                ax.axvline(s.time_to_si(ts), color="r", ls=":", lw=0.8)
+    ax_a.set_yscale("log")
+    ax_a.set_xlabel("time [s]")
+    ax_a.set_ylabel("natural frequency w L0 / c")
+    ax_a.set_title("(a) first natural frequencies")
+    ax_a.legend(fontsize=7)
+    ax_b.plot(t_s, s.length_to_si(result.tip[:, j]), lw=0.6, label="tip deflection")
+    ax_b.plot(t_s, s.length_to_si(result.envelope[:, j]), "k", lw=1.0, label="envelope")
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel("aerostat deflection [m]")
+    ax_b.set_title(f"(b) tip response, w L0/c = {w[j]:.4g}")
+    ax_b.legend(fontsize=7)
+    ax_c.plot(t_s, s.energy_to_si(result.energy[:, j]))
+    ax_c.set_xlabel("time [s]")
+    ax_c.set_ylabel("total energy [J]")
+    ax_c.set_title("(c) total energy")
+    env = s.length_to_si(result.envelope)
+    if w.size > 1:
+        mesh = ax_d.pcolormesh(t_s, w, np.ma.masked_invalid(env.T), shading="nearest")
+        fig.colorbar(mesh, ax=ax_d, label="envelope [m]")
+        for i in range(result.natural.shape[1]):
+            ax_d.plot(te_s, result.natural[:, i], "w", lw=0.8)
+        ax_d.set_ylim(w.min(), w.max())
+    else:
+        ax_d.plot(t_s, env[:, 0])
+    ax_d.set_xlabel("time [s]")
+    ax_d.set_ylabel("gust frequency w L0 / c")
+    ax_d.set_title("(d) frequency response (envelope)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def case_study_figure(cs: CaseStudy, *, title: str = ""):
+    """Four panels (paper Figs. 16-17): wind profile, tip deflection, ascent rate, and the
+    real parts of the first three eigenvalues, with ``t*`` marked."""
+    f = cs.forced
+    s, sol = f.system, f.solution
+    t_s = s.time_to_si(sol.t)
+    fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
+    ax_a, ax_b, ax_c, ax_d = axes.ravel()
+    zmax = float(np.max(s.length_to_si(sol.deployment.length(sol.deployment.ppoly.x))))
+    z = np.linspace(0.0, zmax, 300)
+    u = f.wind.speed(z, 0.0) if f.wind is not None else np.zeros_like(z)
+    ax_a.plot(u, z / 1e3)
+    ax_a.set_xlabel("wind speed [m/s]")
+    ax_a.set_ylabel("altitude [km]")
+    ax_a.set_title("(a) steady air-speed profile")
+    tip = s.length_to_si(sol.tip[:, 0])
+    ax_b.plot(t_s, tip)
+    first = cs.critical if cs.critical.found else cs.continuum
+    if first.found and np.any(t_s <= first.t_s):
+        lim = 3.0 * float(np.max(np.abs(tip[t_s <= first.t_s])))
+        if lim > 0 and np.max(np.abs(tip)) > lim:
+            ax_b.set_ylim(-lim, lim)    # the divergent growth would flatten the rest
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel("aerostat deflection [m]")
+    ax_b.set_title("(b) tip deflection")
+    tt = np.linspace(*sol.deployment.horizon, 800)
+    ax_c.plot(s.time_to_si(tt), s.rate_to_si(sol.deployment.rate(tt)))
+    ax_c.set_xlabel("time [s]")
+    ax_c.set_ylabel("ascent rate [m/s]")
+    ax_c.set_title("(c) ascent rate")
+    h = cs.history
+    for i in range(h.k):
+        ax_d.plot(h.t_s, h.lam_si[:, i].real, label=f"Re lambda{i + 1}")
+    ax_d.set_yscale("symlog", linthresh=1e-6)
+    ax_d.set_xlabel("time [s]")
+    ax_d.set_ylabel("Re lambda [1/s]")
+    ax_d.set_title("(d) first three eigenvalues")
+    ax_d.legend(fontsize=7)
+    for ct, style, label in ((cs.critical, "r:", "t* (FE)"), (cs.continuum, "k--",
+                                                             "t* (continuum)")):
+        if ct.found:
+            for ax in (ax_b, ax_c, ax_d):
+                ax.axvline(ct.t_s, color=style[0], ls=style[1:], lw=0.8, label=label)
+    ax_b.legend(fontsize=7) if cs.critical.found or cs.continuum.found else None
+    fig.suptitle(title or f"{cs.name}: {cs.verdict}", fontsize=8)
     return fig

@@ -2,9 +2,8 @@
 
 The registry :data:`FIGURES` maps a paper figure number to a :class:`FigureSpec`: what
 the paper's figure shows, its panels, the scenario files it is computed from
-(``scenarios/figNN_*.toml``) and the function that draws it, named as
-``"module:function"`` and imported only when the figure is made (so one slow or broken
-module never stops the others). :func:`reproduce` runs the figures in parallel worker
+(``scenarios/figNN_*.toml``) and the function that draws it (in
+:mod:`tetherdyn.paper.figures`). :func:`reproduce` runs the figures in parallel worker
 processes and writes, for each figure ``N`` into the output directory:
 
 * ``figN.png`` (or one ``figNx.png`` per panel ``x`` when the figure function draws the
@@ -24,7 +23,6 @@ keyword options it declares among ``mesh`` (number of elements, for fast runs) a
 from __future__ import annotations
 
 import contextlib
-import importlib
 import inspect
 import json
 import os
@@ -39,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .paper import figures
 
 __all__ = [
     "FigureSpec",
@@ -47,7 +46,6 @@ __all__ = [
     "SCENARIO_DIR",
     "figure_numbers",
     "scenario_files",
-    "resolve",
     "plotted_data",
     "run_figure",
     "reproduce",
@@ -69,8 +67,8 @@ class FigureSpec:
         What the paper's figure shows (its caption, shortened).
     panels:
         Panel letter -> what the panel shows.
-    target:
-        ``"module:function"`` that draws the figure.
+    function:
+        The function that draws the figure (see :mod:`tetherdyn.paper.figures`).
     time_domain:
         True when the figure integrates the equations of motion in time.
     scenario_names:
@@ -81,7 +79,7 @@ class FigureSpec:
     number: int
     title: str
     panels: Mapping[str, str]
-    target: str
+    function: Callable
     time_domain: bool = False
     scenario_names: tuple[str, ...] = ()
 
@@ -91,8 +89,8 @@ class FigureSpec:
         return f"fig{self.number}"
 
 
-def _spec(number, title, panels, target, *, time_domain=False, scenarios=()):
-    return FigureSpec(number=number, title=title, panels=dict(panels), target=target,
+def _spec(number, title, panels, function, *, time_domain=False, scenarios=()):
+    return FigureSpec(number=number, title=title, panels=dict(panels), function=function,
                       time_domain=time_domain,
                       scenario_names=tuple(scenarios))
 
@@ -106,61 +104,61 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
     _spec(2, "Tip response of the finite-element solution with the WKB envelope A0",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_2", time_domain=True),
+          figures.figure_2, time_domain=True),
     _spec(3, "First natural frequency: finite elements and the one-mode estimate psibar",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_3", scenarios=_FIG2),
+          figures.figure_3, scenarios=_FIG2),
     _spec(4, "First eigenmode shape (finite elements) against sin(pi z / 2)",
           {"a": "mode shape on z = x / L"},
-          "tetherdyn.rom:figure_4", scenarios=_FIG2[:1]),
+          figures.figure_4, scenarios=_FIG2[:1]),
     _spec(5, "Energy of the first eigenmode: finite elements and the WKB energy",
           {"a": f"lengthening, {_RATE}", "b": f"shortening, {_RATE}",
            "c": f"lengthening, {_ACC}", "d": f"shortening, {_ACC}"},
-          "tetherdyn.rom:figure_5", time_domain=True, scenarios=_FIG2),
+          figures.figure_5, time_domain=True, scenarios=_FIG2),
     _spec(6, "Nodal displacements of an ascent at vt = 0.0175 through divergence",
           {"a": "lower nodes", "b": "lower nodes near onset", "c": "upper nodes",
            "d": "upper nodes near onset"},
-          "tetherdyn.reproduce:figure_6", time_domain=True),
+          figures.figure_6, time_domain=True),
     _spec(7, "Deflection of node 2 and total energy for ascents at vt = 0.2 ... 0.5",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
-          "tetherdyn.charts:figure_7", time_domain=True),
+          figures.figure_7, time_domain=True),
     _spec(8, "Total, kinetic and potential energy for ascents at vt = 0.2 and 0.3",
           {"a": "vt = 0.2", "b": "vt = 0.3"},
-          "tetherdyn.charts:figure_8", time_domain=True,
+          figures.figure_8, time_domain=True,
           scenarios=("fig07a_ascent_vt02.toml", "fig07b_ascent_vt03.toml")),
     _spec(9, "Real and imaginary parts of the first three eigenvalues, ascent",
           {"a": "vt = 0.2", "b": "vt = 0.3", "c": "vt = 0.4", "d": "vt = 0.5"},
-          "tetherdyn.charts:figure_9"),
+          figures.figure_9),
     _spec(10, "Deployment charts",
           {"a": "stability boundary t*(vt) in the (tbar, vt) plane",
            "b": "maximum safe elevation h*(vt) for several buoyancies"},
-          "tetherdyn.charts:figure_10"),
+          figures.figure_10),
     _spec(11, "Real and imaginary parts of the first three eigenvalues, descent",
           {"a": "vt = -1e-4", "b": "vt = -1e-3"},
-          "tetherdyn.charts:figure_11"),
+          figures.figure_11),
     _spec(12, "Aerostat deflection relative to the changing length, q_end / l, descent",
           {"a": "vt = -1e-4", "b": "vt = -1e-3"},
-          "tetherdyn.charts:figure_12", time_domain=True),
+          figures.figure_12, time_domain=True),
     _spec(13, "Steady wind: the air-speed profile and the tip response, ascent vt = 0.0025",
           {"a": "steady air-speed profile", "b": "tip deflection"},
-          "tetherdyn.casestudy:figure_13", time_domain=True),
+          figures.figure_13, time_domain=True),
     _spec(14, "Harmonic gust u = 0.1 sin(w t) during an ascent at vt = 0.0025",
           {"a": "first three natural frequencies",
            "b": "tip response at one gust frequency (paper: 0.0075)",
            "c": "total energy", "d": "frequency-response surface"},
-          "tetherdyn.sweep:figure_14", time_domain=True),
+          figures.figure_14, time_domain=True),
     _spec(15, "Harmonic gust u = 0.1 sin(w t) during a descent at |vt| = 0.0025",
           {"a": "first three natural frequencies", "b": "tip response at w = 0.1",
            "c": "total energy", "d": "frequency-response surface"},
-          "tetherdyn.sweep:figure_15", time_domain=True),
+          figures.figure_15, time_domain=True),
     _spec(16, "Case study I: ascent at 1.2 m/s with smooth start and stop to 5 km",
           {"a": "steady air-speed profile", "b": "tip deflection", "c": "ascent rate",
            "d": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_16", time_domain=True, scenarios=("case_study_1.toml",)),
+          figures.figure_16, time_domain=True, scenarios=("case_study_1.toml",)),
     _spec(17, "Case study II: the same ascent aimed at 12 km",
           {"a": "tip deflection", "b": "first three eigenvalues"},
-          "tetherdyn.casestudy:figure_17", time_domain=True, scenarios=("case_study_2.toml",)),
+          figures.figure_17, time_domain=True, scenarios=("case_study_2.toml",)),
 ]}
 
 
@@ -186,25 +184,6 @@ def scenario_files(number: int, directory: Path | None = None) -> list[Path]:
         return [d / name for name in spec.scenario_names if (d / name).exists()]
     pat = re.compile(rf"^fig0*{spec.number}([a-z]*)(_.*)?\.toml$")
     return sorted(p for p in d.glob("*.toml") if pat.match(p.name))
-
-
-def resolve(number: int) -> Callable:
-    """Import and return the function that draws figure ``number``.
-
-    Raises :class:`InputError` when the spec's target is not importable.
-    """
-    spec = _spec_for(number)
-    mod_name, _, func_name = spec.target.partition(":")
-    try:
-        module = importlib.import_module(mod_name)
-    except ModuleNotFoundError as exc:
-        if not (exc.name and mod_name.startswith(exc.name)):
-            raise
-        module = None
-    func = getattr(module, func_name, None)
-    if not callable(func):
-        raise InputError(f"figure {number}: no figure function {spec.target}")
-    return func
 
 
 # --------------------------------------------------------------------- plotted data
@@ -321,7 +300,7 @@ class FigureRecord:
     """Outcome of one figure: files written (names relative to the output directory)."""
 
     number: int
-    status: str = "pending"          # "ok" | "failed" | "missing"
+    status: str = "pending"          # "ok" | "failed"
     message: str = ""
     images: list[str] = field(default_factory=list)
     data: list[str] = field(default_factory=list)
@@ -354,7 +333,7 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
     rec = FigureRecord(number=spec.number)
     t0 = time.perf_counter()
     try:
-        func = resolve(spec.number)
+        func = spec.function
         rec.target = f"{func.__module__}:{func.__name__}"
         scen = scenario_files(spec.number, scenario_dir)
         rec.scenarios = [p.name for p in scen]
@@ -385,7 +364,7 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
             rec.data.append(f"{spec.stem}_results.nc")
         rec.status = "ok"
     except InputError as exc:
-        rec.status = "missing" if "no figure function" in str(exc) else "failed"
+        rec.status = "failed"
         rec.message = str(exc)
     except Exception as exc:  # a failing figure must not stop the others
         rec.status = "failed"
@@ -472,50 +451,3 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                 "reduced": reduced, "figures": [asdict(r) for r in result]}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return result
-
-
-# ------------------------------------------------------- figures drawn in this module
-def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 6: nodal deflections of an ascent at ``vt = 0.0175`` through divergence.
-
-    Panels (one figure each): (a) the lower free nodes over the whole ascent, (b) the same
-    near the onset, (c) the upper nodes, (d) the same near the onset; the finite-element
-    critical time ``t*`` (eigenvalue analysis) and the continuum ``t*`` (effective base
-    tension vanishes) are marked. Time in ``tbar`` with seconds on the top axis;
-    deflections ``y / L0``. ``reduced`` integrates to a looser tolerance.
-    """
-    from .charts import run_with_critical_times
-    from .plots import new_figure
-
-    _, dep, disc, sol, crit, cont = run_with_critical_times(
-        scenario, mesh=mesh,
-        integrator={"rtol": 1e-5, "output_points": 2001} if reduced else None)
-    s = dep.system
-    t, q = sol.t, sol.q[:, :, 0]
-    n = disc.n
-    lower = [k for k in range(min(5, n))]                 # free nodes 1..5 (paper: 2..6)
-    upper = [k for k in range(max(0, n - 5), n)]          # the top five (last: aerostat)
-    t_on = crit.t if crit.found else t[-1]
-    win = t >= t_on - 0.03 * (t[-1] - t[0])
-    figs = []
-    for nodes, name in ((lower, "lower"), (upper, "upper")):
-        for zoom in (False, True):
-            fig, ax = new_figure(width=6.4, height=3.0)
-            sel = win if zoom else slice(None)
-            for k in nodes:
-                label = "aerostat" if k == n - 1 else f"node {k + 2}"
-                ax.plot(t[sel], q[sel, k], lw=0.8, label=label)
-            if crit.found:
-                ax.axvline(crit.t, color="k", ls="--", lw=0.8, label="t* (FE eigenvalues)")
-            if cont.found:
-                ax.axvline(cont.t, color="r", ls=":", lw=0.8, label="t* (continuum)")
-            ax.set_xlabel("time tbar = t c / L0")
-            ax.set_ylabel("deflection eta = y / L0")
-            top = ax.secondary_xaxis("top", functions=(s.time_to_si, s.time_to_nondim))
-            top.set_xlabel("time [s]")
-            where = "near the onset" if zoom else "whole ascent"
-            ax.set_title(f"{name} nodes, {where}: vt = {float(dep.rate(t[0])):g}, "
-                         f"{disc.n} elements (node 1 is the ground roller)", fontsize=8)
-            ax.legend(fontsize=7, ncol=2)
-            figs.append(fig)
-    return figs

@@ -62,8 +62,8 @@ the first natural frequency ``Im lam_1`` of the frozen system from
 first mode shape against ``sin(pi z / 2)`` (Fig. 4) and the energy of the first mode
 (:class:`FirstMode` defines it) against eq. 24 (Fig. 5); :func:`discrepancies` sums
 them up in numbers. :func:`tetherdyn.scenario.comparison_from_scenario` does the same
-from a scenario file (section ``[rom]``), and ``figure_2`` ... ``figure_5`` draw the
-paper's figures for ``tetherdyn reproduce``.
+from a scenario file (section ``[rom]``); :func:`tetherdyn.plots.comparison_figures`
+draws them and :mod:`tetherdyn.paper.figures` makes the paper's Figs. 2-5 of them.
 
 Everything here is nondimensional (DESIGN section 2): times ``tbar``, frequencies per
 unit ``tbar``, deflections ``/L0``, energies ``/(F L0)``.
@@ -98,16 +98,7 @@ __all__ = [
     "one_mode_response",
     "WKB",
     "wkb",
-    "comparison_figures",
     "discrepancy_table",
-    "plot_envelope",
-    "plot_frequency",
-    "plot_mode_shape",
-    "plot_energy",
-    "figure_2",
-    "figure_3",
-    "figure_4",
-    "figure_5",
 ]
 
 MODELS = ("galerkin", "paper")
@@ -666,76 +657,6 @@ def discrepancies(c: Comparison) -> dict[str, float]:
     }
 
 
-_TBAR = "time tbar = t c / L0"
-
-
-def plot_envelope(c: Comparison, ax) -> None:
-    """Fig. 2: FE aerostat deflection with its envelope, the WKB envelope A0."""
-    ax.plot(c.t, c.fe_tip, lw=0.5, color="0.6", label="FE tip deflection")
-    ax.plot(c.t, c.fe_envelope, color="C0", label="FE envelope")
-    ax.plot(c.t, c.rom_envelope, "--", color="C2", label="one-mode model envelope")
-    ax.plot(c.t, c.wkb.envelope, ":", color="C3", lw=1.6, label="WKB A0")
-    ax.plot(c.t, -c.wkb.envelope, ":", color="C3", lw=1.6)
-    ax.set_xlabel(_TBAR)
-    ax.set_ylabel("tip deflection eta(1) = y / L0")
-    ax.legend(fontsize=7)
-
-
-def plot_frequency(c: Comparison, ax) -> None:
-    """Fig. 3: FE first natural frequency Im(lam_1) against psi and psibar."""
-    ax.plot(c.t_modal, c.modal.frequency, color="C0", label="FE Im(lam_1)")
-    ax.plot(c.t_modal, c.wkb_modal.frequency, "--", color="C3", label="WKB psi")
-    ax.plot(c.t_modal, c.wkb_modal.mean_frequency, ":", color="C1", lw=1.6,
-            label="paper's mean frequency psibar")
-    ax.set_xlabel(_TBAR)
-    ax.set_ylabel("first natural frequency (per unit tbar)")
-    ax.legend(fontsize=7)
-
-
-def plot_mode_shape(c: Comparison, ax) -> None:
-    """Fig. 4: FE first mode at the start and the end (tip-normalised) against sin(pi z/2)."""
-    z = np.concatenate([[0.0], c.z])
-    zz = np.linspace(0.0, 1.0, 201)
-    ax.plot(z, np.concatenate([[0.0], c.fe_shape]), "o--", ms=3, color="C0",
-            label=f"FE first mode, l = {c.length[0]:.3g} (start)")
-    end = np.real(c.modal.shape[-1])
-    ax.plot(z, np.concatenate([[0.0], end]), "s:", ms=2.5, color="C1",
-            label=f"FE first mode, l = {c.wkb_modal.length[-1]:.3g} (end)")
-    ax.plot(zz, mode_shape(zz), color="C3", label="sin(pi z / 2)")
-    ax.set_xlabel("z = x / L")
-    ax.set_ylabel("mode shape (tip = 1)")
-    ax.legend(fontsize=7)
-
-
-def plot_energy(c: Comparison, ax) -> None:
-    """Fig. 5: energy of the FE first mode against the WKB energy (eq. 24)."""
-    ax.semilogy(c.t_modal, c.modal.energy, color="C0", label="FE first-mode energy")
-    ax.semilogy(c.t_modal, c.rom_energy, "--", color="C2", lw=0.8, label="one-mode model")
-    ax.semilogy(c.t_modal, c.wkb_modal.energy, ":", color="C3", lw=1.6, label="WKB E")
-    ax.set_xlabel(_TBAR)
-    ax.set_ylabel("energy / (F L0)")
-    ax.legend(fontsize=7)
-
-
-_PLOTS = {"envelope": plot_envelope, "frequency": plot_frequency,
-          "mode_shape": plot_mode_shape, "energy": plot_energy}
-
-
-def comparison_figures(c: Comparison, *, title: str = "") -> dict:
-    """One figure per comparison (keys ``envelope``, ``frequency``, ``mode_shape``,
-    ``energy``: paper Figs. 2, 3, 4, 5)."""
-    from .plots import new_figure  # noqa: PLC0415
-
-    figs = {}
-    for key, plot in _PLOTS.items():
-        fig, ax = new_figure()
-        plot(c, ax)
-        if title:
-            ax.set_title(title, fontsize=8)
-        figs[key] = fig
-    return figs
-
-
 def discrepancy_table(rows: dict[str, dict[str, float]]) -> str:
     """Plain-text table of discrepancies, one row per case (name -> numbers)."""
     keys = list(DISCREPANCIES)
@@ -747,34 +668,3 @@ def discrepancy_table(rows: dict[str, dict[str, float]]) -> str:
     lines.append("")
     lines.extend(f"{k}: {v}" for k, v in DISCREPANCIES.items())
     return "\n".join(lines)
-
-
-def _paper_figure(key: str, scenarios, mesh: int | None, reduced: bool):
-    from .scenario import comparison_from_scenario, load_scenario  # noqa: PLC0415
-
-    paths = [scenarios] if not isinstance(scenarios, list | tuple) else list(scenarios)
-    figs = []
-    for p in paths:
-        c = comparison_from_scenario(load_scenario(p), mesh=mesh, reduced=reduced)
-        figs.append(comparison_figures(c, title=c.deployment.description)[key])
-    return figs if len(figs) > 1 else figs[0]
-
-
-def figure_2(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 2 (one figure per panel): FE tip response with the WKB envelope."""
-    return _paper_figure("envelope", scenarios, mesh, reduced)
-
-
-def figure_3(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 3: FE first natural frequency against psi and psibar."""
-    return _paper_figure("frequency", scenarios, mesh, reduced)
-
-
-def figure_4(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 4: FE first mode shape against sin(pi z / 2)."""
-    return _paper_figure("mode_shape", scenarios, mesh, reduced)
-
-
-def figure_5(scenarios, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 5: energy of the FE first mode against the WKB energy."""
-    return _paper_figure("energy", scenarios, mesh, reduced)

@@ -38,9 +38,6 @@ __all__ = [
     "natural_frequencies",
     "crossing_times",
     "sweep_from_scenario",
-    "sweep_figure",
-    "figure_14",
-    "figure_15",
 ]
 
 
@@ -438,78 +435,3 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
         t_span=t_span, method=method, dt=dt, rtol=rtol, atol=atol, lumped=lumped,
         options=opts, callback=callback,
     )
-
-
-# ------------------------------------------------------------------------ figures
-def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: str = ""):
-    """Four panels (paper Figs. 14-15): (a) natural frequencies against time with the
-    highlighted gust frequency and its resonance times; (b) the tip response at that
-    frequency with its envelope; (c) its total energy; (d) the envelope surface over
-    time and gust frequency with the natural-frequency curves."""
-    from .plots import new_figure  # noqa: PLC0415
-
-    s = result.deployment.system
-    w = result.frequencies
-    j = int(np.argmin(np.abs(w - highlight))) if highlight is not None else w.size // 2
-    t_s = s.time_to_si(result.t)
-    te_s = s.time_to_si(result.eigen_times)
-    fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
-    ax_a, ax_b, ax_c, ax_d = axes.ravel()
-    for i in range(result.natural.shape[1]):
-        ax_a.plot(te_s, result.natural[:, i], label=f"w{i + 1}")
-    ax_a.axhline(w[j], color="k", ls="--", lw=0.8, label=f"gust w = {w[j]:.4g}")
-    for ts in result.resonance_times[j]:
-        if np.isfinite(ts):
-            for ax in (ax_a, ax_b, ax_c):
-                ax.axvline(s.time_to_si(ts), color="r", ls=":", lw=0.8)
-    ax_a.set_yscale("log")
-    ax_a.set_xlabel("time [s]")
-    ax_a.set_ylabel("natural frequency w L0 / c")
-    ax_a.set_title("(a) first natural frequencies")
-    ax_a.legend(fontsize=7)
-    ax_b.plot(t_s, s.length_to_si(result.tip[:, j]), lw=0.6, label="tip deflection")
-    ax_b.plot(t_s, s.length_to_si(result.envelope[:, j]), "k", lw=1.0, label="envelope")
-    ax_b.set_xlabel("time [s]")
-    ax_b.set_ylabel("aerostat deflection [m]")
-    ax_b.set_title(f"(b) tip response, w L0/c = {w[j]:.4g}")
-    ax_b.legend(fontsize=7)
-    ax_c.plot(t_s, s.energy_to_si(result.energy[:, j]))
-    ax_c.set_xlabel("time [s]")
-    ax_c.set_ylabel("total energy [J]")
-    ax_c.set_title("(c) total energy")
-    env = s.length_to_si(result.envelope)
-    if w.size > 1:
-        mesh = ax_d.pcolormesh(t_s, w, np.ma.masked_invalid(env.T), shading="nearest")
-        fig.colorbar(mesh, ax=ax_d, label="envelope [m]")
-        for i in range(result.natural.shape[1]):
-            ax_d.plot(te_s, result.natural[:, i], "w", lw=0.8)
-        ax_d.set_ylim(w.min(), w.max())
-    else:
-        ax_d.plot(t_s, env[:, 0])
-    ax_d.set_xlabel("time [s]")
-    ax_d.set_ylabel("gust frequency w L0 / c")
-    ax_d.set_title("(d) frequency response (envelope)")
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def _figure(path, *, mesh, reduced, title):
-    from .scenario import load_scenario  # noqa: PLC0415
-
-    sc = load_scenario(path)
-    res = sweep_from_scenario(sc, mesh=mesh, reduced=reduced)
-    fig = sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"], title=title)
-    return fig, res.to_dataset()
-
-
-def figure_14(scenario, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 14: harmonic gust during an ascent at vt = 0.0025."""
-    return _figure(scenario, mesh=mesh, reduced=reduced,
-                   title="Fig. 14: gust u/c = 0.1 sin(w t), ascent vt = 0.0025")
-
-
-def figure_15(scenario, *, mesh: int | None = None, reduced: bool = False):
-    """Paper Fig. 15: harmonic gust during a descent at vt = -0.0025."""
-    return _figure(scenario, mesh=mesh, reduced=reduced,
-                   title="Fig. 15: gust u/c = 0.1 sin(w t), descent vt = -0.0025")

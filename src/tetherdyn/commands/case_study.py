@@ -33,9 +33,9 @@ def register(sub) -> None:
 
 def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
     """Run a case study and write ``case_study_N.nc`` / ``.png``; return it and the paths."""
-    from ..casestudy import case_study_figure, run_case_study
+    from ..casestudy import run_case_study
     from ..errors import InputError
-    from ..plots import save_figure
+    from ..plots import case_study_figure, save_figure
     from ..progress import progress_bar
     from ..results import write_netcdf
 
@@ -78,8 +78,8 @@ def case_study_and_chart(out_dir: Path, *, quiet: bool = False) -> str:
     """
     import numpy as np
 
-    from ..charts import chart_figure, deployment_chart, write_chart_csv
-    from ..plots import save_figure
+    from ..charts import deployment_chart, write_chart_csv
+    from ..plots import chart_figure, save_figure
     from ..results import write_netcdf
     from ..system import table1
 

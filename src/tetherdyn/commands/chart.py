@@ -39,9 +39,9 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ..charts import chart_figure, deployment_chart, write_chart_csv
+    from ..charts import deployment_chart, write_chart_csv
     from ..errors import InputError
-    from ..plots import save_figure
+    from ..plots import chart_figure, save_figure
     from ..results import write_netcdf
 
     system = system_from_args(args)

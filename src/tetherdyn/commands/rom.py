@@ -35,14 +35,10 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparisons; exit status 0."""
-    from ..plots import save_figure
+    from ..plots import comparison_figures, save_figure
     from ..progress import progress_bar
     from ..results import atomic_path
-    from ..rom import (
-        DISCREPANCIES,
-        comparison_figures,
-        discrepancy_table,
-    )
+    from ..rom import DISCREPANCIES, discrepancy_table
     from ..scenario import comparison_from_scenario, load_scenario
 
     check_positive("--mesh", args.mesh)

@@ -37,13 +37,8 @@ def run(args: argparse.Namespace) -> int:
     import csv
     import time
 
-    from ..charts import (
-        _time_figure,
-        eigenvalue_figure,
-        run_with_critical_times,
-        stability_analysis,
-    )
-    from ..plots import save_figure
+    from ..charts import run_with_critical_times, stability_analysis
+    from ..plots import _time_figure, eigenvalue_figure, save_figure
     from ..results import atomic_path, write_netcdf
     from ..scenario import load_scenario
 

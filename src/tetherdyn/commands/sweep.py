@@ -37,11 +37,11 @@ def run(args: argparse.Namespace) -> int:
     """Run the sweep and write its files."""
     import time
 
-    from ..plots import save_figure
+    from ..plots import save_figure, sweep_figure
     from ..progress import progress_bar
     from ..results import write_netcdf
     from ..scenario import load_scenario
-    from ..sweep import sweep_figure, sweep_from_scenario
+    from ..sweep import sweep_from_scenario
 
     check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
