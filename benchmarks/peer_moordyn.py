@@ -57,6 +57,7 @@ import struct
 import sys
 import tempfile
 from dataclasses import dataclass
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -315,7 +316,7 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
     ``length`` [m] (initial length for a pay-out at ``rate`` [m/s]), ``duration`` [s],
     ``tip_strain``: the tether's strain at the aerostat, which sets EA.
     """
-    import moordyn
+    import moordyn  # noqa: PLC0415 - optional peer dependency
 
     period = 2.0 * math.pi / exact.natural_frequencies(system, length, 1)[0]
     dt_out = period / SAMPLES_PER_PERIOD
@@ -516,9 +517,7 @@ TETHERDYN_RUNS = ((10, 20), (15, 20), (20, 20), (30, 20), (20, 40), (30, 40), (4
 
 def main() -> None:
     try:
-        from importlib.metadata import version
-
-        import moordyn  # noqa: F401
+        import moordyn  # noqa: PLC0415, F401 - optional peer dependency
         md_version = version("moordyn")
     except (ImportError, OSError) as exc:
         print(f"skipped: MoorDyn is not installed ({exc}); install the pinned peer with "

@@ -12,7 +12,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _docgen import generated_doc_main  # noqa: E402
+from _docgen import generated_doc_main
+
+from tetherdyn.cli import build_parser
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "cli.md"
 WIDTH = "100"
@@ -32,8 +34,6 @@ edit it by hand.
 
 def render() -> str:
     """The Markdown text of docs/cli.md."""
-    from tetherdyn.cli import build_parser
-
     saved = os.environ.get("COLUMNS")
     os.environ["COLUMNS"] = WIDTH  # argparse wraps help at the terminal width
     try:

@@ -10,7 +10,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _docgen import generated_doc_main  # noqa: E402
+from _docgen import generated_doc_main
+
+from tetherdyn.scenario import schema_markdown
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
 
@@ -27,8 +29,6 @@ do not edit it by hand.*
 
 def render() -> str:
     """The Markdown text of docs/scenarios.md."""
-    from tetherdyn.scenario import schema_markdown
-
     return schema_markdown().rstrip() + "\n" + FOOTER
 
 

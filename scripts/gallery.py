@@ -13,11 +13,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
+
+from tetherdyn.reproduce import FIGURES
+from tetherdyn.system import table1
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "gallery.md"
@@ -29,8 +34,6 @@ _DATA: dict[int, object] = {}
 
 
 def _dataset(src: Path, n: int):
-    import xarray as xr
-
     if n not in _DATA:
         p = src / f"fig{n}.nc"
         _DATA[n] = xr.load_dataset(p) if p.exists() else None
@@ -93,8 +96,6 @@ def _numbers_5(src):
 
 def _results_attrs(src: Path, n: int) -> dict:
     """Attributes of ``figN_results.nc`` (the figure function's own dataset), or {}."""
-    import xarray as xr
-
     p = src / f"fig{n}_results.nc"
     if not p.exists():
         return {}
@@ -114,8 +115,6 @@ def _numbers_6(src):
 
 
 def _table1():
-    from tetherdyn.system import table1
-
     return table1()
 
 
@@ -309,8 +308,6 @@ def _numbers_13(src):
 
 def _numbers_sweep(n):
     def numbers(src):
-        import xarray as xr
-
         p = src / f"fig{n}_results.nc"
         if not p.exists():
             return {}
@@ -389,8 +386,6 @@ def _numbers_7(src):
 
 
 def _numbers_10(src):
-    import xarray as xr
-
     p = src / "fig10_results.nc"
     if not p.exists():
         return {}
@@ -528,12 +523,8 @@ NUMBERS = {2: _numbers_2, 3: _numbers_3, 5: _numbers_5, 6: _numbers_6, 7: _numbe
 # ---------------------------------------------------------------------------- page
 def render(src: Path, figdir: Path, doc: Path = DOC) -> str:
     """The Markdown of docs/gallery.md for the reproduce output in ``src``."""
-    from tetherdyn.reproduce import FIGURES
-
     manifest = json.loads((src / "manifest.json").read_text())
     recs = {r["number"]: r for r in manifest["figures"]}
-    import os
-
     rel = Path(os.path.relpath(figdir.resolve(), doc.resolve().parent))
     lines = [
         "# Gallery: the paper's figures reproduced",

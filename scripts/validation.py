@@ -20,7 +20,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _docgen import generated_doc_main  # noqa: E402
+from _docgen import generated_doc_main
+
+from tetherdyn import banded, deployment, envelope, exact, fem, initial, integrate, rom, stability
+from tetherdyn.deployment import constant_acceleration, constant_rate
+from tetherdyn.system import table1
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "validation.md"
 
@@ -49,9 +53,6 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 # ----------------------------------------------------------------------- frequencies
 def fe_frequencies() -> list[str]:
     """FE natural frequencies of the fixed-length tether against the Bessel closed form."""
-    from tetherdyn import exact, fem, stability
-    from tetherdyn.system import table1
-
     s = table1()
     out = [
         "## 1. Natural frequencies: finite elements against the exact solution",
@@ -88,9 +89,6 @@ def fe_frequencies() -> list[str]:
 # ------------------------------------------------------------------------ integrator
 def integrator_order() -> list[str]:
     """Time-integration error against the exact solution of the semi-discrete system."""
-    from tetherdyn import deployment, fem, integrate, stability
-    from tetherdyn.system import table1
-
     s = table1()
     ell, n = 1000.0, 8
     disc = fem.discretize(n)
@@ -136,10 +134,6 @@ def integrator_order() -> list[str]:
 # --------------------------------------------------------------------- critical time
 def critical_times() -> list[str]:
     """FE divergence length against the closed forms; convergence to the continuum."""
-    from tetherdyn import exact, stability
-    from tetherdyn.deployment import constant_acceleration
-    from tetherdyn.system import table1
-
     s = table1()
     out = [
         "## 3. Divergence: critical time against the continuum limit",
@@ -197,10 +191,6 @@ def critical_times() -> list[str]:
 # ------------------------------------------------------------------------ ROM / WKB
 def reduced_order() -> list[str]:
     """One-mode model and WKB against the finite elements."""
-    from tetherdyn import envelope, exact, fem, initial, integrate, rom, stability
-    from tetherdyn.deployment import constant_rate
-    from tetherdyn.system import table1
-
     s = table1()
     out = [
         "## 4. One-mode model and WKB against the finite elements",
@@ -263,9 +253,6 @@ def reduced_order() -> list[str]:
 # -------------------------------------------------------------------- forced response
 def forced_response() -> list[str]:
     """Time-domain forced response against the frequency-domain solution."""
-    from tetherdyn import banded, deployment, fem, integrate, stability
-    from tetherdyn.system import table1
-
     s = table1()
     ell, n = 1000.0, 10
     disc = fem.discretize(n)

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
 
-from tetherdyn import exact
+from tetherdyn import exact, initial
 from tetherdyn.casestudy import OVERRUN, case_study_path, run_case_study
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError, ScenarioError
+from tetherdyn.reproduce import scenario_files
 from tetherdyn.scenario import forced_response, load_scenario, scenario_from_dict
 
 FAST = {"integrator": {"rtol": 1e-4, "output_points": 801}}
@@ -62,8 +64,6 @@ def test_case_study_2_diverges_during_the_cruise_at_the_predicted_time():
 
 
 def test_figures_16_and_17_are_drawn_from_the_case_study_files():
-    from tetherdyn.reproduce import scenario_files
-
     for i, n in ((1, 16), (2, 17)):
         assert scenario_files(n) == [case_study_path(i)]
 
@@ -148,8 +148,6 @@ eigen_points = 5
     p.write_text(text)
     out = tmp_path / "out"
     assert main(["sweep", str(p), "-o", str(out), "-q"]) == 0
-    import xarray as xr
-
     with xr.open_dataset(out / "s_sweep.nc") as ds:
         assert ds["envelope_m"].shape[1] == 4
         assert ds["natural_frequency_rad_s"].shape == (5, 3)
@@ -164,8 +162,6 @@ eigen_points = 5
 
 
 def test_scenario_without_wind_runs_the_bare_tether_from_its_initial_state():
-    from tetherdyn import initial
-
     data = {"system": {"preset": "table1"},
             "deployment": {"kind": "constant_rate", "rate_m_s": 1.2, "duration_s": 50.0},
             "mesh": {"elements": 6}, "initial": {"kind": "mode", "tip_amplitude_m": 0.01},

@@ -7,9 +7,11 @@ import pytest
 
 import tetherdyn as td
 from tetherdyn import charts, exact
+from tetherdyn import stability as st
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError
 from tetherdyn.results import read_netcdf
+from tetherdyn.scenario import scenario_from_dict
 from tetherdyn.tables import read_columns
 
 S = td.table1()
@@ -35,8 +37,6 @@ def test_chart_matches_closed_forms():
 
 def test_chart_agrees_with_critical_time_of_the_deployment():
     """One chart point against the full critical_time on the deployment it describes."""
-    from tetherdyn import stability as st
-
     v = 30.0
     ds = charts.deployment_chart(S, [v], [500e3], 20)
     lfe = ds["fe_elevation"].values[0, 0]
@@ -106,9 +106,6 @@ def test_stability_analysis_uses_the_lumping_of_the_run():
     """A central-scheme scenario without [mesh] lumped_mass is integrated with the lumped
     string mass, so its eigen-analysis is that of the lumped matrices, not the consistent
     ones."""
-    from tetherdyn import stability as st
-    from tetherdyn.scenario import scenario_from_dict
-
     raw = {"system": {"preset": "table1"},
            "deployment": {"kind": "constant_rate", "rate_nondim": 0.2, "duration_nondim": 1e3},
            "mesh": {"elements": 8}, "integrator": {"method": "central"},

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+import tetherdyn.scenario as sc
 from tetherdyn import banded, discretize, matrices, table1
 from tetherdyn.cli import main
+from tetherdyn.errors import ScenarioError
 from tetherdyn.results import read_netcdf
 from tetherdyn.tables import read_columns
 
@@ -216,9 +218,6 @@ output_points = 11
 def test_simulate_applies_the_wind(tmp_path, capsys):
     """A held tether started in the equilibrium of a steady wind stays there, deflected
     downwind; the wind section is not ignored."""
-    import tetherdyn.scenario as sc
-    from tetherdyn.errors import ScenarioError
-
     p = tmp_path / "wind.toml"
     p.write_text(WIND)
     code, _, err = run(["simulate", p, "-o", tmp_path / "w.nc", "-q"], capsys)

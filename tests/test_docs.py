@@ -14,6 +14,10 @@ from pathlib import Path
 
 import pytest
 
+from tetherdyn.cli import COMMANDS
+from tetherdyn.reproduce import FIGURES
+from tetherdyn.scenario import sections
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -37,8 +41,6 @@ def test_generated_doc_is_up_to_date(script, doc, tmp_path):
 
 
 def test_scenario_reference_lists_every_key_with_unit_and_default():
-    from tetherdyn.scenario import sections
-
     text = (ROOT / "docs" / "scenarios.md").read_text()
     for sec in sections():
         assert f"## [{sec.name}]" in text
@@ -50,8 +52,6 @@ def test_scenario_reference_lists_every_key_with_unit_and_default():
 
 
 def test_cli_reference_covers_every_command():
-    from tetherdyn.cli import COMMANDS
-
     text = (ROOT / "docs" / "cli.md").read_text()
     for name in COMMANDS:
         command = name.replace("_", "-")  # module case_study registers `case-study`
@@ -86,8 +86,6 @@ def test_validation_orders_match_theory():
 def test_gallery_shows_every_figure_of_the_paper_from_the_committed_images():
     """docs/gallery.md has a section per paper figure (2-17) whose images exist in
     docs/figures/ and are named for the figure (copied from `tetherdyn reproduce`)."""
-    from tetherdyn.reproduce import FIGURES
-
     text = (ROOT / "docs" / "gallery.md").read_text()
     for n in FIGURES:
         m = re.search(rf"^## Fig\. {n}: (.*?)(?=^## |\Z)", text, re.S | re.M)

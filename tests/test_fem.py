@@ -338,8 +338,6 @@ def test_fe_divergence_length_converges_to_the_continuum_at_first_order():
 
 
 def test_discretize_returns_a_discretization_unchanged():
-    from tetherdyn.fem import discretize, graded_mesh
-
     d = discretize(graded_mesh(7, 3.0))
     assert discretize(d) is d
     assert discretize(7).mesh.n == 7 and discretize(d.mesh).mesh is d.mesh

@@ -15,10 +15,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-import peer_moordyn as bench  # noqa: E402
+import peer_moordyn as bench
 
-from tetherdyn import exact  # noqa: E402
-from tetherdyn.system import table1  # noqa: E402
+from tetherdyn import exact
+from tetherdyn.system import table1
 
 
 def _hermite_bound(omega: float, h: float) -> float:

@@ -4,13 +4,21 @@ from __future__ import annotations
 
 import base64
 import html.parser
+import io
 import re
 import shutil
 import subprocess
 from pathlib import Path
 
+import matplotlib
+import matplotlib.image as mpimg
 import numpy as np
 import pytest
+
+from tetherdyn.cli import main
+from tetherdyn.exact import divergence_length, fe_divergence_length
+from tetherdyn.report import Report, Verdict, build_report, render_html
+from tetherdyn.system import table1
 
 CHROMIUM = "/usr/bin/chromium"
 SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "tetherdyn" / "scenarios"
@@ -78,12 +86,8 @@ def images(dom: str) -> list[dict]:
 
 
 def _png_bytes(width: int, height: int, value: int) -> bytes:
-    import matplotlib
-
     matplotlib.use("Agg", force=True)
-    import io
-
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 - pyplot after backend
 
     fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
     fig.add_subplot().plot(np.arange(10) * value)
@@ -94,8 +98,6 @@ def _png_bytes(width: int, height: int, value: int) -> bytes:
 
 
 def _synthetic_report(stable: bool):
-    from tetherdyn.report import Report, Verdict
-
     v = Verdict(stable=stable, critical_time_s=None if stable else 8250.0,
                 critical_length_m=None if stable else 9.9e3,
                 continuum_critical_time_s=None if stable else 8245.0,
@@ -110,8 +112,6 @@ def _synthetic_report(stable: bool):
 
 @pytest.mark.parametrize("stable", [True, False])
 def test_rendered_page_shows_verdict_and_decodes_every_figure(chromium, tmp_path, stable):
-    from tetherdyn.report import render_html
-
     rep = _synthetic_report(stable)
     page = tmp_path / "report.html"
     page.write_text(render_html(rep))
@@ -132,8 +132,6 @@ def test_rendered_page_shows_verdict_and_decodes_every_figure(chromium, tmp_path
 
 
 def test_page_is_self_contained(tmp_path):
-    from tetherdyn.report import render_html
-
     text = render_html(_synthetic_report(False))
     assert not re.search(r'(src|href)="(?!data:)', text)    # nothing fetched
 
@@ -141,10 +139,6 @@ def test_page_is_self_contained(tmp_path):
 def test_scenario_report_in_browser(chromium, tmp_path):
     """`tetherdyn report` on a divergent ascent: the rendered page says UNSTABLE at the
     finite-element critical time, which lies past the continuum limit (DESIGN 5)."""
-    from tetherdyn.cli import main
-    from tetherdyn.exact import divergence_length, fe_divergence_length
-    from tetherdyn.system import table1
-
     s = table1()
     v = 50.0                                   # m/s: fast, so divergence comes early
     n = 16
@@ -171,8 +165,6 @@ def test_scenario_report_in_browser(chromium, tmp_path):
     imgs = images(dom)
     assert len(imgs) >= 2 and all(int(im["data-natural-width"]) > 0 for im in imgs)
     shot = screenshot(chromium, page, tmp_path)
-    import matplotlib.image as mpimg
-
     pix = mpimg.imread(shot)
     assert pix.shape[0] > 500 and np.std(pix[..., :3]) > 0.05   # a page, not a blank
 
@@ -181,8 +173,6 @@ def test_wind_scenario_verdict_and_planning_numbers():
     """Case study I (wind, 1.2 m/s to 5 km) is stable; the page's ceiling and lift are
     the continuum closed forms L* = (F - rhoA v^2) / (rhoA g) and
     F_b = m g + rhoA (g L + v^2) (DESIGN section 5)."""
-    from tetherdyn.report import build_report, render_html
-
     rep = build_report(SCENARIOS / "case_study_1.toml", mesh=10, eigen_points=20)
     v = rep.verdict
     s = __import__("tetherdyn").table1()

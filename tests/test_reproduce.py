@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from tetherdyn.cli import main
+from tetherdyn.reproduce import FIGURES, scenario_files
 from tetherdyn.system import table1
 
 
@@ -87,8 +88,6 @@ def test_unknown_figure_is_one_line_error(capsys):
 
 
 def test_registry_names_every_figure_of_the_paper():
-    from tetherdyn.reproduce import FIGURES, scenario_files
-
     assert sorted(FIGURES) == list(range(2, 18))
     for n in FIGURES:
         assert scenario_files(n), f"figure {n} has no scenario file"

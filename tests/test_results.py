@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -160,8 +162,6 @@ def test_summary_and_figure(tmp_path):
 
 
 def test_progress_bar_only_on_terminals():
-    import io
-
     with progress_bar(stream=io.StringIO()) as cb:
         assert cb is None
 

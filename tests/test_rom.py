@@ -1,13 +1,18 @@
 """One-mode model and WKB asymptotics (paper section III)."""
 
+import csv
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from tetherdyn import banded, fem, rom
-from tetherdyn.deployment import constant_acceleration, constant_rate, hold
+from tetherdyn import banded, fem, initial, rom
+from tetherdyn.cli import main
+from tetherdyn.deployment import constant_acceleration, constant_rate, hold, start_cruise_stop
 from tetherdyn.envelope import envelope
 from tetherdyn.errors import InputError
+from tetherdyn.reproduce import SCENARIO_DIR, scenario_files
+from tetherdyn.scenario import load_scenario
 from tetherdyn.system import table1
 
 PI2 = np.pi**2
@@ -154,8 +159,6 @@ _N_FE = 8          # the heavy-tip first mode is nearly straight: linear element
 
 
 def _fe_case(kind):
-    from tetherdyn import initial
-
     if kind == "lengthening":
         dep = constant_rate(S, S.rate_to_si(5e-4), S.time_to_si(20000.0))
     else:
@@ -281,10 +284,6 @@ modal_instants = 30
 
 
 def test_rom_command_writes_figures_and_table(tmp_path, capsys):
-    import csv
-
-    from tetherdyn.cli import main
-
     scen = tmp_path / "up.toml"
     scen.write_text(ROM_SCENARIO)
     out_dir = tmp_path / "out"
@@ -306,8 +305,6 @@ def test_rom_command_writes_figures_and_table(tmp_path, capsys):
     ("[rom]\nsamples = 3\n", "samples"),
 ])
 def test_rom_command_bad_scenario_is_one_line(tmp_path, capsys, change, message):
-    from tetherdyn.cli import main
-
     scen = tmp_path / "bad.toml"
     scen.write_text(ROM_SCENARIO.replace("[rom]\nsamples_per_period = 24\nmodal_instants = 30\n",
                                          change))
@@ -318,9 +315,6 @@ def test_rom_command_bad_scenario_is_one_line(tmp_path, capsys, change, message)
 
 
 def test_paper_figure_scenarios_load_and_agree():
-    from tetherdyn.reproduce import SCENARIO_DIR, scenario_files
-    from tetherdyn.scenario import load_scenario
-
     # Figs. 3 and 5 are drawn from the runs of Fig. 2, Fig. 4 from its first panel
     assert scenario_files(3) == scenario_files(5) == scenario_files(2)
     assert scenario_files(4) == scenario_files(2)[:1]
@@ -368,8 +362,6 @@ def test_paper_set_differs_only_through_chi_and_the_rate_term():
 
 def test_wkb_any_profile_start_cruise_stop():
     """Smooth start, cruise, smooth stop (a piecewise profile): WKB still leading order."""
-    from tetherdyn.deployment import start_cruise_stop
-
     vt = 5e-4
     d = start_cruise_stop(S, S.rate_to_si(vt), S.time_to_si(1000.0),
                           target_length=S.length_to_si(3.0),
@@ -395,8 +387,6 @@ def test_wkb_any_profile_start_cruise_stop():
 def test_first_mode_projection_identities():
     """The spectral projector: a first-mode state is all first mode, a second-mode state
     has none, at fixed length (self-adjoint) and while paying out (gyroscopic)."""
-    from tetherdyn import initial
-
     disc = fem.discretize(10)
     for dep in (hold(S, S.time_to_si(100.0), S.length_to_si(2.0)),
                 constant_rate(S, S.rate_to_si(5e-2), S.time_to_si(100.0),
@@ -418,8 +408,6 @@ def test_first_mode_projection_identities():
 def test_one_mode_output_times_across_profile_pieces():
     """Output times anywhere (none in some pieces of the profile) give the same values as
     a dense run."""
-    from tetherdyn.deployment import start_cruise_stop
-
     d = start_cruise_stop(S, S.rate_to_si(5e-4), S.time_to_si(1000.0),
                           target_length=S.length_to_si(3.0))
     dense = rom.one_mode_response(d, 1e-3, t_eval=np.linspace(*d.horizon, 5001))

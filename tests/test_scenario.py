@@ -10,6 +10,7 @@ import pytest
 
 from tetherdyn import scenario as sc
 from tetherdyn.errors import ScenarioError
+from tetherdyn.integrate import TipLoad
 from tetherdyn.scenario import (
     Field,
     Section,
@@ -299,8 +300,6 @@ def test_initial_state_from_file(tmp_path):
 def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
     """A section's tip load reaches the integrator: a held tether started in the static
     shape of the same steady tip force stays there."""
-    from tetherdyn.integrate import TipLoad
-
     monkeypatch.setattr(sc, "_SECTIONS", dict(sc._SECTIONS))
     force_n = 2000.0
 

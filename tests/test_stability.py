@@ -9,7 +9,9 @@ from scipy.integrate import cumulative_trapezoid
 import tetherdyn as td
 from tetherdyn import banded, exact, integrate
 from tetherdyn import stability as st
+from tetherdyn.cli import main
 from tetherdyn.errors import InputError
+from tetherdyn.results import read_netcdf
 
 S = td.table1()
 
@@ -252,9 +254,6 @@ def test_classify():
 
 # ----------------------------------------------------------------- command line
 def test_stability_command(tmp_path, capsys):
-    from tetherdyn.cli import main
-    from tetherdyn.results import read_netcdf
-
     sc = tmp_path / "ascent.toml"
     sc.write_text(
         '[system]\npreset = "table1"\n'

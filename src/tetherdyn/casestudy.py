@@ -29,6 +29,7 @@ import numpy as np
 
 from . import exact, stability
 from .errors import InputError
+from .results import netcdf_attrs
 from .scenario import ForcedResponse, Scenario, _prepare, forced_response, load_scenario
 
 __all__ = [
@@ -155,8 +156,6 @@ class CaseStudy:
 
     def to_dataset(self):
         """Run, eigenvalue history and verdict as one dataset (NetCDF-ready)."""
-        from .results import netcdf_attrs  # noqa: PLC0415
-
         ds = self.forced.to_dataset()
         h = self.history
         eig = h.to_dataset()

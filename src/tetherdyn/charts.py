@@ -23,9 +23,11 @@ import numpy as np
 import xarray as xr
 
 from . import exact
+from . import stability as st
 from .errors import InputError
 from .fem import Discretization, discretize
 from .results import atomic_path
+from .scenario import Scenario, load_scenario, run_scenario
 from .stability import critical_length
 from .system import System
 
@@ -168,8 +170,6 @@ def write_chart_csv(ds: xr.Dataset, path: str | Path) -> Path:
 
 # ====================================================== paper figures from scenarios
 def _scenario(scenario, mesh: int | None = None):
-    from .scenario import Scenario, load_scenario  # noqa: PLC0415
-
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mesh is not None:
         sc = sc.updated({"mesh": {"elements": int(mesh)}})
@@ -183,8 +183,6 @@ def stability_analysis(scenario, *, mesh: int | None = None, progress: bool = Fa
     ``[stability] instants`` equally spaced instants, the FE :class:`CriticalTime` and the
     continuum one. Uses the scenario's mesh, lumping and the ``[stability]`` options.
     """
-    from . import stability as st  # noqa: PLC0415
-
     sc = _scenario(scenario, mesh)
     s = sc.build_system()
     dep = sc.build_deployment(s)
@@ -213,9 +211,6 @@ def run_with_critical_times(scenario, *, mesh: int | None = None,
     :class:`~tetherdyn.stability.CriticalTime` (the scenario's mass lumping) and the
     continuum one. Times are nondimensional (``critical.t``, ``solution.t``).
     """
-    from . import stability as st  # noqa: PLC0415
-    from .scenario import run_scenario  # noqa: PLC0415
-
     sc = _scenario(scenario, mesh)
     if integrator:
         sc = sc.updated({"integrator": dict(integrator)})

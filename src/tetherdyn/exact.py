@@ -293,7 +293,7 @@ def static_deflection_nondim(z, l: float, Ft: float, tip_force: float) -> np.nda
     return f * Ft * np.log1p(z / (Ft * s0))
 
 
-def static_deflection(system: System, length_m: float, tip_force_N: float,  # noqa: N803
+def static_deflection(system: System, length_m: float, tip_force_N: float,
                       x_m) -> np.ndarray:
     """Static lateral deflection ``y`` [m] at heights ``x_m`` [m] (0 = ground roller).
 

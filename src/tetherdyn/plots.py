@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -46,8 +47,6 @@ STYLE: dict[str, object] = {
 
 def style():
     """Context manager applying :data:`STYLE` (wrap figure building in it)."""
-    import matplotlib as mpl  # noqa: PLC0415
-
     return mpl.rc_context(STYLE)
 
 

@@ -13,6 +13,8 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 
+from tqdm import tqdm
+
 __all__ = ["progress_bar"]
 
 _RESOLUTION = 1000  # bar units per run
@@ -43,8 +45,6 @@ def progress_bar(
     if quiet or not (callable(isatty) and isatty()):
         yield None
         return
-    from tqdm import tqdm  # noqa: PLC0415
-
     cols, rows = _terminal_size(out)
     bar = tqdm(total=_RESOLUTION, desc=description or None, file=out, delay=delay,
                leave=False, ncols=min(cols, 100), nrows=rows,

@@ -26,7 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
+from . import planning
+from .casestudy import OVERRUN, run_case_study
 from .errors import InputError
+from .plots import new_figure
+from .progress import progress_bar
+from .results import atomic_path
+from .scenario import Scenario, load_scenario
 
 __all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
 
@@ -103,9 +109,6 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     progress:
         Show a progress bar for the time integration.
     """
-    from .plots import new_figure
-    from .scenario import Scenario, load_scenario
-
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mesh is not None:
         if not isinstance(mesh, int) or mesh < 2:
@@ -123,17 +126,12 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     # -- the run, the eigenvalue history, the FE critical time and the continuum limit:
     #    the case-study analysis (with a [wind] section the forced response in wind,
     #    otherwise the scenario's free response; a divergent run ends shortly after t*)
-    from .casestudy import OVERRUN, run_case_study
-    from .progress import progress_bar
-
     with progress_bar(description="simulate", quiet=not progress) as callback:
         cs = run_case_study(sc, eigen_points=eigen_points, callback=callback)
     sol, incl = cs.forced.solution, cs.forced.inclination
     hist, crit, cont = cs.history, cs.critical, cs.continuum
     cut_short = cs.info["run_overrun_fraction"] > 0
     lam, tq = hist.lam, hist.t
-    from . import planning
-
     tt = np.linspace(t0, t1, 4001)
     L, v, _ = dep.state_si(s.time_to_si(tt))
     vmax = float(np.max(v))
@@ -357,8 +355,6 @@ def render_html(report: Report) -> str:
 def write_report(scenario, path: str | Path, *, mesh: int | None = None,
                  eigen_points: int = 120, progress: bool = False) -> Path:
     """Build the report of ``scenario`` and write it to ``path`` (HTML); return the path."""
-    from .results import atomic_path
-
     rep = build_report(scenario, mesh=mesh, eigen_points=eigen_points, progress=progress)
     p = Path(path)
     with atomic_path(p) as tmp:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import inspect
 import json
+import multiprocessing
 import os
 import re
 import time
@@ -34,10 +35,17 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+import xarray as xr
+from matplotlib.collections import PathCollection, PolyCollection, QuadMesh
+from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
 
 from .errors import InputError
 from .paper import figures
+from .plots import save_figure
+from .progress import progress_bar
 
 __all__ = [
     "FigureSpec",
@@ -196,10 +204,6 @@ def plotted_data(fig, *, figure: str = ""):
     surface vertices). Each variable carries ``axes_title``, ``xlabel``, ``ylabel`` and
     ``label`` (legend entry) attributes, so tests can pick curves by meaning.
     """
-    import xarray as xr
-    from matplotlib.collections import PathCollection, PolyCollection, QuadMesh
-    from matplotlib.image import AxesImage
-
     data = {}
 
     def attrs(ax, artist):
@@ -255,8 +259,6 @@ def plotted_data(fig, *, figure: str = ""):
 
 def _figure_lists(result) -> tuple[list[tuple[str, object]], object]:
     """Normalise a figure function's return value to ``([(suffix, Figure)], dataset)``."""
-    from matplotlib.figure import Figure
-
     dataset = None
     if isinstance(result, tuple) and len(result) == 2 and not isinstance(result[1], Figure) \
             and hasattr(result[1], "data_vars"):
@@ -320,12 +322,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
     reduced:
         Ask the figure function for a cheaper run (coarse mesh, fewer sweep points).
     """
-    import matplotlib
-
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    from .plots import save_figure
+    import matplotlib.pyplot as plt  # noqa: PLC0415 - pyplot after backend
 
     spec = _spec_for(number)
     out = Path(out_dir)
@@ -343,8 +341,6 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         if mesh is not None and "mesh" not in inspect.signature(func).parameters:
             rec.message = "the figure function has no mesh option: scenario meshes used"
         figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
-        import xarray as xr
-
         parts = []
         for suffix, fig in figs:
             name = f"{spec.stem}{suffix}.png"
@@ -385,8 +381,6 @@ def _prefixed(ds, suffix: str):
 @contextlib.contextmanager
 def _progress(total: int, enabled: bool):
     """Yield ``advance(done)`` driving a figures bar on stderr (or doing nothing)."""
-    from .progress import progress_bar
-
     with progress_bar(description="figures", quiet=not enabled, delay=0.0) as callback:
         def advance(done: int) -> None:
             if callback is not None:
@@ -431,8 +425,6 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                 records[n] = run_figure(n, out, **opts)
                 advance(len(records))
         else:
-            import multiprocessing
-
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx) as ex:
                 pending = {ex.submit(run_figure, n, out, **opts): n for n in order}

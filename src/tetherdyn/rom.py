@@ -76,8 +76,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import banded, fem
+from . import banded, fem, integrate, stability
 from .deployment import Deployment
+from .envelope import envelope
 from .errors import InputError, IntegrationError
 
 __all__ = [
@@ -160,7 +161,7 @@ class Coefficients:
     mt: float
     Ft: float
 
-    def mass(self, l) -> np.ndarray:  # noqa: E741
+    def mass(self, l) -> np.ndarray:
         """``mass_length l + mass_tip mt`` (the paper's ``2 mt + l``)."""
         return self.mass_length * np.asarray(l, dtype=float) + self.mass_tip * self.mt
 
@@ -168,19 +169,19 @@ class Coefficients:
         """``damping_coefficient ldot`` (the paper's ``ldot``)."""
         return self.damping_coefficient * np.asarray(ldot, dtype=float)
 
-    def static_stiffness(self, l) -> np.ndarray:  # noqa: E741
+    def static_stiffness(self, l) -> np.ndarray:
         """``alpha / l + gamma``: the stiffness without the deployment terms."""
         return self.alpha / np.asarray(l, dtype=float) + self.gamma
 
-    def stiffness(self, l, ldot, lddot) -> np.ndarray:  # noqa: E741
+    def stiffness(self, l, ldot, lddot) -> np.ndarray:
         """Full stiffness coefficient of ``q`` in eq. 14."""
-        l = np.asarray(l, dtype=float)  # noqa: E741
+        l = np.asarray(l, dtype=float)
         ldot = np.asarray(ldot, dtype=float)
         lddot = np.asarray(lddot, dtype=float)
         return (self.chi * lddot + self.kappa * lddot / l + self.delta * ldot**2 / l**2
                 + self.alpha / l + self.beta * ldot**2 / l + self.gamma)
 
-    def frequency(self, l) -> np.ndarray:  # noqa: E741
+    def frequency(self, l) -> np.ndarray:
         """WKB frequency ``psi = sqrt((alpha/l + gamma) / mass(l))`` (nondimensional)."""
         k = self.static_stiffness(l)
         if np.any(k <= 0):
@@ -459,8 +460,6 @@ def first_mode(
     from :func:`tetherdyn.stability.eigenvalues` (dense solver, first mode tracked);
     the left eigenvectors from the transposed problem.
     """
-    from . import stability  # noqa: PLC0415
-
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -578,9 +577,6 @@ def compare_with_fe(
     the mass matrix (consistent or lumped) the run used (``lumped=None``: the
     integrator's default for ``method``).
     """
-    from . import integrate  # noqa: PLC0415
-    from .envelope import envelope  # noqa: PLC0415
-
     disc = fem.discretize(disc)
     q0 = np.asarray(q0, dtype=float).reshape(-1)
     v0 = np.zeros_like(q0) if v0 is None else np.asarray(v0, dtype=float).reshape(-1)

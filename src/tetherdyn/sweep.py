@@ -23,12 +23,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import xarray as xr
 
+from . import stability
 from .deployment import Deployment
 from .envelope import envelope as _envelope
 from .errors import InputError, ScenarioError, require_finite
 from .fem import Discretization, discretize
 from .integrate import Solution, simulate
+from .results import netcdf_attrs
 from .scenario import gust_amplitude, wind_from_scenario
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 
@@ -84,10 +87,6 @@ class SweepResult:
 
     def to_dataset(self):
         """The sweep as a labelled ``xarray.Dataset`` (NetCDF-ready)."""
-        import xarray as xr  # noqa: PLC0415
-
-        from .results import netcdf_attrs  # noqa: PLC0415
-
         s = self.deployment.system
 
         def var(dims, data, units, name):
@@ -172,8 +171,6 @@ def natural_frequencies(deployment: Deployment, disc: Discretization, times, *,
     :func:`tetherdyn.stability.eigenvalues`, in increasing order; shape ``(nt, modes)``.
     ``added_mass`` and ``damping`` are the nondimensional tip added mass and damping.
     """
-    from . import stability  # noqa: PLC0415
-
     hist = stability.eigenvalues(deployment, disc, np.asarray(times, dtype=float), k=modes,
                                  added_mass=added_mass, damping=damping, lumped=lumped,
                                  vectors=False)

@@ -97,7 +97,7 @@ class System:
 
     # -------------------------------------------------------- nondimensional groups
     @property
-    def Ft(self) -> float:  # noqa: N802 - the paper's symbol
+    def Ft(self) -> float:
         """Nondimensional net lift ``F / (rhoA g L0)``."""
         return self.net_lift / (self.tether_mass_per_length * self.gravity * self.reference_length)
 
@@ -155,7 +155,7 @@ class System:
         """Metres -> nondimensional length (also deflection ``eta``)."""
         return length_m / self.length_scale
 
-    def length_to_si(self, l):  # noqa: E741
+    def length_to_si(self, l):
         """Nondimensional length (or deflection) -> metres."""
         return l * self.length_scale
 

@@ -3,8 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
+import numpy as np
+
+from ..casestudy import run_case_study
+from ..charts import deployment_chart, write_chart_csv
+from ..errors import InputError
+from ..progress import progress_bar
+from ..results import write_netcdf
+from ..system import table1
 from ._common import add_mesh_option, add_quiet_option, check_positive
 
 
@@ -33,12 +42,7 @@ def register(sub) -> None:
 
 def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
     """Run a case study and write ``case_study_N.nc`` / ``.png``; return it and the paths."""
-    from ..casestudy import run_case_study
-    from ..errors import InputError
-    from ..plots import case_study_figure, save_figure
-    from ..progress import progress_bar
-    from ..results import write_netcdf
-
+    from ..plots import case_study_figure, save_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", mesh)
     check_positive("--eigen-points", eigen_points)
     if str(case) in ("1", "2"):
@@ -59,8 +63,6 @@ def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; the exit status is 0 whatever the verdict."""
-    import time
-
     start = time.perf_counter()
     cs, nc, png = run_case(args.case, args.output_dir, mesh=args.mesh,
                            eigen_points=args.eigen_points, quiet=args.quiet)
@@ -76,13 +78,7 @@ def case_study_and_chart(out_dir: Path, *, quiet: bool = False) -> str:
     Writes ``case_study_2.nc/.png`` and ``deployment_chart.nc/.csv/.png`` into
     ``out_dir`` and returns the summary lines (verdict, action, safe elevations).
     """
-    import numpy as np
-
-    from ..charts import deployment_chart, write_chart_csv
-    from ..plots import chart_figure, save_figure
-    from ..results import write_netcdf
-    from ..system import table1
-
+    from ..plots import chart_figure, save_figure  # noqa: PLC0415 - imports matplotlib
     cs, nc, png = run_case("2", out_dir, quiet=quiet)
     s = table1()
     rates = np.round(np.arange(0.2, 3.01, 0.1), 10)

@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
+import numpy as np
+
+from ..charts import deployment_chart, write_chart_csv
+from ..errors import InputError
+from ..results import write_netcdf
 from ._common import add_quiet_option, check_positive
 from .plan import add_system_options, parse_quantity, system_from_args
 
@@ -35,15 +41,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compute and write the chart."""
-    import time
-
-    import numpy as np
-
-    from ..charts import deployment_chart, write_chart_csv
-    from ..errors import InputError
-    from ..plots import chart_figure, save_figure
-    from ..results import write_netcdf
-
+    from ..plots import chart_figure, save_figure  # noqa: PLC0415 - imports matplotlib
     system = system_from_args(args)
     b = [parse_quantity(x, "N", "--buoyancy") for x in args.buoyancy]
     vmin = parse_quantity(args.rate_min, "m/s", "--rate-min")

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..scenario import load_scenario
 from ._common import add_quiet_option
+from .case_study import case_study_and_chart  # case study II and the deployment chart
+from .simulate import Outputs, run_scenario_to_files
 
 DEMO_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
 """The packaged demo scenario."""
@@ -33,9 +36,6 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo; exit status 1 when the integration failed."""
-    from ..scenario import load_scenario
-    from .simulate import Outputs, run_scenario_to_files
-
     out = args.out
     outputs = Outputs(netcdf=out / "demo.nc", plot=out / "demo.png",
                       summary=out / "summary.txt")
@@ -44,8 +44,6 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text)
         print(f"wrote {outputs.netcdf}, {outputs.plot}, {outputs.summary}")
-    from .case_study import case_study_and_chart  # case study II and the deployment chart
-
     wind_text = case_study_and_chart(out, quiet=args.quiet)
     if not args.quiet:
         print(wind_text)

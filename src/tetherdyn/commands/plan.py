@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import argparse
 import re
+from dataclasses import replace
+
+from ..errors import InputError
+from ..planning import describe_plan
+from ..system import table1
+from ._common import check_positive
 
 _UNITS = {
     "m": {"m": 1.0, "km": 1e3},
@@ -17,8 +23,6 @@ _UNITS = {
 
 def parse_quantity(text: str, unit: str, option: str) -> float:
     """``"12km"`` -> 12000.0 (SI ``unit``); a bare number is taken in ``unit``."""
-    from ..errors import InputError
-
     m = re.fullmatch(r"\s*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z/^0-9]*)\s*", str(text))
     if not m:
         raise InputError(f"{option}: cannot read {text!r} as a number with a unit")
@@ -47,10 +51,6 @@ def add_system_options(p: argparse.ArgumentParser) -> None:
 
 def system_from_args(args: argparse.Namespace):
     """The :class:`~tetherdyn.system.System` of the options."""
-    from dataclasses import replace
-
-    from ..system import table1
-
     s = table1()
     changes = {}
     for opt, field, unit in (("tether_mass", "tether_mass_per_length", "kg/m"),
@@ -86,9 +86,6 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the plan."""
-    from ..planning import describe_plan
-    from ._common import check_positive
-
     check_positive("--elements", args.elements)
     print(describe_plan(system_from_args(args),
                         parse_quantity(args.target_elevation, "m", "--target-elevation"),

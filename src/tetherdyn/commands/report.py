@@ -32,7 +32,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    from ..report import write_report
+    from ..report import write_report  # noqa: PLC0415 - imports matplotlib
 
     check_positive("--mesh", args.mesh)
     check_positive("--eigen-points", args.eigen_points)

@@ -35,7 +35,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; exit status 1 when a figure failed."""
-    from ..reproduce import FIGURES, reproduce
+    from ..reproduce import FIGURES, reproduce  # noqa: PLC0415 - imports matplotlib
 
     check_positive("--mesh", args.mesh)
     check_positive("--jobs", args.jobs)

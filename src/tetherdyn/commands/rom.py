@@ -6,6 +6,10 @@ import argparse
 import csv
 from pathlib import Path
 
+from ..progress import progress_bar
+from ..results import atomic_path
+from ..rom import DISCREPANCIES, discrepancy_table
+from ..scenario import comparison_from_scenario, load_scenario
 from ._common import add_mesh_option, add_quiet_option, check_positive
 
 
@@ -35,12 +39,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparisons; exit status 0."""
-    from ..plots import comparison_figures, save_figure
-    from ..progress import progress_bar
-    from ..results import atomic_path
-    from ..rom import DISCREPANCIES, discrepancy_table
-    from ..scenario import comparison_from_scenario, load_scenario
-
+    from ..plots import comparison_figures, save_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", args.mesh)
     rows: dict[str, dict[str, float]] = {}
     written: list[Path] = []

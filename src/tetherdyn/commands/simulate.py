@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, ScenarioError
+from ..progress import progress_bar
+from ..results import atomic_path, summary, to_dataset, write_csv, write_netcdf
+from ..scenario import load_scenario, run_scenario, sections
 from ._common import add_quiet_option
 
 
@@ -41,10 +45,6 @@ def register(sub) -> None:
 def parse_overrides(items: list[str]) -> dict[str, dict]:
     """``["mesh.elements=10", ...]`` -> ``{"mesh": {"elements": 10}}`` (TOML values;
     an empty value gives ``None``, which removes the key)."""
-    import tomllib
-
-    from ..errors import ScenarioError
-
     changes: dict[str, dict] = {}
     for item in items:
         key, sep, text = item.partition("=")
@@ -89,11 +89,7 @@ def scenario_outputs(scenario, *, netcdf: Path | None = None, csv: Path | None =
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                           description: str = "simulate"):
     """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
-    from ..plots import figure_format, plot_simulation, save_figure
-    from ..progress import progress_bar
-    from ..results import summary, to_dataset, write_csv, write_netcdf
-    from ..scenario import run_scenario, sections
-
+    from ..plots import figure_format, plot_simulation, save_figure  # noqa: PLC0415 - imports matplotlib
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: give -o OUT.nc or set "
                          "[output] netcdf")
@@ -118,8 +114,6 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     if outputs.plot is not None:
         save_figure(plot_simulation(ds), outputs.plot)
     if outputs.summary is not None:
-        from ..results import atomic_path
-
         with atomic_path(outputs.summary) as tmp:
             tmp.write_text(text + "\n")
     return ds, text
@@ -127,8 +121,6 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; exit status 1 when the integration failed."""
-    from ..scenario import load_scenario
-
     scenario = load_scenario(args.scenario)
     if args.overrides:
         scenario = scenario.updated(parse_overrides(args.overrides))

@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import csv
+import time
 from pathlib import Path
 
+from ..charts import run_with_critical_times, stability_analysis
+from ..results import atomic_path, write_netcdf
+from ..scenario import load_scenario
 from ._common import add_mesh_option, add_quiet_option, check_positive
 
 
@@ -34,14 +39,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the analysis and write its files."""
-    import csv
-    import time
-
-    from ..charts import run_with_critical_times, stability_analysis
-    from ..plots import _time_figure, eigenvalue_figure, save_figure
-    from ..results import atomic_path, write_netcdf
-    from ..scenario import load_scenario
-
+    from ..plots import _time_figure, eigenvalue_figure, save_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
     if args.instants is not None:

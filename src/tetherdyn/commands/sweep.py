@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
 
+from ..progress import progress_bar
+from ..results import write_netcdf
+from ..scenario import load_scenario
+from ..sweep import sweep_from_scenario
 from ._common import add_mesh_option, add_quiet_option, check_positive
 
 
@@ -35,14 +40,7 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep and write its files."""
-    import time
-
-    from ..plots import save_figure, sweep_figure
-    from ..progress import progress_bar
-    from ..results import write_netcdf
-    from ..scenario import load_scenario
-    from ..sweep import sweep_from_scenario
-
+    from ..plots import save_figure, sweep_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
     start = time.perf_counter()
