@@ -17,9 +17,10 @@ import time
 import numpy as np
 from timing import best_of
 
-from tetherdyn import fem, initial
+from tetherdyn import initial
 from tetherdyn.deployment import start_cruise_stop
 from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether
 from tetherdyn.system import table1
 
 TARGET = 1e-3        # relative L2 error of the tip deflection the runs are tuned to
@@ -29,14 +30,12 @@ N_OUT = 4001         # output grid
 def _demo():
     s = table1(reference_length=1.0)
     d = start_cruise_stop(s, rate=1.2, ramp_time=60.0, target_length=9000.0)
-    disc = fem.discretize(50)
-    te = np.linspace(*d.horizon, N_OUT)
-    return s, d, disc, te
-
+    te = s.time_to_si(np.linspace(*d.horizon, N_OUT))     # output times [s]
+    return s, d, te
 
 
 def _err(sol, ref):
-    return float(np.linalg.norm(sol.tip[:, 0] - ref) / np.linalg.norm(ref))
+    return float(np.linalg.norm(sol.tip_nondim[:, 0] - ref) / np.linalg.norm(ref))
 
 
 def _tune(run, values, ref):
@@ -55,35 +54,37 @@ def _tune(run, values, ref):
 
 
 def demo_table() -> list[dict]:
-    s, d, disc, te = _demo()
+    s, d, te = _demo()
     rows = []
-    cons = initial.mode(d, disc, mode=1, tip_amplitude=0.01)
-    lump = initial.mode(d, disc, mode=1, tip_amplitude=0.01, lumped=True)
-    ref_c = simulate(d, *cons, disc=disc, rtol=1e-11, t_eval=te)
-    ref_l = simulate(d, *lump, disc=disc, rtol=1e-11, lumped=True, t_eval=te)
-    chk = simulate(d, *cons, disc=disc, rtol=3e-12, t_eval=te)
-    ref_err = _err(chk, ref_c.tip[:, 0])
+    tc = Tether(d, mesh=50)                          # consistent mass: implicit schemes
+    tl = Tether(d, mesh=50, lumped_mass=True)        # lumped mass: the explicit baseline
+    cons = initial.mode(tc, mode=1, tip_amplitude_m=0.01)
+    lump = initial.mode(tl, mode=1, tip_amplitude_m=0.01)
+    ref_c = simulate(tc, *cons, rtol=1e-11, t_eval_s=te)
+    ref_l = simulate(tl, *lump, rtol=1e-11, t_eval_s=te)
+    chk = simulate(tc, *cons, rtol=3e-12, t_eval_s=te)
+    ref_err = _err(chk, ref_c.tip_nondim[:, 0])
 
     def gauss(rtol):
-        return simulate(d, *cons, disc=disc, method="gauss4", rtol=rtol, t_eval=te)
+        return simulate(tc, *cons, method="gauss4", rtol=rtol, t_eval_s=te)
 
-    rtol, sol, e, _ = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip[:, 0])
+    rtol, sol, e, _ = _tune(gauss, [3e-6, 2e-6, 1e-6, 5e-7, 2e-7], ref_c.tip_nondim[:, 0])
     wall, _, sol = best_of(lambda: gauss(rtol), 3)
     rows.append(dict(name=f"gauss4 adaptive rtol={rtol:g}", sol=sol, wall=wall, err=e))
 
     def newmark(rtol):
-        return simulate(d, *cons, disc=disc, method="newmark", rtol=rtol, t_eval=te)
+        return simulate(tc, *cons, method="newmark", rtol=rtol, t_eval_s=te)
 
     # (rtol = 1e-8 misses the target; each newmark run takes tens of seconds)
-    rtol_n, soln, en, wall_n = _tune(newmark, [3e-9], ref_c.tip[:, 0])
+    rtol_n, soln, en, wall_n = _tune(newmark, [3e-9], ref_c.tip_nondim[:, 0])
     rows.append(dict(name=f"newmark adaptive rtol={rtol_n:g}", sol=soln, err=en, wall=wall_n))
 
     def central(cfl):
-        return simulate(d, *lump, disc=disc, method="central", cfl=cfl, t_eval=te)
+        return simulate(tl, *lump, method="central", cfl=cfl, t_eval_s=te)
 
     for cfl in (0.9, 0.5):      # the largest stable step first, then half of it
         wall_c, _, solc = best_of(lambda cfl=cfl: central(cfl), 1)
-        ec = _err(solc, ref_l.tip[:, 0])
+        ec = _err(solc, ref_l.tip_nondim[:, 0])
         rows.append(dict(name=f"central (explicit, CFL {cfl:g})", sol=solc, wall=wall_c,
                          err=ec, baseline=ec <= TARGET))
         if ec <= TARGET:
@@ -93,19 +94,18 @@ def demo_table() -> list[dict]:
 
 def per_step_table(ns=(50, 200, 800), nsteps=200) -> list[tuple]:
     """Cost of one fixed step on the demo ascent, best of 3 (no output, no events)."""
-    s, d, _, _ = _demo()
+    s, d, _ = _demo()
     out = []
     for n in ns:
-        disc = fem.discretize(n)
-        q0, v0 = initial.mode(d, disc, mode=1, tip_amplitude=0.01, lumped=True)
+        tether = Tether(d, mesh=n, lumped_mass=True)
+        q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=0.01)
         row = [n]
         for method in ("gauss4", "newmark", "central"):
-            span = (0.0, nsteps * 5e-4)        # below the CFL step at n = 800
+            span = s.time_to_si(np.array([0.0, nsteps * 5e-4]))  # below the CFL step at n = 800
 
-            def run(method=method, disc=disc, q0=q0, v0=v0, span=span):
-                return simulate(d, q0, v0, disc=disc, method=method, dt=span[1] / nsteps,
-                                t_span=span, t_eval=[span[1]], slope_limit=None,
-                                lumped=True)
+            def run(method=method, tether=tether, q0=q0, v0=v0, span=span):
+                return simulate(tether, q0, v0, method=method, step_s=span[1] / nsteps,
+                                t_span_s=span, t_eval_s=span[1:], slope_limit_rad=None)
 
             wall, _, sol = best_of(run, 3)
             row.append(wall / sol.nsolves * 1e6)
@@ -116,9 +116,8 @@ def per_step_table(ns=(50, 200, 800), nsteps=200) -> list[tuple]:
 def main() -> None:
     t0 = time.perf_counter()
     rows, ref_err, ref = demo_table()
-    s = ref.deployment.system
     print("Demo ascent: Table 1, L0 = 1 m, 1.2 m/s with 60 s ramps to 9000 m "
-          f"({s.time_to_si(ref.t[-1]):.0f} s), 50 elements, mode 1, 0.01 m tip")
+          f"({ref.time_s[-1]:.0f} s), 50 elements, mode 1, 0.01 m tip")
     print(f"reference: gauss4 rtol=1e-11, {ref.nsteps} steps; its own error "
           f"(vs rtol=3e-12) {ref_err:.1e}; error = relative L2 of the tip on {N_OUT} points")
     base = next((r for r in rows if r.get("baseline")), rows[-1])

@@ -11,23 +11,28 @@ from __future__ import annotations
 import numpy as np
 from timing import best_of
 
-from tetherdyn import fem, initial, integrate, rom, table1
+from tetherdyn import initial, rom, table1
 from tetherdyn.deployment import constant_rate
 from tetherdyn.envelope import envelope
+from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether
 
 
 def main() -> None:
     s = table1()
     dep = constant_rate(s, s.rate_to_si(5e-4), s.time_to_si(20000.0))
-    disc = fem.discretize(20)
-    q0, v0 = initial.mode(dep, disc, mode=1, tip_amplitude=1e-3)
-    t = rom.output_times(dep)
+    tether = Tether(dep, mesh=20)
+    q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=1e-3)
+    t = rom.output_times(dep)                        # nondimensional (paper section III)
+    tip_q = float(s.length_to_nondim(q0[-1]))        # the one-mode model's initial state
+    tip_v = float(v0[-1] / s.velocity_scale)
 
-    t_fe, _, sol = best_of(lambda: integrate.simulate(dep, q0, v0, disc=disc, t_eval=t, rtol=1e-7,
-                                                  atol=1e-12, slope_limit=None), repeats=1)
-    env_fe = envelope(t, sol.tip[:, 0])
-    t_rom, _, one = best_of(lambda: rom.one_mode_response(dep, q0[-1], v0[-1], t_eval=t))
-    t_wkb, _, w = best_of(lambda: rom.wkb(dep, t, amplitude=q0[-1]))
+    t_fe, _, sol = best_of(lambda: simulate(tether, q0, v0, t_eval_s=s.time_to_si(t),
+                                            rtol=1e-7, atol=1e-12, slope_limit_rad=None),
+                           repeats=1)
+    env_fe = envelope(t, sol.tip_nondim[:, 0])
+    t_rom, _, one = best_of(lambda: rom.one_mode_response(dep, tip_q, tip_v, t_eval=t))
+    t_wkb, _, w = best_of(lambda: rom.wkb(dep, t, amplitude=tip_q))
     t_env, _, env_rom = best_of(lambda: envelope(t, one.q))
 
     def err(a):

@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 import tetherdyn as td
 from tetherdyn import exact
 from tetherdyn import stability as st
+from tetherdyn.qep import dense_eigenpairs
 
 
 def _eigen_rows():
@@ -33,24 +34,25 @@ def _eigen_rows():
     vt = 0.2
     rows = []
     for n, subset in ((50, 500), (200, 50), (800, 8)):
-        d = td.discretize(n)
         lstar = exact.fe_divergence_length(s, s.rate_to_si(vt), n)
         dep = td.constant_rate(s, s.rate_to_si(vt), 1.2 * s.time_to_si(lstar / vt))
+        tether = td.Tether(dep, mesh=n)
         times = np.linspace(*dep.horizon, 500)
+        times_s = s.time_to_si(times)
         t0 = time.perf_counter()
-        h = st.eigenvalues(dep, d, times, 3, method="sparse")
+        h = st.eigenvalues(tether, times_s, 3, method="sparse")
         t_sparse = time.perf_counter() - t0
         idx = np.linspace(0, times.size - 1, subset).round().astype(int)
         t0 = time.perf_counter()
         dense = []
         for i in idx:
-            M, G, K = td.matrices(d, *dep.state(times[i]), s.Ft, s.mt)
-            w, _ = st._dense_qep(M, G, K)
+            M, G, K = tether.matrices_nondim(h.t_nondim[i])
+            w, _ = dense_eigenpairs(M, G, K)
             dense.append(w)
         t_dense = (time.perf_counter() - t0) * times.size / idx.size
         err = 0.0
         for j, i in enumerate(idx):
-            for lam in h.lam[i]:
+            for lam in h.lam_nondim[i]:
                 err = max(err, float(np.min(np.abs(dense[j] - lam)) / abs(lam)))
         rows.append((n, t_sparse, t_dense, idx.size, t_dense / t_sparse, err,
                      h.options["substeps"]))

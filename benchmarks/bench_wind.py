@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from tetherdyn.casestudy import case_study_path, run_case_study
+from tetherdyn.model import Tether
 from tetherdyn.scenario import load_scenario
 from tetherdyn.sweep import frequency_sweep, sweep_from_scenario
 
@@ -36,11 +37,12 @@ def _sweep_bench() -> None:
     # step-doubling error estimate on 10 of the frequencies
     s = batched.deployment.system
     w = s.frequency_to_si(batched.frequencies[::10])
-    dt = batched.info["step"]
-    kw = dict(amplitude=float(batched.amplitude), disc=50, modes=1, eigen_points=2,
+    dt = batched.info["step"]                        # nondimensional
+    tether = Tether(batched.deployment, mesh=50)
+    kw = dict(amplitude_m_s=float(batched.amplitude), modes=1, eigen_points=2,
               output_points=batched.t.size)
-    a = frequency_sweep(batched.deployment, w, dt=dt, **kw)
-    b = frequency_sweep(batched.deployment, w, dt=dt / 2, **kw)
+    a = frequency_sweep(tether, w, step_s=s.time_to_si(dt), **kw)
+    b = frequency_sweep(tether, w, step_s=s.time_to_si(dt / 2), **kw)
     err = np.max(np.abs(a.tip - b.tip)) * 16 / 15 / np.max(np.abs(b.tip))
     k = batched.frequencies.size
     print(f"sweep of {k} gust frequencies, Fig. 14 ascent, 50 elements, fixed step "
@@ -66,13 +68,12 @@ def _case_bench() -> None:
         cs = run_case_study(sc)
         wall = time.perf_counter() - t
         sol = cs.forced.solution
-        s = cs.forced.system
-        tip = s.length_to_si(sol.tip[:, 0])
-        before = s.time_to_si(sol.t) < 8000.0
+        tip = sol.tip_deflection_m[:, 0]
+        before = sol.time_s < 8000.0
         if ref is None:
             ref = tip
         err = np.max(np.abs(tip[before] - ref[before])) / np.max(np.abs(ref[before]))
-        rows.append((label, wall, sol.nsteps, err, cs.critical.t_s, cs.simulated_onset_s))
+        rows.append((label, wall, sol.nsteps, err, cs.critical.time_s, cs.simulated_onset_s))
     base = rows[0][1]
     print("\ncase study II end to end (40 elements: forced response, 120-instant eigenvalue "
           "history, FE and continuum t*)")

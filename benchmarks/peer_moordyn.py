@@ -65,6 +65,7 @@ from timing import best_of
 
 from tetherdyn import deployment, exact, fem
 from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether
 from tetherdyn.system import System, table1
 
 MOORDYN_VERSION = "2.7.2"
@@ -171,27 +172,26 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
             dep = deployment.hold(s, duration, length=length)
         else:
             dep = deployment.constant_rate(s, rate, duration, initial_length=length)
-        disc = fem.discretize(n_elements)
-        q = AMPLITUDE * exact.mode_shape(disc.mesh.free_nodes, 1.0, s.Ft, s.mt)
+        tether = Tether(dep, mesh=fem.discretize(n_elements), lumped_mass=lumped)
+        # L0 = length: the nondimensional mode shape times AMPLITUDE L0, in metres
+        q = s.length_to_si(AMPLITUDE * exact.mode_shape(tether.disc.mesh.free_nodes, 1.0,
+                                                        s.Ft, s.mt))
         v = np.zeros_like(q)
         ts, xs, vs = [], [], []
         pieces = zip(zip(breaks[:-1], breaks[1:], strict=True), steps, strict=True)
         for k, ((ta, tb), dt_s) in enumerate(pieces):
-            sol = simulate(dep, q, v, disc=disc,
-                           t_span=(s.time_to_nondim(ta), s.time_to_nondim(tb)),
-                           dt=s.time_to_nondim(dt_s), lumped=lumped)
+            sol = simulate(tether, q, v, t_span_s=(ta, tb), step_s=dt_s)
             first = 0 if k == 0 else 1          # the joint is the previous piece's end
-            ts.append(sol.t[first:])
-            xs.append(sol.q[first:, -1, 0])
-            vs.append(sol.v[first:, -1, 0])
-            q, v = sol.q[-1, :, 0], sol.v[-1, :, 0]
+            ts.append(sol.time_s[first:])
+            xs.append(sol.deflection_m[first:, -1, 0])
+            vs.append(sol.velocity_m_s[first:, -1, 0])
+            q, v = sol.deflection_m[-1, :, 0], sol.velocity_m_s[-1, :, 0]
         return np.concatenate(ts), np.concatenate(xs), np.concatenate(vs)
 
     wall, cpu, (t, x, xd) = best_of(go, repeats)
     step = f"{steps[0]:.3g}" if len(steps) == 1 else f"{steps[0]:.2g}-{steps[-1]:.2g}"
     return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall, cpu,
-               s.time_to_si(t), s.length_to_si(x), xd * s.velocity_scale,
-               steps_per_period=steps_per_period)
+               t, x, xd, steps_per_period=steps_per_period)
 
 
 # -------------------------------------------------------------------------- MoorDyn

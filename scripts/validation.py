@@ -22,8 +22,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _docgen import generated_doc_main
 
-from tetherdyn import banded, deployment, envelope, exact, fem, initial, integrate, rom, stability
+from tetherdyn import banded, deployment, envelope, exact, fem, initial, rom, stability
 from tetherdyn.deployment import constant_acceleration, constant_rate
+from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether, TipLoad
+from tetherdyn.qep import qep_eigenvalues
 from tetherdyn.system import table1
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "validation.md"
@@ -60,7 +63,7 @@ def fe_frequencies() -> list[str]:
         "Table 1 aerostat held at a fixed length (`ldot = lddot = 0`). Reference: the roots "
         "of the Bessel-function characteristic equation (`tetherdyn.exact."
         "continuum_frequencies`). FE: the quadratic eigenvalue problem of the consistent-"
-        "mass model (`tetherdyn.stability.qep_eigenvalues`) on uniform meshes of `n` linear "
+        "mass model (`tetherdyn.qep.qep_eigenvalues`) on uniform meshes of `n` linear "
         "elements. Relative error of `omega_1..3`; *order* is the observed order "
         "`log2(e(n/2) / e(n))`, expected 2 for linear elements.",
         "",
@@ -74,7 +77,7 @@ def fe_frequencies() -> list[str]:
         rows, prev = [], None
         for n in (10, 20, 40, 80, 160):
             M, G, K = fem.matrices(fem.discretize(n), ell, 0.0, 0.0, s.Ft, s.mt)
-            lam, _ = stability.qep_eigenvalues(M, G, K, 3)
+            lam, _ = qep_eigenvalues(M, G, K, 3)
             err = np.abs(lam.imag[:3] - ref) / ref
             row = [str(n)]
             for j in range(3):
@@ -109,22 +112,23 @@ def integrator_order() -> list[str]:
                                ("newmark", False, (20, 40, 80, 160)),
                                ("central", True, (200, 400, 800, 1600))):
         M, G, K = fem.matrices(disc, ell, 0.0, 0.0, s.Ft, s.mt, lumped=lumped)
-        lam, X = stability.qep_eigenvalues(M, G, K, n, method="dense")
+        lam, X = qep_eigenvalues(M, G, K, n, method="dense")
         w = float(lam.imag[0])
         phi = np.real(X[:, 0] / X[-1, 0])
         period = 2.0 * math.pi / w
         a = 0.01
         dep = deployment.hold(s, s.time_to_si(3.25 * period), length=s.length_to_si(ell))
+        tether = Tether(dep, mesh=disc, lumped_mass=lumped)
         t0, t1 = dep.horizon
         prev = None
         for k in ks:
-            sol = integrate.simulate(dep, a * phi, disc=disc, method=method, dt=period / k,
-                                     lumped=lumped, t_eval=np.array([t0, t1]),
-                                     slope_limit=None)
+            sol = simulate(tether, s.length_to_si(a * phi), method=method,
+                           step_s=s.time_to_si(period / k), t_eval_s=tether.horizon_s,
+                           slope_limit_rad=None)
             q_ex = a * phi * math.cos(w * (t1 - t0))
             v_ex = -a * w * phi * math.sin(w * (t1 - t0))
-            err = float(np.max(np.hypot(sol.q[-1, :, 0] - q_ex,
-                                        (sol.v[-1, :, 0] - v_ex) / w)) / a)
+            err = float(np.max(np.hypot(sol.q_nondim[-1, :, 0] - q_ex,
+                                        (sol.v_nondim[-1, :, 0] - v_ex) / w)) / a)
             rows.append([method, str(k), str(sol.nsteps), _e(err),
                          _order(prev, err) if prev is not None else "—"])
             prev = err
@@ -140,7 +144,7 @@ def critical_times() -> list[str]:
         "",
         "Constant-rate ascents of the Table 1 aerostat from `L0 = 1 m`. *FE* is the "
         "length at which the FE stiffness turns singular, from Sturm-sequence bisection "
-        "on the stiffness pencil (`tetherdyn.stability.critical_length`); *closed form FE* "
+        "on the stiffness pencil (`tetherdyn.stability.critical_length_nondim`); *closed form FE* "
         "is `l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)` (first element's average "
         "effective tension vanishes, `tetherdyn.exact.fe_divergence_length`); *continuum* "
         "is `l* = Ft (1 - vt^2)`. The critical time is `t* = (l* - 1) / vt`. The FE value "
@@ -155,7 +159,7 @@ def critical_times() -> list[str]:
                 f"`t* = {tc:.6g}` (`{s.time_to_si(tc):.6g} s`)", ""]
         rows, prev = [], None
         for n in (10, 20, 40, 80, 160):
-            lfe = float(stability.critical_length(n, s.Ft, vt))
+            lfe = float(stability.critical_length_nondim(n, s.Ft, vt))
             lcf = s.length_to_nondim(exact.fe_divergence_length(s, v, n))
             tfe = (lfe - 1.0) / vt
             rel = (tfe - tc) / tc
@@ -174,14 +178,14 @@ def critical_times() -> list[str]:
         f"{s.acceleration_to_nondim(a):.4g}`): the general path (eigenvalues sampled and "
         "the first crossing located by root finding, `tetherdyn.stability.critical_time`) "
         "against the continuum time at which `P(0, t) - rhoA Ldot^2` vanishes, "
-        f"`t* = {cont.t_s:.6g} s` (`L* = {cont.length_m:.6g} m`).",
+        f"`t* = {cont.time_s:.6g} s` (`L* = {cont.length_m:.6g} m`).",
         "",
     ]
     rows, prev = [], None
     for n in (10, 20, 40, 80):
-        r = stability.critical_time(dep, n)
-        rel = (r.t - cont.t) / cont.t
-        rows.append([str(n), r.kind, f"{r.t_s:.6g}", f"{r.length_m:.6g}", _e(rel),
+        r = stability.critical_time(Tether(dep, mesh=n))
+        rel = (r.t_nondim - cont.t_nondim) / cont.t_nondim
+        rows.append([str(n), r.kind, f"{r.time_s:.6g}", f"{r.length_m:.6g}", _e(rel),
                      _order(prev, rel) if prev is not None else "—"])
         prev = rel
     return out + _table(["n", "kind", "FE t* [s]", "FE L* [m]", "(t*_FE - t*) / t*",
@@ -212,7 +216,7 @@ def reduced_order() -> list[str]:
     for ell in (1.0, 10.0, 100.0, 1000.0, 5000.0, 9000.0):
         w_ex = exact.continuum_frequencies(ell, s.Ft, s.mt, 1)[0]
         M, G, K = fem.matrices(disc, ell, 0.0, 0.0, s.Ft, s.mt)
-        w_fe = stability.qep_eigenvalues(M, G, K, 1)[0].imag[0]
+        w_fe = qep_eigenvalues(M, G, K, 1)[0].imag[0]
         w_g = float(rom.coefficients(s.Ft, s.mt, model="galerkin").frequency(ell))
         w_p = float(rom.coefficients(s.Ft, s.mt, model="paper").frequency(ell))
         rows.append([f"{ell:g}", f"{w_ex:.6g}", _small(abs(w_fe - w_ex) / w_ex, 1e-9),
@@ -233,16 +237,18 @@ def reduced_order() -> list[str]:
     for vt, l0, span in ((5e-4, 1.0, 2e4), (-5e-4, 10.0, 1.6e4)):
         dep = constant_rate(s, s.rate_to_si(vt), s.time_to_si(span),
                             initial_length=s.length_to_si(l0))
+        tether = Tether(dep, mesh=disc)
         t0, t1 = dep.horizon
-        q0, v0 = initial.mode(dep, disc, tip_amplitude=0.01)
+        q0, v0 = initial.mode(tether, tip_amplitude_m=0.01)
         te = np.linspace(t0, t1, 8001)
-        sol = integrate.simulate(dep, q0, v0, disc=disc, t_eval=te, rtol=1e-8,
-                                 slope_limit=None)
-        env = envelope.envelope(sol.t, sol.tip[:, 0])
-        w = rom.wkb(dep, sol.t, amplitude=s.length_to_nondim(0.01))
+        sol = simulate(tether, q0, v0, t_eval_s=s.time_to_si(te), rtol=1e-8,
+                       slope_limit_rad=None)
+        env = envelope.envelope(sol.t_nondim, sol.tip_nondim[:, 0])
+        w = rom.wkb(dep, sol.t_nondim, amplitude=s.length_to_nondim(0.01))
         for frac in (0.25, 0.5, 0.75):
             i = int(round(frac * (te.size - 1)))
-            rows.append([f"{vt:+g}", f"{sol.t[i] - t0:.4g}", f"{sol.length[i]:.4g}",
+            rows.append([f"{vt:+g}", f"{sol.t_nondim[i] - t0:.4g}",
+                         f"{sol.length_nondim[i]:.4g}",
                          f"{s.length_to_si(env[i]) * 100:.4f}",
                          f"{s.length_to_si(w.envelope[i]) * 100:.4f}",
                          f"{(env[i] - w.envelope[i]) / w.envelope[i]:.1e}"])
@@ -261,7 +267,7 @@ def forced_response() -> list[str]:
     f0_n = 100.0
     f0 = s.force_to_nondim(f0_n)
     M, G, K = fem.matrices(disc, ell, 0.0, 0.0, s.Ft, s.mt, tip_damping=c)
-    w1 = float(stability.qep_eigenvalues(M, G, K, 1)[0].imag[0])
+    w1 = float(qep_eigenvalues(M, G, K, 1)[0].imag[0])
     out = [
         "## 5. Forced response against the frequency-domain solution",
         "",
@@ -285,21 +291,26 @@ def forced_response() -> list[str]:
         period = 2.0 * math.pi / W
         dep = deployment.hold(s, s.time_to_si(5.0 * period), length=s.length_to_si(ell))
         t0, t1 = dep.horizon
-        load = integrate.TipLoad(damping=c, force=lambda t, W=W, t0=t0: f0 * math.sin(W * (t - t0)))
+
+        def force_n(time_s, W=W, t0=t0):
+            return f0_n * math.sin(W * (s.time_to_nondim(time_s) - t0))
+
+        tether = Tether(dep, mesh=disc, load=TipLoad(damping_n_s_m=c_si, force_n=force_n))
         te = np.linspace(t0, t1, 401)
         ref = np.imag(Q[-1] * np.exp(1j * W * (te - t0)))
         row = [f"{r:g}", f"{s.length_to_si(abs(Q[-1])):.4g}"]
+        q0 = s.length_to_si(np.imag(Q))
+        v0 = np.imag(1j * W * Q) * s.velocity_scale
         for method, ks in (("newmark", (20, 40)), ("gauss4", (10, 20))):
             errs = []
             for k in ks:
-                sol = integrate.simulate(dep, np.imag(Q), np.imag(1j * W * Q), disc=disc,
-                                         method=method, dt=period / k, load=load, t_eval=te,
-                                         slope_limit=None)
-                errs.append(float(np.max(np.abs(sol.tip[:, 0] - ref)) / abs(Q[-1])))
+                sol = simulate(tether, q0, v0, method=method, step_s=s.time_to_si(period / k),
+                               t_eval_s=s.time_to_si(te), slope_limit_rad=None)
+                errs.append(float(np.max(np.abs(sol.tip_nondim[:, 0] - ref)) / abs(Q[-1])))
             row += [_e(errs[0]), _e(errs[1]), _order(errs[0], errs[1])]
-        sol = integrate.simulate(dep, np.imag(Q), np.imag(1j * W * Q), disc=disc, rtol=1e-8,
-                                 load=load, t_eval=te, slope_limit=None)
-        err = float(np.max(np.abs(sol.tip[:, 0] - ref)) / abs(Q[-1]))
+        sol = simulate(tether, q0, v0, rtol=1e-8, t_eval_s=s.time_to_si(te),
+                       slope_limit_rad=None)
+        err = float(np.max(np.abs(sol.tip_nondim[:, 0] - ref)) / abs(Q[-1]))
         # adaptive steps depend on the controller's details: report the bound it meets
         row.append("< 1e-6" if err < 1e-6 else _e(err))
         rows.append(row)

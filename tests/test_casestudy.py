@@ -10,6 +10,7 @@ from tetherdyn import exact, initial
 from tetherdyn.casestudy import OVERRUN, case_study_path, run_case_study
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError, ScenarioError
+from tetherdyn.model import Tether
 from tetherdyn.reproduce import scenario_files
 from tetherdyn.scenario import forced_response, load_scenario, scenario_from_dict
 
@@ -31,7 +32,8 @@ def test_case_study_1_is_stable_throughout():
     assert cs.simulated_onset_s is None
     # 5 km is below the zero-base-tension height of the Table 1 aerostat
     assert 5000.0 < s.zero_base_tension_length
-    assert np.all(cs.history.lam.real <= cs.history.rtol * np.abs(cs.history.lam))
+    lam = cs.history.lam_nondim
+    assert np.all(lam.real <= cs.history.rtol * np.abs(lam))
     assert cs.forced.inclination.warning is None
     ds = cs.to_dataset()
     assert ds.attrs["stable"] == 1 and "wind_profile_m_s" in ds
@@ -47,20 +49,20 @@ def test_case_study_2_diverges_during_the_cruise_at_the_predicted_time():
     t_cont = _cruise_time(s, exact.divergence_length(s, 1.2))
     t_fe = _cruise_time(s, exact.fe_divergence_length(s, 1.2, n))
     t_fe20 = _cruise_time(s, exact.fe_divergence_length(s, 1.2, 20))
-    assert cs.continuum.t_s == pytest.approx(t_cont, rel=1e-9)
-    assert cs.critical.t_s == pytest.approx(t_fe, rel=1e-6)
-    assert t_cont < cs.critical.t_s < t_fe20
-    assert cs.critical.t_s < 10000.0                      # during the cruise
+    assert cs.continuum.time_s == pytest.approx(t_cont, rel=1e-9)
+    assert cs.critical.time_s == pytest.approx(t_fe, rel=1e-6)
+    assert t_cont < cs.critical.time_s < t_fe20
+    assert cs.critical.time_s < 10000.0                   # during the cruise
     # the simulation shows it: E_P < 0 needs an indefinite K, so not before t*_FE, and
     # it appears within the run's overrun past t*
     onset = cs.simulated_onset_s
     assert onset is not None
-    assert cs.critical.t_s <= onset <= cs.critical.t_s + OVERRUN * cs.critical.t_s
+    assert cs.critical.time_s <= onset <= cs.critical.time_s + OVERRUN * cs.critical.time_s
     text = cs.summary()
     assert "divergence" in text and "raise the buoyancy" in text
     # wind pushes downwind (positive y) while stable
-    before = s.time_to_si(cs.forced.solution.t) < cs.continuum.t_s
-    assert np.mean(cs.forced.solution.tip[before, 0]) > 0
+    before = cs.forced.solution.time_s < cs.continuum.time_s
+    assert np.mean(cs.forced.solution.tip_deflection_m[before, 0]) > 0
 
 
 def test_figures_16_and_17_are_drawn_from_the_case_study_files():
@@ -80,10 +82,10 @@ def test_forced_response_from_equilibrium_in_a_uniform_wind_stays_put():
     }
     fr = forced_response(scenario_from_dict(data))
     s = fr.system
-    q = fr.solution.q[:, :, 0]
+    q = fr.solution.deflection_m[:, :, 0]
     H = 0.5 * s.air_density * 0.3 * np.pi * s.radius**2 * 9.0
     y = exact.static_deflection(s, 1000.0, H, fr.solution.disc.mesh.free_nodes * 1000.0)
-    np.testing.assert_allclose(s.length_to_si(q[0]), y, rtol=5e-3)   # O(h^2), h = 0.1
+    np.testing.assert_allclose(q[0], y, rtol=5e-3)   # O(h^2), h = 0.1
     assert np.max(np.abs(q - q[:1])) <= 1e-10 * np.max(np.abs(q[0]))
     ds = fr.to_dataset()
     assert float(ds["wind_speed_m_s"][0]) == pytest.approx(3.0)
@@ -167,10 +169,11 @@ def test_scenario_without_wind_runs_the_bare_tether_from_its_initial_state():
             "mesh": {"elements": 6}, "initial": {"kind": "mode", "tip_amplitude_m": 0.01},
             "integrator": {"output_points": 11}}
     fr = forced_response(scenario_from_dict(data))
-    assert fr.load.added_mass == 0.0 and fr.load.force is None and fr.start == "initial"
-    q0, _ = initial.mode(fr.deployment, fr.solution.disc, mode=1, tip_amplitude=0.01,
-                         t0=fr.deployment.horizon[0])
-    np.testing.assert_allclose(fr.solution.q[0, :, 0], q0, rtol=1e-12)
+    assert fr.load.added_mass_kg == 0.0 and fr.load.force_n is None
+    assert fr.start == "initial"
+    q0, _ = initial.mode(Tether(fr.deployment, fr.solution.disc), mode=1,
+                         tip_amplitude_m=0.01)           # at the start of the deployment
+    np.testing.assert_allclose(fr.solution.deflection_m[0, :, 0], q0, rtol=1e-12)
 
 
 def test_descent_in_wind_flutters_from_the_start_and_runs_the_whole_deployment():
@@ -179,6 +182,6 @@ def test_descent_in_wind_flutters_from_the_start_and_runs_the_whole_deployment()
     path = case_study_path("1").parent / "fig15_gust_descent.toml"
     cs = run_case_study(load_scenario(path).updated({"mesh": {"elements": 8}}), eigen_points=10)
     t0, t1 = cs.forced.solution.deployment.horizon
-    assert cs.critical.kind == "flutter" and cs.critical.t == pytest.approx(t0)
+    assert cs.critical.kind == "flutter" and cs.critical.t_nondim == pytest.approx(t0)
     assert not cs.stable and "flutter" in cs.verdict
-    assert cs.forced.solution.t[-1] == pytest.approx(t1)
+    assert cs.forced.solution.t_nondim[-1] == pytest.approx(t1)

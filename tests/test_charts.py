@@ -38,11 +38,25 @@ def test_chart_matches_closed_forms():
 def test_chart_agrees_with_critical_time_of_the_deployment():
     """One chart point against the full critical_time on the deployment it describes."""
     v = 30.0
-    ds = charts.deployment_chart(S, [v], [500e3], 20)
+    ds = charts.deployment_chart(S, rates_m_s=[v], buoyancies_n=[500e3], elements=20)
     lfe = ds["fe_elevation"].values[0, 0]
     dep = td.constant_rate(S, v, 1.2 * lfe / v)
-    ct = st.critical_time(dep, 20, fast_path=False)
-    assert abs(ct.t_s / ds["fe_critical_time"].values[0, 0] - 1) < 1e-9
+    ct = st.critical_time(td.Tether(dep, 20), fast_path=False)
+    assert ct.elements == 20
+    assert abs(ct.time_s / ds["fe_critical_time"].values[0, 0] - 1) < 1e-9
+
+
+def test_chart_from_another_initial_length():
+    """The critical time counts from initial_length_m: (L*_FE - L_init) / v, zero once the
+    initial length is past the critical length."""
+    rates = [1.0, 20.0]
+    ds = charts.deployment_chart(S, rates, None, 30, initial_length_m=2000.0)
+    for j, v in enumerate(rates):
+        fe = exact.fe_divergence_length(S, v, 30)
+        assert abs(ds["fe_critical_time"].values[0, j] / ((fe - 2000.0) / v) - 1) < 1e-12
+    late = charts.deployment_chart(S, [1.0], None, 30, initial_length_m=9800.0)
+    assert late["fe_critical_time"].values[0, 0] == 0.0
+    assert late["fe_elevation"].values[0, 0] == 9800.0
 
 
 def test_chart_rates_faster_than_the_wave_speed_are_unstable_at_once():
@@ -56,8 +70,10 @@ def test_chart_bad_input():
         charts.deployment_chart(S, [-1.0, 1.0], None, 10)
     with pytest.raises(InputError, match="weight"):
         charts.deployment_chart(S, [1.0], [1e3], 10)
-    with pytest.raises(TypeError):
-        charts.deployment_chart(S, [1.0], None, 10, elements=3)
+    with pytest.raises(InputError, match="initial_length_m"):
+        charts.deployment_chart(S, [1.0], None, 10, initial_length_m=-1.0)
+    with pytest.raises(InputError, match="at least 2 elements"):
+        charts.deployment_chart(S, [1.0], None, 1)
 
 
 def test_chart_command_writes_files(tmp_path, capsys):
@@ -91,12 +107,14 @@ def test_run_with_critical_times_and_the_simulate_figures(tmp_path):
         "[events]\nslope_limit_rad = false\n"
         "[stability]\ninstants = 10\nmodes = 2\n"
     )
-    run, dep, disc, sol, crit, cont = charts.run_with_critical_times(sc, mesh=6)
-    assert disc.n == 6 and run["mesh"]["elements"] == 6
+    run, tether, sol, crit, cont = charts.run_with_critical_times(sc, mesh=6)
+    assert tether.n == 6 and run["mesh"]["elements"] == 6 and sol.tether is tether
     lstar = exact.fe_divergence_length(S, S.rate_to_si(0.2), 6) / S.reference_length
-    assert crit.kind == "divergence" and abs(crit.length / lstar - 1) < 1e-12
+    assert crit.kind == "divergence" and abs(crit.length_nondim / lstar - 1) < 1e-12
     assert abs(cont.length_m / exact.divergence_length(S, S.rate_to_si(0.2)) - 1) < 1e-12
-    assert sol.t[0] == dep.horizon[0] and abs(sol.t[-1] - dep.horizon[1]) < 1e-9 * sol.t[-1]
+    t0, t1 = tether.deployment.horizon
+    t = sol.t_nondim
+    assert t[0] == t0 and abs(t[-1] - t1) < 1e-9 * t[-1]
     assert main(["stability", str(sc), "-o", str(tmp_path), "-q", "--simulate"]) == 0
     for what in ("eigenvalues", "deflection", "energies"):
         assert (tmp_path / f"ascent_{what}.png").stat().st_size > 1000
@@ -115,6 +133,6 @@ def test_stability_analysis_uses_the_lumping_of_the_run():
     hist, _, _ = charts.stability_analysis(sc)
     dep = sc.build_deployment(sc.build_system())
     for lumped in (True, False):
-        ref = st.eigenvalues(dep, 8, hist.t, 2, lumped=lumped)
-        same = np.allclose(hist.lam, ref.lam, rtol=1e-12, atol=0)
+        ref = st.eigenvalues(td.Tether(dep, 8, lumped_mass=lumped), hist.time_s, 2)
+        same = np.allclose(hist.lam_nondim, ref.lam_nondim, rtol=1e-12, atol=0)
         assert same == lumped

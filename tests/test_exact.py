@@ -209,8 +209,6 @@ def test_refusals():
         continuum_frequencies(1.0, 2.0, -1.0)
     with pytest.raises(InputError, match="zero-base-tension"):
         natural_frequencies(table1(), 10000.0)
-    with pytest.raises(TypeError):
-        continuum_frequencies(1.0, 2.0, 1.0, 3, added_mass=1.0)  # unknown keyword
 
 
 def test_si_frequencies_and_tip_added_mass():
@@ -237,7 +235,7 @@ def test_static_deflection():
     s = table1()
     L, H = 6000.0, 2000.0
     x = np.linspace(0.0, L, 7)
-    y = static_deflection(s, L, H, x)
+    y = static_deflection(s, length_m=L, tip_force_n=H, x_m=x)
     rho_g = s.tether_mass_per_length * s.gravity
     P = s.net_lift - rho_g * (L - x)
     # horizontal balance P y' = H, y(0) = 0, integrated by quadrature
@@ -270,7 +268,7 @@ def test_divergence_lengths():
     # FE value: later than the continuum, first order in h (checked against K in
     # test_fem.py)
     lc = divergence_length(s, 300.0)
-    d = [fe_divergence_length(s, 300.0, n) - lc for n in (50, 100, 200, 400)]
+    d = [fe_divergence_length(s, rate_m_s=300.0, elements=n) - lc for n in (50, 100, 200, 400)]
     assert all(x > 0 for x in d)
     np.testing.assert_allclose(np.array(d[:-1]) / np.array(d[1:]), 2.0, rtol=0.02)
     with pytest.raises(InputError, match="wave speed"):
@@ -284,6 +282,8 @@ def test_divergence_lengths():
 @pytest.mark.parametrize("rate, acceleration", [(0.0, 0.0), (1.2, 0.0), (40.0, 0.05)])
 def test_divergence_buoyancy_inverts_divergence_length(rate, acceleration):
     s = table1()
-    fb = exact.divergence_buoyancy(s, 12_000.0, rate, acceleration)
-    assert exact.divergence_length(s.with_buoyancy(fb), rate, acceleration) == pytest.approx(
+    fb = exact.divergence_buoyancy(s, length_m=12_000.0, rate_m_s=rate,
+                                   acceleration_m_s2=acceleration)
+    assert exact.divergence_length(s.with_buoyancy(fb), rate_m_s=rate,
+                                   acceleration_m_s2=acceleration) == pytest.approx(
         12_000.0, rel=1e-13)

@@ -10,8 +10,8 @@ import pytest
 from scipy.linalg import eigh, eigvalsh
 from scipy.optimize import brentq
 
-from tetherdyn import InputError, System, banded, table1
-from tetherdyn.deployment import constant_rate
+from tetherdyn import InputError, System, Tether, TipLoad, banded, table1
+from tetherdyn.deployment import constant_acceleration, constant_rate
 from tetherdyn.exact import (
     continuum_frequencies,
     divergence_length,
@@ -186,8 +186,14 @@ def test_refusals():
         matrices(discretize(3), 1.0, 0.0, 0.0, float("nan"), 1.0)
     with pytest.raises(InputError, match="mt"):
         matrices(discretize(3), 1.0, 0.0, 0.0, 10.0, -1.0)
-    with pytest.raises(TypeError):
-        matrices(discretize(3), 1.0, 0.0, 0.0, 10.0, 1.0, lumpd=True)
+    # the model needs two elements: Mesh and uniform_mesh(1) construct, discretize refuses
+    one = uniform_mesh(1)
+    assert Mesh(np.array([0.0, 1.0])).n == one.n == 1
+    for bad in (1, one):
+        with pytest.raises(InputError, match="at least 2 elements") as err:
+            discretize(bad)
+        assert "\n" not in str(err.value)
+    assert discretize(2).n == 2
 
 
 # ------------------------------------------------------------------- banded storage
@@ -341,3 +347,48 @@ def test_discretize_returns_a_discretization_unchanged():
     d = discretize(graded_mesh(7, 3.0))
     assert discretize(d) is d
     assert discretize(7).mesh.n == 7 and discretize(d.mesh).mesh is d.mesh
+
+
+def test_tether_forms_the_matrices_of_its_instant_with_the_tip_load_in_si():
+    """Tether.matrices_nondim(t) = fem.matrices at the deployment's (l, ldot, lddot) with
+    the SI tip load converted by the system (mass / (rhoA L0), damping_to_nondim), a
+    time-dependent damping evaluated at the instant in seconds; matrices(time_s) is the
+    same in seconds."""
+    s = TABLE1
+    dep = constant_acceleration(s, 0.01, 400.0, initial_length=800.0, initial_rate=2.0)
+    t = np.linspace(*dep.horizon, 4)
+    ell, ld, ldd = dep.state(t)
+    mesh = graded_mesh(9, 2.0)
+    for lumped in (False, True):
+        tether = Tether(dep, mesh, lumped_mass=lumped,
+                        load=TipLoad(added_mass_kg=3000.0, damping_n_s_m=lambda ts: 50.0 + ts))
+        assert tether.elements == tether.n == 9 and tether.lumped_mass is lumped
+        got = tether.matrices_nondim(t)
+        damping = s.damping_to_nondim(50.0 + s.time_to_si(t))
+        for j in range(t.size):
+            ref = matrices(discretize(mesh), ell[j], ld[j], ldd[j], s.Ft, s.mt, lumped=lumped,
+                           tip_added_mass=s.mass_to_nondim(3000.0), tip_damping=damping[j])
+            for A, R in zip(got, ref, strict=True):
+                np.testing.assert_allclose(A[j], R, rtol=1e-13, atol=1e-15 * np.abs(R).max())
+        for A, B in zip(tether.matrices(s.time_to_si(t)), got, strict=True):
+            np.testing.assert_allclose(A, B, rtol=1e-13, atol=1e-15 * np.abs(B).max())
+    # constant damping: the same as the function returning it
+    const = Tether(dep, 5, load=TipLoad(damping_n_s_m=120.0)).matrices_nondim(t[1]).G
+    func = Tether(dep, 5, load=TipLoad(damping_n_s_m=lambda ts: 120.0)).matrices_nondim(t[1]).G
+    np.testing.assert_allclose(const, func, rtol=1e-15)
+
+
+def test_tether_and_tip_load_refusals():
+    dep = constant_rate(TABLE1, 1.0, 10.0)
+    with pytest.raises(InputError, match="at least 2 elements"):
+        Tether(dep, 1)
+    with pytest.raises(InputError, match="Deployment"):
+        Tether(TABLE1, 10)
+    with pytest.raises(InputError, match="TipLoad"):
+        Tether(dep, 10, load=5.0)
+    with pytest.raises(InputError, match="added_mass_kg"):
+        TipLoad(added_mass_kg=-1.0)
+    with pytest.raises(InputError, match="damping_n_s_m"):
+        TipLoad(damping_n_s_m=float("nan"))
+    with pytest.raises(InputError, match="force_n"):
+        TipLoad(force_n=3.0)

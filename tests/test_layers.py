@@ -13,8 +13,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 PACKAGE = "tetherdyn"
 SRC = Path(__file__).resolve().parents[1] / "src" / PACKAGE
 
@@ -133,20 +131,7 @@ def test_no_import_cycle():
     assert cycle is None, "import cycle: " + " -> ".join(map(_label, cycle))
 
 
-# The progress bar in stability.eigenvalues becomes a callback in the change that also
-# moves the QEP solver to qep.py; until then stability -> progress is the one upward edge.
-KNOWN = {("stability", "progress")}
-
-
-@pytest.mark.xfail(strict=True, reason="stability -> progress (stability.eigenvalues' "
-                   "progress bar, to become a callback)")
 def test_numerics_import_no_upper_layer():
     bad = upward_imports(import_graph())
-    assert not bad, "numerics import upper layers: " + ", ".join(
-        f"{a} -> {b}" for a, b in sorted(bad))
-
-
-def test_no_upward_import_but_the_known_one():
-    bad = upward_imports(import_graph()) - KNOWN
     assert not bad, "numerics import upper layers: " + ", ".join(
         f"{a} -> {b}" for a, b in sorted(bad))

@@ -12,18 +12,59 @@ from tetherdyn.errors import InputError
 S = td.table1()
 
 
-def test_max_safe_elevation_is_the_divergence_length():
+def _divergence_length_formula(s, v, a=0.0):
+    """``L* = (F - m a - rhoA v^2) / (rhoA (g + a))`` written out (DESIGN section 5)."""
+    return ((s.net_lift - s.aerostat_mass * a - s.tether_mass_per_length * v**2)
+            / (s.tether_mass_per_length * (s.gravity + a)))
+
+
+@pytest.mark.parametrize("elements", [7, 50])
+@pytest.mark.parametrize("rate", [0.5, 1.2, 40.0])
+def test_max_safe_elevation_against_the_closed_forms(rate, elements):
+    """Continuum ceiling: the zero-effective-base-tension formula; FE ceiling at zero
+    acceleration on a uniform mesh: exact.fe_divergence_length (Sylvester's law on the
+    first element), independent of the Sturm bisection planning runs."""
+    h = planning.max_safe_elevation(S, rate, elements=elements)
+    assert h.elements == elements and h.rate_m_s == rate and h.acceleration_m_s2 == 0.0
+    assert abs(h.continuum_m - _divergence_length_formula(S, rate)) < 1e-9
+    assert abs(h.fe_m - exact.fe_divergence_length(S, rate, elements)) < 1e-8 * h.fe_m
+    assert h.fe_m > h.continuum_m
+    a = 0.02
+    ha = planning.max_safe_elevation(S, rate, a, elements=elements)
+    assert abs(ha.continuum_m - _divergence_length_formula(S, rate, a)) < 1e-9
+    assert ha.continuum_m < h.continuum_m
+
+
+def test_max_safe_elevation_at_table1_is_the_zero_base_tension_height():
     h = planning.max_safe_elevation(S, 1.2)
-    assert abs(h.continuum_m - exact.divergence_length(S, 1.2)) < 1e-9
-    assert abs(h.fe_m - exact.fe_divergence_length(S, 1.2, 50)) < 1e-8 * h.fe_m
+    assert h.elements == 50
     # Table 1 at 1.2 m/s: essentially the zero-base-tension height
     assert abs(h.continuum_m / S.zero_base_tension_length - 1) < 1e-4
+
+
+@pytest.mark.parametrize("target, rate, acceleration, elements",
+                         [(12000.0, 1.2, 0.0, 50), (5000.0, 30.0, 0.0, 20),
+                          (8000.0, 1.2, 0.05, 25), (3000.0, 10.0, -0.5, 40)])
+def test_required_buoyancy_then_max_safe_elevation_returns_the_target(
+        target, rate, acceleration, elements):
+    """Inverse identity: the ceiling at the buoyancy required for a target is the target,
+    for the continuum and for the FE model of the same mesh."""
+    r = planning.required_buoyancy(S, target, rate, acceleration, elements=elements)
+    assert r.elements == elements and r.target_elevation_m == target
+    h = planning.max_safe_elevation(S.with_buoyancy(r.buoyancy_n), rate, acceleration,
+                                    elements=elements)
+    assert abs(h.continuum_m / target - 1) < 1e-12
+    h_fe = planning.max_safe_elevation(S.with_buoyancy(r.fe_buoyancy_n), rate, acceleration,
+                                       elements=elements)
+    assert abs(h_fe.fe_m / target - 1) < 1e-9
+    assert r.fe_buoyancy_n < r.buoyancy_n
+    assert r.margin_n == pytest.approx(S.buoyancy - r.buoyancy_n, rel=1e-15)
 
 
 def test_max_safe_elevation_with_acceleration_converges_to_continuum():
     a = 0.02
     ref = exact.divergence_length(S, 1.2, a)
-    errs = [planning.max_safe_elevation(S, 1.2, a, n_elements=n).fe_m - ref
+    errs = [planning.max_safe_elevation(S, 1.2, a, elements=n).fe_m - ref
             for n in (25, 50, 100)]
     assert errs[0] > errs[1] > errs[2] > 0
     assert abs(errs[0] / errs[1] - 2) < 0.05 and abs(errs[1] / errs[2] - 2) < 0.05
@@ -44,8 +85,18 @@ def test_plan_bad_input():
         planning.max_safe_elevation(S, -1.0)
     with pytest.raises(InputError):
         planning.required_buoyancy(S, -5.0, 1.0)
-    with pytest.raises(TypeError):
-        planning.max_safe_elevation(S, 1.0, elements=3)
+    with pytest.raises(InputError, match="-g"):
+        planning.required_buoyancy(S, 5000.0, 1.0, -20.0)
+    with pytest.raises(InputError, match="at least 2 elements"):
+        planning.max_safe_elevation(S, 1.0, elements=1)
+
+
+def test_describe_plan():
+    text = planning.describe_plan(S, 12000.0, 1.2, elements=20)
+    assert "NOT reachable" in text and "20-element model" in text
+    h = planning.max_safe_elevation(S, 1.2, elements=20)
+    assert f"{h.continuum_m:.6g} m (continuum)" in text
+    assert "margin" in planning.describe_plan(S, 5000.0, 1.2)
 
 
 def test_plan_command(capsys):

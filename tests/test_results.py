@@ -11,6 +11,7 @@ import xarray as xr
 from tetherdyn import constant_rate, discretize, table1
 from tetherdyn.errors import InputError
 from tetherdyn.integrate import Solution
+from tetherdyn.model import Tether
 from tetherdyn.plots import new_figure, plot_simulation, save_figure
 from tetherdyn.progress import progress_bar
 from tetherdyn.results import (
@@ -40,12 +41,11 @@ def make_solution(k: int = 1, nt: int = 41, n: int = 6) -> Solution:
     amp = 1e-3 * (1.0 + np.arange(k))
     q = np.sin(np.pi * z / 2)[None, :, None] * np.cos(1e-3 * t)[:, None, None] * amp
     v = -1e-3 * np.sin(np.pi * z / 2)[None, :, None] * np.sin(1e-3 * t)[:, None, None] * amp
-    ell, ld, ldd = dep.state(t)
     kin = np.outer(np.sin(1e-3 * t) ** 2, amp**2)
     pot = np.outer(np.cos(1e-3 * t) ** 2, amp**2)
-    return Solution(t=t, q=q, v=v, length=ell, rate=ld, acceleration=ldd, kinetic=kin,
-                    potential=pot, status=0, message="reached the end of the horizon",
-                    deployment=dep, disc=disc, nsteps=nt - 1, method="test")
+    return Solution(tether=Tether(dep, disc), t_nondim=t, q_nondim=q, v_nondim=v,
+                    kinetic_nondim=kin, potential_nondim=pot, status=0,
+                    message="reached the end of the horizon", nsteps=nt - 1, method="test")
 
 
 def test_si_conversions_against_closed_form():
@@ -59,13 +59,14 @@ def test_si_conversions_against_closed_form():
     assert np.allclose(ds["rate_m_s"].values, RATE, rtol=1e-12)
     assert np.allclose(ds["acceleration_m_s2"].values, 0.0, atol=1e-12)
     assert np.allclose(ds["height_m"].values, L[:, None] * sol.disc.mesh.free_nodes[None, :])
-    assert np.allclose(ds["deflection_m"].values, L0 * sol.q[..., 0], rtol=1e-14)
-    assert np.allclose(ds["tip_deflection_m"].values, L0 * sol.q[:, -1, 0], rtol=1e-14)
+    assert np.allclose(ds["deflection_m"].values, L0 * sol.q_nondim[..., 0], rtol=1e-14)
+    assert np.allclose(ds["tip_deflection_m"].values, L0 * sol.q_nondim[:, -1, 0], rtol=1e-14)
     # velocity: d(y)/dt = L0 d(eta)/dtbar / (L0 / c) = c d(eta)/dtbar
-    assert np.allclose(ds["velocity_m_s"].values, s.wave_speed * sol.v[..., 0], rtol=1e-14)
+    assert np.allclose(ds["velocity_m_s"].values, s.wave_speed * sol.v_nondim[..., 0],
+                       rtol=1e-14)
     F = s.net_lift
     assert np.allclose(ds["total_energy_j"].values,
-                       F * L0 * (sol.kinetic + sol.potential)[:, 0], rtol=1e-14)
+                       F * L0 * (sol.kinetic_nondim + sol.potential_nondim)[:, 0], rtol=1e-14)
     assert ds["deflection_m"].attrs["units"] == "m"
     assert ds["total_energy_j"].attrs["units"] == "J"
     assert all("long_name" in ds[v].attrs for v in ds.variables)

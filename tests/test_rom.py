@@ -11,6 +11,7 @@ from tetherdyn.cli import main
 from tetherdyn.deployment import constant_acceleration, constant_rate, hold, start_cruise_stop
 from tetherdyn.envelope import envelope
 from tetherdyn.errors import InputError
+from tetherdyn.model import Tether
 from tetherdyn.reproduce import SCENARIO_DIR, scenario_files
 from tetherdyn.scenario import load_scenario
 from tetherdyn.system import table1
@@ -163,10 +164,9 @@ def _fe_case(kind):
         dep = constant_rate(S, S.rate_to_si(5e-4), S.time_to_si(20000.0))
     else:
         dep = constant_rate(S, S.rate_to_si(-5e-4), S.time_to_si(21900.0), S.length_to_si(11.0))
-    disc = fem.discretize(_N_FE)
-    q0, v0 = initial.mode(dep, disc, mode=1, tip_amplitude=S.length_to_si(1e-3))
-    return rom.compare_with_fe(dep, q0, v0, disc=disc, samples_per_period=30.0,
-                               modal_instants=80)
+    tether = Tether(dep, _N_FE)
+    q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=S.length_to_si(1e-3))
+    return rom.compare_with_fe(tether, q0, v0, samples_per_period=30.0, modal_instants=80)
 
 
 @pytest.fixture(scope="module", params=["lengthening", "shortening"])
@@ -384,6 +384,11 @@ def test_wkb_any_profile_start_cruise_stop():
     assert t[ok][-1] > t[-1] - 2 * np.pi / w.frequency[-1]
 
 
+def _nondim(deflection_m, velocity_m_s):
+    """An SI state (:mod:`tetherdyn.initial`) in the paper's variables (eta, eta')."""
+    return S.length_to_nondim(deflection_m), velocity_m_s / S.velocity_scale
+
+
 def test_first_mode_projection_identities():
     """The spectral projector: a first-mode state is all first mode, a second-mode state
     has none, at fixed length (self-adjoint) and while paying out (gyroscopic)."""
@@ -391,16 +396,17 @@ def test_first_mode_projection_identities():
     for dep in (hold(S, S.time_to_si(100.0), S.length_to_si(2.0)),
                 constant_rate(S, S.rate_to_si(5e-2), S.time_to_si(100.0),
                               S.length_to_si(2.0))):
+        tether = Tether(dep, disc)
         t = np.array([0.0])
         ell, ld, ldd = dep.state(t)
         M, G, K = fem.matrices(disc, ell[0], ld[0], ldd[0], S.Ft, S.mt)
-        q1, v1 = initial.mode(dep, disc, mode=1, tip_amplitude=1e-3)
-        fm = rom.first_mode(dep, disc, t, q1[None], v1[None])
+        q1, v1 = _nondim(*initial.mode(tether, mode=1, tip_amplitude_m=1e-3))
+        fm = rom.first_mode(tether, t, q1[None], v1[None])
         kin, pot = fem.energies(M, K, q1, v1)
         assert fm.energy[0] == pytest.approx(kin + pot, rel=1e-9)
         assert np.allclose(fm.q[0], q1, rtol=0, atol=1e-9 * 1e-3)
-        q2, v2 = initial.mode(dep, disc, mode=2, tip_amplitude=1e-3)
-        fm2 = rom.first_mode(dep, disc, t, q2[None], v2[None])
+        q2, v2 = _nondim(*initial.mode(tether, mode=2, tip_amplitude_m=1e-3))
+        fm2 = rom.first_mode(tether, t, q2[None], v2[None])
         assert fm2.energy[0] < 1e-16 * (kin + pot)
         assert fm.frequency[0] > 0
 

@@ -10,7 +10,7 @@ import pytest
 
 from tetherdyn import scenario as sc
 from tetherdyn.errors import ScenarioError
-from tetherdyn.integrate import TipLoad
+from tetherdyn.model import TipLoad
 from tetherdyn.scenario import (
     Field,
     Section,
@@ -207,13 +207,15 @@ def test_integrator_options():
     s = scenario_from_dict(with_("integrator", output_interval_s=10.0, t_end_s=55.0))
     d = s.build_deployment()
     o = s.integrator_options(d)
-    t_s = d.system.time_to_si(o["t_eval"])
+    t_s = o["t_eval_s"]
     assert np.allclose(t_s, [0, 10, 20, 30, 40, 50, 55])
-    assert o["slope_limit"] == 0.1 and o["length_floor"] is None
+    assert o["slope_limit_rad"] == 0.1 and o["length_floor_m"] is None
     s2 = scenario_from_dict(with_("events", slope_limit_rad=False, length_floor_m=2.0)
                             | {"system": {"preset": "table1", "reference_length_m": 2.0}})
-    o2 = s2.integrator_options(s2.build_deployment())
-    assert o2["slope_limit"] is None and o2["length_floor"] == 1.0
+    d2 = s2.build_deployment()
+    o2 = s2.integrator_options(d2)
+    assert o2["slope_limit_rad"] is None
+    assert d2.system.length_to_nondim(o2["length_floor_m"]) == 1.0
     with pytest.raises(ScenarioError, match="outside"):
         s3 = s.updated({"integrator": {"t_end_s": 500.0}})
         s3.integrator_options(d)
@@ -291,9 +293,9 @@ def test_initial_state_from_file(tmp_path):
                                    "mesh": {"elements": 5},
                                    "initial": {"kind": "file", "file": "shape.csv"}},
                            folder=tmp_path)
-    dep, disc = s.build_deployment(), s.build_discretization()
-    q0, v0 = s.build_initial_state(dep, disc)
-    assert np.allclose(q0 * 4.0, 0.2 * disc.mesh.free_nodes, rtol=1e-14)
+    tether = s.build()
+    q0, v0 = s.build_initial_state(tether)
+    assert np.allclose(q0, 0.2 * tether.disc.mesh.free_nodes, rtol=1e-14)
     assert np.all(v0 == 0)
 
 
@@ -304,8 +306,8 @@ def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
     force_n = 2000.0
 
     def push(scenario, deployment):
-        f = deployment.system.force_to_nondim(scenario["push"]["force_n"])
-        return TipLoad(force=lambda t: f)
+        f = scenario["push"]["force_n"]
+        return TipLoad(force_n=lambda t_s: f)
 
     register_section(Section("push", "Steady lateral tip force.",
                              fields=(Field("force_n", "float", "N", 0.0, "Force."),),
@@ -319,12 +321,12 @@ def test_section_tip_load_hook_holds_static_equilibrium(monkeypatch):
         "push": {"force_n": force_n},
     })
     sol = sc.run_scenario(s)
-    tip = sol.tip[:, 0]
+    tip = sol.tip_deflection_m[:, 0]
     assert tip[0] > 0
     assert np.max(np.abs(tip - tip[0])) < 1e-8 * tip[0]
     # without the section the tether swings back through zero
     free = sc.run_scenario(scenario_from_dict({k: v for k, v in s.raw.items() if k != "push"}))
-    assert np.min(free.tip[:, 0]) < 0
+    assert np.min(free.tip_deflection_m[:, 0]) < 0
     register_section(Section("pull", "Another tip load.", fields=(), tip_load=push))
     with pytest.raises(ScenarioError, match="tip load"):
         sc.run_scenario(scenario_from_dict(dict(s.raw) | {"pull": {}}))
@@ -362,7 +364,7 @@ def test_lumped_mass_is_the_one_the_run_uses(method, lumped):
     if lumped is not None:
         raw["mesh"]["lumped_mass"] = lumped
     s = scenario_from_dict(raw)
-    assert sc.run_scenario(s).options["lumped"] is s.lumped_mass
+    assert sc.run_scenario(s).options["lumped_mass"] is s.lumped_mass
 
 
 PACKAGED = sorted((Path(sc.__file__).parent / "scenarios").glob("*.toml"))
@@ -373,7 +375,7 @@ def test_packaged_scenarios_validate_and_build(path):
     s = load_scenario(path)
     d = s.build_deployment()
     assert d.duration_s > 0 and s.build_discretization().n >= 1
-    assert s.integrator_options(d)["t_eval"].size >= 2
+    assert s.integrator_options(d)["t_eval_s"].size >= 2
 
 
 def test_example_table_scenario_starts_in_static_equilibrium():
@@ -384,8 +386,8 @@ def test_example_table_scenario_starts_in_static_equilibrium():
                                   "output_points": 3}, "mesh": {"elements": 8}})
     sol = sc.run_scenario(s)
     dep = sol.deployment
-    q0, _ = s.build_initial_state(dep, sol.disc)
-    assert np.allclose(sol.q[0, :, 0], q0) and np.all(sol.v[0] == 0)
+    q0, _ = s.build_initial_state(sol.tether)
+    assert np.allclose(sol.deflection_m[0, :, 0], q0) and np.all(sol.velocity_m_s[0] == 0)
     # (P y')' = 0, P y'(L) = f with the effective tension (spline start: rate v, accel. a)
     # P(x) = F - m a - rhoA v^2 - rhoA (g + a) (L - x):  y(L) = f/B ln(P(L)/P(0)),
     # B = rhoA (g + a); linear elements with exact stiffness integrals are nodally exact.
@@ -396,4 +398,4 @@ def test_example_table_scenario_starts_in_static_equilibrium():
     B = rho * (sy.gravity + a)
     top = sy.net_lift - sy.aerostat_mass * a - rho * v**2
     exact = f / B * math.log(top / (top - B * L))
-    assert math.isclose(sy.length_to_si(q0[-1]), exact, rel_tol=2e-5)
+    assert math.isclose(q0[-1], exact, rel_tol=2e-5)

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from scipy.integrate import cumulative_trapezoid
 
 import tetherdyn as td
-from tetherdyn import banded, exact, integrate
+from tetherdyn import banded, exact, integrate, qep
 from tetherdyn import stability as st
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError
@@ -21,6 +22,12 @@ def _ascent(system, vt, tbar_end, initial_length=None):
                             initial_length=initial_length)
 
 
+def _seconds(system, tbar):
+    """Nondimensional instants (the cases below are set in the paper's variables) as
+    the seconds the analyses take."""
+    return system.time_to_si(np.asarray(tbar, dtype=float))
+
+
 # ------------------------------------------------------------------ fixed length
 @pytest.mark.parametrize("method", ["dense", "sparse"])
 def test_fixed_length_eigenvalues_are_the_natural_frequencies(method):
@@ -31,8 +38,9 @@ def test_fixed_length_eigenvalues_are_the_natural_frequencies(method):
     errs = []
     ns = (50, 100, 200)
     for n in ns:
-        h = st.eigenvalues(dep, n, [0.0, dep.horizon[1]], 3, method=method)
-        lam = h.lam_si[0]
+        tether = td.Tether(dep, n)
+        h = st.eigenvalues(tether, tether.horizon_s, 3, method=method)
+        lam = h.eigenvalue_1_s[0]
         assert np.all(np.abs(lam.real) <= st.RTOL * np.abs(lam))
         assert np.all(h.classification == "stable")
         errs.append(np.abs(lam.imag - exact_w) / exact_w)
@@ -43,27 +51,99 @@ def test_fixed_length_eigenvalues_are_the_natural_frequencies(method):
     assert np.all(errs[-1] < 1e-3)
 
 
+def test_tip_added_mass_lowers_the_frequencies_to_the_exact_ones():
+    """TipLoad(added_mass_kg) [kg] enters the eigen-analysis as the exact solution's
+    tip added mass: same O(h^2) convergence to natural_frequencies(tip_added_mass_kg)."""
+    L, ma = 1000.0, 5000.0
+    dep = td.hold(S, 100.0, length=L)
+    exact_w = exact.natural_frequencies(S, L, 3, tip_added_mass_kg=ma)
+    assert np.all(exact_w < exact.natural_frequencies(S, L, 3))
+    errs = []
+    for n in (50, 100):
+        tether = td.Tether(dep, n, load=td.TipLoad(added_mass_kg=ma))
+        h = st.eigenvalues(tether, tether.horizon_s[:1], 3, method="dense", vectors=False)
+        assert h.vectors is None
+        errs.append(np.abs(h.angular_frequency_rad_s[0] - exact_w) / exact_w)
+    order = np.log2(errs[0] / errs[1])
+    assert np.all(np.abs(order - 2.0) < 0.15), order
+
+
 def test_sparse_and_dense_agree_along_an_ascent_through_divergence():
     s = S
     vt = 0.2
     lstar = exact.fe_divergence_length(s, s.rate_to_si(vt), 30) / s.reference_length
     dep = _ascent(s, vt, 1.15 * lstar / vt)
-    times = np.linspace(0.0, dep.horizon[1], 60)
-    hd = st.eigenvalues(dep, 30, times, 3, method="dense")
-    hs = st.eigenvalues(dep, 30, times, 3, method="sparse")
-    rel = np.abs(hd.lam - hs.lam) / np.abs(hd.lam)
+    tether = td.Tether(dep, 30)
+    times = _seconds(s, np.linspace(0.0, dep.horizon[1], 60))
+    hd = st.eigenvalues(tether, times, 3, method="dense")
+    hs = st.eigenvalues(tether, times, 3, method="sparse")
+    rel = np.abs(hd.lam_nondim - hs.lam_nondim) / np.abs(hd.lam_nondim)
     assert rel.max() < 1e-8
     assert np.array_equal(hd.classification, hs.classification)
     assert "divergence" in hd.classification
+    assert hd.method == "dense" and hs.method == "sparse"
 
 
 def test_sparse_and_dense_agree_on_a_descent():
     dep = td.constant_rate(S, S.rate_to_si(-1e-3), S.time_to_si(900.0))
-    times = np.linspace(0.0, 900.0, 25)
-    hd = st.eigenvalues(dep, 24, times, 3, method="dense")
-    hs = st.eigenvalues(dep, 24, times, 3, method="sparse")
-    assert (np.abs(hd.lam - hs.lam) / np.abs(hd.lam)).max() < 1e-8
+    tether = td.Tether(dep, 24)
+    times = _seconds(S, np.linspace(0.0, 900.0, 25))
+    hd = st.eigenvalues(tether, times, 3, method="dense")
+    hs = st.eigenvalues(tether, times, 3, method="sparse")
+    assert (np.abs(hd.lam_nondim - hs.lam_nondim) / np.abs(hd.lam_nondim)).max() < 1e-8
     assert np.all(hd.classification == "flutter")
+
+
+def test_eigenvalues_are_the_qep_of_the_tethers_matrices():
+    """Lumped mass, tip added mass [kg] and damping [N s/m] reach the eigen-analysis:
+    the tracked eigenvalues are the lowest of a dense generalized eigen-solve of the
+    linearised pencil of fem.matrices with the converted tip load."""
+    dep = td.constant_acceleration(S, 0.01, 600.0, initial_length=1500.0, initial_rate=1.0)
+    mesh = td.graded_mesh(45, 3.0)
+    load = td.TipLoad(added_mass_kg=2000.0, damping_n_s_m=400.0)
+    tether = td.Tether(dep, mesh, lumped_mass=True, load=load)
+    times = np.array([0.0, 300.0, 600.0])
+    h = st.eigenvalues(tether, times, 3, method="sparse")
+    n = mesh.n
+    for i, t_s in enumerate(times):
+        ell, ld, ldd = dep.state(S.time_to_nondim(t_s))
+        M, G, K = (banded.to_dense(A) for A in td.matrices(
+            td.discretize(mesh), float(ell), float(ld), float(ldd), S.Ft, S.mt, lumped=True,
+            tip_added_mass=S.mass_to_nondim(2000.0), tip_damping=S.damping_to_nondim(400.0)))
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -G]])
+        B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+        w = sla.eigvals(A, B)
+        w = w[w.imag >= 0]
+        ref = w[np.argsort(np.abs(w))][:3]
+        np.testing.assert_allclose(h.lam_nondim[i], ref, rtol=1e-8)
+
+
+def test_history_si_views_and_callback():
+    """The SI properties are the system's conversions of the nondimensional arrays, and
+    the callback sees every instant in seconds with the fraction done."""
+    dep = td.constant_rate(S, 1.2, 3000.0, initial_length=500.0)
+    tether = td.Tether(dep, 12)
+    times = np.linspace(0.0, 3000.0, 5)
+    seen = []
+    h = st.eigenvalues(tether, times, 2, callback=lambda t, f: seen.append((t, f)))
+    np.testing.assert_allclose([t for t, _ in seen], times, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose([f for _, f in seen], np.arange(1, 6) / 5, rtol=1e-15)
+    assert h.k == 2 and h.tether is tether and h.system is S
+    np.testing.assert_allclose(h.time_s, times, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(h.t_nondim, S.time_to_nondim(times), rtol=1e-15)
+    np.testing.assert_allclose(h.length_m, 500.0 + 1.2 * times, rtol=1e-12)
+    np.testing.assert_allclose(h.rate_m_s, 1.2, rtol=1e-12)
+    np.testing.assert_allclose(h.length_nondim, S.length_to_nondim(h.length_m), rtol=1e-15)
+    np.testing.assert_allclose(h.rate_nondim, S.rate_to_nondim(1.2), rtol=1e-12)
+    np.testing.assert_allclose(h.acceleration_nondim, 0.0, atol=1e-15)
+    np.testing.assert_array_equal(h.eigenvalue_1_s, S.frequency_to_si(h.lam_nondim))
+    np.testing.assert_array_equal(h.growth_rate_1_s, h.eigenvalue_1_s.real)
+    np.testing.assert_array_equal(h.angular_frequency_rad_s, h.eigenvalue_1_s.imag)
+    assert np.all(h.stable) and np.all(np.isinf(h.efolding_time_s))
+    assert h.error_nondim.shape == (5, 2) and np.all(h.error_nondim < 1e-9)
+    ds = h.to_dataset()
+    np.testing.assert_allclose(ds["time_s"].values, times, rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(ds["real_nondim"].values, h.lam_nondim.real)
 
 
 # ----------------------------------------------------------------------- ascent
@@ -74,7 +154,7 @@ def test_constant_rate_critical_length_is_the_closed_form():
         d = td.discretize(n)
         for v in (1.2, 20.0, 61.3):
             vt = S.rate_to_nondim(v)
-            lstar = float(st.critical_length(d, S.Ft, vt))
+            lstar = float(st.critical_length_nondim(d, S.Ft, vt))
             ref = exact.fe_divergence_length(S, v, n) / S.reference_length
             assert abs(lstar / ref - 1) < 1e-12
             K = banded.to_dense(td.matrices(d, lstar, vt, 0.0, S.Ft, S.mt).K)
@@ -86,14 +166,16 @@ def test_constant_rate_critical_length_is_the_closed_form():
 def test_fast_and_general_critical_time_agree(vt):
     lstar = exact.fe_divergence_length(S, S.rate_to_si(vt), 30) / S.reference_length
     dep = _ascent(S, vt, 1.3 * lstar / vt)
-    fast = st.critical_time(dep, 30)
-    gen = st.critical_time(dep, 30, fast_path=False)
+    tether = td.Tether(dep, 30)
+    fast = st.critical_time(tether)
+    gen = st.critical_time(tether, fast_path=False)
     assert fast.method == "constant-rate" and gen.method == "general"
     assert fast.kind == gen.kind == "divergence"
-    assert abs(gen.t / fast.t - 1) < 1e-10
-    assert abs(fast.length - lstar) < 1e-9 * lstar
+    assert fast.elements == gen.elements == 30
+    assert abs(gen.t_nondim / fast.t_nondim - 1) < 1e-10
+    assert abs(fast.length_nondim - lstar) < 1e-9 * lstar
     assert fast.elevation_m == fast.length_m
-    assert abs(fast.t_s - S.time_to_si(fast.t)) < 1e-9 * fast.t_s
+    assert abs(fast.time_s - S.time_to_si(fast.t_nondim)) < 1e-9 * fast.time_s
 
 
 def test_ascent_stable_before_and_divergent_after_tstar():
@@ -101,30 +183,32 @@ def test_ascent_stable_before_and_divergent_after_tstar():
     n = 30
     lstar = exact.fe_divergence_length(S, S.rate_to_si(vt), n) / S.reference_length
     dep = _ascent(S, vt, 1.2 * lstar / vt)
-    ct = st.critical_time(dep, n)
-    before = np.linspace(0.0, ct.t * (1 - 1e-6), 40)
-    h = st.eigenvalues(dep, n, before, 3)
-    assert np.all(h.lam.real <= st.RTOL * np.abs(h.lam))
+    tether = td.Tether(dep, n)
+    ct = st.critical_time(tether)
+    before = _seconds(S, np.linspace(0.0, ct.t_nondim * (1 - 1e-6), 40))
+    h = st.eigenvalues(tether, before, 3)
+    assert np.all(h.lam_nondim.real <= st.RTOL * np.abs(h.lam_nondim))
     assert np.all(h.classification == "stable")
-    after = st.eigenvalues(dep, n, [ct.t * (1 + 1e-6)], 3)
+    after = st.eigenvalues(tether, _seconds(S, [ct.t_nondim * (1 + 1e-6)]), 3)
     assert after.classification[0] == "divergence"
     # at t* a real eigenvalue sits at zero (relative to the mode's frequency scale)
-    M, G, K = td.matrices(td.discretize(n), ct.length, vt, 0.0, S.Ft, S.mt)
-    lam, _ = st.qep_eigenvalues(M, G, K, 3)
-    assert np.min(np.abs(lam)) < 1e-6 * np.abs(h.lam[-1, 1])
+    M, G, K = td.matrices(td.discretize(n), ct.length_nondim, vt, 0.0, S.Ft, S.mt)
+    lam, _ = qep.qep_eigenvalues(M, G, K, 3)
+    assert np.min(np.abs(lam)) < 1e-6 * np.abs(h.lam_nondim[-1, 1])
 
 
 def test_accelerating_ascent_general_path_matches_frozen_critical_length():
     """Constant acceleration: t* from the general path, and the frozen state at t* has
-    K singular (critical_length with the same rate and acceleration)."""
+    K singular (critical_length_nondim with the same rate and acceleration)."""
     s = S
     a = 2e-3  # m/s^2
     dur = 4000.0
     dep = td.constant_acceleration(s, a, dur)
-    ct = st.critical_time(dep, 20)
+    ct = st.critical_time(td.Tether(dep, 20))
     assert ct.kind == "divergence" and ct.method == "general"
-    ell, vt, at = dep.state(ct.t)
-    lstar = float(st.critical_length(20, s.Ft, float(vt), acceleration=float(at), mt=s.mt))
+    ell, vt, at = dep.state(ct.t_nondim)
+    lstar = float(st.critical_length_nondim(20, s.Ft, float(vt), acceleration_nondim=float(at),
+                                            mt=s.mt))
     assert abs(lstar / ell - 1) < 1e-9
 
 
@@ -138,29 +222,32 @@ def test_time_simulation_departs_at_tstar():
     vt, n = 0.2, 10
     d = td.discretize(n)
     probe = _ascent(s, vt, 200.0)
-    ct = st.critical_time(probe, d)
-    T = 1.25 * ct.t
-    dep = _ascent(s, vt, T)
+    ct = st.critical_time(td.Tether(probe, d))
+    T = 1.25 * ct.t_nondim
+    tether = td.Tether(_ascent(s, vt, T), d)
     q0 = 1e-4 * d.mesh.free_nodes
-    sol = integrate.simulate(dep, q0, disc=d, t_eval=np.linspace(0.0, T, 4001),
-                             slope_limit=None, rtol=1e-8, atol=1e-14)
-    y = sol.q[:, 0, 0]                             # lowest free node
+    sol = integrate.simulate(tether, s.length_to_si(q0),
+                             t_eval_s=_seconds(s, np.linspace(0.0, T, 4001)),
+                             slope_limit_rad=None, rtol=1e-8, atol=1e-14)
+    t = sol.t_nondim
+    y = sol.q_nondim[:, 0, 0]                      # lowest free node
     q1 = np.abs(y)
-    pre = q1[sol.t < ct.t].max()
-    t_dep = sol.t[np.argmax(q1 > 10 * pre)]
+    pre = q1[t < ct.t_nondim].max()
+    t_dep = t[np.argmax(q1 > 10 * pre)]
     crossings = np.flatnonzero(np.diff(np.sign(y)) != 0)
-    assert np.sum(sol.t[crossings] < ct.t) >= 3       # oscillates about zero before t*
-    assert not np.any(sol.t[crossings] > t_dep)       # grows monotonically after
-    h = st.eigenvalues(dep, d, np.linspace(ct.t, T, 400), 1)
-    amp = cumulative_trapezoid(np.maximum(h.lam[:, 0].real, 0.0), h.t, initial=0.0)
-    lo = h.t[np.argmax(amp > np.log(10) - 1)]
-    hi = h.t[np.argmax(amp > np.log(10) + 1)]
-    assert ct.t < lo <= t_dep <= hi
+    assert np.sum(t[crossings] < ct.t_nondim) >= 3    # oscillates about zero before t*
+    assert not np.any(t[crossings] > t_dep)           # grows monotonically after
+    h = st.eigenvalues(tether, _seconds(s, np.linspace(ct.t_nondim, T, 400)), 1)
+    amp = cumulative_trapezoid(np.maximum(h.lam_nondim[:, 0].real, 0.0), h.t_nondim,
+                               initial=0.0)
+    lo = h.t_nondim[np.argmax(amp > np.log(10) - 1)]
+    hi = h.t_nondim[np.argmax(amp > np.log(10) + 1)]
+    assert ct.t_nondim < lo <= t_dep <= hi
     # Fig. 8: the potential energy turns negative first, then the total
-    first_p = sol.t[np.argmax(sol.potential[:, 0] < 0)]
-    first_e = sol.t[np.argmax(sol.total[:, 0] < 0)]
-    assert np.any(sol.total[:, 0] < 0)
-    assert ct.t * (1 - 0.02) <= first_p < first_e
+    first_p = t[np.argmax(sol.potential_nondim[:, 0] < 0)]
+    first_e = t[np.argmax(sol.total_nondim[:, 0] < 0)]
+    assert np.any(sol.total_nondim[:, 0] < 0)
+    assert ct.t_nondim * (1 - 0.02) <= first_p < first_e
 
 
 # ----------------------------------------------------------------- convergence
@@ -170,28 +257,34 @@ def test_fe_critical_time_converges_to_continuum_at_first_order():
     lc = exact.divergence_length(s, s.rate_to_si(vt)) / s.reference_length
     dep = _ascent(s, vt, 1.2 * lc / vt)
     cont = st.continuum_critical_time(dep)
-    assert abs(cont.length / lc - 1) < 1e-12
-    assert abs(cont.t - (lc - 1.0) / vt) < 1e-9 * cont.t
-    study = st.converged_critical_time(dep, (20, 40, 80, 160))
+    assert cont.method == "continuum" and cont.elements is None
+    assert abs(cont.length_nondim / lc - 1) < 1e-12
+    assert abs(cont.t_nondim - (lc - 1.0) / vt) < 1e-9 * cont.t_nondim
+    study = st.converged_critical_time(td.Tether(dep), (20, 40, 80, 160))
+    assert study.elements == (20, 40, 80, 160)
     assert abs(study.order - 1.0) < 0.05
     # Richardson with the observed order leaves an O(h^2) remainder
-    assert study.relative_difference < 10 * study.h[-1] ** 2
-    assert np.all(np.diff(study.t) < 0)  # FE t* decreases toward the continuum
+    assert study.relative_difference < 10 * study.h_nondim[-1] ** 2
+    assert np.all(np.diff(study.t_nondim) < 0)  # FE t* decreases toward the continuum
+    np.testing.assert_allclose(study.time_s, s.time_to_si(study.t_nondim), rtol=1e-15)
+    assert study.continuum_s == cont.time_s
 
 
 def test_effective_base_tension_closed_form():
     a = 0.01
     dep = td.constant_acceleration(S, a, 500.0, initial_rate=1.0)
-    t = np.linspace(*dep.horizon, 7)
-    L, v, acc = dep.state_si(S.time_to_si(t))
+    t_s = np.linspace(0.0, 500.0, 7)
+    L, v, acc = dep.state_si(t_s)
     ref = S.net_lift - S.aerostat_mass * acc - S.tether_mass_per_length * (
         (S.gravity + acc) * L + v**2)
-    assert np.allclose(st.effective_base_tension(dep, t), ref, rtol=1e-12, atol=1e-6)
+    assert np.allclose(st.effective_base_tension(dep, t_s), ref, rtol=1e-12, atol=1e-6)
     # continuum critical time: L(t*) equals exact.divergence_length at (v(t*), a)
     dep = td.constant_acceleration(S, a, 1500.0, initial_rate=1.0)
     ct = st.continuum_critical_time(dep)
     assert ct.found
     assert abs(ct.length_m - exact.divergence_length(S, ct.rate_m_s, a)) < 1e-6 * ct.length_m
+    # and the effective base tension vanishes there (seconds in, newtons out)
+    assert abs(float(st.effective_base_tension(dep, ct.time_s))) < 1e-6 * S.net_lift
 
 
 # ---------------------------------------------------------------------- descent
@@ -200,56 +293,70 @@ def test_slow_descent_first_mode_growth_matches_modal_estimate():
     dep = td.constant_rate(S, S.rate_to_si(vt), S.time_to_si(9.0e3))
     n = 40
     d = td.discretize(n)
+    tether = td.Tether(dep, d)
     times = np.linspace(0.0, 9.0e3, 5)
-    h = st.eigenvalues(dep, d, times, 3)
+    h = st.eigenvalues(tether, _seconds(S, times), 3)
     assert np.all(h.classification == "flutter")
     for i in range(times.size):
         phi = h.vectors[i, :, 0].real
         phi = phi / phi[-1]
         mu = float(phi @ banded.matvec(d.mass, phi))          # int phi^2 dz
-        est = abs(vt) * mu / (2 * (mu * h.length[i] + S.mt))
-        assert abs(h.growth_rate[i, 0] / est - 1) < 0.03
+        est = abs(vt) * mu / (2 * (mu * h.length_nondim[i] + S.mt))
+        assert abs(h.lam_nondim[i, 0].real / est - 1) < 0.03
     ef = h.efolding_time_s[:, 0]
     assert np.all(np.isfinite(ef)) and np.all(ef > 0)
-    ct = st.critical_time(dep, d)
-    assert ct.kind == "flutter" and ct.t == dep.horizon[0]
+    ct = st.critical_time(tether)
+    assert ct.kind == "flutter" and ct.t_nondim == dep.horizon[0]
 
 
 def test_descent_higher_modes_growth_unbounded_as_length_vanishes():
     vt = -1e-3
     dep = td.constant_rate(S, S.rate_to_si(vt), S.time_to_si(999.0))
     times = np.array([0.0, 900.0, 990.0, 999.0])      # l = 1, 0.1, 0.01, 0.001
-    h = st.eigenvalues(dep, 30, times, 3)
-    g = h.growth_rate[:, 1:]
+    h = st.eigenvalues(td.Tether(dep, 30), _seconds(S, times), 3)
+    g = h.lam_nondim.real[:, 1:]
     assert np.all(np.diff(g, axis=0) > 0)
     assert np.all(g[-1] > 500 * g[0])
     # modes with a (nearly) fixed heavy tip: Re lam -> |ldot| / (2 l)
-    assert np.allclose(g[-1] * h.length[-1], abs(vt) / 2, rtol=0.05)
+    assert np.allclose(g[-1] * h.length_nondim[-1], abs(vt) / 2, rtol=0.05)
 
 
 # ------------------------------------------------------------------- bad input
 def test_bad_input():
     dep = _ascent(S, 0.2, 100.0)
+    tether = td.Tether(dep, 10)
     with pytest.raises(InputError, match="horizon"):
-        st.eigenvalues(dep, 10, [0.0, 200.0])
+        st.eigenvalues(tether, _seconds(S, [0.0, 200.0]))
     with pytest.raises(InputError, match="k = 11"):
-        st.eigenvalues(dep, 10, [0.0], k=11)
+        st.eigenvalues(tether, [0.0], k=11)
     with pytest.raises(InputError, match="method"):
-        st.eigenvalues(dep, 10, [0.0], method="qr")
-    with pytest.raises(TypeError):
-        st.eigenvalues(dep, 10, [0.0], modes=3)  # misspelt keyword
-    with pytest.raises(TypeError):
-        st.critical_time(dep, 10, tolerance=1e-3)
-    with pytest.raises(InputError, match="unknown option"):
-        st.converged_critical_time(dep, (10, 20, 40), tolerance=1)
+        st.eigenvalues(tether, [0.0], method="qr")
+    with pytest.raises(InputError, match="Tether"):
+        st.eigenvalues(dep, [0.0])                      # the old first argument
+    with pytest.raises(InputError, match="Tether"):
+        st.critical_time(dep)
+    with pytest.raises(InputError, match="samples"):
+        st.critical_time(tether, samples=1)
     with pytest.raises(InputError, match="constant ratio"):
-        st.converged_critical_time(dep, (10, 20, 50))
+        st.converged_critical_time(tether, (10, 20, 50))
+    with pytest.raises(InputError, match="elements"):
+        td.Tether(dep, 1)
 
 
 def test_classify():
     lam = np.array([[0.0 + 1.0j, -1e-3 + 2.0j], [1e-3 + 1.0j, -1 + 2j], [1e-4 + 0j, -1 + 0j],
                     [1e-12 + 1j, -1e-3 + 0j]])
-    assert list(st.classify(lam)) == ["stable", "flutter", "divergence", "stable"]
+    out = st.classify(lam)
+    assert isinstance(out, np.ndarray) and out.shape == (4,)
+    assert list(out) == ["stable", "flutter", "divergence", "stable"]
+    # one instant: a plain str, for a row of k eigenvalues and for a single eigenvalue
+    for row, kind in zip(lam, ["stable", "flutter", "divergence", "stable"], strict=True):
+        one = st.classify(row)
+        assert type(one) is str and one == kind
+    assert type(st.classify(1e-3 + 1j)) is str and st.classify(1e-3 + 1j) == "flutter"
+    assert st.classify(-1.0 + 0j) == "stable" and st.classify(0.0) == "divergence"
+    # (..., k): one per instant
+    assert st.classify(np.stack([lam, lam])).shape == (2, 4)
 
 
 # ----------------------------------------------------------------- command line

@@ -12,6 +12,7 @@ from tetherdyn import deployment as dep
 from tetherdyn.errors import InputError
 from tetherdyn.fem import discretize, matrices
 from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether, TipLoad
 from tetherdyn.sweep import crossing_times, frequency_sweep
 from tetherdyn.system import table1
 from tetherdyn.wind import UniformGust, UniformWind, aero_model, tip_force, tip_load
@@ -31,10 +32,10 @@ def test_steady_drag_gives_the_closed_form_static_deflection():
     d = dep.hold(S, 100.0, length=L)
     errs = []
     for n in (8, 16, 32):
-        disc = discretize(n)
-        q, _ = initial.static_deflection(d, disc, float(H))
-        y_exact = exact.static_deflection(S, L, float(H), disc.mesh.free_nodes * L)
-        errs.append(np.max(np.abs(S.length_to_si(q) - y_exact)) / np.max(np.abs(y_exact)))
+        tether = Tether(d, n)
+        y, _ = initial.static_deflection(tether, float(H))
+        y_exact = exact.static_deflection(S, L, float(H), tether.disc.mesh.free_nodes * L)
+        errs.append(np.max(np.abs(y - y_exact)) / np.max(np.abs(y_exact)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 1.9), orders
     assert errs[-1] < 1e-3
@@ -43,12 +44,12 @@ def test_steady_drag_gives_the_closed_form_static_deflection():
 def test_run_started_at_the_wind_equilibrium_stays_there():
     model = aero_model("drag", drag_coefficient=0.3)
     d = dep.hold(S, S.time_to_si(60.0), length=L)
-    disc = discretize(12)
     load = tip_load(model, UniformWind(3.0), d)
-    H = load.force(0.0) * S.net_lift
-    q0, v0 = initial.static_deflection(d, disc, float(H))
-    sol = simulate(d, q0, v0, disc=disc, load=load, rtol=1e-9)
-    dev = np.max(np.abs(sol.q[:, :, 0] - q0[None, :]))
+    tether = Tether(d, 12, load=load)
+    H = load.force_n(0.0)
+    q0, v0 = initial.static_deflection(tether, float(H))
+    sol = simulate(tether, q0, v0, rtol=1e-9)
+    dev = np.max(np.abs(sol.deflection_m[:, :, 0] - q0[None, :]))
     # equilibrium of the discrete system: only round-off drives the state away
     assert dev <= 1e-10 * np.max(np.abs(q0))
 
@@ -60,12 +61,18 @@ def _setup(n=10, zeta=0.05):
     disc = discretize(n)
     m0 = aero_model("paper")
     ma = S.mass_to_nondim(m0.added_mass(S))
-    hist = stability.eigenvalues(d0, disc, [0.0], k=1, added_mass=ma)
-    w1 = float(hist.lam[0, 0].imag)
+    hist = stability.eigenvalues(
+        Tether(d0, disc, load=TipLoad(added_mass_kg=m0.added_mass(S))), [0.0], k=1)
+    w1 = float(hist.lam_nondim[0, 0].imag)
     c_nd = 2.0 * zeta * w1 * (S.mt + ma + 1.0 / 3.0)
-    c_si = c_nd * S.net_lift * S.time_scale / S.reference_length
+    c_si = _damping_si(c_nd)
     model = aero_model("paper", viscosity=c_si / (6 * math.pi * S.radius))
     return disc, model, ma, c_nd, w1
+
+
+def _damping_si(c_nd):
+    """A nondimensional tip damping in N s/m."""
+    return c_nd * S.net_lift * S.time_scale / S.reference_length
 
 
 def _exact_response(disc, ma, c_nd, w, f_hat):
@@ -93,10 +100,11 @@ def test_harmonic_gust_steady_state_matches_the_frequency_domain_solution():
     Q = _exact_response(disc, ma, c_nd, w, f_hat)
     load = tip_load(model, UniformGust(U, w_si), d)
     t = np.linspace(0.0, d.horizon[1], 400)
-    sol = simulate(d, Q.real, (1j * w * Q).real, disc=disc, load=load, t_eval=t, rtol=1e-10,
-                   atol=1e-14, slope_limit=None)
-    ref = (Q[-1] * np.exp(1j * w * t)).real
-    err = np.max(np.abs(sol.tip[:, 0] - ref)) / abs(Q[-1])
+    sol = simulate(Tether(d, disc, load=load), S.length_to_si(Q.real),
+                   (1j * w * Q).real * S.velocity_scale, t_eval_s=S.time_to_si(t),
+                   rtol=1e-10, atol=1e-14, slope_limit_rad=None)
+    ref = (Q[-1] * np.exp(1j * w * sol.t_nondim)).real
+    err = np.max(np.abs(sol.tip_nondim[:, 0] - ref)) / abs(Q[-1])
     # local error 1e-10 per step, a few hundred steps: global relative error << 1e-6
     assert err < 1e-6, err
 
@@ -113,8 +121,9 @@ def test_resonance_peak_at_the_natural_frequency():
     d = dep.hold(S, S.time_to_si(horizon), length=L)
     U = 1.0
     # fixed step T1/40: the 4th-order scheme's phase error (w dt)^4 / 4320 ~ 1e-7
-    res = frequency_sweep(d, S.frequency_to_si(ws), amplitude=U, model=model, disc=disc,
-                          modes=1, eigen_points=2, dt=period / 40)
+    res = frequency_sweep(Tether(d, disc), S.frequency_to_si(ws), amplitude_m_s=U,
+                          model=model, modes=1, eigen_points=2,
+                          step_s=S.time_to_si(period / 40))
     late = res.t > horizon - 3 * period
     amp = np.nanmean(res.envelope[late], axis=0)
     mf = S.displaced_air_mass
@@ -132,8 +141,10 @@ def test_resonance_peak_at_the_natural_frequency():
     w_peak = ws[np.argmax(amp)]
     assert abs(w_peak - w1) <= (ws[1] - ws[0]) + 2 * zeta**2 * w1
     # the sweep's natural frequency is the damped one of the same stability analysis
-    hist = stability.eigenvalues(d, disc, [0.0], k=1, added_mass=ma, damping=c_nd)
-    assert res.natural[0, 0] == pytest.approx(hist.lam[0, 0].imag, rel=1e-12)
+    frozen = Tether(d, disc, load=TipLoad(added_mass_kg=model.added_mass(S),
+                                          damping_n_s_m=_damping_si(c_nd)))
+    hist = stability.eigenvalues(frozen, [0.0], k=1)
+    assert res.natural[0, 0] == pytest.approx(hist.lam_nondim[0, 0].imag, rel=1e-12)
     assert res.natural[0, 0] == pytest.approx(w1 * math.sqrt(1 - zeta**2), rel=0.02)
 
 
@@ -141,10 +152,10 @@ def test_batched_columns_equal_one_by_one_runs():
     disc, model, ma, c_nd, w1 = _setup(n=8)
     d = dep.hold(S, S.time_to_si(200.0), length=L)
     ws = S.frequency_to_si(w1 * np.linspace(0.5, 2.0, 12))   # > 8 columns: wide path
-    kw = dict(amplitude=2.0, model=model, disc=disc, modes=1, eigen_points=2, dt=0.25,
-              output_points=801)
-    a = frequency_sweep(d, ws, batched=True, **kw)
-    b = frequency_sweep(d, ws, batched=False, **kw)
+    kw = dict(amplitude_m_s=2.0, model=model, modes=1, eigen_points=2,
+              step_s=S.time_to_si(0.25), output_points=801)
+    a = frequency_sweep(Tether(d, disc), ws, batched=True, **kw)
+    b = frequency_sweep(Tether(d, disc), ws, batched=False, **kw)
     scale = np.max(np.abs(a.tip))
     assert np.max(np.abs(a.tip - b.tip)) <= 1e-12 * scale
     np.testing.assert_array_equal(np.isnan(a.envelope), np.isnan(b.envelope))
@@ -155,9 +166,10 @@ def test_steady_wind_column_is_removed_from_the_gust_response():
     disc, model, ma, c_nd, w1 = _setup(n=6)
     d = dep.hold(S, S.time_to_si(150.0), length=L)
     ws = S.frequency_to_si(w1 * np.array([0.7, 1.4]))
-    kw = dict(amplitude=1.0, model=model, disc=disc, modes=1, eigen_points=2, dt=0.25)
-    a = frequency_sweep(d, ws, **kw)
-    b = frequency_sweep(d, ws, steady_wind=UniformWind(15.0), **kw)
+    kw = dict(amplitude_m_s=1.0, model=model, modes=1, eigen_points=2,
+              step_s=S.time_to_si(0.25))
+    a = frequency_sweep(Tether(d, disc), ws, **kw)
+    b = frequency_sweep(Tether(d, disc), ws, steady_wind=UniformWind(15.0), **kw)
     assert np.max(np.abs(a.tip - b.tip)) <= 1e-9 * np.max(np.abs(a.tip))
 
 
@@ -167,10 +179,10 @@ def test_crossing_times_and_bad_input():
     ct = crossing_times(t, curve, [5.5, 15.0])
     np.testing.assert_allclose(ct[0], [4.5, np.nan], equal_nan=True)
     np.testing.assert_allclose(ct[1], [np.nan, 5.0], equal_nan=True)
-    d = dep.hold(S, 10.0, length=L)
+    tether = Tether(dep.hold(S, 10.0, length=L), 4)
     with pytest.raises(InputError, match="frequencies"):
-        frequency_sweep(d, [-1.0], amplitude=1.0, disc=4)
+        frequency_sweep(tether, [-1.0], amplitude_m_s=1.0)
     with pytest.raises(InputError, match="drag"):
-        frequency_sweep(d, [1.0], amplitude=1.0, disc=4, model=aero_model("drag"))
+        frequency_sweep(tether, [1.0], amplitude_m_s=1.0, model=aero_model("drag"))
     with pytest.raises(TypeError):
-        frequency_sweep(d, [1.0], amplitude=1.0, disc=4, frequency=2)
+        frequency_sweep(tether, [1.0], amplitude_m_s=1.0, frequency=2)

@@ -10,6 +10,7 @@ import pytest
 from tetherdyn import deployment as dep
 from tetherdyn.errors import InputError
 from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether
 from tetherdyn.system import table1
 from tetherdyn.wind import (
     AeroModel,
@@ -215,7 +216,9 @@ def test_quadratic_drag_steady_force_and_linearisation(u):
     assert c == pytest.approx(-(exact(dv) - exact(-dv)) / (2 * dv), rel=1e-9)
 
 
-def test_tip_load_is_the_nondimensional_tip_force():
+def test_tip_load_is_the_tip_force():
+    """The SI tip load is the tip force, and reaches the model as its nondimensional
+    form (force / F, added mass / (rhoA L0), damping through the system's conversion)."""
     s = table1()
     d = dep.constant_rate(s, 1.2, 3000.0)
     wind = RepresentativeProfile() + UniformGust(2.0, np.array([0.05, 0.1]))
@@ -224,15 +227,22 @@ def test_tip_load_is_the_nondimensional_tip_force():
     tb = s.time_to_nondim(1000.0)
     L, v, _ = d.state_si(1000.0)
     f, c = tip_force(m, s, wind, L, v, 1000.0)
-    np.testing.assert_allclose(load.force(tb) * s.net_lift, f, rtol=1e-12)
-    assert load.force(tb).shape == (2,)
-    assert load.added_mass * s.tether_mass_per_length * s.reference_length == \
+    np.testing.assert_allclose(load.force_n(1000.0), f, rtol=1e-12)
+    assert load.force_n(1000.0).shape == (2,)
+    assert load.added_mass_kg == pytest.approx(0.5 * s.displaced_air_mass)
+    assert load.damping_n_s_m == pytest.approx(c[0])
+    model = Tether(d, 4, load=load)
+    np.testing.assert_allclose(model.tip_force_nondim(tb, 2) * s.net_lift, f, rtol=1e-12)
+    assert model.tip_force_nondim(tb, 2).shape == (2,)
+    assert model.tip_added_mass_nondim * s.tether_mass_per_length * s.reference_length == \
         pytest.approx(0.5 * s.displaced_air_mass)
-    assert load.damping_at(tb) == pytest.approx(s.damping_to_nondim(c[0]))
+    assert model.tip_damping_nondim(tb) == pytest.approx(s.damping_to_nondim(c[0]))
     # drag: damping follows |u| at the aerostat, single column only
     ld = tip_load(aero_model("drag"), RepresentativeProfile(), d)
     _, cd = tip_force(aero_model("drag"), s, RepresentativeProfile(), L, v, 1000.0)
-    assert ld.damping_at(tb) == pytest.approx(s.damping_to_nondim(cd))
+    assert ld.damping_n_s_m(1000.0) == pytest.approx(cd)
+    assert Tether(d, 4, load=ld).tip_damping_nondim(tb) == \
+        pytest.approx(s.damping_to_nondim(cd))
     with pytest.raises(InputError, match="columns"):
         tip_load(aero_model("drag"), wind, d)
 
@@ -241,8 +251,8 @@ def test_inviscid_uniform_wind_leaves_the_tether_at_rest():
     s = table1()
     d = dep.hold(s, s.time_to_si(200.0), length=5.0)
     load = tip_load(aero_model("inviscid"), UniformWind(20.0), d)
-    sol = simulate(d, np.zeros(8), disc=8, load=load)
-    assert np.all(sol.q == 0.0)
+    sol = simulate(Tether(d, 8, load=load), np.zeros(8))
+    assert np.all(sol.q_nondim == 0.0)
 
 
 # ------------------------------------------------------------------------ monitor
@@ -261,7 +271,7 @@ def test_monitor_warns_beyond_limit():
     d = dep.hold(s, s.time_to_si(50.0), length=10.0)
     n = 5
     q0 = np.linspace(0.2, 1.0, n) * 0.5               # slope 0.05 -> 2.86 deg
-    sol = simulate(d, q0, disc=n)
+    sol = simulate(Tether(d, n), s.length_to_si(q0))
     rep = monitor_inclination(sol, limit_deg=5.0)
     assert not rep.exceeded and rep.warning is None
     assert rep.peak_deg >= math.degrees(math.atan(0.05)) * (1 - 1e-9)

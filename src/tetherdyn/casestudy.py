@@ -1,8 +1,8 @@
 """Forced response in wind and the paper's two case studies (section VII, Figs. 13, 16-17).
 
-:func:`forced_response` runs a scenario with its ``[wind]`` section: the aerodynamic
-model's added mass and damping join the aerostat, its force drives the tip, the run
-starts from the static deflection under the wind at the start (``wind.start =
+:func:`~tetherdyn.scenario.forced_response` runs a scenario with its ``[wind]`` section:
+the aerodynamic model's added mass and damping join the aerostat, its force drives the
+tip, the run starts from the static deflection under the wind at the start (``wind.start =
 "equilibrium"``) or from ``[initial]``, and the tether's inclination is checked against
 the small-angle limit along the run.
 
@@ -29,8 +29,9 @@ import numpy as np
 
 from . import exact, stability
 from .errors import InputError
+from .model import TipLoad
 from .results import netcdf_attrs
-from .scenario import ForcedResponse, Scenario, _prepare, forced_response, load_scenario
+from .scenario import ForcedResponse, Scenario, _prepare, _run_forced, load_scenario
 
 __all__ = [
     "CaseStudy",
@@ -83,8 +84,8 @@ class CaseStudy:
         None if it never happens.
         """
         sol = self.forced.solution
-        neg = np.flatnonzero(np.any(sol.potential < 0, axis=1))
-        return float(self.forced.system.time_to_si(sol.t[neg[0]])) if neg.size else None
+        neg = np.flatnonzero(np.any(sol.potential_nondim < 0, axis=1))
+        return float(sol.time_s[neg[0]]) if neg.size else None
 
     @property
     def verdict(self) -> str:
@@ -93,10 +94,10 @@ class CaseStudy:
         if self.stable:
             return f"STABLE: {c.message}"
         first = c if c.found else cc
-        line = (f"UNSTABLE: {first.kind} from t* = {first.t_s:.0f} s at L = "
+        line = (f"UNSTABLE: {first.kind} from t* = {first.time_s:.0f} s at L = "
                 f"{first.length_m:.0f} m ({self.forced.solution.disc.n}-element model)")
         if cc.found:
-            line += f"; continuum t* = {cc.t_s:.0f} s at L = {cc.length_m:.0f} m"
+            line += f"; continuum t* = {cc.time_s:.0f} s at L = {cc.length_m:.0f} m"
         return line
 
     def summary(self) -> str:
@@ -105,9 +106,9 @@ class CaseStudy:
         s, dep, sol = f.system, f.deployment, f.solution
         t0, t1 = dep.horizon
         L1 = s.length_to_si(float(dep.length(t1)))
-        tip = s.length_to_si(sol.tip[:, 0])
+        tip = sol.tip_deflection_m[:, 0]
         first = self.critical if self.critical.found else self.continuum
-        before = s.time_to_si(sol.t) <= (first.t_s if first.found else np.inf)
+        before = sol.time_s <= (first.time_s if first.found else np.inf)
         peak_inc = (float(np.max(f.inclination.max_deg[before])) if np.any(before)
                     else f.inclination.peak_deg)
         if "wind" in f.scenario:
@@ -119,13 +120,13 @@ class CaseStudy:
         lines = [f"{self.name}: {dep.description}", air, f"  verdict: {self.verdict}"]
         if sol.status != 0:
             stop = sol.message
-        elif s.time_to_si(sol.t[-1]) < dep.duration_s * (1 - 1e-9):
+        elif sol.time_s[-1] < dep.duration_s * (1 - 1e-9):
             stop = (f"stopped {100 * OVERRUN:g} % of t* after the predicted t* (the linear "
                     "model only grows past divergence)")
         else:
             stop = "reached the end of the deployment"
         when = " before t*" if first.found else ""
-        lines.append(f"  run: {stop} at t = {s.time_to_si(sol.t[-1]):.0f} s; aerostat offset"
+        lines.append(f"  run: {stop} at t = {sol.time_s[-1]:.0f} s; aerostat offset"
                      f"{when} up to {np.max(np.abs(tip[before])):.3g} m, tether inclination "
                      f"up to {peak_inc:.3g} deg")
         onset = self.simulated_onset_s
@@ -177,8 +178,9 @@ class CaseStudy:
         ds = ds.assign_coords(altitude_m=(("altitude",), z, {"units": "m"}))
         info = {"case": self.name, "verdict": self.verdict, "stable": int(self.stable),
                 "simulated_onset_s": self.simulated_onset_s,
-                "critical_time_s": self.critical.t_s, "critical_length_m": self.critical.length_m,
-                "continuum_critical_time_s": self.continuum.t_s,
+                "critical_time_s": self.critical.time_s,
+                "critical_length_m": self.critical.length_m,
+                "continuum_critical_time_s": self.continuum.time_s,
                 "continuum_critical_length_m": self.continuum.length_m}
         info.update(self.info)
         ds.attrs.update(netcdf_attrs(info))
@@ -201,25 +203,26 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
         sc, name = load_scenario(which), Path(str(which)).stem
     if not isinstance(eigen_points, int) or eigen_points < 2:
         raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
-    sc2, s, dep, disc, wind, model, load = _prepare(sc, mesh)
-    lumped = sc2.lumped_mass
+    sc2, tether, wind, model = _prepare(sc, mesh)
+    load = tether.load
     if sc2["wind"]["stability_added_mass"]:
-        am, damp = load.added_mass, load.damping
+        frozen = tether.with_load(TipLoad(added_mass_kg=load.added_mass_kg,
+                                          damping_n_s_m=load.damping_n_s_m))
     else:
-        am, damp = 0.0, 0.0
-    t0, t1 = dep.horizon
-    crit = stability.critical_time(dep, disc, k=3, lumped=lumped, added_mass=am, damping=damp)
+        frozen = tether.with_load(TipLoad())
+    dep = tether.deployment
+    t0_s, t1_s = tether.horizon_s
+    crit = stability.critical_time(frozen, k=3)
     cont = stability.continuum_critical_time(dep)
     # past divergence the linear model only grows without bound: run to 1 % of t* beyond
     # the predicted t*, enough for the simulation to show the divergence itself. Flutter
     # (a descent, unstable from the start) grows slowly: the whole deployment is run.
-    overrun = crit.found and crit.kind == "divergence" and crit.t > t0
-    t_end = crit.t + OVERRUN * (crit.t - t0) if overrun else None
-    fr = forced_response(sc2, t_end=t_end, callback=callback)
-    times = np.linspace(t0, t1, eigen_points)
-    hist = stability.eigenvalues(dep, disc, times, k=3, lumped=lumped, added_mass=am,
-                                 damping=damp, vectors=False)
+    overrun = crit.found and crit.kind == "divergence" and crit.t_nondim > dep.horizon[0]
+    t_end_s = crit.time_s + OVERRUN * (crit.time_s - t0_s) if overrun else None
+    fr = _run_forced(sc2, tether, wind, model, t_end_s=t_end_s, callback=callback)
+    times_s = np.linspace(t0_s, t1_s, eigen_points)
+    hist = stability.eigenvalues(frozen, times_s, k=3, vectors=False)
     return CaseStudy(name, fr, hist, crit, cont,
                      info={"eigen_points": eigen_points,
-                           "stability_added_mass": int(bool(am)),
+                           "stability_added_mass": int(bool(frozen.load.added_mass_kg)),
                            "run_overrun_fraction": OVERRUN if overrun else 0.0})

@@ -8,15 +8,16 @@ buoyancies:
     vertical and the ground roller is at zero elevation).
 
 Both from the finite-element model (the critical length of the symmetric stiffness
-pencil, :func:`tetherdyn.stability.critical_length`, vectorised over the rates) and from
-the continuum closed form (:func:`tetherdyn.exact.divergence_length`), nondimensional
-and SI. :func:`stability_analysis` and :func:`run_with_critical_times` analyse a
+pencil, :func:`tetherdyn.stability.critical_length_nondim`, vectorised over the rates)
+and from the continuum closed form (:func:`tetherdyn.exact.divergence_length`),
+nondimensional and SI. :func:`stability_analysis` and :func:`run_with_critical_times` analyse a
 scenario; the figures are drawn by :mod:`tetherdyn.plots` and :mod:`tetherdyn.paper`.
 """
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +27,10 @@ from . import exact
 from . import stability as st
 from .errors import InputError
 from .fem import Discretization, discretize
+from .model import TipLoad
 from .results import atomic_path
 from .scenario import Scenario, load_scenario, run_scenario
-from .stability import critical_length
+from .stability import critical_length_nondim
 from .system import System
 
 __all__ = [
@@ -54,11 +56,11 @@ def _check_rates(rates) -> np.ndarray:
 
 def deployment_chart(
     system: System,
-    rates,
-    buoyancies=None,
-    n_elements: int | Discretization = 50,
+    rates_m_s,
+    buoyancies_n=None,
+    elements: int | Discretization = 50,
     *,
-    initial_length: float | None = None,
+    initial_length_m: float | None = None,
 ) -> xr.Dataset:
     """Stability boundary and maximum safe elevation for constant-rate ascents.
 
@@ -66,13 +68,13 @@ def deployment_chart(
     ----------
     system:
         The aerostat; its buoyancy is replaced by each of ``buoyancies``.
-    rates:
+    rates_m_s:
         Pay-out rates [m/s] (> 0).
-    buoyancies:
+    buoyancies_n:
         Buoyancies ``F_b`` [N] (default: the system's own).
-    n_elements:
+    elements:
         Elements of the uniform FE mesh (or a Discretization).
-    initial_length:
+    initial_length_m:
         Tether length at the start of the ascent [m] (default ``L0``).
 
     Returns
@@ -84,15 +86,15 @@ def deployment_chart(
     critical length is below the initial length, the elevation is the initial length
     and the critical time zero.
     """
-    r = _check_rates(rates)
-    b = np.atleast_1d(np.asarray(system.buoyancy if buoyancies is None else buoyancies,
+    r = _check_rates(rates_m_s)
+    b = np.atleast_1d(np.asarray(system.buoyancy if buoyancies_n is None else buoyancies_n,
                                  dtype=float))
     if b.ndim != 1 or b.size == 0 or not np.all(np.isfinite(b)):
         raise InputError("buoyancies must be a non-empty list of finite numbers [N]")
-    disc = discretize(n_elements)
-    L0 = system.reference_length if initial_length is None else float(initial_length)
+    disc = discretize(elements)
+    L0 = system.reference_length if initial_length_m is None else float(initial_length_m)
     if not L0 > 0:
-        raise InputError(f"initial_length must be positive, got {L0:g} m")
+        raise InputError(f"initial_length_m must be positive, got {L0:g} m")
     shape = (b.size, r.size)
     fe_L, co_L = np.empty(shape), np.empty(shape)
     vt_all, ts_all, lift = np.empty(shape), np.empty(b.size), np.empty(b.size)
@@ -102,7 +104,7 @@ def deployment_chart(
         vt_all[i] = vt
         ts_all[i] = s.time_scale
         lift[i] = s.net_lift
-        fe_L[i] = s.length_to_si(critical_length(disc, s.Ft, vt))
+        fe_L[i] = s.length_to_si(critical_length_nondim(disc, s.Ft, vt))
         for j, v in enumerate(r):
             try:
                 co_L[i, j] = exact.divergence_length(s, float(v))
@@ -176,26 +178,25 @@ def _scenario(scenario, mesh: int | None = None):
     return sc
 
 
-def stability_analysis(scenario, *, mesh: int | None = None, progress: bool = False):
+def stability_analysis(scenario, *, mesh: int | None = None,
+                       callback: Callable[[float, float], None] | None = None):
     """Eigenvalue history and critical times of a scenario's deployment.
 
     Returns ``(history, critical, continuum)``: the :class:`EigenHistory` on
     ``[stability] instants`` equally spaced instants, the FE :class:`CriticalTime` and the
-    continuum one. Uses the scenario's mesh, lumping and the ``[stability]`` options.
+    continuum one. The tether is the scenario's (mesh, lumping) with the tip added mass
+    and damping of ``[stability]`` as its load. ``callback(time_s, fraction)`` follows
+    the eigenvalue history (a progress bar: :func:`tetherdyn.progress.progress_bar`).
     """
     sc = _scenario(scenario, mesh)
-    s = sc.build_system()
-    dep = sc.build_deployment(s)
-    disc = sc.build_discretization()
     v = sc["stability"]
-    opts = dict(lumped=sc.lumped_mass,
-                added_mass=s.mass_to_nondim(v["tip_added_mass_kg"]),
-                damping=s.damping_to_nondim(v["tip_damping_n_s_m"]))
-    k = min(v["modes"], disc.n)
-    times = np.linspace(*dep.horizon, v["instants"])
-    hist = st.eigenvalues(dep, disc, times, k, method=v["method"], progress=progress, **opts)
-    crit = st.critical_time(dep, disc, k=k, method=v["method"], **opts)
-    cont = st.continuum_critical_time(dep)
+    tether = sc.build(load=TipLoad(added_mass_kg=v["tip_added_mass_kg"],
+                                   damping_n_s_m=v["tip_damping_n_s_m"]))
+    k = min(v["modes"], tether.n)
+    times_s = np.linspace(*tether.horizon_s, v["instants"])
+    hist = st.eigenvalues(tether, times_s, k, method=v["method"], callback=callback)
+    crit = st.critical_time(tether, k=k, method=v["method"])
+    cont = st.continuum_critical_time(tether.deployment)
     return hist, crit, cont
 
 
@@ -205,18 +206,18 @@ def run_with_critical_times(scenario, *, mesh: int | None = None,
 
     ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a file; ``mesh`` replaces
     its number of elements and ``integrator`` updates its ``[integrator]`` section (e.g.
-    ``{"rtol": 1e-5}`` for a reduced run). Returns ``(scenario, deployment, disc,
-    solution, critical, continuum)``: the scenario as run, its deployment and
-    discretization, the :class:`~tetherdyn.integrate.Solution`, the finite-element
-    :class:`~tetherdyn.stability.CriticalTime` (the scenario's mass lumping) and the
-    continuum one. Times are nondimensional (``critical.t``, ``solution.t``).
+    ``{"rtol": 1e-5}`` for a reduced run). Returns ``(scenario, tether, solution,
+    critical, continuum)``: the scenario as run, its :class:`~tetherdyn.model.Tether`
+    (:meth:`~tetherdyn.scenario.Scenario.build`), the
+    :class:`~tetherdyn.integrate.Solution`, the finite-element
+    :class:`~tetherdyn.stability.CriticalTime` of the bare tether (the scenario's mesh
+    and mass lumping, no tip load) and the continuum one.
     """
     sc = _scenario(scenario, mesh)
     if integrator:
         sc = sc.updated({"integrator": dict(integrator)})
-    dep = sc.build_deployment(sc.build_system())
-    disc = sc.build_discretization()
     sol = run_scenario(sc)
-    crit = st.critical_time(dep, disc, lumped=sc.lumped_mass)
-    cont = st.continuum_critical_time(dep)
-    return sc, dep, disc, sol, crit, cont
+    tether = sol.tether
+    crit = st.critical_time(tether.with_load(TipLoad()))
+    cont = st.continuum_critical_time(tether.deployment)
+    return sc, tether, sol, crit, cont

@@ -293,12 +293,12 @@ def static_deflection_nondim(z, l: float, Ft: float, tip_force: float) -> np.nda
     return f * Ft * np.log1p(z / (Ft * s0))
 
 
-def static_deflection(system: System, length_m: float, tip_force_N: float,
+def static_deflection(system: System, length_m: float, tip_force_n: float,
                       x_m) -> np.ndarray:
     """Static lateral deflection ``y`` [m] at heights ``x_m`` [m] (0 = ground roller).
 
     ``y(x) = H / (rhoA g) ln(P(x) / P(0))`` for a steady lateral force ``H`` =
-    ``tip_force_N`` [N] on the aerostat and a tether of fixed length ``length_m`` [m]
+    ``tip_force_n`` [N] on the aerostat and a tether of fixed length ``length_m`` [m]
     below the zero-base-tension length.
     """
     L = require_positive("length_m", length_m, "m")
@@ -311,21 +311,21 @@ def static_deflection(system: System, length_m: float, tip_force_N: float,
     if np.any((x < 0.0) | (x > L)) or not np.all(np.isfinite(x)):
         raise InputError(f"static_deflection: heights must lie in [0, {L:g}] m")
     eta = static_deflection_nondim(x / L, system.length_to_nondim(L), system.Ft,
-                                   system.force_to_nondim(require_finite("tip_force_N",
-                                                                         tip_force_N)))
+                                   system.force_to_nondim(require_finite("tip_force_n",
+                                                                         tip_force_n)))
     return system.length_to_si(eta)
 
 
 # --------------------------------------------------------------- divergence lengths
-def divergence_length(system: System, rate: float, acceleration: float = 0.0) -> float:
+def divergence_length(system: System, rate_m_s: float, acceleration_m_s2: float = 0.0) -> float:
     """Continuum divergence length ``L* = (F - m a - rhoA v^2) / (rhoA (g + a))`` [m].
 
-    ``rate`` ``v`` [m/s] and ``acceleration`` ``a`` [m/s^2] of the deployment, held
+    ``rate_m_s`` ``v`` and ``acceleration_m_s2`` ``a`` of the deployment, held
     constant: the length at which the effective base tension ``P(0) - rhoA v^2``
-    vanishes (DESIGN section 5; paper Fig. 10's continuum boundary).
+    vanishes (paper Fig. 10's continuum boundary).
     """
-    v = require_finite("rate", rate)
-    a = require_finite("acceleration", acceleration)
+    v = require_finite("rate_m_s", rate_m_s)
+    a = require_finite("acceleration_m_s2", acceleration_m_s2)
     s = system
     ga = s.gravity + a
     if ga <= 0.0:
@@ -342,31 +342,31 @@ def divergence_length(system: System, rate: float, acceleration: float = 0.0) ->
     return num / (s.tether_mass_per_length * ga)
 
 
-def divergence_buoyancy(system: System, length: float, rate: float,
-                        acceleration: float = 0.0) -> float:
-    """Buoyancy [N] whose continuum divergence length is ``length`` [m]: the inverse of
+def divergence_buoyancy(system: System, length_m: float, rate_m_s: float,
+                        acceleration_m_s2: float = 0.0) -> float:
+    """Buoyancy [N] whose continuum divergence length is ``length_m``: the inverse of
     :func:`divergence_length`, ``F_b = m g + m a + rhoA ((g + a) L + v^2)``."""
-    L = require_finite("length", length)
-    v = require_finite("rate", rate)
-    a = require_finite("acceleration", acceleration)
+    L = require_finite("length_m", length_m)
+    v = require_finite("rate_m_s", rate_m_s)
+    a = require_finite("acceleration_m_s2", acceleration_m_s2)
     s = system
     return (s.aerostat_mass * (s.gravity + a)
             + s.tether_mass_per_length * ((s.gravity + a) * L + v * v))
 
 
-def fe_divergence_length(system: System, rate: float, n_elements: int | Mesh) -> float:
-    """Length [m] at which a linear finite-element model diverges at constant ``rate``.
+def fe_divergence_length(system: System, rate_m_s: float, elements: int | Mesh) -> float:
+    """Length [m] at which a linear finite-element model diverges at constant ``rate_m_s``.
 
     ``K = D^T diag(h_e^-1 <T_eff>_e) D`` with ``D`` the (invertible) nodal difference
     matrix, so by Sylvester's law of inertia ``K`` becomes singular exactly when the
     average effective tension ``T_eff = 1/l - (1-z)/Ft - (vt^2/l)(1-z)^2`` over the
     first element (where it is lowest) vanishes:
     ``l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)``, ``h`` the first element's
-    size (``1 / n_elements`` on a uniform mesh). ``n_elements`` may also be a
-    :class:`~tetherdyn.fem.Mesh`. ``rate`` in m/s.
+    size (``1 / elements`` on a uniform mesh). ``elements`` may also be a
+    :class:`~tetherdyn.fem.Mesh`.
     """
-    v = require_finite("rate", rate)
-    mesh = n_elements if isinstance(n_elements, Mesh) else uniform_mesh(n_elements)
+    v = require_finite("rate_m_s", rate_m_s)
+    mesh = elements if isinstance(elements, Mesh) else uniform_mesh(elements)
     h = float(mesh.h[0])
     vt = system.rate_to_nondim(v)
     num = 1.0 - vt * vt * (1.0 - h + h * h / 3.0)

@@ -201,12 +201,16 @@ def discretize(mesh: Mesh | int | Discretization) -> Discretization:
     """Assemble the basis matrices of ``mesh`` (or of a uniform mesh of ``n`` elements).
 
     A :class:`Discretization` is returned as it is, so every function that takes "a
-    number of elements or a discretization" calls this and nothing else.
+    number of elements or a discretization" calls this and nothing else. At least two
+    elements (one interior node besides the aerostat): the eigen-solvers and steppers
+    need them.
     """
     if isinstance(mesh, Discretization):
         return mesh
     if not isinstance(mesh, Mesh):
         mesh = uniform_mesh(mesh)
+    if mesh.n < 2:
+        raise InputError(f"mesh: the model needs at least 2 elements, got {mesh.n}")
     mats = {name: assemble(form, mesh) for name, form in FORMS.items()}
     # Row sums of the mass matrix over ALL nodes (the coupling of node 1 to the fixed
     # base node included), i.e. int N_a dz: the share of the string each node carries.
@@ -249,7 +253,7 @@ def stiffness_coefficients(l, ldot, lddot, Ft: float, mt: float):
 
 def matrices(
     disc: Discretization,
-    l,  # noqa: E741
+    l,
     ldot,
     lddot,
     Ft: float,
@@ -277,7 +281,7 @@ def matrices(
         Nondimensional mass that sets the tip tension ``1 - tension_mass * lddot``
         (default ``mt``).
     """
-    l = np.asarray(l, dtype=float)  # noqa: E741
+    l = np.asarray(l, dtype=float)
     ldot = np.asarray(ldot, dtype=float)
     lddot = np.asarray(lddot, dtype=float)
     if np.any(~np.isfinite(l)) or np.any(l <= 0):

@@ -1,10 +1,12 @@
 """Time integration of ``M(t) q'' + G(t) q' + K(t) q = f(t)`` (paper eq. A5).
 
-Public interface (stable; methods behind it may change):
+Public interface:
 
-* :class:`TipLoad` - added mass, damping and force on the aerostat (nondimensional).
-* :func:`simulate` - integrate a deployment from an initial state; returns a
-  :class:`Solution` with the state at output times, energies, and why it stopped.
+* :func:`simulate` - integrate a :class:`~tetherdyn.model.Tether` from an initial state
+  (SI: seconds, metres, m/s); returns a :class:`Solution` with the state at output times,
+  energies, and why it stopped.
+* :data:`STEPPERS` - the registry of stepping methods, each a :class:`Stepper` subclass
+  with one ``attempt()``; :data:`METHODS` their one-line descriptions.
 
 Methods (``method=``):
 
@@ -13,7 +15,8 @@ Methods (``method=``):
     ``M, G, K`` re-assembled at the two stage times of each step. The unknowns are the
     stage accelerations; interleaved by node their block system is banded (half
     bandwidth 3), so a step costs one ``O(n)`` banded solve. Adaptive steps hold the
-    local error, estimated by step doubling (Richardson), to ``rtol``/``atol``.
+    local error, estimated by step doubling (Richardson), to ``rtol``/``atol``: three
+    solves per accepted step.
 ``"newmark"``
     Newmark's average-acceleration (trapezoidal) scheme: order 2, A-stable, conserves
     the energy of a fixed-length string exactly. Adaptive steps use the classical local
@@ -27,18 +30,21 @@ Methods (``method=``):
     ``cfl * 2 / omega_max`` with ``omega_max`` from a Gershgorin bound on ``M^-1 K`` at
     the current length (the benchmark baseline).
 
-All methods share one driver: fixed (``dt=``) or adaptive steps, batched columns (``q0``
-of shape ``(n, k)``, one banded solve with ``k`` right-hand sides, step control over all
-columns), dense output by cubic Hermite interpolation at ``t_eval``, and events (small
-slope limit, length floor, non-finite state, step-size underflow).
+All methods share one driver, which knows a stepper only through its class attributes
+(``order``, ``control``, ``requires_lumped``) and its ``attempt()``: fixed (``step_s=``)
+or adaptive steps, batched columns (initial states of shape ``(n, k)``, one banded solve
+with ``k`` right-hand sides, step control over all columns), dense output by cubic
+Hermite interpolation at ``t_eval_s``, and events (small slope limit, length floor,
+non-finite state, step-size underflow). The model is used only through the interface
+of :mod:`tetherdyn.model`.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from scipy.linalg import get_blas_funcs, get_lapack_funcs
@@ -47,17 +53,12 @@ from scipy.optimize import brentq
 from . import banded
 from .deployment import Deployment
 from .errors import InputError, require_positive
-from .fem import Discretization, discretize, energies, matrices, stiffness_coefficients
+from .fem import Discretization, energies
+from .model import Tether
+from .qep import lowest_frequencies
+from .system import System
 
-__all__ = ["TipLoad", "Solution", "simulate", "METHODS"]
-
-METHODS: dict[str, str] = {
-    "gauss4": "2-stage Gauss-Legendre collocation (order 4, implicit, A-stable)",
-    "newmark": "Newmark average acceleration (order 2, implicit, A-stable)",
-    "galpha": "generalized-alpha (order 2, implicit, damps unresolved high modes)",
-    "central": "explicit central differences with lumped mass (order 2, CFL-limited)",
-}
-_ORDER = {"gauss4": 4, "newmark": 2, "galpha": 2, "central": 2}
+__all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS"]
 
 _GBSV = get_lapack_funcs("gbsv", (np.zeros(1),))
 _GBMV = get_blas_funcs("gbmv", (np.zeros(1),))
@@ -74,37 +75,19 @@ _GCL, _GAL, _GA2L = _GC.tolist(), _GA.tolist(), _GA2.tolist()   # plain floats f
 _MAX_OUTPUT = 20000  # default output keeps at most about this many rows (every 2^j-th step)
 
 
-@dataclass(frozen=True)
-class TipLoad:
-    """Loads on the aerostat, nondimensional (see :class:`~tetherdyn.system.System`).
-
-    Attributes
-    ----------
-    added_mass:
-        Extra mass on the aerostat's lateral motion, ``/(rhoA L0)``; constant.
-    damping:
-        Lateral damping coefficient (a number, or a function of nondimensional time).
-    force:
-        Lateral force on the aerostat divided by ``F``, as a function of nondimensional
-        time returning a scalar or an array of shape ``(k,)`` (one value per column).
-    """
-
-    added_mass: float = 0.0
-    damping: float | Callable[[float], float] = 0.0
-    force: Callable[[float], np.ndarray | float] | None = None
-
-    def damping_at(self, t: float) -> float:
-        """Damping coefficient at time ``t``."""
-        return float(self.damping(t)) if callable(self.damping) else float(self.damping)
-
-
+# ------------------------------------------------------------------------ result
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """Result of :func:`simulate` (nondimensional; :mod:`tetherdyn.results` labels it).
+    """Result of :func:`simulate`; SI properties over the nondimensional arrays.
 
-    Arrays: ``t`` (nt,), ``q`` and ``v`` (nt, n, k) nodal deflections and velocities on
-    the free nodes (the last node is the aerostat), ``length``, ``rate``,
-    ``acceleration`` (nt,), ``kinetic`` and ``potential`` energies (nt, k).
+    SI: ``time_s`` (nt,), ``deflection_m`` and ``velocity_m_s`` (nt, n, k) at the free
+    nodes (the last is the aerostat; the velocity is the rate of change at a fixed
+    fraction ``z = x / L`` of the length), ``tip_deflection_m`` (nt, k), ``length_m``,
+    ``rate_m_s``, ``acceleration_m_s2`` (nt,), ``kinetic_j``, ``potential_j``,
+    ``total_j`` (nt, k), ``event_time_s``.
+    Nondimensional (paper variables, :mod:`tetherdyn.system`): ``t_nondim``,
+    ``q_nondim``, ``v_nondim``, ``kinetic_nondim``, ``potential_nondim`` and the
+    ``*_nondim`` properties.
     ``status`` is 0 when the horizon was reached, 1 when an event stopped the run,
     -1 on failure; ``message`` says why in words; ``event`` names the event
     (``"slope_limit"``, ``"length_floor"``, ``"non_finite"``, ``"step_underflow"``).
@@ -112,134 +95,190 @@ class Solution:
     banded linear solves (the unit of work: a ``gauss4`` adaptive step costs three).
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    length: np.ndarray
-    rate: np.ndarray
-    acceleration: np.ndarray
-    kinetic: np.ndarray
-    potential: np.ndarray
+    tether: Tether
+    t_nondim: np.ndarray
+    q_nondim: np.ndarray
+    v_nondim: np.ndarray
+    kinetic_nondim: np.ndarray
+    potential_nondim: np.ndarray
     status: int
     message: str
-    deployment: Deployment
-    disc: Discretization
     event: str | None = None
-    t_event: float | None = None
+    event_time_s: float | None = None
     nsteps: int = 0
     nrejected: int = 0
     method: str = ""
     options: dict = field(default_factory=dict)
     nsolves: int = 0
 
+    # ------------------------------------------------------------- the model
+    @property
+    def system(self) -> System:
+        """The system of the run."""
+        return self.tether.system
+
+    @property
+    def deployment(self) -> Deployment:
+        """The length history of the run."""
+        return self.tether.deployment
+
+    @property
+    def disc(self) -> Discretization:
+        """The discretization of the run."""
+        return self.tether.disc
+
     @property
     def success(self) -> bool:
         """True unless the integration failed."""
         return self.status >= 0
 
+    # ------------------------------------------------------------------- SI
     @property
-    def total(self) -> np.ndarray:
-        """Total energy ``kinetic + potential`` (nt, k)."""
-        return self.kinetic + self.potential
+    def time_s(self) -> np.ndarray:
+        """Output times [s] (nt,)."""
+        return self.system.time_to_si(self.t_nondim)
 
     @property
-    def tip(self) -> np.ndarray:
-        """Aerostat (tip) deflection (nt, k)."""
-        return self.q[:, -1, :]
+    def deflection_m(self) -> np.ndarray:
+        """Lateral deflection of the free nodes [m] (nt, n, k)."""
+        return self.system.length_to_si(self.q_nondim)
 
+    @property
+    def velocity_m_s(self) -> np.ndarray:
+        """Rate of change of the deflection at fixed ``z`` [m/s] (nt, n, k)."""
+        return self.v_nondim * self.system.velocity_scale
 
-# ------------------------------------------------------------------------ the model
-class _Model:
-    """Fast evaluation of ``M, G, K`` and the load along a deployment.
+    @property
+    def tip_deflection_m(self) -> np.ndarray:
+        """Aerostat (tip) deflection [m] (nt, k)."""
+        return self.system.length_to_si(self.q_nondim[:, -1, :])
 
-    ``M, G, K`` are the linear combination of the five constant basis matrices of
-    :func:`tetherdyn.fem.matrices`, with ``K``'s coefficients from the same
-    :func:`tetherdyn.fem.stiffness_coefficients`, so a
-    step evaluates the profile at its stage times in plain floats and forms every matrix
-    it needs with one small matrix product.
-    """
+    @property
+    def length_m(self) -> np.ndarray:
+        """Tether length = aerostat elevation [m] (nt,)."""
+        return self.system.length_to_si(self.length_nondim)
 
-    def __init__(self, deployment: Deployment, disc: Discretization, lumped: bool,
-                 load: TipLoad, k: int):
-        s = deployment.system
-        self.n = n = disc.n
-        self.k = k
-        self.Ft, self.mt = s.Ft, s.mt
-        self.tip_mass = s.mt + float(load.added_mass)
-        base = disc.lumped_mass if lumped else disc.mass
-        tip = np.zeros((3, n))
-        tip[1, -1] = 1.0                                 # unit entry at the aerostat (n, n)
-        # basis order: mass, transport, centrifugal, stiffness, weight, tip
-        self.basis = np.stack([base, disc.transport, disc.centrifugal, disc.stiffness,
-                               disc.weight, tip]).reshape(6, 3 * n)
-        self.load = load
-        self.const_damping = None if callable(load.damping) else float(load.damping)
-        self.force = load.force
-        pp = deployment.ppoly
-        self.x = [float(v) for v in pp.x]
-        c = pp.c
-        deg = c.shape[0] - 1
-        d1 = [(deg - p) * c[p] for p in range(deg)]
-        d2 = [(deg - 1 - p) * d1[p] for p in range(deg - 1)] if deg >= 1 else []
-        self.c0 = [tuple(float(v) for v in c[:, i]) for i in range(c.shape[1])]
-        self.c1 = [tuple(float(d[i]) for d in d1) for i in range(c.shape[1])]
-        self.c2 = [tuple(float(d[i]) for d in d2) for i in range(c.shape[1])]
-        self.nint = c.shape[1]
+    @property
+    def rate_m_s(self) -> np.ndarray:
+        """Deployment rate [m/s] (nt,)."""
+        return self.system.rate_to_si(self.rate_nondim)
 
-    def state(self, t: float) -> tuple[float, float, float]:
-        """``(l, ldot, lddot)`` at one time, in plain floats.
+    @property
+    def acceleration_m_s2(self) -> np.ndarray:
+        """Deployment acceleration [m/s^2] (nt,)."""
+        return self.system.acceleration_to_si(self.acceleration_nondim)
 
-        The same piecewise polynomial as :meth:`Deployment.state` (end pieces
-        extrapolated, as ``PPoly`` does), evaluated by Horner's rule on the
-        coefficients unpacked in ``__init__``: about 0.6 us against 11 us for the
-        three ``PPoly`` calls, and a ``gauss4`` step needs it at two stage times.
-        """
-        i = bisect.bisect_right(self.x, t) - 1
-        i = 0 if i < 0 else (self.nint - 1 if i >= self.nint else i)
-        tau = t - self.x[i]
-        out = []
-        for cs in (self.c0[i], self.c1[i], self.c2[i]):
-            y = 0.0
-            for a in cs:
-                y = y * tau + a
-            out.append(y)
-        return out[0], out[1], out[2]
+    @property
+    def kinetic_j(self) -> np.ndarray:
+        """Kinetic energy of the lateral motion [J] (nt, k) (paper eq. 25)."""
+        return self.system.energy_to_si(self.kinetic_nondim)
 
-    def coefficients(self, t: float):
-        """Basis coefficients ``(l, 2 ldot)`` of ``M, G`` and ``(lddot, kc, ks, kw)`` of ``K``."""
-        ell, ld, ldd = self.state(t)
-        return ell, 2.0 * ld, stiffness_coefficients(ell, ld, ldd, self.Ft, self.mt)
+    @property
+    def potential_j(self) -> np.ndarray:
+        """Potential energy ``1/2 q^T K q`` [J] (nt, k); negative is the signature of
+        divergence."""
+        return self.system.energy_to_si(self.potential_nondim)
 
-    def damping(self, t: float) -> float:
-        return self.const_damping if self.const_damping is not None else self.load.damping_at(t)
+    @property
+    def total_j(self) -> np.ndarray:
+        """Total energy [J] (nt, k)."""
+        return self.kinetic_j + self.potential_j
 
-    def force_at(self, t: float):
-        """Tip force at ``t``: 0.0 or an array broadcastable to ``(k,)``."""
-        if self.force is None:
-            return 0.0
-        f = np.asarray(self.force(t), dtype=float)
-        if f.ndim > 1 or (f.ndim == 1 and f.size not in (1, self.k)):
-            raise InputError(f"load.force returned shape {f.shape}; expected a scalar or "
-                             f"({self.k},)")
-        return f
+    # -------------------------------------------------------- nondimensional
+    @property
+    def length_nondim(self) -> np.ndarray:
+        """``l`` at the output times (nt,)."""
+        return np.asarray(self.deployment.length(self.t_nondim))
 
-    def matrices(self, t: float):
-        """``M, G, K`` banded (3, n) at one time (used for initial accelerations)."""
-        ell, g, kk = self.coefficients(t)
-        W = np.array([[ell, 0, 0, 0, 0, self.tip_mass], [0, g, 0, 0, 0, self.damping(t)],
-                      [0, *kk, 0]], dtype=float)
-        out = (W @ self.basis).reshape(3, 3, self.n)
-        return out[0], out[1], out[2]
+    @property
+    def rate_nondim(self) -> np.ndarray:
+        """``ldot`` at the output times (nt,)."""
+        return np.asarray(self.deployment.rate(self.t_nondim))
+
+    @property
+    def acceleration_nondim(self) -> np.ndarray:
+        """``lddot`` at the output times (nt,)."""
+        return np.asarray(self.deployment.acceleration(self.t_nondim))
+
+    @property
+    def tip_nondim(self) -> np.ndarray:
+        """Aerostat deflection ``eta_n`` (nt, k)."""
+        return self.q_nondim[:, -1, :]
+
+    @property
+    def total_nondim(self) -> np.ndarray:
+        """Total nondimensional energy (nt, k)."""
+        return self.kinetic_nondim + self.potential_nondim
 
 
 # ---------------------------------------------------------------------- the steppers
-class _Gauss4:
+@dataclass
+class Attempt:
+    """One attempted step from ``t`` to ``t + h``.
+
+    ``q, v, a`` the new state (``a`` None for methods without an acceleration state);
+    ``segments`` the pieces ``(ta, qa, va, aa, tb, qb, vb, ab)`` the driver checks and
+    interpolates (two for step doubling); ``nsolves`` banded solves; ``error_q``,
+    ``error_v`` local error estimates (None where the method has none).
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray | None
+    segments: list
+    nsolves: int
+    error_q: np.ndarray | None = None
+    error_v: np.ndarray | None = None
+
+
+class Stepper:
+    """One stepping method for a model of the interface of :mod:`tetherdyn.model`.
+
+    Class attributes: ``name``, ``description``, ``order`` (of the local error
+    estimate's method), ``control`` (``"error"``: steps from a local error estimate;
+    ``"stability"``: steps from :meth:`stable_step`), ``requires_lumped`` (the method
+    needs a diagonal mass matrix). ``attempt(t, h, q, v, a, adaptive)`` returns an
+    :class:`Attempt`; ``start(t, q, v)`` the initial acceleration.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    order: ClassVar[int] = 2
+    control: ClassVar[str] = "error"
+    requires_lumped: ClassVar[bool] = False
+
+    def __init__(self, model: Tether, columns: int, *, rho_infinity: float = 0.8,
+                 cfl: float = 0.9):
+        self.m = model
+        self.n = model.n
+        self.k = columns
+
+    def start(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Acceleration ``M^-1 (f - G v - K q)`` at ``t`` (one solve)."""
+        M, G, K = self.m.combine_nondim([t], [((0, 1.0, 0.0, 0.0),), ((0, 0.0, 1.0, 0.0),),
+                                              ((0, 0.0, 0.0, 1.0),)])
+        rhs = -banded.matvec(G, v) - banded.matvec(K, q)
+        rhs[-1] += self.m.tip_force_nondim(t, self.k)
+        return banded.solve(M, rhs)
+
+    def attempt(self, t: float, h: float, q, v, a, adaptive: bool) -> Attempt:
+        raise NotImplementedError
+
+    def stable_step(self) -> float:
+        """Largest stable step at the last state (``control == "stability"`` only)."""
+        raise NotImplementedError
+
+
+class Gauss4(Stepper):
     """2-stage Gauss-Legendre collocation on the second-order system."""
 
-    def __init__(self, model: _Model):
-        self.m = model
-        n = model.n
-        self.n = n
+    name = "gauss4"
+    description = "2-stage Gauss-Legendre collocation (order 4, implicit, A-stable)"
+    order = 4
+
+    def __init__(self, model: Tether, columns: int, **options):
+        super().__init__(model, columns, **options)
+        n = self.n
         # Scatter map from the 2x2 blocks (i, j, band, node) into LAPACK gbsv storage of
         # the interleaved (unknown 2*node + stage) system, kl = ku = 3, stored transposed.
         i, j, b, c = np.meshgrid(np.arange(2), np.arange(2), np.arange(3), np.arange(n),
@@ -252,25 +291,23 @@ class _Gauss4:
         self.scatter7 = (col * 7 + band - 3).ravel()     # BLAS gbmv storage, kl = ku = 3
         self.bA = _GBA.tolist()
 
-    def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray):
+    def _weights(self, h: float):
+        """Rows: the four blocks ``delta_ij M_i + h a_ij G_i + h^2 (A^2)_ij K_i`` of the
+        stage system, then ``K_i`` and ``G_i + h c_i K_i`` of the right-hand side."""
+        h2 = h * h
+        return [((0, 1.0, h * _GAL[0][0], h2 * _GA2L[0][0]),),
+                ((0, 0.0, h * _GAL[0][1], h2 * _GA2L[0][1]),),
+                ((1, 0.0, h * _GAL[1][0], h2 * _GA2L[1][0]),),
+                ((1, 1.0, h * _GAL[1][1], h2 * _GA2L[1][1]),),
+                ((0, 0.0, 0.0, 1.0),), ((0, 0.0, 1.0, h * _GCL[0]),),
+                ((1, 0.0, 0.0, 1.0),), ((1, 0.0, 1.0, h * _GCL[1]),)]
+
+    def single(self, t: float, h: float, q: np.ndarray, v: np.ndarray):
+        """One collocation step of size ``h`` (one banded solve)."""
         m, n = self.m, self.n
-        rows = []
-        srows = []
-        f = []
-        for i in range(2):
-            ts = t + _GCL[i] * h
-            ell, g, (k0, k1, k2, k3) = m.coefficients(ts)
-            d = m.damping(ts)
-            f.append(m.force_at(ts))
-            for j in range(2):
-                ga, ka = h * _GAL[i][j], h * h * _GA2L[i][j]
-                mm = 1.0 if i == j else 0.0
-                rows.append((mm * ell, ga * g + ka * k0, ka * k1, ka * k2, ka * k3,
-                             mm * m.tip_mass + ga * d))
-            hc = h * _GCL[i]
-            srows.append((0.0, k0, k1, k2, k3, 0.0))                       # K_i
-            srows.append((0.0, g + hc * k0, hc * k1, hc * k2, hc * k3, d))  # G_i + h c_i K_i
-        out = np.array(rows + srows) @ m.basis           # (8, 3n)
+        ts = [t + _GCL[0] * h, t + _GCL[1] * h]
+        out = m.combine_nondim(ts, self._weights(h)).reshape(8, 3 * n)
+        f = [m.tip_force_nondim(ts[0], self.k), m.tip_force_nondim(ts[1], self.k)]
         ab = np.zeros((2 * n, 10))
         ab.ravel()[self.scatter] = out[:4].ravel()
         # right-hand side -(K_i q + P_i v), interleaved (2 node + stage), by one banded
@@ -301,80 +338,130 @@ class _Gauss4:
         a1, a2 = acc[0], acc[1]
         v1 = v + (0.5 * h) * (a1 + a2)
         q1 = q + h * v + (h * h * self.bA[0]) * a1 + (h * h * self.bA[1]) * a2
-        return q1, v1, None
+        return q1, v1
+
+    def attempt(self, t, h, q, v, a, adaptive):
+        if not adaptive:
+            q1, v1 = self.single(t, h, q, v)
+            return Attempt(q1, v1, None, [(t, q, v, None, t + h, q1, v1, None)], 1)
+        hh = 0.5 * h
+        qm, vm = self.single(t, hh, q, v)
+        q1, v1 = self.single(t + hh, hh, qm, vm)
+        qc, vc = self.single(t, h, q, v)
+        return Attempt(q1, v1, None,
+                       [(t, q, v, None, t + hh, qm, vm, None),
+                        (t + hh, qm, vm, None, t + h, q1, v1, None)],
+                       3, (q1 - qc) / 15.0, (v1 - vc) / 15.0)
 
 
-class _Newmark:
-    """Newmark family: ``beta = 1/4`` (average acceleration) or ``beta = 0`` (central)."""
+class Newmark(Stepper):
+    """Newmark's average-acceleration scheme (``beta = 1/4``, ``gamma = 1/2``)."""
 
-    def __init__(self, model: _Model, beta: float):
-        self.m = model
-        self.beta = beta
+    name = "newmark"
+    description = "Newmark average acceleration (order 2, implicit, A-stable)"
+    beta = 0.25
 
-    def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+    def _matrices(self, t1: float, h: float):
+        bh2 = self.beta * h * h
+        rows = [((0, 1.0, 0.5 * h, bh2),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)]
+        return self.m.combine_nondim([t1], rows)
+
+    def attempt(self, t, h, q, v, a, adaptive):
         m = self.m
         t1 = t + h
-        ell, g, kk = m.coefficients(t1)
         bh2 = self.beta * h * h
-        dmp = m.damping(t1)
-        W = np.array([[ell, 0.5 * h * g + bh2 * kk[0], bh2 * kk[1], bh2 * kk[2], bh2 * kk[3],
-                       m.tip_mass + 0.5 * h * dmp],
-                      [0.0, g, 0.0, 0.0, 0.0, dmp],
-                      [0.0, *kk, 0.0]])
-        out = (W @ m.basis).reshape(3, 3, m.n)
+        out = self._matrices(t1, h)
         qp = q + h * v + ((0.5 - self.beta) * h * h) * a
         vp = v + (0.5 * h) * a
         rhs = -banded.matvec(out[1], vp) - banded.matvec(out[2], qp)
-        rhs[-1] += m.force_at(t1)
+        rhs[-1] += m.tip_force_nondim(t1, self.k)
         a1 = banded.solve(out[0], rhs)
         q1 = qp + bh2 * a1
         v1 = vp + (0.5 * h) * a1
-        self.last_K = out[2]
-        self.last_Mdiag = ell * m.basis[0, m.n:2 * m.n]
-        self.last_Mdiag[-1] += m.tip_mass
-        return q1, v1, a1
+        self._last = out
+        err = (abs(self.beta - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
+        return Attempt(q1, v1, a1, [(t, q, v, a, t1, q1, v1, a1)], 1, err)
 
 
-class _GeneralizedAlpha:
+class CentralDifference(Newmark):
+    """The paper's explicit scheme: Newmark ``beta = 0`` with lumped mass, step from a
+    Gershgorin bound on the highest frequency."""
+
+    name = "central"
+    description = "explicit central differences with lumped mass (order 2, CFL-limited)"
+    beta = 0.0
+    control = "stability"
+    requires_lumped = True
+
+    def __init__(self, model: Tether, columns: int, *, cfl: float = 0.9, **options):
+        super().__init__(model, columns, **options)
+        self.cfl = cfl
+
+    def _matrices(self, t1: float, h: float):
+        rows = [((0, 1.0, 0.5 * h, 0.0),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),),
+                ((0, 1.0, 0.0, 0.0),)]
+        return self.m.combine_nondim([t1], rows)
+
+    def attempt(self, t, h, q, v, a, adaptive):
+        return super().attempt(t, h, q, v, a, False)
+
+    def stable_step_at(self, M: np.ndarray, K: np.ndarray) -> float:
+        """``cfl * 2 / omega_max`` for diagonal ``M`` (banded (3, n)) and ``K``."""
+        return self.cfl * 2.0 / _omega_max_bound(M[1], K)
+
+    def stable_step(self) -> float:
+        return self.stable_step_at(self._last[3], self._last[2])
+
+
+class GeneralizedAlpha(Stepper):
     """Generalized-alpha (Chung & Hulbert 1993) with spectral radius ``rho`` at infinity.
 
     ``M a_{n+1-am} + G v_{n+1-af} + K q_{n+1-af} = f`` with ``M, G, K, f`` at
     ``t_n + (1 - af) h`` and Newmark updates; second order, unconditionally stable,
     damping the unresolved high modes by ``rho`` per step (``rho = 1``: no damping).
-    ``a`` is the algorithmic acceleration. Like every generalized-alpha scheme started
-    from the true acceleration, an unresolved mode overshoots in the first steps
-    before it decays.
+    ``a`` is the algorithmic acceleration (so outputs interpolate without it). Like every
+    generalized-alpha scheme started from the true acceleration, an unresolved mode
+    overshoots in the first steps before it decays.
     """
 
-    def __init__(self, model: _Model, rho: float):
-        self.m = model
+    name = "galpha"
+    description = "generalized-alpha (order 2, implicit, damps unresolved high modes)"
+
+    def __init__(self, model: Tether, columns: int, *, rho_infinity: float = 0.8, **options):
+        super().__init__(model, columns, **options)
+        rho = rho_infinity
         self.am = (2.0 * rho - 1.0) / (rho + 1.0)
         self.af = rho / (rho + 1.0)
         self.gamma = 0.5 - self.am + self.af
         self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
 
-    def step(self, t: float, h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+    def attempt(self, t, h, q, v, a, adaptive):
         m, am, af, gm, bt = self.m, self.am, self.af, self.gamma, self.beta
         ta = t + (1.0 - af) * h
-        ell, g, kk = m.coefficients(ta)
-        dmp = m.damping(ta)
         cg = (1.0 - af) * gm * h
         ck = (1.0 - af) * bt * h * h
-        W = np.array([[(1.0 - am) * ell, cg * g + ck * kk[0], ck * kk[1], ck * kk[2],
-                       ck * kk[3], (1.0 - am) * m.tip_mass + cg * dmp],
-                      [ell, 0.0, 0.0, 0.0, 0.0, m.tip_mass],
-                      [0.0, g, 0.0, 0.0, 0.0, dmp],
-                      [0.0, *kk, 0.0]])
-        out = (W @ m.basis).reshape(4, 3, m.n)
+        out = m.combine_nondim([ta], [((0, 1.0 - am, cg, ck),), ((0, 1.0, 0.0, 0.0),),
+                                      ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)])
         qp = q + h * v + ((0.5 - bt) * h * h) * a
         vp = v + ((1.0 - gm) * h) * a
         rhs = (-am * banded.matvec(out[1], a) - banded.matvec(out[2], (1.0 - af) * vp + af * v)
                - banded.matvec(out[3], (1.0 - af) * qp + af * q))
-        rhs[-1] += m.force_at(ta)
+        rhs[-1] += m.tip_force_nondim(ta, self.k)
         a1 = banded.solve(out[0], rhs)
-        return qp + (bt * h * h) * a1, vp + (gm * h) * a1, a1
+        q1, v1 = qp + (bt * h * h) * a1, vp + (gm * h) * a1
+        err = (abs(bt - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
+        return Attempt(q1, v1, a1, [(t, q, v, None, t + h, q1, v1, None)], 1, err)
 
 
+STEPPERS: dict[str, type[Stepper]] = {
+    cls.name: cls for cls in (Gauss4, Newmark, GeneralizedAlpha, CentralDifference)}
+"""The stepping methods by name."""
+
+METHODS: dict[str, str] = {name: cls.description for name, cls in STEPPERS.items()}
+"""One-line descriptions of the stepping methods."""
+
+
+# ----------------------------------------------------------------- helpers
 def _omega_max_bound(m_diag: np.ndarray, K: np.ndarray) -> float:
     """Gershgorin bound on the largest ``omega``, ``omega^2 = eig(M^-1 K)``, M diagonal."""
     r = np.abs(K[1])
@@ -413,75 +500,105 @@ def _slope(q: np.ndarray, inv_dz: np.ndarray, ell: float) -> tuple[float, int, i
 
 
 # ------------------------------------------------------------------------ driver
+def check_state(n: int, q0, v0=None) -> tuple[np.ndarray, np.ndarray]:
+    """Validate an initial state of ``n`` unknowns; return float copies of shape ``(n, k)``.
+
+    ``q0`` of shape ``(n,)`` or ``(n, k)``; ``v0`` the same shape or None (rest). Units
+    are the caller's (the check is on shapes and finiteness).
+    """
+    try:
+        q = np.array(q0, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("the initial deflection must be an array of numbers") from None
+    if q.ndim == 1:
+        q = q[:, None]
+    if q.ndim != 2 or q.shape[0] != n or q.shape[1] < 1:
+        raise InputError(f"the initial deflection must have shape ({n},) or ({n}, k) for "
+                         f"{n} elements, got {np.shape(q0)}")
+    if not np.all(np.isfinite(q)):
+        raise InputError(f"the initial deflection has non-finite entries (first at node "
+                         f"{int(np.argmax(~np.isfinite(q).all(axis=1))) + 1})")
+    if v0 is None:
+        return q, np.zeros_like(q)
+    try:
+        v = np.array(v0, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("the initial velocity must be an array of numbers") from None
+    if v.ndim == 1:
+        v = v[:, None]
+    if v.shape != q.shape:
+        raise InputError(f"the initial velocity must have the shape of the deflection "
+                         f"{np.shape(q0)}, got {np.shape(v0)}")
+    if not np.all(np.isfinite(v)):
+        raise InputError("the initial velocity has non-finite entries")
+    return q, v
+
+
+def _optional_positive(name: str, value, unit: str) -> float | None:
+    return None if value is None else require_positive(name, value, unit)
+
+
 def simulate(
-    deployment: Deployment,
-    q0: np.ndarray,
-    v0: np.ndarray | None = None,
+    tether: Tether,
+    deflection_m: np.ndarray | None = None,
+    velocity_m_s: np.ndarray | None = None,
     *,
-    disc: Discretization | int = 50,
-    t_span: tuple[float, float] | None = None,
+    t_span_s: tuple[float, float] | None = None,
+    t_eval_s: np.ndarray | None = None,
     method: str = "gauss4",
-    dt: float | None = None,
+    step_s: float | None = None,
     rtol: float = 1e-6,
     atol: float = 1e-12,
-    t_eval: np.ndarray | None = None,
-    lumped: bool | None = None,
-    load: TipLoad | None = None,
-    slope_limit: float | None = 0.1,
-    length_floor: float | None = None,
+    slope_limit_rad: float | None = 0.1,
+    length_floor_m: float | None = None,
     callback: Callable[[float, float], None] | None = None,
-    max_step: float | None = None,
-    first_step: float | None = None,
+    max_step_s: float | None = None,
+    first_step_s: float | None = None,
     resolve_modes: int | None = None,
     steps_per_period: float = 20.0,
     cfl: float = 0.9,
     rho_infinity: float = 0.8,
 ) -> Solution:
-    """Integrate the tether from ``(q0, v0)`` over ``t_span`` (nondimensional time).
+    """Integrate ``tether`` from an initial state over ``t_span_s``.
 
     Parameters
     ----------
-    deployment:
-        Length profile ``l(t)`` (with its system).
-    q0, v0:
-        Initial nodal deflections and velocities (nondimensional, see
+    tether:
+        The model (:class:`~tetherdyn.model.Tether`: deployment, mesh, mass lumping,
+        loads on the aerostat).
+    deflection_m, velocity_m_s:
+        Initial lateral deflection [m] and its rate [m/s] at the free nodes (see
         :mod:`tetherdyn.initial`), shape ``(n,)`` or ``(n, k)``: ``k`` columns are
         advanced together (they share ``M, G, K``; each may have its own tip force).
-    disc:
-        Discretization or number of elements.
-    t_span:
-        ``(t_start, t_end)`` nondimensional, inside the deployment's horizon
-        (default: the whole horizon).
+        Default: the straight tether at rest.
+    t_span_s:
+        ``(start, end)`` [s], inside the deployment (default: the whole deployment).
+    t_eval_s:
+        Output times [s] (increasing, inside ``t_span_s``); the state there is
+        interpolated (cubic Hermite) between accepted steps. Default: every accepted
+        step (at most about 20000 rows: past that every second, fourth, ... step). A run
+        stopped by an event returns the ``t_eval_s`` points before the event; with the
+        default output the event state is the last row.
     method:
-        ``"gauss4"`` (default), ``"newmark"``, ``"galpha"`` or ``"central"``
-        (see :data:`METHODS`).
-    dt:
-        Fixed nondimensional step (the span is divided into equal steps no longer than
-        ``dt``); default adaptive.
+        A name in :data:`STEPPERS`: ``"gauss4"`` (default), ``"newmark"``, ``"galpha"``
+        or ``"central"`` (the explicit scheme needs ``tether.lumped_mass``).
+    step_s:
+        Fixed step [s] (the span is divided into equal steps no longer than this);
+        default adaptive.
     rtol, atol:
         Local error tolerances of the adaptive implicit schemes (relative to each
-        column's largest deflection / velocity; ``atol`` nondimensional). Not used by
-        ``"central"``, whose step is set by stability (``cfl``).
-    t_eval:
-        Output times (nondimensional, increasing, inside ``t_span``); the state there
-        is interpolated (cubic Hermite) between accepted steps. Default: every accepted
-        step (at most about 20000 rows: past that every second, fourth, ... step). A run
-        stopped by an event returns the ``t_eval`` points before the event; with the
-        default output the event state is the last row.
-    lumped:
-        Lumped string mass (default: consistent for the implicit schemes; ``"central"``
-        always uses lumped mass).
-    load:
-        Tip added mass, damping and force (:class:`TipLoad`).
-    slope_limit:
-        Stop when the largest physical slope ``|dy/dx|`` [rad] exceeds this (the
-        small-slope model no longer holds); ``None`` disables the check.
-    length_floor:
-        Stop when the nondimensional length falls to this value.
+        column's largest deflection / velocity; ``atol`` in the nondimensional
+        deflection ``eta = y / L0``). Not used by ``"central"``, whose step is set by
+        stability (``cfl``).
+    slope_limit_rad:
+        Stop when the largest tether slope ``|dy/dx|`` exceeds this (the small-slope
+        model no longer holds); ``None`` disables the check.
+    length_floor_m:
+        Stop when the length falls to this [m].
     callback:
-        ``callback(t, fraction_done)`` after every accepted step (progress bars).
-    max_step, first_step:
-        Largest / first adaptive step (nondimensional).
+        ``callback(time_s, fraction_done)`` after every accepted step (progress bars).
+    max_step_s, first_step_s:
+        Largest / first adaptive step [s].
     resolve_modes:
         Cap the adaptive step at ``1/steps_per_period`` of the period of mode
         ``resolve_modes`` of the frozen system (updated when ``l`` changes by 5 %).
@@ -497,41 +614,41 @@ def simulate(
         ``status`` 0 (end reached), 1 (event) or -1 (failure: non-finite state or
         step-size underflow; the arrays hold the run up to the failure).
     """
-    from .initial import check_state, lowest_frequencies
-
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
-    disc = discretize(disc)
-    if lumped is None:
-        lumped = method == "central"
-    if method == "central" and not lumped:
-        raise InputError("method 'central' is the explicit lumped-mass scheme; "
-                         "use lumped=True (or None)")
-    s = deployment.system
-    load = load or TipLoad()
-    if t_span is None:
+    if not isinstance(tether, Tether):
+        raise InputError("simulate: the first argument must be a Tether "
+                         "(tetherdyn.Tether(deployment, mesh=...))")
+    if method not in STEPPERS:
+        raise InputError(f"unknown method {method!r}; choose from {', '.join(STEPPERS)}")
+    cls = STEPPERS[method]
+    if cls.requires_lumped and not tether.lumped_mass:
+        raise InputError(f"method {method!r} is an explicit lumped-mass scheme; build the "
+                         "Tether with lumped_mass=True")
+    deployment = tether.deployment
+    disc = tether.disc
+    s = tether.system
+    if t_span_s is None:
         t0, t1 = deployment.horizon
     else:
         try:
-            t0, t1 = (float(x) for x in t_span)
+            a_s, b_s = (float(x) for x in t_span_s)
         except (TypeError, ValueError):
-            raise InputError(f"t_span must be two numbers (start, end), got {t_span!r}") from None
-        if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
-            raise InputError(f"t_span must be finite and increasing, got {t_span!r}")
+            raise InputError(f"t_span_s must be two numbers of seconds (start, end), "
+                             f"got {t_span_s!r}") from None
+        if not (np.isfinite(a_s) and np.isfinite(b_s) and b_s > a_s):
+            raise InputError(f"t_span_s must be finite and increasing, got {t_span_s!r}")
+        t0, t1 = float(s.time_to_nondim(a_s)), float(s.time_to_nondim(b_s))
         deployment.check_times([t0, t1])
     rtol = require_positive("rtol", rtol)
     atol = require_positive("atol", atol)
     cfl = require_positive("cfl", cfl)
-    if dt is not None:
-        dt = require_positive("dt", dt)
-    if max_step is not None:
-        max_step = require_positive("max_step", max_step)
-    if first_step is not None:
-        first_step = require_positive("first_step", first_step)
-    if slope_limit is not None:
-        slope_limit = require_positive("slope_limit", slope_limit, "rad")
-    if length_floor is not None:
-        length_floor = require_positive("length_floor", length_floor)
+    dt = _optional_positive("step_s", step_s, "s")
+    max_step = _optional_positive("max_step_s", max_step_s, "s")
+    first_step = _optional_positive("first_step_s", first_step_s, "s")
+    slope_limit = _optional_positive("slope_limit_rad", slope_limit_rad, "rad")
+    length_floor = _optional_positive("length_floor_m", length_floor_m, "m")
+    dt, max_step, first_step = (None if x is None else float(s.time_to_nondim(x))
+                                for x in (dt, max_step, first_step))
+    length_floor = None if length_floor is None else float(s.length_to_nondim(length_floor))
     if resolve_modes is not None and (not isinstance(resolve_modes, int | np.integer)
                                       or not 1 <= resolve_modes <= disc.n):
         raise InputError(f"resolve_modes must be an integer from 1 to {disc.n}, "
@@ -540,24 +657,34 @@ def simulate(
     rho_infinity = float(rho_infinity)
     if not 0.0 <= rho_infinity <= 1.0:
         raise InputError(f"rho_infinity must be in [0, 1], got {rho_infinity:g}")
-    q, v = check_state(disc, q0, v0)
+    if deflection_m is None:
+        if velocity_m_s is not None:
+            raise InputError("a velocity needs a deflection (pass both, or neither for rest)")
+        deflection_m = np.zeros(disc.n)
+    q, v = check_state(disc.n, deflection_m, velocity_m_s)
+    q = s.length_to_nondim(q)
+    v = v / s.velocity_scale
     n, k = q.shape
-    if t_eval is not None:
-        t_eval = np.asarray(t_eval, dtype=float).ravel()
-        if not np.all(np.isfinite(t_eval)) or np.any(np.diff(t_eval) < 0):
-            raise InputError("t_eval must be finite and non-decreasing")
+    t_eval = None
+    if t_eval_s is not None:
+        t_eval_s = np.asarray(t_eval_s, dtype=float).ravel()
+        if not np.all(np.isfinite(t_eval_s)) or np.any(np.diff(t_eval_s) < 0):
+            raise InputError("t_eval_s must be finite and non-decreasing")
+        t_eval = s.time_to_nondim(t_eval_s)
         tol = 1e-12 * max(1.0, abs(t1))
         if t_eval.size and (t_eval[0] < t0 - tol or t_eval[-1] > t1 + tol):
-            raise InputError(f"t_eval from {s.time_to_si(t_eval[0]):.6g} s to "
-                             f"{s.time_to_si(t_eval[-1]):.6g} s leaves t_span "
-                             f"[{s.time_to_si(t0):.6g}, {s.time_to_si(t1):.6g}] s")
+            raise InputError(f"t_eval_s from {t_eval_s[0]:.6g} s to {t_eval_s[-1]:.6g} s "
+                             f"leaves the time span [{s.time_to_si(t0):.6g}, "
+                             f"{s.time_to_si(t1):.6g}] s")
         t_eval = np.clip(t_eval, t0, t1)
 
-    model = _Model(deployment, disc, lumped, load, k)
-    options = dict(method=method, rtol=rtol, atol=atol, dt=dt, lumped=bool(lumped),
-                   adaptive=dt is None, slope_limit=slope_limit, length_floor=length_floor,
-                   max_step=max_step, first_step=first_step, resolve_modes=resolve_modes,
-                   steps_per_period=steps_per_period, cfl=cfl, n_elements=n, columns=k)
+    model = tether
+    options = dict(method=method, rtol=rtol, atol=atol, step_s=step_s,
+                   lumped_mass=tether.lumped_mass, adaptive=dt is None,
+                   slope_limit_rad=slope_limit, length_floor_m=length_floor_m,
+                   max_step_s=max_step_s, first_step_s=first_step_s,
+                   resolve_modes=resolve_modes, steps_per_period=steps_per_period, cfl=cfl,
+                   n_elements=n, columns=k)
     if method == "galpha":
         options["rho_infinity"] = rho_infinity
     dz = 1.0 / disc.mesh.h[:, None]                  # 1 / element size
@@ -565,7 +692,7 @@ def simulate(
     # --- length floor: the first time l falls to the floor is known from the profile
     t_end, floor_hit = t1, False
     if length_floor is not None:
-        if model.state(t0)[0] <= length_floor:
+        if model.state_nondim(t0)[0] <= length_floor:
             t_end, floor_hit = t0, True
         else:
             t_hit = deployment.time_at_length(length_floor, after=t0)
@@ -573,27 +700,19 @@ def simulate(
                 t_end, floor_hit = t_hit, True
 
     if slope_limit is not None:
-        s0, e0, _ = _slope(q, dz, model.state(t0)[0])
+        s0, e0, _ = _slope(q, dz, model.state_nondim(t0)[0])
         if s0 > slope_limit:
             raise InputError(f"the initial state has slope {s0:.3g} rad at element {e0 + 1}, "
-                             f"above slope_limit = {slope_limit:g} rad; lower the amplitude "
-                             "or pass slope_limit=None")
+                             f"above the slope limit {slope_limit:g} rad; lower the "
+                             "amplitude or raise the slope limit (events.slope_limit_rad; "
+                             "false switches the check off)")
 
     # --- stepper and initial acceleration
-    nsolves = 0
-    if method == "gauss4":
-        stepper = _Gauss4(model)
-    elif method == "galpha":
-        stepper = _GeneralizedAlpha(model, rho_infinity)
-    else:
-        stepper = _Newmark(model, 0.25 if method == "newmark" else 0.0)
-    M0, G0, K0 = model.matrices(t0)
-    rhs0 = -banded.matvec(G0, v) - banded.matvec(K0, q)
-    rhs0[-1] += model.force_at(t0)
-    a = banded.solve(M0, rhs0)
-    nsolves += 1
-    order = _ORDER[method]
-    expo = 1.0 / (order + 1)
+    stepper = cls(model, k, rho_infinity=rho_infinity, cfl=cfl)
+    a = stepper.start(t0, q, v)
+    nsolves = 1
+    expo = 1.0 / (cls.order + 1)
+    by_error = cls.control == "error"
 
     # --- output recording
     out_t: list[float] = []
@@ -620,16 +739,13 @@ def simulate(
     mode_cap = [math.inf, -1.0]                          # cap, l at last update
 
     def update_mode_cap(t):
-        ell = model.state(t)[0]
+        ell = model.state_nondim(t)[0]
         if resolve_modes is None or abs(ell - mode_cap[1]) <= 0.05 * mode_cap[1]:
             return
-        Mt, _, Kt = model.matrices(t)
+        Mt, _, Kt = model.matrices_nondim(t)
         w = lowest_frequencies(Mt, Kt, resolve_modes)[-1]
         mode_cap[0] = 2.0 * math.pi / w / steps_per_period if w > 0 else math.inf
         mode_cap[1] = ell
-
-    def cfl_step(Mt, Kt):
-        return cfl * 2.0 / _omega_max_bound(Mt, Kt)
 
     def scale(x0, x1):
         return atol + rtol * np.maximum(np.max(np.abs(x0), axis=0), np.max(np.abs(x1), axis=0))
@@ -639,8 +755,9 @@ def simulate(
     if fixed:
         nfix = max(1, int(math.ceil((t_end - t0) / dt - 1e-9)))
         h = (t_end - t0) / nfix if t_end > t0 else 0.0
-    elif method == "central":
-        h = cfl_step(M0[1], K0)
+    elif not by_error:
+        M0, _, K0 = model.matrices_nondim(t0)
+        h = stepper.stable_step_at(M0, K0)
     else:
         update_mode_cap(t0)
         if first_step is not None:
@@ -648,6 +765,7 @@ def simulate(
         else:
             # a step of rtol^(1/(p+1)) radians of the state's own frequency (Rayleigh
             # quotients of q and v; the lowest frozen frequency for a state at rest)
+            M0, _, K0 = model.matrices_nondim(t0)
             w = 0.0
             for x in (q, v):
                 xm = banded.quadratic(M0, x)
@@ -679,10 +797,7 @@ def simulate(
                 if nsteps + 1 >= nfix:
                     hs, last = t_end - t, True
             else:
-                if method == "central":
-                    hs = min(h, hmax)
-                else:
-                    hs = min(h, hmax, mode_cap[0])
+                hs = min(h, hmax, mode_cap[0]) if by_error else min(h, hmax)
                 if t + hs >= t_end - 1e-12 * max(1.0, abs(t_end)) or t + 1.01 * hs > t_end:
                     hs, last = t_end - t, True
                 if hs <= hmin_rel * max(1.0, abs(t)):
@@ -693,63 +808,43 @@ def simulate(
                                "motion is probably unstable or rtol/atol are below round-off")
                     break
             # ---- take the step
+            adaptive = by_error and not fixed
             try:
-                if method == "gauss4":
-                    if fixed:
-                        q1, v1, _ = stepper.step(t, hs, q, v)
-                        nsolves += 1
-                        segs = [(t, q, v, None, t + hs, q1, v1, None)]
-                        err = 0.0
-                    else:
-                        hh = 0.5 * hs
-                        qm, vm, _ = stepper.step(t, hh, q, v)
-                        q1, v1, _ = stepper.step(t + hh, hh, qm, vm)
-                        qc, vc, _ = stepper.step(t, hs, q, v)
-                        nsolves += 3
-                        eq = (q1 - qc) / 15.0
-                        ev = (v1 - vc) / 15.0
-                        sq, sv = scale(q, q1), scale(v, v1)
-                        err = float(np.max(np.sqrt((np.sum((eq / sq) ** 2, axis=0)
-                                                    + np.sum((ev / sv) ** 2, axis=0)) / (2 * n))))
-                        segs = [(t, q, v, None, t + hh, qm, vm, None),
-                                (t + hh, qm, vm, None, t + hs, q1, v1, None)]
-                    a1 = None
-                else:
-                    q1, v1, a1 = stepper.step(t, hs, q, v, a)
-                    nsolves += 1
-                    if fixed or method == "central":
-                        err = 0.0
-                    else:
-                        # displacement error of the Newmark family (beta - 1/6) dt^2 da
-                        eq = (abs(stepper.beta - 1.0 / 6.0) * hs * hs) * (a1 - a)
-                        sq = scale(q, q1)
-                        err = float(np.max(np.sqrt(np.sum((eq / sq) ** 2, axis=0) / n)))
-                    if method == "galpha":              # algorithmic acceleration
-                        segs = [(t, q, v, None, t + hs, q1, v1, None)]
-                    else:
-                        segs = [(t, q, v, a, t + hs, q1, v1, a1)]
+                att = stepper.attempt(t, hs, q, v, a, adaptive)
             except np.linalg.LinAlgError:
                 status, event = -1, "non_finite"
                 message = (f"singular step matrix at t = {s.time_to_si(t):.6g} s: the system "
                            "lost its stiffness (divergence) or the step is unusable")
                 break
-            if not math.isfinite(err):
-                err = math.inf
-            if err > 1.0 and not fixed:
-                nrej += 1
-                h = hs * max(shrink, safety * err ** -expo) if math.isfinite(err) else hs * shrink
-                worst = np.abs(eq) / sq
-                worst_node = int(np.argmax(np.max(worst, axis=1))) if worst.size else -1
-                continue
+            nsolves += att.nsolves
+            q1, v1, a1, segs = att.q, att.v, att.a, att.segments
+            err = 0.0
+            if adaptive:
+                sq = scale(q, q1)
+                acc = np.sum((att.error_q / sq) ** 2, axis=0)
+                dof = n
+                if att.error_v is not None:
+                    acc = acc + np.sum((att.error_v / scale(v, v1)) ** 2, axis=0)
+                    dof = 2 * n
+                err = float(np.max(np.sqrt(acc / dof)))
+                if not math.isfinite(err):
+                    err = math.inf
+                if err > 1.0:
+                    nrej += 1
+                    h = (hs * max(shrink, safety * err ** -expo) if math.isfinite(err)
+                         else hs * shrink)
+                    worst = np.abs(att.error_q) / sq
+                    worst_node = int(np.argmax(np.max(worst, axis=1))) if worst.size else -1
+                    continue
             # ---- accept: check each segment
             for ta, qa, va, aa, tb, qb, vb, ab_ in segs:
                 sb = float(qb.sum() + vb.sum())
                 if not math.isfinite(sb):
                     j = fail_node(qb) if fail_node(qb) >= 0 else fail_node(vb)
                     z = disc.mesh.free_nodes[j]
-                    cause = ("the step is above the explicit stability limit or the motion "
-                             "became unstable" if method == "central" else
-                             "the motion became unstable (or the step is far too large)")
+                    cause = ("the motion became unstable (or the step is far too large)"
+                             if by_error else "the step is above the explicit stability "
+                             "limit or the motion became unstable")
                     status, event = -1, "non_finite"
                     message = (f"non-finite state at t = {s.time_to_si(tb):.6g} s, node {j + 1} of "
                                f"{n} (z = {z:.3g}, step {s.time_to_si(tb - ta):.3g} s): {cause}")
@@ -757,22 +852,22 @@ def simulate(
                     break
                 hseg = tb - ta
                 if slope_limit is not None:
-                    lb = model.state(tb)[0]
+                    lb = model.state_nondim(tb)[0]
                     sl, e, c = _slope(qb, dz, lb)
                     if sl > slope_limit:
                         def g(tt, ta=ta, hseg=hseg, qa=qa, va=va, qb=qb, vb=vb):
                             qi, _ = _hermite((tt - ta) / hseg, hseg, qa, va, qb, vb)
-                            return _slope(qi, dz, model.state(tt)[0])[0] - slope_limit
+                            return _slope(qi, dz, model.state_nondim(tt)[0])[0] - slope_limit
                         ga = g(ta)
                         te = brentq(g, ta, tb, xtol=1e-12 * max(1.0, abs(tb))) if ga < 0 else ta
                         qe, ve = _hermite((te - ta) / hseg, hseg, qa, va, qb, vb, aa, ab_)
-                        _, e, c = _slope(qe, dz, model.state(te)[0])
+                        _, e, c = _slope(qe, dz, model.state_nondim(te)[0])
                         zz = disc.mesh.nodes
                         status, event, t_event = 1, "slope_limit", te
                         message = (f"the tether slope reached the small-slope limit "
                                    f"{slope_limit:g} rad at t = {s.time_to_si(te):.6g} s "
-                                   f"(length {s.length_to_si(model.state(te)[0]):.6g} m, element "
-                                   f"{e + 1}, z = {zz[e]:.3g}-{zz[e + 1]:.3g}"
+                                   f"(length {s.length_to_si(model.state_nondim(te)[0]):.6g} m, "
+                                   f"element {e + 1}, z = {zz[e]:.3g}-{zz[e + 1]:.3g}"
                                    + (f", column {c}" if k > 1 else "") + ")")
                         tb, qb, vb = te, qe, ve
                 # outputs in (ta, tb]
@@ -803,11 +898,11 @@ def simulate(
                 t = t_end
             q, v, a = q1, v1, a1 if a1 is not None else a
             if callback is not None:
-                callback(t, (t - t0) / span)
+                callback(float(s.time_to_si(t)), (t - t0) / span)
             # ---- next step size
             if not fixed:
-                if method == "central":
-                    h = cfl_step(stepper.last_Mdiag, stepper.last_K)
+                if not by_error:
+                    h = stepper.stable_step()
                 else:
                     fac = grow if err == 0.0 else min(grow, max(shrink, safety * err ** -expo))
                     h = hs * fac if not last else h
@@ -824,16 +919,15 @@ def simulate(
     Q = np.array(out_q).reshape(-1, n, k)
     V = np.array(out_v).reshape(-1, n, k)
     # energies at the output times (paper eq. 25)
-    ell, ld, ldd = deployment.state(tt)
     kin = np.zeros((tt.size, k))
     pot = np.zeros((tt.size, k))
     for i0 in range(0, tt.size, 2000):                  # chunks bound the (nt, 3, n) stacks
         sl_ = slice(i0, i0 + 2000)
-        Mt, _, Kt = matrices(disc, ell[sl_], ld[sl_], ldd[sl_], s.Ft, s.mt, lumped=lumped,
-                             tip_added_mass=float(load.added_mass))
+        Mt, _, Kt = model.matrices_nondim(tt[sl_])
         with np.errstate(over="ignore", invalid="ignore"):
             kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
-    return Solution(t=tt, q=Q, v=V, length=ell, rate=ld, acceleration=ldd, kinetic=kin,
-                    potential=pot, status=status, message=message, deployment=deployment,
-                    disc=disc, event=event, t_event=t_event, nsteps=nsteps, nrejected=nrej,
-                    method=method, options=options, nsolves=nsolves)
+    return Solution(tether=tether, t_nondim=tt, q_nondim=Q, v_nondim=V, kinetic_nondim=kin,
+                    potential_nondim=pot, status=status, message=message, event=event,
+                    event_time_s=None if t_event is None else float(s.time_to_si(t_event)),
+                    nsteps=nsteps, nrejected=nrej, method=method, options=options,
+                    nsolves=nsolves)

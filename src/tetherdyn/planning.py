@@ -6,7 +6,7 @@ level). The safe ceiling at rate ``v`` and acceleration ``a`` is the length at w
 frozen system diverges: in the continuum, where the effective base tension
 ``F - m a - rhoA (g + a) L - rhoA v^2`` vanishes (:func:`tetherdyn.exact.divergence_length`);
 in a finite-element model of ``n`` elements where its stiffness becomes singular
-(:func:`tetherdyn.stability.critical_length`), which is higher by about half an element.
+(:func:`tetherdyn.stability.critical_length_nondim`), which is higher by about half an element.
 The continuum value is the physical ceiling and the one used for margins; the FE value
 is reported beside it.
 """
@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 from . import exact
 from .errors import InputError, require_finite, require_positive
 from .fem import Discretization, discretize
-from .stability import critical_length
+from .stability import critical_length_nondim
 from .system import System
 
 __all__ = [
@@ -31,11 +31,11 @@ __all__ = [
 @dataclass(frozen=True)
 class SafeElevation:
     """Maximum safe elevation [m]: ``continuum_m`` (physical) and ``fe_m`` (FE model of
-    ``n_elements``), at ``rate_m_s`` and ``acceleration_m_s2``."""
+    ``elements``), at ``rate_m_s`` and ``acceleration_m_s2``."""
 
     continuum_m: float
     fe_m: float
-    n_elements: int
+    elements: int
     rate_m_s: float
     acceleration_m_s2: float
 
@@ -55,11 +55,11 @@ class RequiredLift:
     net_lift_n: float
     current_buoyancy_n: float
     margin_n: float
-    n_elements: int
+    elements: int
 
 
 def _check_rate(rate: float) -> float:
-    v = require_finite("rate", rate)
+    v = require_finite("rate_m_s", rate)
     if v <= 0:
         raise InputError(
             f"rate {v:g} m/s does not pay the tether out: a reel-in empties the tether "
@@ -68,36 +68,37 @@ def _check_rate(rate: float) -> float:
     return v
 
 
-def max_safe_elevation(system: System, rate: float, acceleration: float = 0.0, *,
-                       n_elements: int | Discretization = 50) -> SafeElevation:
+def max_safe_elevation(system: System, rate_m_s: float, acceleration_m_s2: float = 0.0, *,
+                       elements: int | Discretization = 50) -> SafeElevation:
     """Maximum safe elevation [m] at pay-out ``rate`` [m/s] and ``acceleration`` [m/s^2].
 
     The rate and acceleration are those held while passing the ceiling (frozen
     coefficients, as in the deployment chart).
     """
-    v = _check_rate(rate)
-    a = require_finite("acceleration", acceleration)
-    disc = discretize(n_elements)
+    v = _check_rate(rate_m_s)
+    a = require_finite("acceleration_m_s2", acceleration_m_s2)
+    disc = discretize(elements)
     cont = exact.divergence_length(system, v, a)
-    lfe = float(critical_length(disc, system.Ft, system.rate_to_nondim(v),
-                                acceleration=system.acceleration_to_nondim(a), mt=system.mt))
+    lfe = float(critical_length_nondim(
+        disc, system.Ft, system.rate_to_nondim(v),
+        acceleration_nondim=system.acceleration_to_nondim(a), mt=system.mt))
     fe = system.length_to_si(lfe) if lfe > 0 else 0.0
     return SafeElevation(cont, fe, disc.n, v, a)
 
 
-def required_buoyancy(system: System, target_elevation: float, rate: float,
-                      acceleration: float = 0.0, *,
-                      n_elements: int | Discretization = 50) -> RequiredLift:
+def required_buoyancy(system: System, target_elevation_m: float, rate_m_s: float,
+                      acceleration_m_s2: float = 0.0, *,
+                      elements: int | Discretization = 50) -> RequiredLift:
     """Buoyancy [N] whose safe ceiling at ``rate`` [m/s] and ``acceleration`` [m/s^2] is
     ``target_elevation`` [m].
 
     Continuum (closed form): ``F_b = m g + m a + rhoA ((g + a) L + v^2)``. FE: the root
     in ``F_b`` of ``h*_FE(F_b) = L`` (Brent's method; ``h*`` grows with the lift).
     """
-    L = require_positive("target_elevation", target_elevation, "m")
-    v = _check_rate(rate)
-    a = require_finite("acceleration", acceleration)
-    disc = discretize(n_elements)
+    L = require_positive("target_elevation_m", target_elevation_m, "m")
+    v = _check_rate(rate_m_s)
+    a = require_finite("acceleration_m_s2", acceleration_m_s2)
+    disc = discretize(elements)
     s = system
     if s.gravity + a <= 0:
         raise InputError(f"acceleration {a:g} m/s^2 does not exceed -g")
@@ -107,8 +108,9 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
 
     def excess(b):
         ss = s.with_buoyancy(b)
-        lfe = float(critical_length(disc, ss.Ft, ss.rate_to_nondim(v),
-                                    acceleration=ss.acceleration_to_nondim(a), mt=ss.mt))
+        lfe = float(critical_length_nondim(
+            disc, ss.Ft, ss.rate_to_nondim(v),
+            acceleration_nondim=ss.acceleration_to_nondim(a), mt=ss.mt))
         return ss.length_to_si(lfe) - L
 
     lo = weight * (1 + 1e-9) + max(0.0, s.aerostat_mass * a)
@@ -123,12 +125,13 @@ def required_buoyancy(system: System, target_elevation: float, rate: float,
     return RequiredLift(L, fb, fe, net, s.buoyancy, s.buoyancy - fb, disc.n)
 
 
-def describe_plan(system: System, target_elevation: float, rate: float,
-                  acceleration: float = 0.0, *, n_elements: int = 50) -> str:
+def describe_plan(system: System, target_elevation_m: float, rate_m_s: float,
+                  acceleration_m_s2: float = 0.0, *, elements: int = 50) -> str:
     """The plan in words: ceiling, margin to the target and the lift the target needs."""
-    disc = discretize(n_elements)  # one discretization for both
-    h = max_safe_elevation(system, rate, acceleration, n_elements=disc)
-    r = required_buoyancy(system, target_elevation, rate, acceleration, n_elements=disc)
+    disc = discretize(elements)  # one discretization for both
+    h = max_safe_elevation(system, rate_m_s, acceleration_m_s2, elements=disc)
+    r = required_buoyancy(system, target_elevation_m, rate_m_s, acceleration_m_s2,
+                          elements=disc)
     L = r.target_elevation_m
     margin = h.continuum_m - L
     lines = [
@@ -136,7 +139,7 @@ def describe_plan(system: System, target_elevation: float, rate: float,
         f" kg, buoyancy {system.buoyancy / 1e3:g} kN (net lift {system.net_lift / 1e3:.6g} kN)",
         f"deployment: rate {h.rate_m_s:g} m/s, acceleration {h.acceleration_m_s2:g} m/s^2",
         f"maximum safe elevation: {h.continuum_m:.6g} m (continuum); "
-        f"{h.fe_m:.6g} m ({h.n_elements}-element model)",
+        f"{h.fe_m:.6g} m ({h.elements}-element model)",
     ]
     if margin >= 0:
         lines.append(f"target {L:.6g} m: reachable safely, margin {margin:.6g} m "
@@ -147,7 +150,7 @@ def describe_plan(system: System, target_elevation: float, rate: float,
     sign = "spare" if r.margin_n >= 0 else "missing"
     lines.append(
         f"buoyancy needed for the target: {r.buoyancy_n / 1e3:.6g} kN (continuum; net lift "
-        f"{r.net_lift_n / 1e3:.6g} kN), {r.fe_buoyancy_n / 1e3:.6g} kN ({r.n_elements}-element "
+        f"{r.net_lift_n / 1e3:.6g} kN), {r.fe_buoyancy_n / 1e3:.6g} kN ({r.elements}-element "
         f"model); {abs(r.margin_n) / 1e3:.4g} kN {sign} "
         f"({100 * abs(r.margin_n) / system.buoyancy:.3g} % of the current "
         f"{system.buoyancy / 1e3:g} kN)"

@@ -253,8 +253,8 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
     """Real and imaginary parts of the tracked eigenvalues against time (paper Figs. 9,
     11): one line per mode; ``si`` for 1/s against seconds."""
     fig, ax = new_figure(nrows=2, ncols=1, width=6.4, height=5.2, sharex=True)
-    t = history.t_s if si else history.t
-    lam = history.lam_si if si else history.lam
+    t = history.time_s if si else history.t_nondim
+    lam = history.eigenvalue_1_s if si else history.lam_nondim
     for j in range(history.k):
         ax[0].plot(t, lam[:, j].real, f"C{j}", label=f"mode {j + 1}")
         ax[1].plot(t, lam[:, j].imag, f"C{j}")
@@ -283,37 +283,40 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
 
 def _mark(ax, crit, cont):
     if crit.found:
-        ax.axvline(crit.t, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
+        ax.axvline(crit.t_nondim, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
     if cont.found:
-        ax.axvline(cont.t, color="r", ls=":", lw=0.7, label="t* continuum")
+        ax.axvline(cont.t_nondim, color="r", ls=":", lw=0.7, label="t* continuum")
 
 
-def _time_figure(sc, dep, disc, sol, crit, cont, what):
+def _time_figure(sc, tether, sol, crit, cont, what):
     """One time-domain figure (``what``: deflection, energies or scaled) of a run of
-    :func:`run_with_critical_times`."""
+    :func:`~tetherdyn.charts.run_with_critical_times` (nondimensional axes)."""
+    dep = tether.deployment
     vt = float(dep.rate(dep.horizon[0]))
+    t = sol.t_nondim
+    total = sol.total_nondim
     fig, ax = new_figure(width=6.4, height=3.2)
     if what == "deflection":
-        node = min(sc["stability"]["node"], disc.n)
-        ax.plot(sol.t, sol.q[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
+        node = min(sc["stability"]["node"], tether.n)
+        ax.plot(t, sol.q_nondim[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
         ax.set_ylabel("deflection eta = y / L0")
         inset = ax.inset_axes([0.42, 0.52, 0.32, 0.38])
-        inset.plot(sol.t, sol.total[:, 0], "C1", lw=0.8)
+        inset.plot(t, total[:, 0], "C1", lw=0.8)
         inset.set_title("total energy", fontsize=7)
         inset.tick_params(labelsize=6)
     elif what == "energies":
-        ax.plot(sol.t, sol.total[:, 0], label="total E")
-        ax.plot(sol.t, sol.kinetic[:, 0], label="kinetic E_K")
-        ax.plot(sol.t, sol.potential[:, 0], label="potential E_P")
+        ax.plot(t, total[:, 0], label="total E")
+        ax.plot(t, sol.kinetic_nondim[:, 0], label="kinetic E_K")
+        ax.plot(t, sol.potential_nondim[:, 0], label="potential E_P")
         ax.set_ylabel("energy / (F L0)")
-        ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(sol.total[0, 0]))))
+        ax.set_yscale("symlog", linthresh=max(1e-12, float(np.abs(total[0, 0]))))
     else:  # scaled tip
-        ax.plot(sol.t, sol.tip[:, 0] / sol.length, lw=0.8, label="q_end / l")
+        ax.plot(t, sol.tip_nondim[:, 0] / sol.length_nondim, lw=0.8, label="q_end / l")
         ax.set_ylabel("q_end / l")
     _mark(ax, crit, cont)
     ax.set_xlabel("time tbar = t c / L0")
     ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"vt = {vt:g}, {disc.n} elements; {sol.message}", fontsize=8)
+    ax.set_title(f"vt = {vt:g}, {tether.n} elements; {sol.message}", fontsize=8)
     return fig
 
 
@@ -374,7 +377,7 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
     real parts of the first three eigenvalues, with ``t*`` marked."""
     f = cs.forced
     s, sol = f.system, f.solution
-    t_s = s.time_to_si(sol.t)
+    t_s = sol.time_s
     fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
     ax_a, ax_b, ax_c, ax_d = axes.ravel()
     zmax = float(np.max(s.length_to_si(sol.deployment.length(sol.deployment.ppoly.x))))
@@ -384,11 +387,11 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
     ax_a.set_xlabel("wind speed [m/s]")
     ax_a.set_ylabel("altitude [km]")
     ax_a.set_title("(a) steady air-speed profile")
-    tip = s.length_to_si(sol.tip[:, 0])
+    tip = sol.tip_deflection_m[:, 0]
     ax_b.plot(t_s, tip)
     first = cs.critical if cs.critical.found else cs.continuum
-    if first.found and np.any(t_s <= first.t_s):
-        lim = 3.0 * float(np.max(np.abs(tip[t_s <= first.t_s])))
+    if first.found and np.any(t_s <= first.time_s):
+        lim = 3.0 * float(np.max(np.abs(tip[t_s <= first.time_s])))
         if lim > 0 and np.max(np.abs(tip)) > lim:
             ax_b.set_ylim(-lim, lim)    # the divergent growth would flatten the rest
     ax_b.set_xlabel("time [s]")
@@ -401,7 +404,7 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
     ax_c.set_title("(c) ascent rate")
     h = cs.history
     for i in range(h.k):
-        ax_d.plot(h.t_s, h.lam_si[:, i].real, label=f"Re lambda{i + 1}")
+        ax_d.plot(h.time_s, h.eigenvalue_1_s[:, i].real, label=f"Re lambda{i + 1}")
     ax_d.set_yscale("symlog", linthresh=1e-6)
     ax_d.set_xlabel("time [s]")
     ax_d.set_ylabel("Re lambda [1/s]")
@@ -411,7 +414,7 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
                                                              "t* (continuum)")):
         if ct.found:
             for ax in (ax_b, ax_c, ax_d):
-                ax.axvline(ct.t_s, color=style[0], ls=style[1:], lw=0.8, label=label)
+                ax.axvline(ct.time_s, color=style[0], ls=style[1:], lw=0.8, label=label)
     ax_b.legend(fontsize=7) if cs.critical.found or cs.continuum.found else None
     fig.suptitle(title or f"{cs.name}: {cs.verdict}", fontsize=8)
     return fig

@@ -116,11 +116,6 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         sc = sc.updated({"mesh": {"elements": mesh}})
     if not isinstance(eigen_points, int) or eigen_points < 2:
         raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
-    s = sc.build_system()
-    dep = sc.build_deployment(s)
-    disc = sc.build_discretization()
-    lumped = sc.lumped_mass
-    t0, t1 = dep.horizon
     warnings: list[str] = []
 
     # -- the run, the eigenvalue history, the FE critical time and the continuum limit:
@@ -130,22 +125,26 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         cs = run_case_study(sc, eigen_points=eigen_points, callback=callback)
     sol, incl = cs.forced.solution, cs.forced.inclination
     hist, crit, cont = cs.history, cs.critical, cs.continuum
+    tether = sol.tether                 # the scenario's model (with the run's tip load)
+    s, dep, disc, lumped = tether.system, tether.deployment, tether.disc, tether.lumped_mass
+    t0, t1 = dep.horizon
     cut_short = cs.info["run_overrun_fraction"] > 0
-    lam, tq = hist.lam, hist.t
+    lam, tq = hist.lam_nondim, hist.t_nondim
     tt = np.linspace(t0, t1, 4001)
     L, v, _ = dep.state_si(s.time_to_si(tt))
     vmax = float(np.max(v))
     if vmax > 0:                       # a pay-out: ceiling and lift at its fastest rate
-        ceiling = planning.max_safe_elevation(s, vmax, n_elements=disc)
-        need = planning.required_buoyancy(s, float(np.max(L)), vmax, n_elements=disc)
+        ceiling = planning.max_safe_elevation(s, vmax, elements=disc)
+        need = planning.required_buoyancy(s, float(np.max(L)), vmax, elements=disc)
     else:                              # reel-in or hold: nothing diverges, no ceiling
         ceiling = need = None
-    t_fe_s = float(crit.t_s - s.time_to_si(t0)) if crit.found else None
+    t_fe_s = float(crit.time_s - s.time_to_si(t0)) if crit.found else None
     verdict = Verdict(
         stable=not crit.found,
         critical_time_s=t_fe_s,
         critical_length_m=float(crit.length_m) if crit.found else None,
-        continuum_critical_time_s=float(cont.t_s - s.time_to_si(t0)) if cont.found else None,
+        continuum_critical_time_s=(float(cont.time_s - s.time_to_si(t0)) if cont.found
+                                   else None),
         continuum_critical_length_m=float(cont.length_m) if cont.found else None,
         safe_ceiling_m=None if ceiling is None else float(ceiling.continuum_m),
         safe_ceiling_fe_m=None if ceiling is None else float(ceiling.fe_m),
@@ -155,8 +154,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         mode=crit.kind,
     )
 
-    ts = s.time_to_si(sol.t - t0)
-    tip_m = s.length_to_si(sol.tip[:, 0])
+    ts = s.time_to_si(sol.t_nondim - t0)
+    tip_m = sol.tip_deflection_m[:, 0]
     limit = incl.limit_deg
     incl_deg = incl.max_deg[:, 0]
     if incl.exceeded:
@@ -173,7 +172,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         k = np.unravel_index(np.argmin(efold), efold.shape)
         warnings.append(
             f"Flutter: the tracked modes grow; the shortest e-folding time is "
-            f"{efold[k]:.4g} s (mode {k[1] + 1}, at t = {hist.t_s[k[0]] - hist.t_s[0]:.1f} s,"
+            f"{efold[k]:.4g} s (mode {k[1] + 1}, at t = {hist.time_s[k[0]] - hist.time_s[0]:.1f} s,"
             f" length {hist.length_m[k[0]]:.4g} m)."
         )
     if crit.kind == "divergence":
@@ -217,7 +216,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
                    label="small-angle limit")
     axs[1].set_ylabel("max inclination [deg]")
     axs[1].legend(fontsize=8)
-    axs[2].plot(ts, s.length_to_si(sol.length) / 1e3, lw=1.0)
+    axs[2].plot(ts, sol.length_m / 1e3, lw=1.0)
     axs[2].set_ylabel("tether length [km]")
     axs[2].set_xlabel("time since start [s]")
     for ax in axs:

@@ -286,8 +286,6 @@ def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: b
         kwargs["mesh"] = mesh
     if "reduced" in params:
         kwargs["reduced"] = reduced
-    if "progress" in params:
-        kwargs["progress"] = False
     positional = [p for p in params.values()
                   if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
     args = []

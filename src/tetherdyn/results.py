@@ -98,9 +98,9 @@ def to_dataset(
     if system is not None and system != s:
         raise InputError("to_dataset: system differs from the one the solution was computed "
                          "with; its scales would mislabel the results")
-    t = np.asarray(solution.t, dtype=float)
-    q = np.asarray(solution.q, dtype=float)
-    v = np.asarray(solution.v, dtype=float)
+    t = np.asarray(solution.t_nondim, dtype=float)
+    q = np.asarray(solution.q_nondim, dtype=float)
+    v = np.asarray(solution.v_nondim, dtype=float)
     if q.ndim == 2:
         q, v = q[..., None], v[..., None]
     nt, n, k = q.shape
@@ -108,9 +108,11 @@ def to_dataset(
     if zeta.size != n or t.size != nt:
         raise InputError(f"solution: state shape {q.shape} does not match {t.size} times "
                          f"and {zeta.size} nodes")
-    kin = np.asarray(solution.kinetic, dtype=float).reshape(nt, k)
-    pot = np.asarray(solution.potential, dtype=float).reshape(nt, k)
-    ell = np.asarray(solution.length, dtype=float)
+    kin = np.asarray(solution.kinetic_nondim, dtype=float).reshape(nt, k)
+    pot = np.asarray(solution.potential_nondim, dtype=float).reshape(nt, k)
+    ell = np.asarray(solution.length_nondim, dtype=float)
+    rate = np.asarray(solution.rate_nondim, dtype=float)
+    acc = np.asarray(solution.acceleration_nondim, dtype=float)
 
     if k == 1:
         field_dims, series_dims = ("time", "node"), ("time",)
@@ -132,13 +134,11 @@ def to_dataset(
                                      "aerostat (tip) lateral deflection"),
             "length": _var(("time",), ell, "1", "tether length L / L0"),
             "length_m": _var(("time",), L, "m", "tether length"),
-            "rate": _var(("time",), solution.rate, "1", "deployment rate (dL/dt) / c"),
-            "rate_m_s": _var(("time",), s.rate_to_si(np.asarray(solution.rate)), "m/s",
-                             "deployment rate dL/dt"),
-            "acceleration": _var(("time",), solution.acceleration, "1",
+            "rate": _var(("time",), rate, "1", "deployment rate (dL/dt) / c"),
+            "rate_m_s": _var(("time",), s.rate_to_si(rate), "m/s", "deployment rate dL/dt"),
+            "acceleration": _var(("time",), acc, "1",
                                  "deployment acceleration (d2L/dt2) L0 / c^2"),
-            "acceleration_m_s2": _var(("time",),
-                                      s.acceleration_to_si(np.asarray(solution.acceleration)),
+            "acceleration_m_s2": _var(("time",), s.acceleration_to_si(acc),
                                       "m/s^2", "deployment acceleration d2L/dt2"),
             "kinetic_energy": _var(series_dims, kin, "1", "kinetic energy / (F L0)"),
             "potential_energy": _var(series_dims, pot, "1", "potential energy / (F L0)"),
@@ -171,8 +171,8 @@ def to_dataset(
         "nrejected": int(solution.nrejected),
         "elements": int(n),
     }
-    if solution.t_event is not None:
-        info["t_event_s"] = float(s.time_to_si(solution.t_event))
+    if solution.event_time_s is not None:
+        info["t_event_s"] = float(solution.event_time_s)
     ds.attrs.update(netcdf_attrs(info))
     ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
     ds.attrs.update(netcdf_attrs(solution.deployment.as_attrs()))

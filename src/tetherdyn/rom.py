@@ -76,10 +76,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import banded, fem, integrate, stability
+from . import banded, fem, stability
 from .deployment import Deployment
 from .envelope import envelope
 from .errors import InputError, IntegrationError
+from .integrate import simulate
+from .model import Tether
+from .qep import qep_eigenvalues
 
 __all__ = [
     "MODELS",
@@ -445,16 +448,10 @@ class FirstMode:
         return self.lam.imag
 
 
-def first_mode(
-    deployment: Deployment,
-    disc: fem.Discretization,
-    t,
-    q,
-    v,
-    *,
-    lumped: bool = False,
-) -> FirstMode:
-    """Project finite-element states ``q``, ``v`` (nt, n) at times ``t`` onto the first mode.
+def first_mode(tether: Tether, t, q, v) -> FirstMode:
+    """Project finite-element states ``q``, ``v`` (nt, n) at nondimensional times ``t``
+    onto the first mode of ``tether`` (its mass lumping, no tip loads in the analysis of
+    the paper's section III).
 
     See :class:`FirstMode` for the definition. Eigenvalues and right eigenvectors come
     from :func:`tetherdyn.stability.eigenvalues` (dense solver, first mode tracked);
@@ -463,22 +460,21 @@ def first_mode(
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
+    disc = tether.disc
     if q.shape != (t.size, disc.n) or v.shape != q.shape:
         raise InputError(f"first_mode: q and v must have shape ({t.size}, {disc.n})")
-    s = deployment.system
-    hist = stability.eigenvalues(deployment, disc, t, k=1, lumped=lumped, method="dense",
+    hist = stability.eigenvalues(tether, tether.system.time_to_si(t), k=1, method="dense",
                                  vectors=True)
-    lam = hist.lam[:, 0]
+    lam = hist.lam_nondim[:, 0]
     X = hist.vectors[:, :, 0]
-    ell, ld, ldd = deployment.state(t)
-    mats = fem.matrices(disc, ell, ld, ldd, s.Ft, s.mt, lumped=lumped)
+    mats = tether.matrices_nondim(t)
     q1 = np.empty_like(q)
     v1 = np.empty_like(v)
     energy = np.empty(t.size)
     for i in range(t.size):
         M, G, K = mats.M[i], mats.G[i], mats.K[i]
-        lamL, Y = stability.qep_eigenvalues(banded.transpose(M), banded.transpose(G),
-                                            banded.transpose(K), 1, method="dense")
+        lamL, Y = qep_eigenvalues(banded.transpose(M), banded.transpose(G),
+                                  banded.transpose(K), 1, method="dense")
         y = Y[:, int(np.argmin(np.abs(lamL - lam[i])))]
         x = X[i]
         Mc, Gc, Kc = (A.astype(complex) for A in (M, G, K))
@@ -549,55 +545,59 @@ def output_times(deployment: Deployment, *, samples_per_period: float = 40.0,
 
 
 def compare_with_fe(
-    deployment: Deployment,
-    q0: np.ndarray,
-    v0: np.ndarray | None = None,
+    tether: Tether,
+    deflection_m: np.ndarray,
+    velocity_m_s: np.ndarray | None = None,
     *,
-    disc: fem.Discretization | int = 20,
     model: str = "galerkin",
-    t_span: tuple[float, float] | None = None,
+    t_span_s: tuple[float, float] | None = None,
     samples_per_period: float = 40.0,
     modal_instants: int = 200,
     envelope_method: str = "peaks",
-    lumped: bool | None = None,
     method: str | None = None,
     rtol: float = 1e-7,
     atol: float | None = None,
     callback=None,
 ) -> Comparison:
-    """Run the FE model from ``(q0, v0)`` and compare it with the one-mode model and WKB.
+    """Run ``tether`` from an initial state and compare it with the one-mode model and WKB.
 
-    ``q0``, ``v0`` (n,) are the FE initial state (normally the first mode of the frozen
-    system at the start, :func:`tetherdyn.initial.mode`); the one-mode model starts
-    from the same aerostat deflection and velocity, WKB from the same amplitude. The FE
-    run uses :func:`tetherdyn.integrate.simulate` (``method``, ``rtol``, ``atol``;
-    default absolute tolerance ``1e-9`` of the tip amplitude); envelopes use
-    :func:`tetherdyn.envelope.envelope` (``envelope_method``); the FE first mode is
-    evaluated at ``modal_instants`` equally spaced instants (:func:`first_mode`), with
-    the mass matrix (consistent or lumped) the run used (``lumped=None``: the
-    integrator's default for ``method``).
+    ``deflection_m``, ``velocity_m_s`` (n,) are the FE initial state (normally the first
+    mode of the frozen system at the start, :func:`tetherdyn.initial.mode`); the
+    one-mode model starts from the same aerostat deflection and velocity, WKB from the
+    same amplitude. The FE run uses :func:`tetherdyn.integrate.simulate` (``method``,
+    ``rtol``, ``atol``; default absolute tolerance ``1e-9`` of the tip amplitude);
+    envelopes use :func:`tetherdyn.envelope.envelope` (``envelope_method``); the FE
+    first mode is evaluated at ``modal_instants`` equally spaced instants
+    (:func:`first_mode`) with the tether's mass lumping. The comparison itself is in the
+    paper's nondimensional variables (its section III).
     """
-    disc = fem.discretize(disc)
-    q0 = np.asarray(q0, dtype=float).reshape(-1)
-    v0 = np.zeros_like(q0) if v0 is None else np.asarray(v0, dtype=float).reshape(-1)
+    if not isinstance(tether, Tether):
+        raise InputError("compare_with_fe: the first argument must be a Tether")
+    deployment = tether.deployment
+    disc = tether.disc
+    s = tether.system
+    q0 = s.length_to_nondim(np.asarray(deflection_m, dtype=float).reshape(-1))
+    v0 = (np.zeros_like(q0) if velocity_m_s is None
+          else np.asarray(velocity_m_s, dtype=float).reshape(-1) / s.velocity_scale)
     if q0.shape != (disc.n,) or v0.shape != (disc.n,):
-        raise InputError(f"compare_with_fe: q0 and v0 must have {disc.n} entries")
+        raise InputError(f"compare_with_fe: the initial state must have {disc.n} entries")
     amp = float(q0[-1])
     if amp == 0.0:
         raise InputError("compare_with_fe: the initial aerostat deflection must be non-zero")
-    t = output_times(deployment, samples_per_period=samples_per_period, t_span=t_span,
+    span = None if t_span_s is None else tuple(float(s.time_to_nondim(x)) for x in t_span_s)
+    t = output_times(deployment, samples_per_period=samples_per_period, t_span=span,
                      model=model)
-    opts = dict(disc=disc, t_span=(t[0], t[-1]), t_eval=t, rtol=rtol,
-                atol=1e-9 * abs(amp) if atol is None else atol, lumped=lumped,
-                slope_limit=None, callback=callback)
+    opts = dict(t_span_s=(float(s.time_to_si(t[0])), float(s.time_to_si(t[-1]))),
+                t_eval_s=s.time_to_si(t), rtol=rtol,
+                atol=1e-9 * abs(amp) if atol is None else atol,
+                slope_limit_rad=None, callback=callback)
     if method is not None:
         opts["method"] = method
-    sol = integrate.simulate(deployment, q0, v0, **opts)
+    sol = simulate(tether, deflection_m, velocity_m_s, **opts)
     if sol.status != 0:
         raise IntegrationError(f"finite-element run stopped early: {sol.message}")
-    t = sol.t
-    lumped = bool(sol.options["lumped"])
-    fe_tip = sol.tip[:, 0]
+    t = sol.t_nondim
+    fe_tip = sol.tip_nondim[:, 0]
     rom = one_mode_response(deployment, amp, float(v0[-1]), model=model, t_eval=t,
                             t_span=(t[0], t[-1]))
     w = wkb(deployment, t, amplitude=amp, model=model)
@@ -605,11 +605,11 @@ def compare_with_fe(
     rom_env = envelope(t, rom.q, method=envelope_method)
     idx = np.unique(np.linspace(0, t.size - 1, max(2, int(modal_instants))).round().astype(int))
     tm = t[idx]
-    modal = first_mode(deployment, disc, tm, sol.q[idx, :, 0], sol.v[idx, :, 0], lumped=lumped)
+    modal = first_mode(tether, tm, sol.q_nondim[idx, :, 0], sol.v_nondim[idx, :, 0])
     wm = wkb(deployment, tm, amplitude=amp, model=model, t0=float(t[0]))
     z = disc.mesh.free_nodes
     return Comparison(
-        t=t, length=sol.length, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
+        t=t, length=sol.length_nondim, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
         rom_envelope=rom_env, wkb=w, t_modal=tm, modal=modal, wkb_modal=wm,
         rom_energy=rom.energy[idx], z=z, fe_shape=np.real(modal.shape[0]),
         assumed_shape=mode_shape(z), deployment=deployment, model=model,

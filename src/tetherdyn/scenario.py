@@ -47,14 +47,14 @@ import numpy as np
 
 from . import deployment as _dep
 from . import initial as _init
-from . import integrate
 from .errors import InputError, ScenarioError
 from .fem import Discretization, discretize, graded_mesh, uniform_mesh
-from .integrate import Solution, TipLoad, simulate
+from .integrate import METHODS, Solution, simulate
+from .model import Tether, TipLoad
+from .qep import METHODS as _EIGEN_METHODS
 from .results import netcdf_attrs, to_dataset
 from .rom import MODELS as ROM_MODELS
 from .rom import Comparison, compare_with_fe
-from .stability import _METHODS as _EIGEN_METHODS
 from .system import System, table1
 from .tables import check_abscissa, read_columns
 from .wind import INTERPOLATIONS as WIND_INTERPOLATIONS
@@ -491,45 +491,53 @@ class Scenario:
             raise ScenarioError(f"{self.source}: [mesh]: {exc}") from None
         return discretize(mesh)
 
-    def build_initial_state(
-        self,
-        deployment: _dep.Deployment,
-        disc: Discretization,
-        *,
-        added_mass: float = 0.0,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Initial nodal deflections and velocities ``(q0, v0)`` (nondimensional).
-
-        ``added_mass`` (nondimensional) joins the aerostat in the mode shape. Built
-        by :mod:`tetherdyn.initial`.
+    def build(self, *, load: TipLoad | None = None) -> Tether:
+        """The :class:`~tetherdyn.model.Tether` the scenario describes: system, deployment,
+        mesh, mass lumping (:attr:`lumped_mass`) and the tip load of the sections that
+        define one (:attr:`Section.tip_load`, e.g. ``[wind]``), unless ``load`` is given.
         """
+        system = self.build_system()
+        dep = self.build_deployment(system)
+        disc = self.build_discretization()
+        if load is None:
+            builders = [(sec.name, sec.tip_load) for sec in sections()
+                        if sec.tip_load is not None and sec.name in self]
+            if len(builders) > 1:
+                names = ", ".join(f"[{n}]" for n, _ in builders)
+                raise ScenarioError(f"{self.source}: {names} each define the tip load; "
+                                    "give only one")
+            load = builders[0][1](self, dep) if builders else TipLoad()
+        try:
+            return Tether(dep, disc, lumped_mass=self.lumped_mass, load=load)
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: {exc}") from None
+
+    def build_initial_state(self, tether: Tether) -> tuple[np.ndarray, np.ndarray]:
+        """Initial deflection [m] and velocity [m/s] of ``[initial]`` for ``tether``
+        (built by :mod:`tetherdyn.initial`; the tether's added mass shapes a mode)."""
         v = self["initial"]
-        s = deployment.system
-        t0 = deployment.horizon[0]
-        lumped = self.lumped_mass
+        s = tether.system
         kind = v["kind"]
         try:
             if kind == "rest":
-                return _init.rest(disc)
+                return _init.rest(tether)
             if kind == "mode":
                 amp = (s.length_to_si(v["tip_amplitude_nondim"])
                        if v["tip_amplitude_nondim"] is not None else v["tip_amplitude_m"])
-                return _init.mode(deployment, disc, mode=v["mode"], tip_amplitude=amp, t0=t0,
-                                  lumped=lumped, added_mass=added_mass)
+                return _init.mode(tether, mode=v["mode"], tip_amplitude_m=amp)
             if kind == "static":
                 force = (v["tip_force_nondim"] * s.force_scale
                          if v["tip_force_nondim"] is not None else v["tip_force_n"])
-                return _init.static_deflection(deployment, disc, force, t0=t0)
+                return _init.static_deflection(tether, force)
             if kind == "file":
-                return _init.from_arrays(deployment, disc,
-                                         _deflection_from_table(v["file"], disc))
+                return _init.from_arrays(tether, _deflection_from_table(v["file"], tether.disc))
         except InputError as exc:
             raise ScenarioError(f"{self.source}: [initial]: {exc}") from None
         raise ScenarioError(f"{self.source}: [initial]: unknown kind {kind!r}")
 
     def integrator_options(self, deployment: _dep.Deployment) -> dict[str, Any]:
-        """Keyword arguments for :func:`tetherdyn.integrate.simulate` from ``[integrator]``,
-        ``[events]`` and ``[mesh]`` (``t_span``, ``t_eval``, tolerances, events)."""
+        """Keyword arguments for :func:`tetherdyn.integrate.simulate` from ``[integrator]``
+        and ``[events]`` (``t_span_s``, ``t_eval_s``, tolerances, steps, events; SI)."""
         s = deployment.system
         v = self["integrator"]
         ev = self["events"]
@@ -550,28 +558,26 @@ class Scenario:
         else:
             t_eval = np.linspace(t0, t1, v["output_points"])
         opts: dict[str, Any] = {
-            "t_span": (t0, t1),
-            "t_eval": t_eval,
+            "t_span_s": (float(s.time_to_si(t0)), float(s.time_to_si(t1))),
+            "t_eval_s": s.time_to_si(t_eval),
             "rtol": v["rtol"],
             "atol": v["atol"],
-            "slope_limit": ev["slope_limit_rad"] if ev["slope_limit_rad"] is not False else None,
-            "length_floor": (s.length_to_nondim(ev["length_floor_m"])
-                             if ev["length_floor_m"] not in (None, False) else None),
+            "slope_limit_rad": (ev["slope_limit_rad"] if ev["slope_limit_rad"] is not False
+                                else None),
+            "length_floor_m": (ev["length_floor_m"]
+                               if ev["length_floor_m"] not in (None, False) else None),
         }
-        if self["mesh"]["lumped_mass"] is not None:
-            opts["lumped"] = self["mesh"]["lumped_mass"]
         if v["method"] is not None:
-            methods = getattr(integrate, "METHODS", None)
-            if methods is not None and v["method"] not in methods:
+            if v["method"] not in METHODS:
                 raise ScenarioError(
                     f"{self.source}: integrator.method = {v['method']!r} is not allowed; "
-                    f"choose from {', '.join(methods)}" + _suggest(v["method"], list(methods))
+                    f"choose from {', '.join(METHODS)}" + _suggest(v["method"], list(METHODS))
                 )
             opts["method"] = v["method"]
         if v["step_s"] is not None:
-            opts["dt"] = s.time_to_nondim(v["step_s"])
+            opts["step_s"] = v["step_s"]
         if v["max_step_s"] is not None:
-            opts["max_step"] = s.time_to_nondim(v["max_step_s"])
+            opts["max_step_s"] = v["max_step_s"]
         if v["resolve_modes"] is not None:
             opts["resolve_modes"] = v["resolve_modes"]
         if v["steps_per_period"] is not None:
@@ -702,14 +708,13 @@ def run_scenario(
     scenario: Scenario,
     *,
     callback: Callable[[float, float], None] | None = None,
-    load=None,
+    load: TipLoad | None = None,
 ):
-    """Build everything a scenario describes and integrate it.
+    """Build the tether a scenario describes (:meth:`Scenario.build`) and integrate it
+    from its initial state; returns the :class:`~tetherdyn.integrate.Solution`.
 
-    ``load`` is an optional :class:`~tetherdyn.integrate.TipLoad`; by default the tip
-    load comes from the scenario's sections that define one (:attr:`Section.tip_load`).
-    Its added mass also shapes a modal initial state. Returns the
-    :class:`~tetherdyn.integrate.Solution`.
+    ``load`` replaces the tip load of the scenario's sections (its added mass also shapes
+    a modal initial state).
     """
     if load is None:
         for sec in sections():
@@ -717,22 +722,10 @@ def run_scenario(
                 runner = f"{sec.run_by.__module__}.{sec.run_by.__qualname__}"
                 raise ScenarioError(f"{scenario.source}: [{sec.name}] is applied by "
                                     f"{runner} (run_scenario would ignore it)")
-    system = scenario.build_system()
-    dep = scenario.build_deployment(system)
-    disc = scenario.build_discretization()
-    if load is None:
-        builders = [(sec.name, sec.tip_load) for sec in sections()
-                    if sec.tip_load is not None and sec.name in scenario]
-        if len(builders) > 1:
-            names = ", ".join(f"[{n}]" for n, _ in builders)
-            raise ScenarioError(f"{scenario.source}: {names} each define the tip load; "
-                                "give only one")
-        if builders:
-            load = builders[0][1](scenario, dep)
-    added = load.added_mass if load is not None else 0.0
-    q0, v0 = scenario.build_initial_state(dep, disc, added_mass=added)
-    return simulate(dep, q0, v0, disc=disc, load=load, callback=callback,
-                    **scenario.integrator_options(dep))
+    tether = scenario.build(load=load)
+    q0, v0 = scenario.build_initial_state(tether)
+    return simulate(tether, q0, v0, callback=callback,
+                    **scenario.integrator_options(tether.deployment))
 
 
 # ------------------------------------------------ runners of the analyses' sections
@@ -784,7 +777,11 @@ def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, Aero
 
 @dataclass(frozen=True, eq=False)
 class ForcedResponse:
-    """A run in wind: the solution, its inputs, and the inclination check."""
+    """A run in wind: the solution, its inputs, and the inclination check.
+
+    ``load`` is the SI :class:`~tetherdyn.model.TipLoad` of the run (the tether of the
+    solution carries it).
+    """
 
     scenario: object
     wind: WindField | None
@@ -795,8 +792,13 @@ class ForcedResponse:
     start: str
 
     @property
+    def tether(self) -> Tether:
+        """The model of the run (deployment, mesh, lumping, the wind's tip load)."""
+        return self.solution.tether
+
+    @property
     def system(self):
-        return self.solution.deployment.system
+        return self.solution.system
 
     @property
     def deployment(self):
@@ -804,10 +806,10 @@ class ForcedResponse:
 
     def wind_at_aerostat(self) -> np.ndarray:
         """Wind speed [m/s] at the aerostat at each output time (first column)."""
-        s = self.system
+        sol = self.solution
         if self.wind is None:
-            return np.zeros_like(self.solution.t)
-        u = self.wind.speed(s.length_to_si(self.solution.length), s.time_to_si(self.solution.t))
+            return np.zeros_like(sol.time_s)
+        u = self.wind.speed(sol.length_m, sol.time_s)
         return u if u.ndim == 1 else u[:, 0]
 
     def to_dataset(self):
@@ -832,54 +834,63 @@ class ForcedResponse:
         return ds
 
 
-def _prepare(scenario, mesh):
+def _prepare(scenario, mesh) -> tuple[Any, Tether, WindField | None, AeroModel]:
+    """``(scenario, tether, wind, model)`` of a wind run: ``mesh`` elements (if given)
+    and the tip load of ``[wind]`` (SI) in the tether."""
     if mesh is not None:
         scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
-    s = scenario.build_system()
-    dep = scenario.build_deployment(s)
-    disc = scenario.build_discretization()
+    bare = scenario.build(load=TipLoad())
+    s, dep = bare.system, bare.deployment
     wind, model = wind_from_scenario(scenario, s)
     if wind is not None and wind.columns is not None:
         raise InputError("forced response: the wind has several columns; use a sweep")
     if "wind" not in scenario:
-        load = TipLoad()          # no [wind] section: the bare tether, as `simulate` runs it
-    elif wind is None:
-        load = TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
-                       damping=float(s.damping_to_nondim(model.stokes_damping(s))))
+        return scenario, bare, wind, model  # no [wind]: the bare tether, as `simulate` runs it
+    if wind is None:
+        load = TipLoad(added_mass_kg=float(model.added_mass(s)),
+                       damping_n_s_m=float(model.stokes_damping(s)))
     else:
         load = tip_load(model, wind, dep)
-    return scenario, s, dep, disc, wind, model, load
+    return scenario, bare.with_load(load), wind, model
 
 
-def forced_response(scenario, *, mesh: int | None = None, t_end: float | None = None,
+def forced_response(scenario, *, mesh: int | None = None, t_end_s: float | None = None,
                     callback=None) -> ForcedResponse:
     """Integrate a scenario with its ``[wind]`` section (see the module docstring).
 
     ``scenario`` is a :class:`~tetherdyn.scenario.Scenario` or a path; ``mesh``
-    overrides the number of elements; ``t_end`` (nondimensional) ends the run earlier
-    than the scenario does; ``callback(t, fraction)`` reports progress.
+    overrides the number of elements; ``t_end_s`` [s, on the deployment's clock] ends
+    the run earlier than the scenario does; ``callback(time_s, fraction)`` reports
+    progress.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    scenario, s, dep, disc, wind, model, load = _prepare(scenario, mesh)
-    opts = scenario.integrator_options(dep)
-    t0 = opts["t_span"][0]
-    if t_end is not None and t_end < opts["t_span"][1]:
-        if not t_end > t0:
-            raise InputError("forced response: t_end must lie after the start")
-        opts["t_span"] = (t0, float(t_end))
-        te = opts.get("t_eval")
+    return _run_forced(*_prepare(scenario, mesh), t_end_s=t_end_s, callback=callback)
+
+
+def _run_forced(scenario, tether: Tether, wind: WindField | None, model: AeroModel, *,
+                t_end_s: float | None = None, callback=None) -> ForcedResponse:
+    """:func:`forced_response` of a prepared scenario (:func:`_prepare`)."""
+    load = tether.load
+    opts = scenario.integrator_options(tether.deployment)
+    t0_s = opts["t_span_s"][0]
+    if t_end_s is not None and t_end_s < opts["t_span_s"][1]:
+        if not t_end_s > t0_s:
+            raise InputError("forced response: t_end_s must lie after the start")
+        opts["t_span_s"] = (t0_s, float(t_end_s))
+        te = opts.get("t_eval_s")
         if te is not None:
             te = np.asarray(te)
-            opts["t_eval"] = np.append(te[te < t_end], t_end)
+            opts["t_eval_s"] = np.append(te[te < t_end_s], t_end_s)
     start = scenario["wind"]["start"] if "wind" in scenario else "initial"
     if start == "equilibrium":
-        f0 = float(np.atleast_1d(load.force(t0))[0]) if load.force is not None else 0.0
-        q0, v0 = _init.static_deflection(dep, disc, f0 * s.net_lift, t0=t0)
+        f0 = (float(np.atleast_1d(load.force_n(t0_s))[0]) if load.force_n is not None
+              else 0.0)
+        q0, v0 = _init.static_deflection(tether, f0)
     else:
-        q0, v0 = scenario.build_initial_state(dep, disc, added_mass=load.added_mass)
+        q0, v0 = scenario.build_initial_state(tether)
     with np.errstate(over="ignore", invalid="ignore"):
-        sol = simulate(dep, q0, v0, disc=disc, load=load, callback=callback, **opts)
+        sol = simulate(tether, q0, v0, callback=callback, **opts)
     inc = monitor_inclination(sol, limit_deg=scenario["wind"]["inclination_limit_deg"])
     return ForcedResponse(scenario, wind, model, load, sol, inc, start)
 
@@ -889,25 +900,25 @@ def comparison_from_scenario(scenario, *, mesh: int | None = None, reduced: bool
     """:func:`compare_with_fe` for a :class:`~tetherdyn.scenario.Scenario`.
 
     The FE initial state is the scenario's ``[initial]`` (normally the first mode);
-    integrator method and tolerances come from ``[integrator]``, the mesh from
-    ``[mesh]`` (or ``mesh`` elements), the options from ``[rom]``. ``reduced`` asks for
-    a cheaper run (at most 8 elements, 24 samples per period, 60 modal instants).
+    integrator method and tolerances come from ``[integrator]``, the mesh and its mass
+    lumping from ``[mesh]`` (or ``mesh`` elements), the options from ``[rom]``; no tip
+    load (the paper's free vibration). ``reduced`` asks for a cheaper run (at most 8
+    elements, 24 samples per period, 60 modal instants). ``callback(time_s, fraction)``
+    reports the FE run's progress.
     """
     if mesh is not None or reduced:
         n = mesh if mesh is not None else min(8, scenario["mesh"]["elements"])
         scenario = scenario.updated({"mesh": {"elements": int(n)}})
-    s = scenario.build_system()
-    dep = scenario.build_deployment(s)
-    disc = scenario.build_discretization()
-    opts = scenario.integrator_options(dep)
-    q0, v0 = scenario.build_initial_state(dep, disc)
+    tether = scenario.build(load=TipLoad())
+    opts = scenario.integrator_options(tether.deployment)
+    q0, v0 = scenario.build_initial_state(tether)
     r = scenario["rom"]
     return compare_with_fe(
-        dep, q0, v0, disc=disc, model=r["model"], t_span=opts["t_span"],
+        tether, q0, v0, model=r["model"], t_span_s=opts["t_span_s"],
         samples_per_period=24.0 if reduced else r["samples_per_period"],
         modal_instants=min(60, r["modal_instants"]) if reduced else r["modal_instants"],
-        envelope_method=r["envelope"], lumped=opts.get("lumped"), method=opts.get("method"),
-        rtol=opts["rtol"], callback=callback,
+        envelope_method=r["envelope"], method=opts.get("method"), rtol=opts["rtol"],
+        callback=callback,
     )
 
 

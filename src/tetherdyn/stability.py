@@ -10,17 +10,8 @@ is solved. Eigenvalues are nondimensional (per unit ``tbar``); ``lam / time_scal
 ``Im lam >= 0``, and the "first k" modes are the k such eigenvalues of smallest modulus
 (lowest frequencies) at the first instant, then followed continuously.
 
-Solvers
--------
-* ``"dense"``: the standard companion form ``[[0, I], [-M^-1 K, -M^-1 G]]`` and
-  :func:`scipy.linalg.eig` (all ``2n`` eigenvalues; ``O(n^3)``).
-* ``"sparse"``: the linearised pencil ``A z = lam B z`` with ``A = [[0, I], [-K, -G]]``,
-  ``B = diag(I, M)``, ``z = (q, lam q)``, and ARPACK (:func:`scipy.sparse.linalg.eigs`)
-  in shift-invert mode about a real shift ``sigma`` just left of zero. Applying
-  ``(A - sigma B)^-1 B`` costs one solve with the *tridiagonal*
-  ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gttrf`` once per instant, ``gttrs``
-  per iteration): ``O(n)`` per Arnoldi step.
-* ``"auto"``: dense up to 40 unknowns, sparse above.
+Solvers: :mod:`tetherdyn.qep` (dense companion form, or shift-invert ARPACK on the
+tridiagonal ``Q(sigma)``; ``"auto"`` picks by size).
 
 Tracking: modes are followed from instant to instant by matching eigenvectors
 (maximal overlap ``|x_prev^H x|`` of unit vectors, with the distance to the linearly
@@ -78,15 +69,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import lapack
 from scipy.optimize import brentq, linear_sum_assignment
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
+from scipy.sparse.linalg import ArpackNoConvergence
 
 from . import banded
 from .deployment import Deployment
 from .errors import InputError
-from .fem import Discretization, discretize, matrices
-from .progress import progress_bar
+from .fem import Discretization, discretize
+from .model import Tether
+from .qep import (
+    DENSE_MAX_N,
+    RTOL,
+    check_method,
+    check_modes,
+    dense_eigenpairs,
+    mode_representatives,
+    qep_eigenvalues,
+    residual_error,
+    shift_invert_eigenpairs,
+)
 from .system import System
 
 __all__ = [
@@ -94,169 +95,32 @@ __all__ = [
     "EigenHistory",
     "CriticalTime",
     "ConvergenceStudy",
-    "qep_eigenvalues",
     "eigenvalues",
     "classify",
     "critical_time",
-    "critical_length",
+    "critical_length_nondim",
     "effective_base_tension",
     "continuum_critical_time",
     "converged_critical_time",
 ]
 
-RTOL = 1e-9
-"""Relative tolerance on eigenvalues (see the module docstring for its justification)."""
-
-_DENSE_MAX_N = 40
-_METHODS = ("auto", "dense", "sparse")
 STABLE, DIVERGENCE, FLUTTER = "stable", "divergence", "flutter"
-
-
-# =============================================================== QEP at one instant
-def _dense_qep(M: np.ndarray, G: np.ndarray, K: np.ndarray):
-    """All ``2n`` eigenpairs via the dense companion form (baseline)."""
-    n = M.shape[-1]
-    MiK = banded.solve(M, banded.to_dense(K))
-    MiG = banded.solve(M, banded.to_dense(G))
-    C = np.zeros((2 * n, 2 * n))
-    C[:n, n:] = np.eye(n)
-    C[n:, :n] = -MiK
-    C[n:, n:] = -MiG
-    w, V = sla.eig(C, check_finite=False)
-    return w, V[:n]
-
-
-def _sparse_qep(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
-                tol: float = 1e-13):
-    """``nev`` eigenpairs nearest the real shift ``sigma`` (shift-invert ARPACK)."""
-    n = M.shape[-1]
-    Q = sigma * sigma * M + sigma * G + K
-    dl, d, du, du2, ipiv, info = lapack.dgttrf(Q[2, :-1], Q[1], Q[0, 1:])
-    if info != 0:
-        raise np.linalg.LinAlgError("singular shifted matrix")
-    GsM = G + sigma * M
-
-    def op(u):
-        u = np.asarray(u).reshape(-1)
-        u1, u2 = u[:n], u[n:]
-        rhs = -(banded.matvec(M, u2) + banded.matvec(GsM, u1))
-        x1, _ = lapack.dgttrs(dl, d, du, du2, ipiv, rhs)
-        return np.concatenate([x1, u1 + sigma * x1])
-
-    L = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
-    ncv = min(2 * n, max(2 * nev + 1, 20))
-    if v0 is None:  # a fixed start vector: the same input gives the same output
-        v0 = np.random.default_rng(0).standard_normal(2 * n)
-    try:
-        nu, Z = eigs(L, k=nev, which="LM", v0=v0, ncv=ncv, tol=tol, maxiter=20 * n + 1000)
-    except ArpackNoConvergence as exc:
-        nu, Z = exc.eigenvalues, exc.eigenvectors
-        if nu.size < min(nev, 2):
-            raise
-    lam = sigma + 1.0 / nu
-    return lam, Z[:n]
-
-
-def _normalise(X: np.ndarray) -> np.ndarray:
-    """Unit 2-norm columns, phase making the largest component real positive."""
-    X = X / np.linalg.norm(X, axis=0, keepdims=True)
-    idx = np.argmax(np.abs(X), axis=0)
-    ph = X[idx, np.arange(X.shape[1])]
-    return X * (np.abs(ph) / ph)[None, :]
-
-
-def _upper(lam: np.ndarray, X: np.ndarray):
-    """Representatives of the modes: eigenvalues with ``Im >= 0``, sorted by modulus."""
-    keep = lam.imag >= -RTOL * np.abs(lam)
-    keep &= np.isfinite(lam)
-    lam, X = lam[keep], X[:, keep]
-    lam = np.where(np.abs(lam.imag) <= RTOL * np.abs(lam), lam.real + 0j, lam)
-    o = np.argsort(np.abs(lam), kind="stable")
-    return lam[o], _normalise(X[:, o])
-
-
-def _residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column."""
-    Mx = banded.matvec(M, X)
-    Gx = banded.matvec(G, X)
-    Kx = banded.matvec(K, X)
-    r = lam**2 * Mx + lam * Gx + Kx
-    dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.linalg.norm(r, axis=0) / dq
-    return np.where(np.isfinite(e), e, np.inf)
-
-
-def qep_eigenvalues(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 3, *,
-                    method: str = "auto", sigma: float | None = None,
-                    extra: int = 2, v0: np.ndarray | None = None):
-    """Lowest eigenvalues of ``lam^2 M + lam G + K`` for banded ``M, G, K`` at one instant.
-
-    Returns ``(lam, X)``: at least ``k`` mode representatives (``Im lam >= 0``) sorted by
-    modulus (``k + extra`` where available) and their unit eigenvectors (columns of
-    ``X``, shape ``(n, m)``). ``sigma`` is the sparse solver's real shift (default: just
-    left of zero, a thousandth of the smallest mode's modulus estimated from the
-    diagonal). Nondimensional throughout.
-    """
-    n = M.shape[-1]
-    _check_k(k, n)
-    method = _check_method(method)
-    m = min(k + extra, n)
-    if method == "auto":
-        method = "dense" if n <= _DENSE_MAX_N else "sparse"
-    if method == "dense" or 2 * m + 2 >= 2 * n - 1:
-        lam, X = _dense_qep(M, G, K)
-        lam, X = _upper(lam, X)
-        return lam[: max(m, k)], X[:, : max(m, k)]
-    if sigma is None:
-        sigma = -1e-3 * _scale_estimate(M, K)
-    nev = 2 * m + 1
-    for _ in range(4):
-        try:
-            lam, X = _sparse_qep(M, G, K, nev, sigma, v0=v0)
-        except np.linalg.LinAlgError:
-            sigma = sigma * 1.37 if sigma != 0 else -1e-12
-            continue
-        lam, X = _upper(lam, X)
-        if lam.size >= k:
-            return lam[:m], X[:, :m]
-        nev = min(2 * n - 2, 2 * nev)
-    lam, X = _upper(*_dense_qep(M, G, K))  # pragma: no cover - safety net
-    return lam[:m], X[:, :m]
-
-
-def _scale_estimate(M: np.ndarray, K: np.ndarray) -> float:
-    """A frequency scale: ``sqrt(|K_nn| / M_nn)`` at the aerostat (positive)."""
-    s = math.sqrt(abs(K[1, -1]) / abs(M[1, -1])) if M[1, -1] != 0 else 1.0
-    return s if s > 0 and math.isfinite(s) else 1.0
-
-
-def _check_k(k: int, n: int) -> None:
-    if not isinstance(k, int | np.integer) or k < 1:
-        raise InputError(f"k must be a positive integer number of modes, got {k!r}")
-    if k > n:
-        raise InputError(f"k = {k} modes requested but a mesh of {n} elements has only {n}")
-
-
-def _check_method(method: str) -> str:
-    if method not in _METHODS:
-        raise InputError(f"unknown eigen-solver method {method!r}; choose from "
-                         + ", ".join(_METHODS))
-    return method
 
 
 # =================================================================== classification
 def classify(lam, *, rtol: float = RTOL) -> np.ndarray:
     """Classify instants from their eigenvalues ``lam`` (shape ``(..., k)``).
 
-    Returns an array of ``"stable"``, ``"divergence"`` (a real eigenvalue at or past
-    zero: ``|Im| <= rtol |lam|`` and ``Re >= -rtol |lam|``) or ``"flutter"`` (a complex
-    eigenvalue with ``Re > rtol |lam|``), one per instant. Divergence takes precedence.
-    See the module docstring for the choice of ``rtol``.
+    Returns ``"stable"``, ``"divergence"`` (a real eigenvalue at or past zero:
+    ``|Im| <= rtol |lam|`` and ``Re >= -rtol |lam|``) or ``"flutter"`` (a complex
+    eigenvalue with ``Re > rtol |lam|``): a ``str`` for the eigenvalues of one instant
+    (shape ``(k,)`` or a scalar), else an array of shape ``lam.shape[:-1]``, one per
+    instant. Divergence takes precedence. See the module docstring for the choice of
+    ``rtol``.
     """
     lam = np.asarray(lam, dtype=complex)
-    if lam.ndim == 0:
-        lam = lam[None]
+    if lam.ndim <= 1:
+        return str(classify(np.atleast_1d(lam)[None, :], rtol=rtol)[0])
     a = np.abs(lam)
     tol = rtol * a
     real = np.abs(lam.imag) <= tol
@@ -268,7 +132,7 @@ def classify(lam, *, rtol: float = RTOL) -> np.ndarray:
 
 def _kind(lam: np.ndarray, rtol: float = RTOL) -> str:
     """Classification of one instant from its eigenvalues (1-D)."""
-    return str(classify(np.asarray(lam)[None, :], rtol=rtol)[0])
+    return classify(np.asarray(lam), rtol=rtol)
 
 
 def _margin(lam: np.ndarray, rtol: float = RTOL) -> float:
@@ -281,72 +145,88 @@ def _margin(lam: np.ndarray, rtol: float = RTOL) -> float:
 class EigenHistory:
     """Eigenvalues of the first ``k`` modes along a deployment (result of :func:`eigenvalues`).
 
-    Attributes
-    ----------
-    t, t_s:
-        Instants, nondimensional and in seconds (nt,).
-    length, rate, acceleration:
-        Frozen ``l, ldot, lddot`` (nondimensional, (nt,)).
-    lam:
-        Eigenvalues (nt, k), nondimensional, tracked (column j is the same mode at every
-        instant), ``Im >= 0``.
-    vectors:
-        Unit eigenvectors (nt, n, k) on the free nodes (last = aerostat), or None.
-    error:
-        Residual-based error estimate of each eigenvalue (nt, k), nondimensional.
-    classification:
-        ``"stable"`` / ``"divergence"`` / ``"flutter"`` per instant (nt,).
+    SI: ``time_s`` (nt,), ``length_m``, ``rate_m_s``, ``eigenvalue_1_s`` (nt, k) [1/s]
+    (real part the growth rate, imaginary part the angular frequency),
+    ``growth_rate_1_s``, ``angular_frequency_rad_s``, ``efolding_time_s``.
+    Nondimensional (paper variables): ``t_nondim``, ``lam_nondim`` (nt, k, tracked:
+    column j is the same mode at every instant, ``Im >= 0``), ``error_nondim``
+    (residual-based error estimate of each eigenvalue), ``length_nondim``,
+    ``rate_nondim``, ``acceleration_nondim``.
+    ``vectors``: unit eigenvectors (nt, n, k) on the free nodes (last = aerostat), or
+    None. ``classification``: ``"stable"`` / ``"divergence"`` / ``"flutter"`` (nt,).
     """
 
-    t: np.ndarray
-    lam: np.ndarray
+    tether: Tether
+    t_nondim: np.ndarray
+    lam_nondim: np.ndarray
     vectors: np.ndarray | None
-    error: np.ndarray
+    error_nondim: np.ndarray
     classification: np.ndarray
-    length: np.ndarray
-    rate: np.ndarray
-    acceleration: np.ndarray
-    system: System
     method: str
     rtol: float = RTOL
     options: dict = field(default_factory=dict)
 
     @property
-    def k(self) -> int:
-        """Number of tracked modes."""
-        return self.lam.shape[1]
+    def system(self) -> System:
+        """The system analysed."""
+        return self.tether.system
 
     @property
-    def t_s(self) -> np.ndarray:
+    def k(self) -> int:
+        """Number of tracked modes."""
+        return self.lam_nondim.shape[1]
+
+    @property
+    def time_s(self) -> np.ndarray:
         """Instants [s]."""
-        return self.system.time_to_si(self.t)
+        return self.system.time_to_si(self.t_nondim)
+
+    @property
+    def length_nondim(self) -> np.ndarray:
+        """Frozen ``l`` (nt,)."""
+        return np.asarray(self.tether.deployment.length(self.t_nondim))
+
+    @property
+    def rate_nondim(self) -> np.ndarray:
+        """Frozen ``ldot`` (nt,)."""
+        return np.asarray(self.tether.deployment.rate(self.t_nondim))
+
+    @property
+    def acceleration_nondim(self) -> np.ndarray:
+        """Frozen ``lddot`` (nt,)."""
+        return np.asarray(self.tether.deployment.acceleration(self.t_nondim))
 
     @property
     def length_m(self) -> np.ndarray:
         """Tether length = aerostat elevation [m]."""
-        return self.system.length_to_si(self.length)
+        return self.system.length_to_si(self.length_nondim)
 
     @property
-    def lam_si(self) -> np.ndarray:
-        """Eigenvalues in 1/s (real part: growth rate; imaginary: angular frequency)."""
-        return self.system.frequency_to_si(self.lam)
+    def rate_m_s(self) -> np.ndarray:
+        """Deployment rate [m/s] at each instant."""
+        return self.system.rate_to_si(self.rate_nondim)
 
     @property
-    def growth_rate(self) -> np.ndarray:
-        """``Re lam``, nondimensional (nt, k); positive = growing."""
-        return self.lam.real
+    def eigenvalue_1_s(self) -> np.ndarray:
+        """Eigenvalues [1/s] (real part: growth rate; imaginary: angular frequency)."""
+        return self.system.frequency_to_si(self.lam_nondim)
 
     @property
-    def growth_rate_s(self) -> np.ndarray:
-        """``Re lam`` in 1/s (nt, k)."""
-        return self.lam_si.real
+    def growth_rate_1_s(self) -> np.ndarray:
+        """``Re lam`` [1/s] (nt, k); positive = growing."""
+        return self.eigenvalue_1_s.real
+
+    @property
+    def angular_frequency_rad_s(self) -> np.ndarray:
+        """``Im lam`` [rad/s] (nt, k)."""
+        return self.eigenvalue_1_s.imag
 
     @property
     def efolding_time_s(self) -> np.ndarray:
         """Time [s] for a growing mode to grow by a factor e; ``inf`` when not growing
         (``Re lam <= rtol |lam|``)."""
-        g = self.lam.real
-        grow = g > self.rtol * np.abs(self.lam)
+        g = self.lam_nondim.real
+        grow = g > self.rtol * np.abs(self.lam_nondim)
         with np.errstate(divide="ignore"):
             return np.where(grow, self.system.time_scale / np.where(grow, g, 1.0), np.inf)
 
@@ -357,23 +237,26 @@ class EigenHistory:
 
     def to_dataset(self):
         """The history as an :class:`xarray.Dataset` (SI and nondimensional)."""
-        import xarray as xr  # noqa: PLC0415
+        import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
 
         mode = np.arange(1, self.k + 1)
-        coords = {"time_s": ("time", self.t_s), "time_nondim": ("time", self.t),
-                  "mode": ("mode", mode)}
+        coords = {"time_s": ("time", self.time_s, {"units": "s", "long_name": "time"}),
+                  "time_nondim": ("time", self.t_nondim,
+                                  {"units": "1", "long_name": "time tbar = t c / L0"}),
+                  "mode": ("mode", mode, {"units": "1", "long_name": "mode number"})}
         ds = xr.Dataset(
             {
                 "length_m": ("time", self.length_m, {"units": "m",
                                                      "long_name": "tether length = elevation"}),
-                "real_nondim": (("time", "mode"), self.lam.real,
+                "real_nondim": (("time", "mode"), self.lam_nondim.real,
                                 {"long_name": "Re lambda (growth rate)", "units": "1"}),
-                "imag_nondim": (("time", "mode"), self.lam.imag,
+                "imag_nondim": (("time", "mode"), self.lam_nondim.imag,
                                 {"long_name": "Im lambda (angular frequency)", "units": "1"}),
-                "growth_rate": (("time", "mode"), self.growth_rate_s, {"units": "1/s"}),
-                "angular_frequency": (("time", "mode"), self.lam_si.imag, {"units": "rad/s"}),
+                "growth_rate": (("time", "mode"), self.growth_rate_1_s, {"units": "1/s"}),
+                "angular_frequency": (("time", "mode"), self.angular_frequency_rad_s,
+                                      {"units": "rad/s"}),
                 "efolding_time": (("time", "mode"), self.efolding_time_s, {"units": "s"}),
-                "error_nondim": (("time", "mode"), self.error, {"units": "1"}),
+                "error_nondim": (("time", "mode"), self.error_nondim, {"units": "1"}),
                 "classification": ("time", self.classification.astype(str)),
             },
             coords=coords,
@@ -383,92 +266,62 @@ class EigenHistory:
         return ds
 
 
-def _frozen(deployment: Deployment, disc: Discretization, t, *, lumped: bool,
-            added_mass: float, damping):
-    s = deployment.system
-    ell, ld, ldd = deployment.state(t)
-    c = float(damping(float(t))) if callable(damping) else float(damping)
-    return matrices(disc, float(ell), float(ld), float(ldd), s.Ft, s.mt, lumped=lumped,
-                    tip_added_mass=added_mass, tip_damping=c)
-
-
-def _check_options(added_mass: float, damping) -> None:
-    if not (np.isfinite(added_mass) and added_mass >= 0):
-        raise InputError(f"added_mass must be a non-negative number, got {added_mass!r}")
-    if not callable(damping) and not np.isfinite(damping):
-        raise InputError(f"damping must be finite, got {damping!r}")
-
-
 def eigenvalues(
-    deployment: Deployment,
-    disc: Discretization | int,
-    times,
+    tether: Tether,
+    times_s,
     k: int = 3,
     *,
-    lumped: bool = False,
-    added_mass: float = 0.0,
-    damping: float | Callable[[float], float] = 0.0,
     method: str = "auto",
     vectors: bool = True,
     rtol: float = RTOL,
-    progress: bool = False,
+    callback: Callable[[float, float], None] | None = None,
 ) -> EigenHistory:
-    """Eigenvalues of the first ``k`` modes at ``times`` (nondimensional), tracked.
+    """Eigenvalues of the first ``k`` modes of ``tether`` frozen at ``times_s``, tracked.
 
     Parameters
     ----------
-    deployment:
-        The length history; ``times`` must lie inside its horizon.
-    disc:
-        Discretization (or a number of uniform elements).
-    times:
-        Instants ``tbar`` (scalar or 1-D, increasing for tracking).
+    tether:
+        The model (deployment, mesh, mass lumping, tip added mass and damping).
+    times_s:
+        Instants [s] (scalar or 1-D, increasing for tracking) inside the deployment.
     k:
         Number of modes (at most the number of elements).
-    lumped, added_mass, damping:
-        Lumped string mass; nondimensional tip added mass and tip damping (a number or
-        a function of ``tbar``), as in :func:`tetherdyn.fem.matrices`.
     method:
-        ``"auto"``, ``"dense"`` or ``"sparse"`` (module docstring).
+        ``"auto"``, ``"dense"`` or ``"sparse"`` (:mod:`tetherdyn.qep`).
     vectors:
         Keep the eigenvectors (nt, n, k).
     rtol:
         Relative eigenvalue tolerance for the classification.
-    progress:
-        Show a progress bar (on stderr, when it is a terminal; see
-        :func:`tetherdyn.progress.progress_bar`).
+    callback:
+        ``callback(time_s, fraction_done)`` after every instant (progress bars).
     """
-    disc = discretize(disc)
-    _check_k(k, disc.n)
-    method = _check_method(method)
-    _check_options(added_mass, damping)
-    t = np.atleast_1d(deployment.check_times(times)).astype(float)
+    if not isinstance(tether, Tether):
+        raise InputError("eigenvalues: the first argument must be a Tether")
+    disc = tether.disc
+    check_modes(k, disc.n)
+    method = check_method(method)
+    t = np.atleast_1d(tether.check_times_s(times_s)).astype(float)
     if t.ndim != 1 or t.size == 0:
-        raise InputError("times must be a non-empty 1-D array of nondimensional instants")
+        raise InputError("times_s must be a non-empty 1-D array of instants [s]")
     nt, n = t.size, disc.n
     lam_out = np.empty((nt, k), dtype=complex)
     err_out = np.empty((nt, k))
     vec_out = np.empty((nt, n, k), dtype=complex) if vectors else None
-    used = method if method != "auto" else ("dense" if n <= _DENSE_MAX_N else "sparse")
-    opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
-    tracker = _Tracker(deployment, disc, k, used, opts)
-    with progress_bar(description="eigenvalues", quiet=not progress) as advance:
-        for i in range(nt):
-            sel_lam, sel_X, err = tracker.advance(float(t[i]))
-            lam_out[i] = sel_lam
-            err_out[i] = err
-            if vec_out is not None:
-                vec_out[i] = sel_X
-            if advance is not None:
-                advance(float(t[i]), (i + 1) / nt)
-    ell, ld, ldd = deployment.state(t)
+    used = method if method != "auto" else ("dense" if n <= DENSE_MAX_N else "sparse")
+    tracker = _Tracker(tether, k, used)
+    ts = tether.system.time_scale
+    for i in range(nt):
+        sel_lam, sel_X, err = tracker.advance(float(t[i]))
+        lam_out[i] = sel_lam
+        err_out[i] = err
+        if vec_out is not None:
+            vec_out[i] = sel_X
+        if callback is not None:
+            callback(float(t[i]) * ts, (i + 1) / nt)
     return EigenHistory(
-        t=t, lam=lam_out, vectors=vec_out, error=err_out,
-        classification=classify(lam_out, rtol=rtol), length=np.asarray(ell),
-        rate=np.asarray(ld), acceleration=np.asarray(ldd), system=deployment.system,
-        method=used, rtol=rtol,
-        options={"k": k, "n_elements": n, "lumped": int(lumped), "added_mass": added_mass,
-                 "substeps": tracker.substeps},
+        tether=tether, t_nondim=t, lam_nondim=lam_out, vectors=vec_out, error_nondim=err_out,
+        classification=classify(lam_out, rtol=rtol), method=used, rtol=rtol,
+        options={"k": k, "substeps": tracker.substeps, **tether.as_attrs()},
     )
 
 
@@ -482,18 +335,18 @@ class _Tracker:
     overlap below ``_MIN_OVERLAP`` (fast shape changes, e.g. at the onset of divergence).
     """
 
-    def __init__(self, deployment, disc, k, method, opts):
-        self.dep, self.disc, self.k, self.method, self.opts = deployment, disc, k, method, opts
+    def __init__(self, tether: Tether, k: int, method: str):
+        self.tether, self.k, self.method = tether, k, method
         self.t = self.t2 = None
         self.lam = self.lam2 = None
         self.X = None
         self.substeps = 0
 
     def _candidates(self, t, pred):
-        M, G, K = _frozen(self.dep, self.disc, t, **self.opts)
+        M, G, K = self.tether.matrices_nondim(t)
         extra = self.k + 3
         if self.method == "dense":
-            lam, X = _upper(*_dense_qep(M, G, K))
+            lam, X = mode_representatives(*dense_eigenpairs(M, G, K))
             return (M, G, K), lam, X
         if self.lam is None:
             lam, X = qep_eigenvalues(M, G, K, self.k, method=self.method, extra=extra)
@@ -509,10 +362,10 @@ class _Tracker:
         for p in far:
             sh = p * (1.0 + 1e-3)
             try:
-                lam2, X2 = _sparse_qep(M, G, K, 4, sh)
+                lam2, X2 = shift_invert_eigenpairs(M, G, K, 4, sh)
             except (np.linalg.LinAlgError, ArpackNoConvergence):
                 continue
-            lam2, X2 = _upper(lam2, X2)
+            lam2, X2 = mode_representatives(lam2, X2)
             lam, X = np.concatenate([lam, lam2]), np.concatenate([X, X2], axis=1)
         return (M, G, K), lam, X
 
@@ -536,7 +389,7 @@ class _Tracker:
     def advance(self, t):
         """Track to ``t``; returns ``(lam (k,), X (n, k), error (k,))``."""
         mats, lam, X = self._step(t, 0)
-        return lam, X, _residual_error(*mats, lam, X)
+        return lam, X, residual_error(*mats, lam, X)
 
 
 def _match(prev_X, pred, lam, X):
@@ -568,22 +421,24 @@ def _match(prev_X, pred, lam, X):
 class CriticalTime:
     """First instant a deployment stops being stable (result of :func:`critical_time`).
 
-    ``t`` nondimensional and ``t_s`` [s] (NaN when ``kind == "none"``), ``length`` (l*)
-    and ``length_m`` [m], ``elevation_m`` (= length_m), ``rate_m_s`` at ``t*``, ``kind``
+    ``time_s`` [s] (NaN when ``kind == "none"``), ``length_m`` [m] and ``elevation_m``
+    (= ``length_m``: vertical tether), ``rate_m_s`` at ``t*``, ``kind``
     ``"divergence"``, ``"flutter"`` or ``"none"``, ``method`` (``"constant-rate"``,
-    ``"general"``, ``"continuum"``) and a one-line ``message``.
+    ``"general"``, ``"continuum"``), a one-line ``message``, the mesh's ``elements``
+    (None for the continuum), and the nondimensional ``t_nondim`` and
+    ``length_nondim`` (``l*``).
     """
 
-    t: float
-    t_s: float
-    length: float
+    time_s: float
     length_m: float
     elevation_m: float
     rate_m_s: float
     kind: str
     method: str
     message: str
-    n_elements: int | None = None
+    elements: int | None = None
+    t_nondim: float = math.nan
+    length_nondim: float = math.nan
 
     @property
     def found(self) -> bool:
@@ -598,14 +453,14 @@ def _result(dep: Deployment, t: float | None, kind: str, method: str, n: int | N
         t0, t1 = dep.horizon
         msg = (f"stable over the whole deployment (to t = {s.time_to_si(t1):.6g} s, "
                f"L = {s.length_to_si(float(dep.length(t1))):.6g} m){extra}")
-        return CriticalTime(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
-                            "none", method, msg, n)
+        return CriticalTime(math.nan, math.nan, math.nan, math.nan, "none", method, msg, n)
     ell = float(dep.length(t))
     L = s.length_to_si(ell)
     v = s.rate_to_si(float(dep.rate(t)))
     msg = (f"{kind} at t* = {s.time_to_si(t):.6g} s (tbar = {t:.6g}), length = elevation "
            f"= {L:.6g} m, rate {v:.4g} m/s{extra}")
-    return CriticalTime(float(t), float(s.time_to_si(t)), ell, L, L, v, kind, method, msg, n)
+    return CriticalTime(float(s.time_to_si(t)), L, L, v, kind, method, msg, n,
+                        t_nondim=float(t), length_nondim=ell)
 
 
 def _is_constant_rate_ascent(dep: Deployment) -> float | None:
@@ -620,11 +475,12 @@ def _is_constant_rate_ascent(dep: Deployment) -> float | None:
     return vt
 
 
-def critical_length(disc: Discretization | int, Ft: float, rate, *,  # noqa: N803
-                    acceleration: float = 0.0, mt: float = 0.0) -> np.ndarray:
-    """Nondimensional length at which the FE stiffness ``K`` becomes singular.
+def critical_length_nondim(disc: Discretization | int, Ft: float, rate_nondim, *,
+                           acceleration_nondim: float = 0.0, mt: float = 0.0) -> np.ndarray:
+    """Nondimensional length ``l*`` at which the FE stiffness ``K`` becomes singular.
 
-    ``rate`` (``vt``, scalar or array) and ``acceleration`` (``at``) are the frozen
+    For the SI form see :func:`tetherdyn.exact.fe_divergence_length`.
+    ``rate_nondim`` (``vt``, scalar or array) and ``acceleration_nondim`` (``at``) are the frozen
     nondimensional deployment rate and acceleration; ``Ft``, ``mt`` the system's groups.
     For ``at = 0`` (constant rate): ``l* = Ft mu_min(S - vt^2 C, W)`` by vectorised
     Sturm bisection on the symmetric tridiagonal pencil (module docstring). For
@@ -633,8 +489,8 @@ def critical_length(disc: Discretization | int, Ft: float, rate, *,  # noqa: N80
     Returns ``<= 0`` where ``K`` is singular or indefinite at every length.
     """
     disc = discretize(disc)
-    vt = np.asarray(rate, dtype=float)
-    at = float(acceleration)
+    vt = np.asarray(rate_nondim, dtype=float)
+    at = float(acceleration_nondim)
     if at == 0.0:
         A = disc.stiffness[None] - (vt.reshape(-1) ** 2)[:, None, None] * disc.centrifugal[None]
         mu = _pencil_min_eig(A, disc.weight)
@@ -692,13 +548,9 @@ def _pencil_min_eig(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def critical_time(
-    deployment: Deployment,
-    disc: Discretization | int = 50,
+    tether: Tether,
     *,
     k: int = 3,
-    lumped: bool = False,
-    added_mass: float = 0.0,
-    damping: float | Callable[[float], float] = 0.0,
     method: str = "auto",
     samples: int = 48,
     rtol: float = RTOL,
@@ -712,18 +564,22 @@ def critical_time(
     breakpoints) and the crossing of ``max (Re lam - rtol |lam|)`` over the ``k``
     lowest modes is located by :func:`scipy.optimize.brentq`. See the module docstring.
     ``fast_path=False`` forces the general path (for checking one against the other).
+    The tip added mass and damping of ``tether.load`` enter the frozen matrices.
     """
-    disc = discretize(disc)
-    _check_k(k, disc.n)
-    method = _check_method(method)
-    _check_options(added_mass, damping)
+    if not isinstance(tether, Tether):
+        raise InputError("critical_time: the first argument must be a Tether")
+    disc = tether.disc
+    deployment = tether.deployment
+    check_modes(k, disc.n)
+    method = check_method(method)
     if not isinstance(samples, int | np.integer) or samples < 2:
         raise InputError(f"samples must be an integer >= 2, got {samples!r}")
     s = deployment.system
     t0, t1 = deployment.horizon
     vt = _is_constant_rate_ascent(deployment)
+    damping = tether.load.damping_n_s_m
     if fast_path and vt is not None and not callable(damping) and damping >= 0:
-        lstar = float(critical_length(disc, s.Ft, vt))
+        lstar = float(critical_length_nondim(disc, s.Ft, vt))
         if lstar <= float(deployment.length(t0)):
             return _result(deployment, t0, DIVERGENCE, "constant-rate", disc.n,
                            " (already past the critical length at the start)")
@@ -732,13 +588,11 @@ def critical_time(
             return _result(deployment, None, "none", "constant-rate", disc.n)
         return _result(deployment, ts, DIVERGENCE, "constant-rate", disc.n)
 
-    opts = dict(lumped=lumped, added_mass=added_mass, damping=damping)
-
     # Cached per instant: the margin f, the stiffness g and the classification after a
     # root all look at the same instants (grid points, bracket ends).
     @functools.cache
     def frozen(t):
-        return _frozen(deployment, disc, t, **opts)
+        return tether.matrices_nondim(t)
 
     @functools.cache
     def lams(t):
@@ -799,12 +653,18 @@ def _stiffness_min_eig(K: np.ndarray) -> float:
 
 
 # ========================================================================= continuum
-def effective_base_tension(deployment: Deployment, t) -> np.ndarray:
-    """Effective base tension ``P(0, t) - rhoA v^2`` [N] at nondimensional times ``t``.
+def effective_base_tension(deployment: Deployment, time_s) -> np.ndarray:
+    """Effective base tension ``P(0, t) - rhoA v^2`` [N] at times ``time_s`` [s].
 
-    ``P(0, t) = F - m a - rhoA (g + a) L`` (DESIGN section 2); the continuum loses
-    positive definiteness exactly when this reaches zero (DESIGN section 5).
+    ``P(0, t) = F - m a - rhoA (g + a) L`` (the vertical balance); the continuum loses
+    positive definiteness exactly when this reaches zero.
     """
+    s = deployment.system
+    return _effective_base_tension_nondim(deployment, s.time_to_nondim(
+        np.asarray(time_s, dtype=float)))
+
+
+def _effective_base_tension_nondim(deployment: Deployment, t) -> np.ndarray:
     s = deployment.system
     t = deployment.check_times(t)
     ell, vt, at = deployment.state(t)
@@ -822,7 +682,7 @@ def continuum_critical_time(deployment: Deployment) -> CriticalTime:
     s = deployment.system
     pp = deployment.ppoly
     t0, t1 = deployment.horizon
-    if effective_base_tension(deployment, t0) <= 0:
+    if _effective_base_tension_nondim(deployment, t0) <= 0:
         return _result(deployment, t0, DIVERGENCE, "continuum", None,
                        " (effective base tension not positive at the start)")
     for i in range(pp.x.size - 1):
@@ -855,58 +715,57 @@ _CRITICAL_TIME_OPTIONS = frozenset(
 class ConvergenceStudy:
     """FE critical times on refined uniform meshes and their extrapolation to ``h -> 0``.
 
-    ``n_elements``, ``h`` and ``t`` (nondimensional t* per mesh), ``order`` (observed,
-    from the last three meshes), ``extrapolated`` / ``extrapolated_s`` (Richardson with
-    the observed order), ``continuum`` / ``continuum_s`` (closed form) and their
-    ``relative_difference``.
+    ``elements`` (per mesh), ``time_s`` and ``length_m`` (t* and l* per mesh),
+    ``order`` (observed, from the last three meshes), ``extrapolated_s`` (Richardson with
+    the observed order), ``continuum_s`` (closed form) and their
+    ``relative_difference``; ``h_nondim`` the element sizes and ``t_nondim`` the
+    nondimensional t* per mesh.
     """
 
-    n_elements: tuple[int, ...]
-    h: np.ndarray
-    t: np.ndarray
+    elements: tuple[int, ...]
+    time_s: np.ndarray
+    length_m: np.ndarray
     order: float
-    extrapolated: float
     extrapolated_s: float
-    continuum: float
     continuum_s: float
     relative_difference: float
-    length_m: np.ndarray
+    h_nondim: np.ndarray
+    t_nondim: np.ndarray
 
 
 def converged_critical_time(
-    deployment: Deployment,
-    n_elements: Sequence[int] = (20, 40, 80),
+    tether: Tether,
+    elements: Sequence[int] = (20, 40, 80),
     **options,
 ) -> ConvergenceStudy:
-    """FE ``t*`` on uniform meshes refined by a constant ratio, observed order,
-    Richardson extrapolation to zero element size, and the continuum value.
+    """FE ``t*`` of ``tether`` on uniform meshes refined by a constant ratio, observed
+    order, Richardson extrapolation to zero element size, and the continuum value.
 
     ``options`` are passed to :func:`critical_time` (its keyword-only options: ``k``,
-    ``lumped``, ``added_mass``, ``damping``, ``method``, ``samples``, ``rtol``,
-    ``fast_path``); unknown names are refused.
+    ``method``, ``samples``, ``rtol``, ``fast_path``); unknown names are refused.
     """
     bad = set(options) - _CRITICAL_TIME_OPTIONS
     if bad:
         raise InputError(f"converged_critical_time: unknown option(s) {sorted(bad)}")
-    ns = tuple(int(n) for n in n_elements)
+    ns = tuple(int(n) for n in elements)
     if len(ns) < 3 or any(b <= a for a, b in zip(ns, ns[1:], strict=False)):
-        raise InputError("n_elements: give at least three increasing mesh sizes")
+        raise InputError("elements: give at least three increasing mesh sizes")
     ratios = [b / a for a, b in zip(ns, ns[1:], strict=False)]
     if max(ratios) - min(ratios) > 1e-12 * max(ratios):
-        raise InputError("n_elements must grow by a constant ratio (e.g. 20, 40, 80)")
-    res = [critical_time(deployment, n, **options) for n in ns]
+        raise InputError("elements must grow by a constant ratio (e.g. 20, 40, 80)")
+    res = [critical_time(tether.with_mesh(n), **options) for n in ns]
     if any(not r.found for r in res):
         raise InputError("converged_critical_time: the deployment stays stable on some mesh")
-    t = np.array([r.t for r in res])
+    t = np.array([r.t_nondim for r in res])
     rr = ratios[0]
     d1, d2 = t[-3] - t[-2], t[-2] - t[-1]
     order = math.log(abs(d1 / d2)) / math.log(rr) if d2 != 0 and d1 / d2 > 0 else math.nan
     p = order if np.isfinite(order) else 1.0
     ext = t[-1] - d2 / (rr**p - 1.0)
-    cont = continuum_critical_time(deployment)
-    s = deployment.system
-    rel = abs(ext - cont.t) / abs(cont.t) if cont.found else math.nan
-    return ConvergenceStudy(ns, 1.0 / np.array(ns, dtype=float), t, order, float(ext),
-                            float(s.time_to_si(ext)), cont.t, cont.t_s, rel,
-                            np.array([r.length_m for r in res]))
+    cont = continuum_critical_time(tether.deployment)
+    s = tether.system
+    rel = abs(ext - cont.t_nondim) / abs(cont.t_nondim) if cont.found else math.nan
+    return ConvergenceStudy(ns, s.time_to_si(t), np.array([r.length_m for r in res]),
+                            order, float(s.time_to_si(ext)), cont.time_s, rel,
+                            1.0 / np.array(ns, dtype=float), t)
 

@@ -29,8 +29,8 @@ from . import stability
 from .deployment import Deployment
 from .envelope import envelope as _envelope
 from .errors import InputError, ScenarioError, require_finite
-from .fem import Discretization, discretize
 from .integrate import Solution, simulate
+from .model import Tether, TipLoad
 from .results import netcdf_attrs
 from .scenario import gust_amplitude, wind_from_scenario
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
@@ -38,7 +38,7 @@ from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 __all__ = [
     "SweepResult",
     "frequency_sweep",
-    "natural_frequencies",
+    "frozen_frequencies_nondim",
     "crossing_times",
     "sweep_from_scenario",
 ]
@@ -151,7 +151,7 @@ class SweepResult:
 
 def _peak_inclination(sol: Solution) -> np.ndarray:
     """Largest element inclination [deg] over the run, per column (k,)."""
-    th = np.abs(inclination(sol.q, sol.disc.mesh.nodes, sol.length))
+    th = np.abs(inclination(sol.q_nondim, sol.disc.mesh.nodes, sol.length_nondim))
     return np.degrees(th.max(axis=(0, 1)))
 
 
@@ -162,19 +162,14 @@ def _nanmax0(a: np.ndarray) -> np.ndarray:
 
 
 # -------------------------------------------------------------------- eigenvalues
-def natural_frequencies(deployment: Deployment, disc: Discretization, times, *,
-                        modes: int = 3, added_mass: float = 0.0, damping: float = 0.0,
-                        lumped: bool = False) -> np.ndarray:
-    """First ``modes`` natural angular frequencies (nondimensional) at ``times``.
-
-    The imaginary parts of the quasi-static eigenvalues from
-    :func:`tetherdyn.stability.eigenvalues`, in increasing order; shape ``(nt, modes)``.
-    ``added_mass`` and ``damping`` are the nondimensional tip added mass and damping.
+def frozen_frequencies_nondim(tether: Tether, t_nondim, *, modes: int = 3) -> np.ndarray:
+    """First ``modes`` natural angular frequencies (nondimensional) of ``tether`` frozen
+    at nondimensional times ``t_nondim``: the imaginary parts of the quasi-static
+    eigenvalues (:func:`tetherdyn.stability.eigenvalues`), increasing; ``(nt, modes)``.
     """
-    hist = stability.eigenvalues(deployment, disc, np.asarray(times, dtype=float), k=modes,
-                                 added_mass=added_mass, damping=damping, lumped=lumped,
-                                 vectors=False)
-    w = np.sort(np.abs(hist.lam.imag), axis=-1)
+    t = np.asarray(t_nondim, dtype=float)
+    hist = stability.eigenvalues(tether, tether.system.time_to_si(t), k=modes, vectors=False)
+    w = np.sort(np.abs(hist.lam_nondim.imag), axis=-1)
     return w[..., :modes]
 
 
@@ -205,42 +200,40 @@ def crossing_times(t: np.ndarray, curve: np.ndarray, level) -> np.ndarray:
 
 # -------------------------------------------------------------------------- sweep
 def frequency_sweep(
-    deployment: Deployment,
-    frequencies,
+    tether: Tether,
+    frequencies_rad_s,
     *,
-    amplitude: float,
+    amplitude_m_s: float,
     model: AeroModel | None = None,
     steady_wind: WindField | None = None,
-    disc: Discretization | int = 50,
-    q0: np.ndarray | None = None,
-    v0: np.ndarray | None = None,
+    deflection_m: np.ndarray | None = None,
+    velocity_m_s: np.ndarray | None = None,
     modes: int = 3,
     eigen_points: int = 200,
     stability_added_mass: bool = True,
     envelope_method: str = "peaks",
     batched: bool = True,
     output_points: int | None = None,
-    t_span: tuple[float, float] | None = None,
+    t_span_s: tuple[float, float] | None = None,
     method: str | None = None,
-    dt: float | None = None,
+    step_s: float | None = None,
     rtol: float = 1e-6,
     atol: float = 1e-12,
-    lumped: bool = False,
     adaptive: bool = False,
     steps_per_period: float = 32.0,
-    options: dict | None = None,
-    inclination_limit: float = 5.0,
+    inclination_limit_deg: float = 5.0,
     callback=None,
 ) -> SweepResult:
     """Tip response to uniform gusts ``amplitude sin(w t)`` for each ``w`` in ``frequencies``.
 
     Parameters
     ----------
-    deployment:
-        The length history (its system gives the scales).
-    frequencies:
+    tether:
+        The model (deployment, mesh, mass lumping); its tip load is replaced by the
+        gusts' (and the steady wind's) load.
+    frequencies_rad_s:
         Gust angular frequencies [rad/s], shape (k,).
-    amplitude:
+    amplitude_m_s:
         Gust amplitude [m/s].
     model:
         Aerodynamic model (default "paper"); "drag" is refused (its damping depends on
@@ -248,10 +241,8 @@ def frequency_sweep(
     steady_wind:
         Optional steady field added to every column; its response is removed before the
         envelope.
-    disc, lumped:
-        Mesh (or number of elements) and lumped string mass.
-    q0, v0:
-        Initial state (n,) shared by all columns (default: at rest, undeflected).
+    deflection_m, velocity_m_s:
+        Initial state (n,) [m, m/s] shared by all columns (default: at rest, undeflected).
     modes, eigen_points:
         Natural frequencies computed and the number of instants of the analysis.
     stability_added_mass:
@@ -272,22 +263,22 @@ def frequency_sweep(
         unresolved modes bounded (they carry little tip motion); the resolved response
         has a phase error of about ``(w dt)^4 / 4320`` per step for the 4th-order Gauss
         scheme (3e-7 at 32 steps per period). ``adaptive=True`` uses ``rtol``/``atol``.
-    t_span, method, dt, rtol, atol, callback:
-        Passed to :func:`tetherdyn.integrate.simulate` (nondimensional times).
-    inclination_limit:
+    t_span_s, method, step_s, rtol, atol, callback:
+        Passed to :func:`tetherdyn.integrate.simulate` (SI).
+    inclination_limit_deg:
         Small-angle limit [deg] of the warning (:attr:`SweepResult.warning`).
-    options:
-        Further keyword options of :func:`tetherdyn.integrate.simulate` (``max_step``,
-        ``resolve_modes``, ...); unknown names are refused there.
     """
+    if not isinstance(tether, Tether):
+        raise InputError("frequency_sweep: the first argument must be a Tether")
     model = model if model is not None else AeroModel("paper")
-    disc = discretize(disc)
+    deployment = tether.deployment
+    disc = tether.disc
     s = deployment.system
-    w_si = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    w_si = np.atleast_1d(np.asarray(frequencies_rad_s, dtype=float))
     if w_si.ndim != 1 or w_si.size == 0 or not np.all(np.isfinite(w_si)) or np.any(w_si <= 0):
         raise InputError("sweep: frequencies must be a non-empty list of positive numbers "
                          "[rad/s]")
-    amp = require_finite("gust amplitude", amplitude)
+    amp = require_finite("amplitude_m_s", amplitude_m_s)
     if model.name == "drag":
         raise InputError("sweep: the 'drag' model's damping depends on the wind at the "
                          "aerostat; use 'paper' or 'inviscid' for sweeps")
@@ -299,50 +290,48 @@ def frequency_sweep(
     ws = np.concatenate([w_si, [0.0]]) if with_steady else w_si
     if with_steady:
         amps[-1] = 0.0
-    t0, t1 = t_span if t_span is not None else deployment.horizon
+    t0, t1 = (deployment.horizon if t_span_s is None
+              else tuple(float(s.time_to_nondim(x)) for x in t_span_s))
     wn = s.frequency_to_nondim(w_si)
     if output_points is None:
         output_points = int(max(2001, np.ceil(24 * wn.max() * (t1 - t0) / (2 * np.pi)) + 1))
     t_eval = np.linspace(t0, t1, int(output_points))
     n = disc.n
-    q0 = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n)
-    v0 = np.zeros(n) if v0 is None else np.asarray(v0, dtype=float).reshape(n)
-    opts = dict(disc=disc, t_span=(t0, t1), t_eval=t_eval, rtol=rtol, atol=atol,
-                lumped=lumped, slope_limit=None)
+    q0 = np.zeros(n) if deflection_m is None else np.asarray(deflection_m, float).reshape(n)
+    v0 = np.zeros(n) if velocity_m_s is None else np.asarray(velocity_m_s, float).reshape(n)
+    opts = dict(t_span_s=(float(s.time_to_si(t0)), float(s.time_to_si(t1))),
+                t_eval_s=s.time_to_si(t_eval), rtol=rtol, atol=atol, slope_limit_rad=None)
     if method is not None:
         opts["method"] = method
-    if dt is not None:
-        opts["dt"] = dt
-    reserved = set(opts) | {"load", "callback", "q0", "v0", "deployment"}
-    for key, value in dict(options or {}).items():
-        if key in reserved:
-            raise InputError(f"sweep: option {key!r} is set by the sweep itself")
-        opts[key] = value
+    if step_s is not None:
+        opts["step_s"] = step_s
 
     te = np.linspace(t0, t1, int(eigen_points))
     load0 = tip_load(model, UniformGust(0.0, 1.0), deployment)
-    nat = natural_frequencies(deployment, disc, te, modes=modes,
-                              added_mass=load0.added_mass if stability_added_mass else 0.0,
-                              damping=load0.damping_at(t0) if stability_added_mass else 0.0,
-                              lumped=lumped)
-    if dt is None and not adaptive:
+    frozen = tether.with_load(
+        TipLoad(added_mass_kg=load0.added_mass_kg,
+                damping_n_s_m=(load0.damping_n_s_m if not callable(load0.damping_n_s_m)
+                               else load0.damping_n_s_m(float(s.time_to_si(t0)))))
+        if stability_added_mass else TipLoad())
+    nat = frozen_frequencies_nondim(frozen, te, modes=modes)
+    if step_s is None and not adaptive:
         if not steps_per_period > 0:
             raise InputError("sweep: steps_per_period must be positive")
         w_fast = max(float(wn.max()), float(np.max(nat[:, 0])))
-        opts["dt"] = 2.0 * np.pi / (steps_per_period * w_fast)
+        opts["step_s"] = float(s.time_to_si(2.0 * np.pi / (steps_per_period * w_fast)))
 
     def run(a, w, cb):
         gust = UniformGust(a, w)
         wind = gust if steady_wind is None else steady_wind + gust
-        load = tip_load(model, wind, deployment)
         kk = a.size
-        return simulate(deployment, np.repeat(q0[:, None], kk, axis=1),
-                        np.repeat(v0[:, None], kk, axis=1), load=load, callback=cb, **opts)
+        return simulate(tether.with_load(tip_load(model, wind, deployment)),
+                        np.repeat(q0[:, None], kk, axis=1), np.repeat(v0[:, None], kk, axis=1),
+                        callback=cb, **opts)
 
     if batched:
         sol = run(amps, ws, callback)
-        tip_all, energy_all = sol.tip, sol.total
-        t_out = sol.t
+        tip_all, energy_all = sol.tip_nondim, sol.total_nondim
+        t_out = sol.t_nondim
         peak = _peak_inclination(sol)
     else:
         tips, ens, peaks, sol = [], [], [], None
@@ -352,11 +341,11 @@ def frequency_sweep(
                 def cb(t, f, j=j):
                     callback(t, (j + f) / amps.size)
             sj = run(amps[j:j + 1], ws[j:j + 1], cb)
-            tips.append(sj.tip[:, 0])
-            ens.append(sj.total[:, 0])
+            tips.append(sj.tip_nondim[:, 0])
+            ens.append(sj.total_nondim[:, 0])
             peaks.append(_peak_inclination(sj)[0])
             sol = sj if sol is None else sol
-            t_out = sj.t
+            t_out = sj.t_nondim
         tip_all, energy_all = np.column_stack(tips), np.column_stack(ens)
         peak = np.array(peaks)
     tip = tip_all[:, :k] - (tip_all[:, k:] if with_steady else 0.0)
@@ -368,14 +357,15 @@ def frequency_sweep(
             pass    # fewer than two half-cycles: envelope undefined for this column
     rt = crossing_times(te, nat, wn)
     info = {"aero_model": model.name, "batched": int(batched), "elements": n,
-            "step": float(opts.get("dt", np.nan)),
+            "step": (float(s.time_to_nondim(opts["step_s"])) if "step_s" in opts
+                     else np.nan),
             "stability_added_mass": int(stability_added_mass),
             "envelope_method": envelope_method, "columns": int(amps.size)}
     return SweepResult(deployment=deployment, frequencies=wn, amplitude=amp, t=t_out,
                        length=deployment.length(t_out), tip=tip, envelope=env,
                        energy=energy_all[:, :k], eigen_times=te, natural=nat,
                        resonance_times=rt, solution=sol if batched else None, info=info,
-                       peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit)
+                       peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit_deg)
 
 
 def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
@@ -389,9 +379,9 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
         scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
     elif reduced:
         scenario = scenario.updated({"mesh": {"elements": min(20, scenario["mesh"]["elements"])}})
-    s = scenario.build_system()
-    dep = scenario.build_deployment(s)
-    disc = scenario.build_discretization()
+    tether = scenario.build(load=TipLoad())
+    s = tether.system
+    dep = tether.deployment
     sv, wv = scenario["sweep"], scenario["wind"]
     if "sweep" not in scenario:
         raise ScenarioError(f"{scenario.source}: missing section [sweep]")
@@ -415,20 +405,18 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
     if sv["frequency_count"] is not None:
         w = np.linspace(w[0], w[-1], count)
     opts = dict(scenario.integrator_options(dep))
-    t_span = opts.pop("t_span")
-    opts.pop("t_eval", None)          # the sweep samples the fastest gust itself
-    opts.pop("slope_limit", None)     # a sweep runs through (the monitor reports)
-    lumped = bool(opts.pop("lumped", False))
-    rtol, atol = opts.pop("rtol"), opts.pop("atol")
-    method, dt = opts.pop("method", None), opts.pop("dt", None)
-    opts = {k: v for k, v in opts.items() if v is not None}
+    unused = sorted(k for k in ("max_step_s", "resolve_modes", "steps_per_period",
+                                "length_floor_m") if opts.get(k) is not None)
+    if unused:
+        raise ScenarioError(f"{scenario.source}: a sweep takes its step from [sweep]; "
+                            f"remove {', '.join(unused)} from [integrator]/[events]")
     return frequency_sweep(
-        dep, w, amplitude=amp, model=model, steady_wind=steady, disc=disc,
+        tether, w, amplitude_m_s=amp, model=model, steady_wind=steady,
         modes=sv["modes"], eigen_points=min(60, sv["eigen_points"]) if reduced
         else sv["eigen_points"],
         stability_added_mass=wv["stability_added_mass"], envelope_method=sv["envelope_method"],
-        inclination_limit=wv["inclination_limit_deg"],
+        inclination_limit_deg=wv["inclination_limit_deg"],
         batched=sv["batched"] if batched is None else batched,
-        t_span=t_span, method=method, dt=dt, rtol=rtol, atol=atol, lumped=lumped,
-        options=opts, callback=callback,
+        t_span_s=opts["t_span_s"], method=opts.get("method"), step_s=opts.get("step_s"),
+        rtol=opts["rtol"], atol=opts["atol"], callback=callback,
     )

@@ -63,9 +63,9 @@ but defaults to ``viscosity = 0`` as in the paper (which takes air to be invisci
 the aerostat's Reynolds number (about 1e8) the Stokes law is meaningless and its force
 is a fraction of a newton.
 
-All models return a :class:`~tetherdyn.integrate.TipLoad` in nondimensional form via the
-system's conversions (``force_to_nondim``, ``damping_to_nondim``, ``mass_to_nondim``).
-The paper's nondimensional wind is ``u~ = u sqrt(rhoA / F) = u / c`` (its eq. 29): a gust
+All models return a :class:`~tetherdyn.model.TipLoad` in SI (kg, N s/m, N against
+time in s); the :class:`~tetherdyn.model.Tether` converts. The paper's nondimensional
+wind is ``u~ = u sqrt(rhoA / F) = u / c`` (its eq. 29): a gust
 ``u~ = 0.1 sin(w~ tbar)`` is :meth:`UniformGust.nondimensional`.
 """
 
@@ -81,7 +81,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .deployment import Deployment
 from .errors import InputError, require_finite, require_positive
-from .integrate import TipLoad
+from .model import TipLoad
 from .system import System
 from .tables import check_abscissa, read_columns
 
@@ -529,12 +529,11 @@ def tip_force(model: AeroModel, system: System, wind: WindField, altitude, rate,
 
 
 def tip_load(model: AeroModel, wind: WindField, deployment: Deployment) -> TipLoad:
-    """The :class:`~tetherdyn.integrate.TipLoad` of ``model`` in ``wind`` along a deployment.
+    """The :class:`~tetherdyn.model.TipLoad` of ``model`` in ``wind`` along a deployment.
 
-    Nondimensional: added mass ``/(rhoA L0)``, damping and force through the system's
-    conversions; the force is a function of nondimensional time returning one value per
-    wind column. The "drag" model's damping follows ``|u|`` at the aerostat, so it
-    needs a single-column wind.
+    SI: added mass [kg], damping [N s/m] and force [N] as functions of time [s]; the
+    force returns one value per wind column. The "drag" model's damping follows ``|u|``
+    at the aerostat, so it needs a single-column wind.
     """
     if not isinstance(model, AeroModel):
         raise InputError("tip_load: model must be an AeroModel (see aero_model())")
@@ -546,23 +545,18 @@ def tip_load(model: AeroModel, wind: WindField, deployment: Deployment) -> TipLo
                          "it cannot share one integration across gust columns; use 'paper' "
                          "or 'inviscid' for sweeps")
 
-    def si_state(tbar):
-        ell, ld, _ = deployment.state(tbar)
-        return s.length_to_si(ell), s.rate_to_si(ld), s.time_to_si(tbar)
-
-    def force(tbar):
-        L, v, t = si_state(tbar)
-        f, _ = tip_force(model, s, wind, L, v, t)
-        return s.force_to_nondim(f)
+    def force(t_s):
+        L, v, _ = deployment.state_si(t_s)
+        return tip_force(model, s, wind, L, v, t_s)[0]
 
     if model.name == "drag":
-        def damping(tbar):
-            L, v, t = si_state(tbar)
-            return float(s.damping_to_nondim(tip_force(model, s, wind, L, v, t)[1]))
+        def damping(t_s):
+            L, v, _ = deployment.state_si(t_s)
+            return float(tip_force(model, s, wind, L, v, t_s)[1])
     else:
-        damping = float(s.damping_to_nondim(model.stokes_damping(s)))
-    return TipLoad(added_mass=float(s.mass_to_nondim(model.added_mass(s))),
-                   damping=damping, force=force)
+        damping = float(model.stokes_damping(s))
+    return TipLoad(added_mass_kg=float(model.added_mass(s)), damping_n_s_m=damping,
+                   force_n=force)
 
 
 # ======================================================================== monitor
@@ -619,15 +613,15 @@ def monitor_inclination(solution, *, limit_deg: float = 5.0) -> Inclination:
     lim = require_positive("inclination limit", limit_deg, "deg")
     if lim >= 90:
         raise InputError(f"inclination limit must be below 90 deg, got {lim:g}")
-    s = solution.deployment.system
-    th = np.degrees(np.abs(inclination(solution.q, solution.disc.mesh.nodes, solution.length)))
+    th = np.degrees(np.abs(inclination(solution.q_nondim, solution.disc.mesh.nodes,
+                                       solution.length_nondim)))
     mx = th.max(axis=1)
     tip = th[:, -1]
     over = np.nonzero(np.any(mx > lim, axis=-1))[0]
-    t_s = s.time_to_si(np.asarray(solution.t))
+    t_s = solution.time_s
     if over.size:
         i = int(over[0])
-        t1, L1 = float(t_s[i]), float(s.length_to_si(solution.length[i]))
+        t1, L1 = float(t_s[i]), float(solution.length_m[i])
         msg = (f"warning: tether inclination {float(np.max(mx)):.3g} deg exceeds the "
                f"small-angle limit {lim:g} deg from t = {t1:.6g} s (L = {L1:.6g} m); "
                f"the linear model is outside its range")

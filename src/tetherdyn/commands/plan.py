@@ -91,5 +91,5 @@ def run(args: argparse.Namespace) -> int:
                         parse_quantity(args.target_elevation, "m", "--target-elevation"),
                         parse_quantity(args.rate, "m/s", "--rate"),
                         parse_quantity(args.acceleration, "m/s^2", "--acceleration"),
-                        n_elements=args.elements))
+                        elements=args.elements))
     return 0

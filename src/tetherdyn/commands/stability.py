@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from ..charts import run_with_critical_times, stability_analysis
+from ..progress import progress_bar
 from ..results import atomic_path, write_netcdf
 from ..scenario import load_scenario
 from ._common import add_mesh_option, add_quiet_option, check_positive
@@ -49,11 +50,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    hist, crit, cont = stability_analysis(sc, mesh=args.mesh, progress=not args.quiet)
+    with progress_bar(description="eigenvalues", quiet=args.quiet) as cb:
+        hist, crit, cont = stability_analysis(sc, mesh=args.mesh, callback=cb)
     wall = time.perf_counter() - start
     ds = hist.to_dataset()
-    ds.attrs.update(critical_time_s=crit.t_s, critical_length_m=crit.length_m,
-                    critical_kind=crit.kind, continuum_critical_time_s=cont.t_s,
+    ds.attrs.update(critical_time_s=crit.time_s, critical_length_m=crit.length_m,
+                    critical_kind=crit.kind, continuum_critical_time_s=cont.time_s,
                     continuum_critical_length_m=cont.length_m, wall_time_s=wall,
                     scenario=str(args.scenario))
     files = [write_netcdf(ds, out / f"{stem}_eigenvalues.nc")]
@@ -66,30 +68,31 @@ def run(args: argparse.Namespace) -> int:
             head += [f"re{j + 1}_nondim", f"im{j + 1}_nondim", f"efolding{j + 1}_s"]
         w.writerow(head)
         ef = hist.efolding_time_s
-        for i in range(hist.t.size):
-            row = [repr(float(hist.t_s[i])), repr(float(hist.t[i])),
+        t_s, lam = hist.time_s, hist.lam_nondim
+        for i in range(hist.t_nondim.size):
+            row = [repr(float(t_s[i])), repr(float(hist.t_nondim[i])),
                    repr(float(hist.length_m[i])), str(hist.classification[i])]
             for j in range(hist.k):
-                row += [repr(float(hist.lam[i, j].real)), repr(float(hist.lam[i, j].imag)),
+                row += [repr(float(lam[i, j].real)), repr(float(lam[i, j].imag)),
                         repr(float(ef[i, j]))]
             w.writerow(row)
     files.append(csv_path)
-    fig = eigenvalue_figure(hist, title=f"{stem}: {crit.kind} at tbar* = {crit.t:.6g}")
+    fig = eigenvalue_figure(hist, title=f"{stem}: {crit.kind} at tbar* = {crit.t_nondim:.6g}")
     files.append(save_figure(fig, out / f"{stem}_eigenvalues.png"))
     if args.simulate or sc["stability"]["simulate"]:
-        rate = float(hist.rate[0])
+        rate = float(hist.rate_nondim[0])
         kinds = ["deflection", "energies"] if rate > 0 else ["scaled"]
         run_ = run_with_critical_times(sc, mesh=args.mesh)  # one integration, all figures
         for what in kinds:
             files.append(save_figure(_time_figure(*run_, what), out / f"{stem}_{what}.png"))
     if not args.quiet:
-        print(f"{stem}: {hist.k} modes at {hist.t.size} instants, {hist.options['n_elements']} "
-              f"elements ({hist.method} solver) in {wall:.3g} s")
+        print(f"{stem}: {hist.k} modes at {hist.t_nondim.size} instants, "
+              f"{hist.options['n_elements']} elements ({hist.method} solver) in {wall:.3g} s")
         print(f"  FE:        {crit.message}")
         print(f"  continuum: {cont.message}")
-        g = hist.growth_rate_s.max(axis=1)
+        g = hist.growth_rate_1_s.max(axis=1)
         i = int(g.argmax())
-        print(f"  largest growth rate {g[i]:.4g} 1/s at t = {hist.t_s[i]:.6g} s "
+        print(f"  largest growth rate {g[i]:.4g} 1/s at t = {hist.time_s[i]:.6g} s "
               f"(L = {hist.length_m[i]:.6g} m); e-folding time "
               f"{(1 / g[i]) if g[i] > 0 else float('inf'):.4g} s")
         for f in files:

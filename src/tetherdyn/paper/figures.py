@@ -79,15 +79,16 @@ def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
     tension vanishes) are marked. Time in ``tbar`` with seconds on the top axis;
     deflections ``y / L0``. ``reduced`` integrates to a looser tolerance.
     """
-    _, dep, disc, sol, crit, cont = run_with_critical_times(
+    _, tether, sol, crit, cont = run_with_critical_times(
         scenario, mesh=mesh,
         integrator={"rtol": 1e-5, "output_points": 2001} if reduced else None)
-    s = dep.system
-    t, q = sol.t, sol.q[:, :, 0]
-    n = disc.n
+    dep = tether.deployment
+    s = tether.system
+    t, q = sol.t_nondim, sol.q_nondim[:, :, 0]
+    n = tether.n
     lower = [k for k in range(min(5, n))]                 # free nodes 1..5 (paper: 2..6)
     upper = [k for k in range(max(0, n - 5), n)]          # the top five (last: aerostat)
-    t_on = crit.t if crit.found else t[-1]
+    t_on = crit.t_nondim if crit.found else t[-1]
     win = t >= t_on - 0.03 * (t[-1] - t[0])
     figs = []
     for nodes, name in ((lower, "lower"), (upper, "upper")):
@@ -98,27 +99,28 @@ def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
                 label = "aerostat" if k == n - 1 else f"node {k + 2}"
                 ax.plot(t[sel], q[sel, k], lw=0.8, label=label)
             if crit.found:
-                ax.axvline(crit.t, color="k", ls="--", lw=0.8, label="t* (FE eigenvalues)")
+                ax.axvline(crit.t_nondim, color="k", ls="--", lw=0.8,
+                           label="t* (FE eigenvalues)")
             if cont.found:
-                ax.axvline(cont.t, color="r", ls=":", lw=0.8, label="t* (continuum)")
+                ax.axvline(cont.t_nondim, color="r", ls=":", lw=0.8, label="t* (continuum)")
             ax.set_xlabel("time tbar = t c / L0")
             ax.set_ylabel("deflection eta = y / L0")
             top = ax.secondary_xaxis("top", functions=(s.time_to_si, s.time_to_nondim))
             top.set_xlabel("time [s]")
             where = "near the onset" if zoom else "whole ascent"
             ax.set_title(f"{name} nodes, {where}: vt = {float(dep.rate(t[0])):g}, "
-                         f"{disc.n} elements (node 1 is the ground roller)", fontsize=8)
+                         f"{n} elements (node 1 is the ground roller)", fontsize=8)
             ax.legend(fontsize=7, ncol=2)
             figs.append(fig)
     return figs
 
 
 # ----------------------------------------------------- stability, deployment charts (7-12)
-def _eigen_figures(scenarios, mesh, progress):
+def _eigen_figures(scenarios, mesh, callback):
     figs = []
     for sc in scenarios if isinstance(scenarios, list | tuple) else [scenarios]:
-        hist, crit, cont = stability_analysis(sc, mesh=mesh, progress=progress)
-        vt = float(hist.rate[0])
+        hist, crit, cont = stability_analysis(sc, mesh=mesh, callback=callback)
+        vt = float(hist.rate_nondim[0])
         fig = eigenvalue_figure(hist, title=f"vt = {vt:g}: {crit.message}")
         for a in fig.axes:
             _mark(a, crit, cont)
@@ -145,14 +147,18 @@ def figure_8(scenarios, *, mesh: int | None = None, reduced: bool = False):
     return _time_figures(scenarios, mesh, reduced, "energies")
 
 
-def figure_9(scenarios, *, mesh: int | None = None, progress: bool = False):
-    """Paper Fig. 9: real and imaginary parts of the first three eigenvalues, ascents."""
-    return _eigen_figures(scenarios, mesh, progress)
+def figure_9(scenarios, *, mesh: int | None = None, callback=None):
+    """Paper Fig. 9: real and imaginary parts of the first three eigenvalues, ascents.
+
+    ``callback(time_s, fraction)`` follows each eigenvalue history (a progress bar)."""
+    return _eigen_figures(scenarios, mesh, callback)
 
 
-def figure_11(scenarios, *, mesh: int | None = None, progress: bool = False):
-    """Paper Fig. 11: the first three eigenvalues during descents (flutter)."""
-    return _eigen_figures(scenarios, mesh, progress)
+def figure_11(scenarios, *, mesh: int | None = None, callback=None):
+    """Paper Fig. 11: the first three eigenvalues during descents (flutter).
+
+    ``callback(time_s, fraction)`` follows each eigenvalue history (a progress bar)."""
+    return _eigen_figures(scenarios, mesh, callback)
 
 
 def figure_12(scenarios, *, mesh: int | None = None, reduced: bool = False):
@@ -176,17 +182,17 @@ def figure_10(scenario, *, mesh: int | None = None):
 def forced_response_figure(fr: ForcedResponse, *, title: str = ""):
     """Two panels (paper Fig. 13): the steady air-speed profile and the tip deflection,
     with the tether inclination on a twin axis."""
-    s, sol = fr.system, fr.solution
+    sol = fr.solution
     fig, (ax_a, ax_b) = new_figure(nrows=1, ncols=2, width=9.0, height=3.4)
-    zmax = float(np.max(s.length_to_si(sol.length)))
+    zmax = float(np.max(sol.length_m))
     z = np.linspace(0.0, max(zmax, 1.0), 300)
     u = fr.wind.speed(z, 0.0) if fr.wind is not None else np.zeros_like(z)
     ax_a.plot(u, z)
     ax_a.set_xlabel("wind speed [m/s]")
     ax_a.set_ylabel("altitude [m]")
     ax_a.set_title("(a) steady air-speed profile")
-    t_s = s.time_to_si(sol.t)
-    ax_b.plot(t_s, s.length_to_si(sol.tip[:, 0]), label="tip deflection")
+    t_s = sol.time_s
+    ax_b.plot(t_s, sol.tip_deflection_m[:, 0], label="tip deflection")
     ax_b.set_xlabel("time [s]")
     ax_b.set_ylabel("aerostat deflection [m]")
     ax_b.set_title("(b) tip deflection")

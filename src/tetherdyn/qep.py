@@ -1,0 +1,211 @@
+"""The quadratic eigenvalue problem ``(lam^2 M + lam G + K) x = 0`` at one instant.
+
+The one eigen-solver of the package for banded tridiagonal ``M, G, K`` (storage of
+:mod:`tetherdyn.banded`), below the stability analysis, the initial states and the
+one-mode comparison. Nondimensional throughout.
+
+Solvers
+-------
+* ``"dense"``: the standard companion form ``[[0, I], [-M^-1 K, -M^-1 G]]`` and
+  :func:`scipy.linalg.eig` (all ``2n`` eigenvalues; ``O(n^3)``).
+* ``"sparse"``: the linearised pencil ``A z = lam B z`` with ``A = [[0, I], [-K, -G]]``,
+  ``B = diag(I, M)``, ``z = (q, lam q)``, and ARPACK (:func:`scipy.sparse.linalg.eigs`)
+  in shift-invert mode about a real shift ``sigma`` just left of zero. Applying
+  ``(A - sigma B)^-1 B`` costs one solve with the *tridiagonal*
+  ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gttrf`` once per instant, ``gttrs``
+  per iteration): ``O(n)`` per Arnoldi step.
+* ``"auto"``: dense up to 40 unknowns, sparse above.
+
+Each mode is represented by its eigenvalue with ``Im lam >= 0``; an eigenvalue with
+``|Im lam| <= RTOL |lam|`` is taken as real (see :mod:`tetherdyn.stability` for the
+choice of ``RTOL``). :func:`lowest_frequencies` is the cheap undamped estimate used for
+step caps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
+
+from . import banded
+from .errors import InputError
+
+__all__ = [
+    "RTOL",
+    "METHODS",
+    "qep_eigenvalues",
+    "dense_eigenpairs",
+    "shift_invert_eigenpairs",
+    "mode_representatives",
+    "residual_error",
+    "lowest_frequencies",
+    "check_modes",
+    "check_method",
+]
+
+RTOL = 1e-9
+"""Relative tolerance below which an eigenvalue's imaginary (or real) part counts as zero."""
+
+DENSE_MAX_N = 40
+"""Largest number of unknowns the ``"auto"`` method solves densely."""
+
+DENSE_EIGH_MAX = 400
+"""Largest number of unknowns :func:`lowest_frequencies` solves densely."""
+
+METHODS = ("auto", "dense", "sparse")
+
+
+def dense_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray):
+    """All ``2n`` eigenpairs via the dense companion form (baseline)."""
+    n = M.shape[-1]
+    MiK = banded.solve(M, banded.to_dense(K))
+    MiG = banded.solve(M, banded.to_dense(G))
+    C = np.zeros((2 * n, 2 * n))
+    C[:n, n:] = np.eye(n)
+    C[n:, :n] = -MiK
+    C[n:, n:] = -MiG
+    w, V = sla.eig(C, check_finite=False)
+    return w, V[:n]
+
+
+def shift_invert_eigenpairs(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
+                tol: float = 1e-13):
+    """``nev`` eigenpairs nearest the real shift ``sigma`` (shift-invert ARPACK)."""
+    n = M.shape[-1]
+    Q = sigma * sigma * M + sigma * G + K
+    dl, d, du, du2, ipiv, info = lapack.dgttrf(Q[2, :-1], Q[1], Q[0, 1:])
+    if info != 0:
+        raise np.linalg.LinAlgError("singular shifted matrix")
+    GsM = G + sigma * M
+
+    def op(u):
+        u = np.asarray(u).reshape(-1)
+        u1, u2 = u[:n], u[n:]
+        rhs = -(banded.matvec(M, u2) + banded.matvec(GsM, u1))
+        x1, _ = lapack.dgttrs(dl, d, du, du2, ipiv, rhs)
+        return np.concatenate([x1, u1 + sigma * x1])
+
+    L = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
+    ncv = min(2 * n, max(2 * nev + 1, 20))
+    if v0 is None:  # a fixed start vector: the same input gives the same output
+        v0 = np.random.default_rng(0).standard_normal(2 * n)
+    try:
+        nu, Z = eigs(L, k=nev, which="LM", v0=v0, ncv=ncv, tol=tol, maxiter=20 * n + 1000)
+    except ArpackNoConvergence as exc:
+        nu, Z = exc.eigenvalues, exc.eigenvectors
+        if nu.size < min(nev, 2):
+            raise
+    lam = sigma + 1.0 / nu
+    return lam, Z[:n]
+
+
+def _normalise(X: np.ndarray) -> np.ndarray:
+    """Unit 2-norm columns, phase making the largest component real positive."""
+    X = X / np.linalg.norm(X, axis=0, keepdims=True)
+    idx = np.argmax(np.abs(X), axis=0)
+    ph = X[idx, np.arange(X.shape[1])]
+    return X * (np.abs(ph) / ph)[None, :]
+
+
+def mode_representatives(lam: np.ndarray, X: np.ndarray):
+    """Representatives of the modes: eigenvalues with ``Im >= 0``, sorted by modulus."""
+    keep = lam.imag >= -RTOL * np.abs(lam)
+    keep &= np.isfinite(lam)
+    lam, X = lam[keep], X[:, keep]
+    lam = np.where(np.abs(lam.imag) <= RTOL * np.abs(lam), lam.real + 0j, lam)
+    o = np.argsort(np.abs(lam), kind="stable")
+    return lam[o], _normalise(X[:, o])
+
+
+def residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column."""
+    Mx = banded.matvec(M, X)
+    Gx = banded.matvec(G, X)
+    Kx = banded.matvec(K, X)
+    r = lam**2 * Mx + lam * Gx + Kx
+    dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.linalg.norm(r, axis=0) / dq
+    return np.where(np.isfinite(e), e, np.inf)
+
+
+def qep_eigenvalues(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 3, *,
+                    method: str = "auto", sigma: float | None = None,
+                    extra: int = 2, v0: np.ndarray | None = None):
+    """Lowest eigenvalues of ``lam^2 M + lam G + K`` for banded ``M, G, K`` at one instant.
+
+    Returns ``(lam, X)``: at least ``k`` mode representatives (``Im lam >= 0``) sorted by
+    modulus (``k + extra`` where available) and their unit eigenvectors (columns of
+    ``X``, shape ``(n, m)``). ``sigma`` is the sparse solver's real shift (default: just
+    left of zero, a thousandth of the smallest mode's modulus estimated from the
+    diagonal). Nondimensional throughout.
+    """
+    n = M.shape[-1]
+    check_modes(k, n)
+    method = check_method(method)
+    m = min(k + extra, n)
+    if method == "auto":
+        method = "dense" if n <= DENSE_MAX_N else "sparse"
+    if method == "dense" or 2 * m + 2 >= 2 * n - 1:
+        lam, X = dense_eigenpairs(M, G, K)
+        lam, X = mode_representatives(lam, X)
+        return lam[: max(m, k)], X[:, : max(m, k)]
+    if sigma is None:
+        sigma = -1e-3 * _scale_estimate(M, K)
+    nev = 2 * m + 1
+    for _ in range(4):
+        try:
+            lam, X = shift_invert_eigenpairs(M, G, K, nev, sigma, v0=v0)
+        except np.linalg.LinAlgError:
+            sigma = sigma * 1.37 if sigma != 0 else -1e-12
+            continue
+        lam, X = mode_representatives(lam, X)
+        if lam.size >= k:
+            return lam[:m], X[:, :m]
+        nev = min(2 * n - 2, 2 * nev)
+    lam, X = mode_representatives(*dense_eigenpairs(M, G, K))  # pragma: no cover - safety net
+    return lam[:m], X[:, :m]
+
+
+def _scale_estimate(M: np.ndarray, K: np.ndarray) -> float:
+    """A frequency scale: ``sqrt(|K_nn| / M_nn)`` at the aerostat (positive)."""
+    s = math.sqrt(abs(K[1, -1]) / abs(M[1, -1])) if M[1, -1] != 0 else 1.0
+    return s if s > 0 and math.isfinite(s) else 1.0
+
+
+def check_modes(k: int, n: int) -> None:
+    if not isinstance(k, int | np.integer) or k < 1:
+        raise InputError(f"k must be a positive integer number of modes, got {k!r}")
+    if k > n:
+        raise InputError(f"k = {k} modes requested but a mesh of {n} elements has only {n}")
+
+
+def check_method(method: str) -> str:
+    if method not in METHODS:
+        raise InputError(f"unknown eigen-solver method {method!r}; choose from "
+                         + ", ".join(METHODS))
+    return method
+
+
+def lowest_frequencies(M: np.ndarray, K: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` lowest ``omega`` of the frozen undamped problem ``K_sym phi = omega^2 M phi``.
+
+    ``M``, ``K`` banded (3, n); ``K``'s symmetric part is used (the skew part from
+    ``lddot`` is small). Negative ``omega^2`` (divergence) are reported as 0.
+    Nondimensional angular frequencies, increasing.
+    """
+    n = M.shape[-1]
+    Ks = 0.5 * (K + banded.transpose(K))
+    if n <= DENSE_EIGH_MAX:
+        w2 = sla.eigh(banded.to_dense(Ks), banded.to_dense(M), eigvals_only=True,
+                      subset_by_index=[0, k - 1])
+    else:
+        w2 = spla.eigsh(banded.to_sparse(Ks), k=k, M=banded.to_sparse(M), sigma=0.0,
+                        which="LM", return_eigenvectors=False)
+        w2 = np.sort(w2)
+    return np.sqrt(np.maximum(w2, 0.0))
