@@ -373,3 +373,65 @@ def fe_divergence_length(system: System, rate_m_s: float, elements: int | Mesh) 
     if num <= 0.0:
         raise InputError(f"rate {v:g} m/s reaches the wave speed: divergent at any length")
     return system.length_to_si(system.Ft * num / (1.0 - 0.5 * h))
+
+
+# ===================================================================================
+# Elastic catenary: the static tether in a uniform wind (nonlinear statics reference)
+# ===================================================================================
+def elastic_catenary(length_m: float, weight_per_length_n_m: float, horizontal_n: float,
+                     vertical_n: float, axial_stiffness_n: float = math.inf,
+                     sigma_m=None) -> dict[str, object]:
+    """Static heavy elastic tether with a point load at its top, no tether drag.
+
+    Uniform wind and constant density, so the only distributed load is the weight
+    ``w`` [N/m] (per unstretched length). The aerostat pulls the top with ``H``
+    (horizontal, its drag) and ``V`` (the net vertical force at the top); the vertical
+    tension at the winch is ``V_b = V - w L``. With ``s`` the unstretched arclength from
+    the winch and ``V(s) = V_b + w s``, the inextensible catenary plus the elastic
+    corrections::
+
+        x(s) = (H / w) [asinh(V(s)/H) - asinh(V_b/H)] + H s / EA
+        z(s) = (sqrt(H^2 + V(s)^2) - sqrt(H^2 + V_b^2)) / w + (V_b s + w s^2 / 2) / EA
+
+    the winch angle from vertical ``atan2(H, V_b)`` and the winch tension
+    ``sqrt(H^2 + V_b^2)``. ``V_b <= 0`` means touchdown (the formula then describes a
+    tether sagging below the winch). ``sigma_m`` (unstretched arclength from the top)
+    selects points for ``x``, ``z``. Returns a dict with ``x_top_m``, ``z_top_m``,
+    ``winch_angle_deg``, ``winch_tension_n``, ``vertical_winch_n`` (``V_b``),
+    ``touchdown`` and, with ``sigma_m``, arrays ``x_m``, ``z_m``.
+    """
+    L = require_finite("length", length_m)
+    w = require_finite("weight per length", weight_per_length_n_m)
+    H = require_finite("horizontal force", horizontal_n)
+    V = require_finite("vertical force", vertical_n)
+    if L <= 0 or w <= 0 or H < 0:
+        raise InputError("elastic_catenary: needs L > 0, w > 0 and H >= 0")
+    ea = float(axial_stiffness_n)
+    if not ea > 0:
+        raise InputError(f"axial stiffness must be positive, got {axial_stiffness_n!r}")
+    Vb = V - w * L
+
+    def xz(s):
+        s = np.asarray(s, dtype=float)
+        Vs = Vb + w * s
+        if H > 0:
+            x = (H / w) * (np.arcsinh(Vs / H) - math.asinh(Vb / H))
+        else:
+            x = np.zeros_like(s)
+        z = (np.hypot(H, Vs) - math.hypot(H, Vb)) / w
+        if math.isfinite(ea):
+            x = x + H * s / ea
+            z = z + (Vb * s + 0.5 * w * s * s) / ea
+        return x, z
+
+    x_top, z_top = xz(L)
+    out: dict[str, object] = {
+        "x_top_m": float(x_top), "z_top_m": float(z_top),
+        "winch_angle_deg": math.degrees(math.atan2(H, Vb)),
+        "winch_tension_n": math.hypot(H, Vb), "vertical_winch_n": Vb,
+        "touchdown": Vb <= 0.0,
+    }
+    if sigma_m is not None:
+        x, z = xz(L - np.asarray(sigma_m, dtype=float))
+        out["x_m"], out["z_m"] = x, z
+    return out
