@@ -681,6 +681,9 @@ def _build_result(problem: StaticsProblem, sys: _FESystem, r: np.ndarray, R0: np
         Tb = (flux_eff + rho_a * v * v) / (1.0 - rho_a * v * v / sys.ea)
         eps_b = Tb / sys.ea
         Teff = Tb - rho_a * v * v * (1.0 + eps_b) ** 2
+        # the tether's own pull (tension, without the momentum flux of the material
+        # entering at v (1 + eps_b) along the tangent): it decides touchdown
+        pull = pull + rho_a * v * v * (1.0 + eps_b) * t0
     ea = problem.tether.axial_stiffness_n
     max_t = float(max(np.max(T), np.linalg.norm(top), Tb))
     Vb = float(pull[2])
