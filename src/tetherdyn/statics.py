@@ -566,7 +566,8 @@ class Equilibrium:
     the tether would leave the winch downwards). ``effective_winch_tension_n`` is
     ``T_b - rhoA v^2 (1 + eps_b)^2`` (equal to ``T_b`` in statics). ``position_m``
     (n+1, 3) node positions (node 0 the winch), ``tension_n`` (n) element tensions,
-    ``sigma_m`` (n+1) unstretched arclength from the aerostat.
+    ``sigma_m`` (n+1) unstretched arclength from the aerostat. On touchdown,
+    ``touchdown_state`` is the airborne equilibrium at the touchdown length.
     """
 
     length_m: float
@@ -591,6 +592,7 @@ class Equilibrium:
     acceleration_m_s2: float = 0.0
     iterations: int = 0
     continuation_steps: int = 0
+    touchdown_state: Equilibrium | None = field(default=None, repr=False)
 
     @property
     def winch_elevation_deg(self) -> float:
@@ -867,7 +869,8 @@ def _grounded(problem: StaticsProblem, air: Equilibrium, length_m: float) -> Equ
                    blow_by_m=float(np.hypot(top[0], top[1])),
                    winch_tension_n=Hn, vertical_winch_n=0.0, effective_winch_tension_n=Hn,
                    touchdown=True, position_m=pos, tension_n=tension, sigma_m=sigma,
-                   reaction_n=Hn * e, method=air.method + " (grounded beyond touchdown)")
+                   reaction_n=Hn * e, method=air.method + " (grounded beyond touchdown)",
+                   touchdown_state=air)
 
 
 # ======================================================================= pay-out
