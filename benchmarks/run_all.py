@@ -16,6 +16,7 @@ BENCHMARKS: list[str] = [
     "bench_wind",
     "bench_stability",
     "bench_reproduce",
+    "bench_statics",
 ]
 
 
