@@ -18,7 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / PACKAGE
 
 NUMERICS = {"banded", "fem", "system", "deployment", "integrate", "stability", "initial",
             "rom", "wind", "exact", "envelope", "tables", "errors", "results", "planning",
-            "model", "qep"}
+            "model", "qep", "atmosphere", "lift", "aerodynamics", "tethermodel", "statics"}
 """The numerical core: it computes, and knows nothing of scenario files or figures."""
 
 UPPER = {"scenario", "plots", "progress", "cli", "commands", "reproduce", "report", "paper"}
