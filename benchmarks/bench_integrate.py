@@ -29,8 +29,8 @@ N_OUT = 4001         # output grid
 
 def _demo():
     s = table1(reference_length=1.0)
-    d = start_cruise_stop(s, rate=1.2, ramp_time=60.0, target_length=9000.0)
-    te = s.time_to_si(np.linspace(*d.horizon, N_OUT))     # output times [s]
+    d = start_cruise_stop(s, rate_m_s=1.2, ramp_time_s=60.0, target_length_m=9000.0)
+    te = s.time_to_si(np.linspace(*d.horizon_nondim, N_OUT))     # output times [s]
     return s, d, te
 
 

@@ -31,7 +31,7 @@ def main() -> None:
                                             rtol=1e-7, atol=1e-12, slope_limit_rad=None),
                            repeats=1)
     env_fe = envelope(t, sol.tip_nondim[:, 0])
-    t_rom, _, one = best_of(lambda: rom.one_mode_response(dep, tip_q, tip_v, t_eval=t))
+    t_rom, _, one = best_of(lambda: rom.one_mode_response(dep, tip_q, tip_v, t_eval_nondim=t))
     t_wkb, _, w = best_of(lambda: rom.wkb(dep, t, amplitude=tip_q))
     t_env, _, env_rom = best_of(lambda: envelope(t, one.q))
 

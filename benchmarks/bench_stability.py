@@ -37,7 +37,7 @@ def _eigen_rows():
         lstar = exact.fe_divergence_length(s, s.rate_to_si(vt), n)
         dep = td.constant_rate(s, s.rate_to_si(vt), 1.2 * s.time_to_si(lstar / vt))
         tether = td.Tether(dep, mesh=n)
-        times = np.linspace(*dep.horizon, 500)
+        times = np.linspace(*dep.horizon_nondim, 500)
         times_s = s.time_to_si(times)
         t0 = time.perf_counter()
         h = st.eigenvalues(tether, times_s, 3, method="sparse")

@@ -169,9 +169,9 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
 
     def go():
         if rate == 0.0:
-            dep = deployment.hold(s, duration, length=length)
+            dep = deployment.hold(s, duration, length_m=length)
         else:
-            dep = deployment.constant_rate(s, rate, duration, initial_length=length)
+            dep = deployment.constant_rate(s, rate, duration, initial_length_m=length)
         tether = Tether(dep, mesh=fem.discretize(n_elements), lumped_mass=lumped)
         # L0 = length: the nondimensional mode shape times AMPLITUDE L0, in metres
         q = s.length_to_si(AMPLITUDE * exact.mode_shape(tether.disc.mesh.free_nodes, 1.0,

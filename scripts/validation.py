@@ -111,15 +111,15 @@ def integrator_order() -> list[str]:
     for method, lumped, ks in (("gauss4", False, (5, 10, 20, 40)),
                                ("newmark", False, (20, 40, 80, 160)),
                                ("central", True, (200, 400, 800, 1600))):
-        M, G, K = fem.matrices(disc, ell, 0.0, 0.0, s.Ft, s.mt, lumped=lumped)
+        M, G, K = fem.matrices(disc, ell, 0.0, 0.0, s.Ft, s.mt, lumped_mass=lumped)
         lam, X = qep_eigenvalues(M, G, K, n, method="dense")
         w = float(lam.imag[0])
         phi = np.real(X[:, 0] / X[-1, 0])
         period = 2.0 * math.pi / w
         a = 0.01
-        dep = deployment.hold(s, s.time_to_si(3.25 * period), length=s.length_to_si(ell))
+        dep = deployment.hold(s, s.time_to_si(3.25 * period), length_m=s.length_to_si(ell))
         tether = Tether(dep, mesh=disc, lumped_mass=lumped)
-        t0, t1 = dep.horizon
+        t0, t1 = dep.horizon_nondim
         prev = None
         for k in ks:
             sol = simulate(tether, s.length_to_si(a * phi), method=method,
@@ -236,9 +236,9 @@ def reduced_order() -> list[str]:
     disc = fem.discretize(10)
     for vt, l0, span in ((5e-4, 1.0, 2e4), (-5e-4, 10.0, 1.6e4)):
         dep = constant_rate(s, s.rate_to_si(vt), s.time_to_si(span),
-                            initial_length=s.length_to_si(l0))
+                            initial_length_m=s.length_to_si(l0))
         tether = Tether(dep, mesh=disc)
-        t0, t1 = dep.horizon
+        t0, t1 = dep.horizon_nondim
         q0, v0 = initial.mode(tether, tip_amplitude_m=0.01)
         te = np.linspace(t0, t1, 8001)
         sol = simulate(tether, q0, v0, t_eval_s=s.time_to_si(te), rtol=1e-8,
@@ -289,8 +289,8 @@ def forced_response() -> list[str]:
         f[-1] = f0
         Q = banded.solve(A.astype(complex), f)
         period = 2.0 * math.pi / W
-        dep = deployment.hold(s, s.time_to_si(5.0 * period), length=s.length_to_si(ell))
-        t0, t1 = dep.horizon
+        dep = deployment.hold(s, s.time_to_si(5.0 * period), length_m=s.length_to_si(ell))
+        t0, t1 = dep.horizon_nondim
 
         def force_n(time_s, W=W, t0=t0):
             return f0_n * math.sin(W * (s.time_to_nondim(time_s) - t0))

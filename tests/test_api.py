@@ -18,7 +18,8 @@ from tetherdyn.errors import InputError
 
 MODULES = ("fem", "model", "integrate", "stability", "qep", "initial", "exact", "planning",
            "charts", "deployment", "system", "rom", "wind", "sweep", "envelope", "results",
-           "banded")
+           "banded", "atmosphere", "lift", "aerodynamics", "tethermodel", "statics",
+           "operating")
 
 UNKNOWN = "definitely_not_an_option"
 
@@ -32,23 +33,6 @@ KWARGS_ALLOWED = {
 # Old (pre-redesign) parameter names that must not appear on the public interface.
 BANNED_NAMES = frozenset({"n", "disc", "n_elements", "lumped", "added_mass", "t_span",
                           "t_eval", "dt"})
-
-# Still present when the redesign's tests were ported, all in functions whose source
-# other engineers own (to be renamed by the main engineer). Anything NOT in this list
-# fails test_no_new_old_parameter_names strictly.
-KNOWN_OLD_NAMES = frozenset({
-    "tetherdyn.fem.uniform_mesh(n)",
-    "tetherdyn.fem.graded_mesh(n)",
-    "tetherdyn.fem.matrices(disc)",
-    "tetherdyn.fem.matrices(lumped)",
-    "tetherdyn.stability.critical_length_nondim(disc)",
-    "tetherdyn.qep.check_modes(n)",
-    "tetherdyn.integrate.check_state(n)",
-    "tetherdyn.rom.one_mode_response(t_span)",
-    "tetherdyn.rom.one_mode_response(t_eval)",
-    "tetherdyn.rom.output_times(t_span)",
-})
-
 
 def _public_callables():
     """``{qualified name: object}`` of every exported function and class (modules,
@@ -132,15 +116,7 @@ def _old_parameter_names():
                   for p in inspect.signature(obj).parameters if p in BANNED_NAMES)
 
 
-def test_no_new_old_parameter_names():
-    """(c), strict part: no public parameter takes an old name beyond those known to be
-    still awaiting their rename."""
-    assert sorted(set(_old_parameter_names()) - KNOWN_OLD_NAMES) == []
-
-
-@pytest.mark.xfail(strict=False, reason="still to rename (src owned elsewhere): "
-                   + ", ".join(sorted(KNOWN_OLD_NAMES)))
 def test_no_old_parameter_names():
     """(c): no public parameter named n, disc, n_elements, lumped, added_mass, t_span,
-    t_eval or dt."""
+    t_eval or dt: counts are ``elements``, times and lengths carry their unit."""
     assert _old_parameter_names() == []

@@ -181,7 +181,7 @@ def test_descent_in_wind_flutters_from_the_start_and_runs_the_whole_deployment()
     unlike divergence, the run is not cut short at t* (that would leave no run at all)."""
     path = case_study_path("1").parent / "fig15_gust_descent.toml"
     cs = run_case_study(load_scenario(path).updated({"mesh": {"elements": 8}}), eigen_points=10)
-    t0, t1 = cs.forced.solution.deployment.horizon
+    t0, t1 = cs.forced.solution.deployment.horizon_nondim
     assert cs.critical.kind == "flutter" and cs.critical.t_nondim == pytest.approx(t0)
     assert not cs.stable and "flutter" in cs.verdict
     assert cs.forced.solution.t_nondim[-1] == pytest.approx(t1)

@@ -112,7 +112,7 @@ def test_run_with_critical_times_and_the_simulate_figures(tmp_path):
     lstar = exact.fe_divergence_length(S, S.rate_to_si(0.2), 6) / S.reference_length
     assert crit.kind == "divergence" and abs(crit.length_nondim / lstar - 1) < 1e-12
     assert abs(cont.length_m / exact.divergence_length(S, S.rate_to_si(0.2)) - 1) < 1e-12
-    t0, t1 = tether.deployment.horizon
+    t0, t1 = tether.deployment.horizon_nondim
     t = sol.t_nondim
     assert t[0] == t0 and abs(t[-1] - t1) < 1e-9 * t[-1]
     assert main(["stability", str(sc), "-o", str(tmp_path), "-q", "--simulate"]) == 0

@@ -24,14 +24,14 @@ def _si(dep, t_s):
 
 def _check_derivatives_by_finite_differences(dep):
     """Central differences of l (nondimensional) against ldot and lddot, away from joints."""
-    t0, t1 = dep.horizon
+    t0, t1 = dep.horizon_nondim
     dt = 1e-3 * (t1 - t0)
     joints = dep.ppoly.x
     t = np.linspace(t0 + 2 * dt, t1 - 2 * dt, 101)
     t = t[np.min(np.abs(t[:, None] - joints[None, :]), axis=1) > 2 * dt]
-    ell, ld, ldd = dep.state(t)
-    lp, lm = dep.length(t + dt), dep.length(t - dt)
-    scale = np.max(np.abs(dep.length(np.linspace(t0, t1, 50))))
+    ell, ld, ldd = dep.state_nondim(t)
+    lp, lm = dep.length_nondim(t + dt), dep.length_nondim(t - dt)
+    scale = np.max(np.abs(dep.length_nondim(np.linspace(t0, t1, 50))))
     # truncation of the central differences ~ dt^2 l''' / 6 and dt^2 l'''' / 12 (the
     # profiles are polynomials of degree <= 4 between joints); roundoff ~ eps l / dt
     fd1 = (lp - lm) / (2 * dt)
@@ -45,12 +45,12 @@ def _check_derivatives_by_finite_differences(dep):
 
 PROFILES = {
     "constant_rate": lambda: constant_rate(S, 1.2, 3000.0),
-    "reel_in": lambda: constant_rate(S, -0.8, 1000.0, initial_length=2000.0),
+    "reel_in": lambda: constant_rate(S, -0.8, 1000.0, initial_length_m=2000.0),
     "constant_acceleration": lambda: constant_acceleration(S, 0.01, 400.0),
-    "start_cruise_stop": lambda: start_cruise_stop(S, 1.2, 300.0, target_length=5000.0),
-    "cruise_until": lambda: start_cruise_stop(S, 1.2, 300.0, cruise_until=1000.0,
-                                              hold_time=200.0),
-    "hold": lambda: hold(S, 100.0, length=300.0),
+    "start_cruise_stop": lambda: start_cruise_stop(S, 1.2, 300.0, target_length_m=5000.0),
+    "cruise_until": lambda: start_cruise_stop(S, 1.2, 300.0, cruise_until_s=1000.0,
+                                              hold_time_s=200.0),
+    "hold": lambda: hold(S, 100.0, length_m=300.0),
 }
 
 
@@ -60,7 +60,7 @@ def test_rate_and_acceleration_are_derivatives_of_length(name):
 
 
 def test_constant_rate():
-    dep = constant_rate(S, 1.2, 3000.0, initial_length=50.0)
+    dep = constant_rate(S, 1.2, 3000.0, initial_length_m=50.0)
     t = np.linspace(0.0, 3000.0, 7)
     L, v, a = _si(dep, t)
     np.testing.assert_allclose(L, 50.0 + 1.2 * t, rtol=1e-14)
@@ -68,38 +68,38 @@ def test_constant_rate():
     np.testing.assert_allclose(a, 0.0, atol=1e-15)
     assert dep.duration_s == pytest.approx(3000.0, rel=1e-14)
     # default initial length L0, and l(0) = 1 in nondimensional terms
-    assert constant_rate(S, 1.0, 10.0).length(0.0) == pytest.approx(1.0)
-    assert dep.time_at_length(S.length_to_nondim(1250.0)) == pytest.approx(
+    assert constant_rate(S, 1.0, 10.0).length_nondim(0.0) == pytest.approx(1.0)
+    assert dep.time_at_length_nondim(S.length_to_nondim(1250.0)) == pytest.approx(
         S.time_to_nondim(1000.0), rel=1e-12)
-    assert dep.time_at_length(S.length_to_nondim(1e6)) is None
+    assert dep.time_at_length_nondim(S.length_to_nondim(1e6)) is None
 
 
 def test_time_at_length_first_crossing_and_after():
     # L = 200 - 2 t + 0.01 t^2 [m]: 150 m at t = 100 (1 -+ 1/sqrt(2)) s
-    dep = constant_acceleration(S, 0.02, 300.0, initial_length=200.0, initial_rate=-2.0)
+    dep = constant_acceleration(S, 0.02, 300.0, initial_length_m=200.0, initial_rate_m_s=-2.0)
     l150 = S.length_to_nondim(150.0)
     t_a, t_b = 100.0 * (1.0 - 0.5 ** 0.5), 100.0 * (1.0 + 0.5 ** 0.5)
-    assert S.time_to_si(dep.time_at_length(l150)) == pytest.approx(t_a, rel=1e-12)
-    t = dep.time_at_length(l150, after=S.time_to_nondim(100.0))
+    assert S.time_to_si(dep.time_at_length_nondim(l150)) == pytest.approx(t_a, rel=1e-12)
+    t = dep.time_at_length_nondim(l150, after=S.time_to_nondim(100.0))
     assert S.time_to_si(t) == pytest.approx(t_b, rel=1e-12)
-    assert dep.time_at_length(l150, after=S.time_to_nondim(200.0)) is None
+    assert dep.time_at_length_nondim(l150, after=S.time_to_nondim(200.0)) is None
 
 
 def test_constant_acceleration_from_rest_and_from_a_rate():
-    dep = constant_acceleration(S, 0.02, 100.0, initial_length=30.0)
+    dep = constant_acceleration(S, 0.02, 100.0, initial_length_m=30.0)
     t = np.linspace(0.0, 100.0, 5)
     L, v, a = _si(dep, t)
     np.testing.assert_allclose(L, 30.0 + 0.01 * t**2, rtol=1e-14)
     np.testing.assert_allclose(v, 0.02 * t, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(a, 0.02, rtol=1e-13)
-    dep = constant_acceleration(S, -0.01, 100.0, initial_length=30.0, initial_rate=1.0)
+    dep = constant_acceleration(S, -0.01, 100.0, initial_length_m=30.0, initial_rate_m_s=1.0)
     L, v, _ = _si(dep, t)
     np.testing.assert_allclose(L, 30.0 + t - 0.005 * t**2, rtol=1e-14)
     np.testing.assert_allclose(v, 1.0 - 0.01 * t, rtol=1e-13)
 
 
 def test_hold():
-    dep = hold(S, 60.0, length=400.0)
+    dep = hold(S, 60.0, length_m=400.0)
     L, v, a = _si(dep, [0.0, 30.0, 60.0])
     np.testing.assert_allclose(L, 400.0, rtol=1e-15)
     assert np.all(v == 0.0) and np.all(a == 0.0)
@@ -120,7 +120,7 @@ def _joint_values(dep, k):
 
 def test_start_cruise_stop_reaches_the_target_at_rest_smoothly():
     v, T = 1.2, 400.0
-    dep = start_cruise_stop(S, v, T, target_length=5000.0)
+    dep = start_cruise_stop(S, v, T, target_length_m=5000.0)
     t_end = dep.duration_s
     L, Ld, Ldd = _si(dep, t_end)
     assert float(L) == pytest.approx(5000.0, rel=1e-13)
@@ -145,8 +145,8 @@ def test_start_cruise_stop_reaches_the_target_at_rest_smoothly():
 
 def test_start_cruise_stop_cruise_until_and_hold():
     v, T = -0.5, 100.0
-    dep = start_cruise_stop(S, v, T, cruise_until=1000.0, initial_length=2000.0,
-                            hold_time=50.0)
+    dep = start_cruise_stop(S, v, T, cruise_until_s=1000.0, initial_length_m=2000.0,
+                            hold_time_s=50.0)
     # stop begins at 1000 s, ends at rest 1100 s, then hold 50 s
     assert dep.duration_s == pytest.approx(1150.0, rel=1e-13)
     L_end = 2000.0 + v * T / 2 + v * (1000.0 - T) + v * T / 2
@@ -159,15 +159,15 @@ def test_start_cruise_stop_cruise_until_and_hold():
     with pytest.raises(InputError, match="exactly one"):
         start_cruise_stop(S, 1.0, 10.0)
     with pytest.raises(InputError, match="exactly one"):
-        start_cruise_stop(S, 1.0, 10.0, target_length=500.0, cruise_until=100.0)
+        start_cruise_stop(S, 1.0, 10.0, target_length_m=500.0, cruise_until_s=100.0)
     with pytest.raises(InputError, match="ramp"):
-        start_cruise_stop(S, 1.0, 100.0, target_length=20.0)
+        start_cruise_stop(S, 1.0, 100.0, target_length_m=20.0)
     with pytest.raises(InputError, match="before the ramp ends"):
-        start_cruise_stop(S, 1.0, 100.0, cruise_until=50.0)
+        start_cruise_stop(S, 1.0, 100.0, cruise_until_s=50.0)
     with pytest.raises(InputError, match="non-zero"):
-        start_cruise_stop(S, 0.0, 100.0, cruise_until=500.0)
+        start_cruise_stop(S, 0.0, 100.0, cruise_until_s=500.0)
     with pytest.raises(InputError, match="hold_time"):
-        start_cruise_stop(S, 1.0, 100.0, cruise_until=500.0, hold_time=-5.0)
+        start_cruise_stop(S, 1.0, 100.0, cruise_until_s=500.0, hold_time_s=-5.0)
 
 
 # ------------------------------------------------------------------------- tables
@@ -192,13 +192,14 @@ def test_from_table_reproduces_cubics_exactly(tmp_path, coef):
     np.testing.assert_allclose(Vq, c1 + 2 * c2 * tt + 3 * c3 * tt**2, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(Aq, 2 * c2 + 6 * c3 * tt, rtol=1e-8, atol=1e-12)
     # same profile from arrays
-    dep2 = from_table(S, time=t, length=L)
-    np.testing.assert_allclose(dep2.length(dep.ppoly.x), dep.length(dep.ppoly.x), rtol=1e-15)
+    dep2 = from_table(S, time_s=t, length_m=L)
+    np.testing.assert_allclose(dep2.length_nondim(dep.ppoly.x), dep.length_nondim(dep.ppoly.x),
+                               rtol=1e-15)
 
 
 def test_from_table_times_not_starting_at_zero(tmp_path):
     t = np.array([100.0, 150.0, 200.0, 300.0])
-    dep = from_table(S, time=t, length=50.0 + 2.0 * t)
+    dep = from_table(S, time_s=t, length_m=50.0 + 2.0 * t)
     # the profile starts at its first row
     assert dep.duration_s == pytest.approx(200.0, rel=1e-13)
     L, v, _ = _si(dep, 0.0)
@@ -233,14 +234,14 @@ def test_from_table_missing_file_and_missing_arrays(tmp_path):
     with pytest.raises(InputError, match="no such file"):
         from_table(S, tmp_path / "nope.csv")
     with pytest.raises(InputError, match="path or both"):
-        from_table(S, time=np.array([0.0, 1.0]))
+        from_table(S, time_s=np.array([0.0, 1.0]))
 
 
 # -------------------------------------------------------------------- concatenate
 def test_concatenate_joins_continuously():
-    up = start_cruise_stop(S, 1.2, 100.0, target_length=1000.0)
-    stay = hold(S, 300.0, length=1000.0)
-    down = constant_acceleration(S, -0.001, 200.0, initial_length=1000.0)
+    up = start_cruise_stop(S, 1.2, 100.0, target_length_m=1000.0)
+    stay = hold(S, 300.0, length_m=1000.0)
+    down = constant_acceleration(S, -0.001, 200.0, initial_length_m=1000.0)
     dep = concatenate(up, stay, down)
     assert dep.duration_s == pytest.approx(up.duration_s + 300.0 + 200.0, rel=1e-12)
     t_up = up.duration_s
@@ -257,13 +258,13 @@ def test_concatenate_joins_continuously():
 
 def test_concatenate_rejects_jumps():
     with pytest.raises(InputError, match="jumps"):
-        concatenate(constant_rate(S, 1.0, 100.0), hold(S, 50.0, length=500.0))
+        concatenate(constant_rate(S, 1.0, 100.0), hold(S, 50.0, length_m=500.0))
     # length continuous but the rate jumps from 1 m/s to 0
     first = constant_rate(S, 1.0, 100.0)
     with pytest.raises(InputError, match="jumps at t = 100"):
-        concatenate(first, hold(S, 50.0, length=110.0))
+        concatenate(first, hold(S, 50.0, length_m=110.0))
     with pytest.raises(InputError, match="different systems"):
-        concatenate(first, constant_rate(table1(), 1.0, 10.0, initial_length=110.0))
+        concatenate(first, constant_rate(table1(), 1.0, 10.0, initial_length_m=110.0))
     with pytest.raises(InputError, match="at least one"):
         concatenate()
 
@@ -271,34 +272,34 @@ def test_concatenate_rejects_jumps():
 # ------------------------------------------------------------------- refusals
 def test_descent_that_empties_the_tether_is_refused_naming_the_time():
     with pytest.raises(InputError, match=r"reaches zero at t = 1000 s") as err:
-        constant_rate(S, -1.0, 2000.0, initial_length=1000.0)
+        constant_rate(S, -1.0, 2000.0, initial_length_m=1000.0)
     assert "\n" not in str(err.value)
     with pytest.raises(InputError, match=r"reaches zero at t = 100 s"):
-        constant_acceleration(S, -0.1, 300.0, initial_length=500.0)
+        constant_acceleration(S, -0.1, 300.0, initial_length_m=500.0)
     # just short of empty is fine
-    dep = constant_rate(S, -1.0, 999.0, initial_length=1000.0)
-    lmin, tmin = dep.minimum_length()
+    dep = constant_rate(S, -1.0, 999.0, initial_length_m=1000.0)
+    lmin, tmin = dep.minimum_length_nondim()
     assert S.length_to_si(lmin) == pytest.approx(1.0, rel=1e-9)
     assert S.time_to_si(tmin) == pytest.approx(999.0, rel=1e-12)
 
 
 def test_check_times():
     dep = constant_rate(S, 1.0, 100.0)
-    t1 = dep.horizon[1]
-    np.testing.assert_array_equal(dep.check_times([0.0, t1]), [0.0, t1])
+    t1 = dep.horizon_nondim[1]
+    np.testing.assert_array_equal(dep.check_times_nondim([0.0, t1]), [0.0, t1])
     with pytest.raises(InputError, match="horizon"):
-        dep.check_times([0.0, 1.01 * t1])
+        dep.check_times_nondim([0.0, 1.01 * t1])
     with pytest.raises(InputError, match="horizon"):
-        dep.check_times(-0.01 * t1)
+        dep.check_times_nondim(-0.01 * t1)
     with pytest.raises(InputError, match="finite"):
-        dep.check_times([0.0, float("nan")])
+        dep.check_times_nondim([0.0, float("nan")])
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(rate=float("nan"), duration=10.0), "rate"),
-    (dict(rate=1.0, duration=0.0), "duration"),
-    (dict(rate=1.0, duration=10.0, initial_length=-1.0), "initial_length"),
-    (dict(rate=1.0, duration=float("inf")), "duration"),
+    (dict(rate_m_s=float("nan"), duration_s=10.0), "rate_m_s"),
+    (dict(rate_m_s=1.0, duration_s=0.0), "duration_s"),
+    (dict(rate_m_s=1.0, duration_s=10.0, initial_length_m=-1.0), "initial_length_m"),
+    (dict(rate_m_s=1.0, duration_s=float("inf")), "duration_s"),
 ])
 def test_builders_refuse_bad_numbers(kwargs, match):
     with pytest.raises(InputError, match=match):
@@ -306,7 +307,7 @@ def test_builders_refuse_bad_numbers(kwargs, match):
 
 
 def test_as_attrs():
-    d = constant_rate(S, 1.0, 100.0, initial_length=20.0).as_attrs()
+    d = constant_rate(S, 1.0, 100.0, initial_length_m=20.0).as_attrs()
     assert d["deployment_kind"] == "constant_rate"
     assert d["initial_length_m"] == pytest.approx(20.0)
     assert d["final_length_m"] == pytest.approx(120.0)

@@ -80,7 +80,7 @@ def test_lumped_mass_carries_the_row_sums():
     l, mt = 2.5, 4.0
     _, _, _, m_full = _dense_reference(mesh.nodes, l, 0.0, 0.0, 50.0, 0.0)
     row_sums = m_full.sum(axis=1)[1:]            # rows of the free nodes, all columns
-    M = matrices(discretize(mesh), l, 0.0, 0.0, 50.0, mt, lumped=True).M
+    M = matrices(discretize(mesh), l, 0.0, 0.0, 50.0, mt, lumped_mass=True).M
     Md = banded.to_dense(M)
     assert np.count_nonzero(Md - np.diag(np.diag(Md))) == 0
     row_sums[-1] += mt
@@ -132,8 +132,8 @@ def test_k_symmetric_at_constant_rate_and_not_when_accelerating():
 def test_det_g_constant_for_constant_rate():
     s = table1(reference_length=10.0)
     dep = constant_rate(s, 1.5, 2000.0)
-    t = np.linspace(*dep.horizon, 7)
-    ell, ld, ldd = dep.state(t)
+    t = np.linspace(*dep.horizon_nondim, 7)
+    ell, ld, ldd = dep.state_nondim(t)
     disc = discretize(6)
     G = matrices(disc, ell, ld, ldd, s.Ft, s.mt).G
     assert G.shape == (7, 3, 6)
@@ -147,9 +147,9 @@ def test_stacks_equal_scalar_evaluations():
     ell = np.array([1.0, 2.0, 3.0])
     ld = np.array([0.1, 0.0, -0.2])
     ldd = np.array([0.0, 1e-3, -2e-3])
-    stack = matrices(disc, ell, ld, ldd, 20.0, 3.0, lumped=True)
+    stack = matrices(disc, ell, ld, ldd, 20.0, 3.0, lumped_mass=True)
     for k in range(3):
-        one = matrices(disc, ell[k], ld[k], ldd[k], 20.0, 3.0, lumped=True)
+        one = matrices(disc, ell[k], ld[k], ldd[k], 20.0, 3.0, lumped_mass=True)
         for A, B in zip(stack, one, strict=True):
             np.testing.assert_array_equal(A[k], B)
 
@@ -220,7 +220,7 @@ def test_banded_operations_match_dense():
 
 # ------------------------------------------------------- natural frequencies (fixed l)
 def _fe_frequencies(n, l, Ft, mt, lumped, n_modes=3):
-    M, _, K = matrices(discretize(n), l, 0.0, 0.0, Ft, mt, lumped=lumped)
+    M, _, K = matrices(discretize(n), l, 0.0, 0.0, Ft, mt, lumped_mass=lumped)
     ev = eigh(banded.to_dense(K), banded.to_dense(M), eigvals_only=True,
               subset_by_index=[0, n_modes - 1])
     return np.sqrt(ev)
@@ -355,9 +355,9 @@ def test_tether_forms_the_matrices_of_its_instant_with_the_tip_load_in_si():
     time-dependent damping evaluated at the instant in seconds; matrices(time_s) is the
     same in seconds."""
     s = TABLE1
-    dep = constant_acceleration(s, 0.01, 400.0, initial_length=800.0, initial_rate=2.0)
-    t = np.linspace(*dep.horizon, 4)
-    ell, ld, ldd = dep.state(t)
+    dep = constant_acceleration(s, 0.01, 400.0, initial_length_m=800.0, initial_rate_m_s=2.0)
+    t = np.linspace(*dep.horizon_nondim, 4)
+    ell, ld, ldd = dep.state_nondim(t)
     mesh = graded_mesh(9, 2.0)
     for lumped in (False, True):
         tether = Tether(dep, mesh, lumped_mass=lumped,
@@ -366,7 +366,7 @@ def test_tether_forms_the_matrices_of_its_instant_with_the_tip_load_in_si():
         got = tether.matrices_nondim(t)
         damping = s.damping_to_nondim(50.0 + s.time_to_si(t))
         for j in range(t.size):
-            ref = matrices(discretize(mesh), ell[j], ld[j], ldd[j], s.Ft, s.mt, lumped=lumped,
+            ref = matrices(discretize(mesh), ell[j], ld[j], ldd[j], s.Ft, s.mt, lumped_mass=lumped,
                            tip_added_mass=s.mass_to_nondim(3000.0), tip_damping=damping[j])
             for A, R in zip(got, ref, strict=True):
                 np.testing.assert_allclose(A[j], R, rtol=1e-13, atol=1e-15 * np.abs(R).max())

@@ -16,7 +16,7 @@ import scipy.linalg as sla
 from tetherdyn import banded, fem, initial, qep
 from tetherdyn.deployment import constant_acceleration, constant_rate, hold
 from tetherdyn.errors import InputError
-from tetherdyn.initial import from_arrays, mode, rest, static_deflection
+from tetherdyn.initial import from_arrays, mode, rest, static_shape
 from tetherdyn.integrate import check_state, simulate
 from tetherdyn.model import Tether, TipLoad
 from tetherdyn.qep import lowest_frequencies
@@ -31,7 +31,7 @@ def _nondim(y, u, system=S):
 
 
 def test_mode_at_fixed_length_is_the_real_mode_of_k_and_m():
-    d = hold(S, duration=100.0)
+    d = hold(S, duration_s=100.0)
     tether = Tether(d, 15)
     M, _, K = (banded.to_dense(a)
                for a in fem.matrices(tether.disc, 1.0, 0.0, 0.0, S.Ft, S.mt))
@@ -49,9 +49,9 @@ def test_mode_at_fixed_length_is_the_real_mode_of_k_and_m():
 
 
 def test_mode_while_deploying_solves_the_quadratic_eigenproblem():
-    d = constant_rate(S, rate=30.0, duration=100.0)
+    d = constant_rate(S, rate_m_s=30.0, duration_s=100.0)
     tether = Tether(d, 12)
-    ell, ld, ldd = (float(x) for x in d.state(0.0))
+    ell, ld, ldd = (float(x) for x in d.state_nondim(0.0))
     M, G, K = (banded.to_dense(a) for a in fem.matrices(tether.disc, ell, ld, ldd, S.Ft, S.mt))
     q0, v0 = _nondim(*mode(tether, mode=2, tip_amplitude_m=1.0))
     # independent linearisation [[-G, -K], [I, 0]] x = lam diag(M, I) x
@@ -71,19 +71,19 @@ def test_mode_while_deploying_solves_the_quadratic_eigenproblem():
 
 def test_mode_uses_the_tethers_mass_lumping_and_added_mass():
     # the frozen (hold) mode of the tether as built: lumped string mass, tip added mass
-    d = hold(S, duration=100.0)
+    d = hold(S, duration_s=100.0)
     added = 5.0                                          # / (rhoA L0)
     tether = Tether(d, 15, lumped_mass=True, load=TipLoad(
         added_mass_kg=added * S.tether_mass_per_length * S.reference_length))
     M, _, K = (banded.to_dense(a) for a in fem.matrices(
-        tether.disc, 1.0, 0.0, 0.0, S.Ft, S.mt, lumped=True, tip_added_mass=added))
+        tether.disc, 1.0, 0.0, 0.0, S.Ft, S.mt, lumped_mass=True, tip_added_mass=added))
     w2 = sla.eigh(K, M, eigvals_only=True)
     q0, _ = _nondim(*mode(tether, mode=2, tip_amplitude_m=2.0))
     np.testing.assert_allclose(K @ q0, w2[1] * (M @ q0), atol=1e-10 * np.abs(K @ q0).max())
 
 
 def test_fixed_length_mode_of_a_hold_is_the_frozen_mode():
-    tether = Tether(hold(S, duration=100.0, length=250.0), 12)
+    tether = Tether(hold(S, duration_s=100.0, length_m=250.0), 12)
     for k in (1, 2):
         frozen = mode(tether, mode=k, tip_amplitude_m=1.5, time_s=30.0)
         fixed = mode(tether, mode=k, tip_amplitude_m=1.5, time_s=30.0, kind="fixed_length")
@@ -97,15 +97,15 @@ def test_fixed_length_mode_while_moving_is_the_held_tethers_mode(deployment, lum
     # a moving tether: the mode of the tether held at the instant's length (ldot = lddot
     # = 0), at rest; "acceleration" starts from rest (ldot = 0, lddot != 0) at t = 0
     if deployment == "rate":
-        d, t_s = constant_rate(S, rate=30.0, duration=100.0), 40.0
+        d, t_s = constant_rate(S, rate_m_s=30.0, duration_s=100.0), 40.0
     else:
-        d, t_s = constant_acceleration(S, acceleration=0.5, duration=100.0), 0.0
+        d, t_s = constant_acceleration(S, acceleration_m_s2=0.5, duration_s=100.0), 0.0
     tether = Tether(d, 12, lumped_mass=lumped, load=TipLoad(
         added_mass_kg=added * S.tether_mass_per_length * S.reference_length))
-    ell, ld, ldd = (float(x) for x in d.state(S.time_to_nondim(t_s)))
+    ell, ld, ldd = (float(x) for x in d.state_nondim(S.time_to_nondim(t_s)))
     assert ld != 0.0 or ldd != 0.0
     M, _, K0 = (banded.to_dense(a) for a in fem.matrices(
-        tether.disc, ell, 0.0, 0.0, S.Ft, S.mt, lumped=lumped, tip_added_mass=added))
+        tether.disc, ell, 0.0, 0.0, S.Ft, S.mt, lumped_mass=lumped, tip_added_mass=added))
     w2, vec = sla.eigh(K0, M)
     for k in (1, 3):
         y0, u0 = mode(tether, mode=k, tip_amplitude_m=2.0, time_s=t_s, kind="fixed_length")
@@ -123,7 +123,7 @@ def test_fixed_length_mode_while_moving_is_the_held_tethers_mode(deployment, lum
 
 
 def test_sparse_mode_path_matches_dense(monkeypatch):
-    for d in (hold(S, duration=10.0), constant_rate(S, rate=30.0, duration=10.0)):
+    for d in (hold(S, duration_s=10.0), constant_rate(S, rate_m_s=30.0, duration_s=10.0)):
         tether = Tether(d, 40)
         dense = mode(tether, mode=2, tip_amplitude_m=1.0)
         monkeypatch.setattr(initial, "DENSE_EIGH_MAX", 10)   # real modes: ARPACK
@@ -147,13 +147,13 @@ def test_static_deflection_converges_to_the_continuum_at_second_order():
     # continuum: dy/dx = F_lat / P(x), P = F - rhoA g (L - x), so
     # y(L) = F_lat / (rhoA g) * ln(F / (F - rhoA g L))
     L = 3000.0
-    d = hold(S, duration=10.0, length=L)
+    d = hold(S, duration_s=10.0, length_m=L)
     F_lat = 500.0
     rg = S.tether_mass_per_length * S.gravity
     exact = F_lat / rg * math.log(S.net_lift / (S.net_lift - rg * L))
     errs = []
     for n in (20, 40, 80):
-        y0, u0 = static_deflection(Tether(d, n), F_lat)
+        y0, u0 = static_shape(Tether(d, n), F_lat)
         assert np.all(u0 == 0.0)
         errs.append(abs(y0[-1] - exact) / exact)
     rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
@@ -164,16 +164,16 @@ def test_static_deflection_converges_to_the_continuum_at_second_order():
 def test_static_deflection_is_held_by_the_tip_force():
     # K q = f at a fixed length: the static shape stays put under the same constant force
     F_lat = 500.0
-    d = hold(S, duration=S.time_to_si(50.0), length=300.0)
+    d = hold(S, duration_s=S.time_to_si(50.0), length_m=300.0)
     tether = Tether(d, 10, load=TipLoad(force_n=lambda t: F_lat))
-    y0, u0 = static_deflection(tether, F_lat, time_s=1.0)
+    y0, u0 = static_shape(tether, F_lat, time_s=1.0)
     sol = simulate(tether, y0, u0, step_s=S.time_to_si(1.0), slope_limit_rad=None)
     np.testing.assert_allclose(sol.deflection_m[:, :, 0], np.broadcast_to(y0, (sol.time_s.size,
                                10)), rtol=1e-9, atol=1e-12 * np.max(np.abs(y0)))
 
 
 def test_rest_and_user_arrays():
-    d = hold(S, duration=10.0)
+    d = hold(S, duration_s=10.0)
     tether = Tether(d, 7)
     q, v = rest(tether)
     assert q.shape == v.shape == (7,) and not q.any() and not v.any()
@@ -205,7 +205,7 @@ def test_check_state_rejects_bad_arrays(q, v, words):
     assert words in str(err.value) and "\n" not in str(err.value)
     # from_arrays checks the same way
     with pytest.raises(InputError) as err:
-        from_arrays(Tether(hold(S, duration=10.0), 7), q, v)
+        from_arrays(Tether(hold(S, duration_s=10.0), 7), q, v)
     assert words in str(err.value) and "\n" not in str(err.value)
 
 
@@ -217,7 +217,7 @@ def _one_line(call, words):
 
 
 def test_mode_rejects_bad_requests():
-    d = hold(S, duration=10.0)
+    d = hold(S, duration_s=10.0)
     tether = Tether(d, 5)
     _one_line(lambda: mode(tether, mode=6, tip_amplitude_m=1.0), "mode must be")
     _one_line(lambda: mode(tether, mode=0, tip_amplitude_m=1.0), "mode must be")
@@ -225,5 +225,5 @@ def test_mode_rejects_bad_requests():
     _one_line(lambda: mode(tether, tip_amplitude_m=1.0, kind="moving"), "unknown kind")
     _one_line(lambda: mode(tether, tip_amplitude_m=1.0, time_s=1e6), "horizon")
     _one_line(lambda: mode(d, tip_amplitude_m=1.0), "Tether")
-    _one_line(lambda: static_deflection(d, 100.0), "Tether")
-    _one_line(lambda: static_deflection(tether, float("inf")), "tip_force_n")
+    _one_line(lambda: static_shape(d, 100.0), "Tether")
+    _one_line(lambda: static_shape(tether, float("inf")), "tip_force_n")

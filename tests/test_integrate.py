@@ -66,9 +66,9 @@ def _fixed_length_mode(n=10, system=S100, lumped=False):
     Returns the tether, the mode ``phi`` (nondimensional, tip 0.01), ``omega`` and the
     banded ``(M, K)`` of the reference.
     """
-    d = hold(system, duration=system.time_to_si(200.0))
+    d = hold(system, duration_s=system.time_to_si(200.0))
     tether = Tether(d, n, lumped_mass=lumped)
-    M, _, K = fem.matrices(tether.disc, 1.0, 0.0, 0.0, system.Ft, system.mt, lumped=lumped)
+    M, _, K = fem.matrices(tether.disc, 1.0, 0.0, 0.0, system.Ft, system.mt, lumped_mass=lumped)
     w2, vec = sla.eigh(banded.to_dense(K), banded.to_dense(M))
     phi = vec[:, 0] / vec[-1, 0] * 0.01
     return tether, phi, math.sqrt(w2[0]), (M, K)
@@ -81,7 +81,7 @@ def _observed_order(errors, ratio=2.0):
 
 def test_tether_matrices_and_combinations_equal_fem_matrices():
     disc = fem.discretize(7)
-    d = constant_acceleration(S100, 0.3, 50.0, initial_rate=2.0)
+    d = constant_acceleration(S100, 0.3, 50.0, initial_rate_m_s=2.0)
     rng = np.random.default_rng(11)
     times = (0.0, 1.3, 7.9)
     # constant damping 0.7, and a damping varying in time, 0.7 (1 + tbar / 10)
@@ -93,8 +93,8 @@ def test_tether_matrices_and_combinations_equal_fem_matrices():
         tether = Tether(d, disc, lumped_mass=lumped, load=load)
         refs = []
         for t in times:
-            ell, ld, ldd = (float(x) for x in d.state(t))
-            ref = fem.matrices(disc, ell, ld, ldd, S100.Ft, S100.mt, lumped=lumped,
+            ell, ld, ldd = (float(x) for x in d.state_nondim(t))
+            ref = fem.matrices(disc, ell, ld, ldd, S100.Ft, S100.mt, lumped_mass=lumped,
                                tip_added_mass=3.0, tip_damping=damping(t))
             refs.append(tuple(ref))
             for a, b in zip(tether.matrices_nondim(t), ref, strict=True):
@@ -122,9 +122,9 @@ def test_tether_matrices_and_combinations_equal_fem_matrices():
         sol = simulate(tether, _si_q(q0), _si_v(v0), t_span_s=(0.0, _si_t(4.0)),
                        t_eval_s=_si_t(np.array([0.0, 1.5, 4.0])), slope_limit_rad=None)
         for i, t in enumerate(sol.t_nondim):
-            ell, ld, ldd = (float(x) for x in d.state(t))
+            ell, ld, ldd = (float(x) for x in d.state_nondim(t))
             M, _, K = (banded.to_dense(a) for a in fem.matrices(
-                disc, ell, ld, ldd, S100.Ft, S100.mt, lumped=lumped, tip_added_mass=3.0))
+                disc, ell, ld, ldd, S100.Ft, S100.mt, lumped_mass=lumped, tip_added_mass=3.0))
             q, v = sol.q_nondim[i], sol.v_nondim[i]
             np.testing.assert_allclose(sol.kinetic_nondim[i],
                                        0.5 * np.sum(v * (M @ v), axis=0), rtol=1e-13)
@@ -165,8 +165,8 @@ def test_order_fixed_length_against_exact_mode(method, order, steps):
 ])
 def test_order_deploying_against_refined_run(method, order, dts):
     # l, ldot and lddot all change: the matrices are re-assembled within each step
-    d = constant_acceleration(S100, acceleration=0.05, duration=S100.time_to_si(120.0),
-                              initial_rate=1.0)
+    d = constant_acceleration(S100, acceleration_m_s2=0.05, duration_s=S100.time_to_si(120.0),
+                              initial_rate_m_s=1.0)
     tether = Tether(d, 8)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=1.0)
     T = [_si_t(120.0)]
@@ -179,7 +179,7 @@ def test_order_deploying_against_refined_run(method, order, dts):
 
 
 def test_explicit_and_implicit_agree_on_deployment():
-    d = constant_rate(S100, rate=5.0, duration=S100.time_to_si(150.0))
+    d = constant_rate(S100, rate_m_s=5.0, duration_s=S100.time_to_si(150.0))
     tether = Tether(d, 10, lumped_mass=True)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=1.0)
     te = _si_t(np.linspace(0.0, 150.0, 301))
@@ -189,8 +189,9 @@ def test_explicit_and_implicit_agree_on_deployment():
     err = np.max(np.abs(sol.tip_nondim[:, 0] - ref)) / np.max(np.abs(ref))
     # central differences: frequency error (w h)^2 / 24, accumulated over w T radians;
     # the largest step is the CFL step at the final (longest) length
-    M, _, K = fem.matrices(tether.disc, float(d.length(150.0)), float(d.rate(150.0)), 0.0,
-                           S100.Ft, S100.mt, lumped=True)
+    M, _, K = fem.matrices(tether.disc, float(d.length_nondim(150.0)),
+                           float(d.rate_nondim(150.0)), 0.0,
+                           S100.Ft, S100.mt, lumped_mass=True)
     w1 = math.sqrt(sla.eigh(banded.to_dense(K), banded.to_dense(M), eigvals_only=True)[0])
     h = 150.0 / sol.nsteps * 2.0
     bound = w1 * 150.0 * (w1 * h) ** 2 / 24.0
@@ -218,7 +219,7 @@ def test_galpha_damps_unresolved_modes_by_rho_infinity():
     # the highest mode at omega dt = 100: the amplification matrix has a (nearly double)
     # root of modulus rho_infinity, so over steps 20..40 the amplitude decays by
     # rho^20 times at most the algebraic factor 40/20 of a double root
-    d = hold(S100, duration=S100.time_to_si(10000.0))
+    d = hold(S100, duration_s=S100.time_to_si(10000.0))
     tether = Tether(d, 10)
     M, _, K = fem.matrices(tether.disc, 1.0, 0.0, 0.0, S100.Ft, S100.mt)
     w2, vec = sla.eigh(banded.to_dense(K), banded.to_dense(M))
@@ -242,7 +243,7 @@ def test_reference_length_does_not_change_si_results():
     tips = []
     for L0 in (1.0, 50.0):
         s = table1(reference_length=L0)
-        d = constant_rate(s, rate=2.0, duration=120.0, initial_length=200.0)
+        d = constant_rate(s, rate_m_s=2.0, duration_s=120.0, initial_length_m=200.0)
         tether = Tether(d, 12)
         y0, u0 = mode(tether, mode=1, tip_amplitude_m=0.3)
         sol = simulate(tether, y0, u0, rtol=1e-9, t_eval_s=t_s)
@@ -271,7 +272,7 @@ def test_adaptive_error_follows_rtol(method, order, rtols):
 
 def test_adaptive_error_drops_with_rtol_while_deploying():
     # weakly excited higher modes also set the step here, so only a clear drop is asserted
-    d = constant_rate(S100, rate=5.0, duration=S100.time_to_si(400.0))
+    d = constant_rate(S100, rate_m_s=5.0, duration_s=S100.time_to_si(400.0))
     tether = Tether(d, 10)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=1.0)
     te = _si_t(np.linspace(0.0, 400.0, 401))
@@ -285,7 +286,7 @@ def test_adaptive_error_drops_with_rtol_while_deploying():
 
 
 def test_columns_equal_separate_runs():
-    d = constant_rate(S100, rate=3.0, duration=S100.time_to_si(60.0))
+    d = constant_rate(S100, rate_m_s=3.0, duration_s=S100.time_to_si(60.0))
     tether = Tether(d, 9)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=1.0)
     Q = np.stack([y0, -2 * y0, np.zeros(9)], axis=1)
@@ -314,7 +315,7 @@ def test_columns_equal_separate_runs():
 
 def test_many_columns_equal_separate_runs():
     # more than 8 columns take the by-diagonals right-hand side
-    d = constant_rate(S100, rate=3.0, duration=S100.time_to_si(30.0))
+    d = constant_rate(S100, rate_m_s=3.0, duration_s=S100.time_to_si(30.0))
     tether = Tether(d, 6)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=1.0)
     k = 12
@@ -402,7 +403,7 @@ def test_slope_limit_event_on_linear_ramp():
 
 def test_length_floor_event():
     s = S100
-    d = constant_rate(s, rate=-1.0, duration=50.0, initial_length=100.0)
+    d = constant_rate(s, rate_m_s=-1.0, duration_s=50.0, initial_length_m=100.0)
     tether = Tether(d, 8)
     y0, u0 = mode(tether, mode=1, tip_amplitude_m=0.5)
     sol = simulate(tether, y0, u0, length_floor_m=60.0)
@@ -414,7 +415,7 @@ def test_length_floor_event():
 
 def test_non_finite_state_is_reported():
     tether, phi, _, _ = _fixed_length_mode(lumped=True)
-    M, _, K = fem.matrices(tether.disc, 1.0, 0.0, 0.0, S100.Ft, S100.mt, lumped=True)
+    M, _, K = fem.matrices(tether.disc, 1.0, 0.0, 0.0, S100.Ft, S100.mt, lumped_mass=True)
     wmax = math.sqrt(np.max(sla.eigh(banded.to_dense(K), banded.to_dense(M),
                                      eigvals_only=True)))
     dt = _si_t(3.0 * 2.0 / wmax)
@@ -536,7 +537,7 @@ def test_simulate_needs_a_tether():
 
 @pytest.mark.parametrize("mesh", [1, 0])
 def test_tether_needs_two_elements(mesh):
-    d = hold(S100, duration=10.0)
+    d = hold(S100, duration_s=10.0)
     with pytest.raises(InputError) as err:
         Tether(d, mesh)
     assert "\n" not in str(err.value)

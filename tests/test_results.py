@@ -34,9 +34,9 @@ DURATION = 20.0   # s
 def make_solution(k: int = 1, nt: int = 41, n: int = 6) -> Solution:
     """A solution with known analytic content (not from an integrator)."""
     s = table1(L0)
-    dep = constant_rate(s, RATE, DURATION, initial_length=START)
+    dep = constant_rate(s, RATE, DURATION, initial_length_m=START)
     disc = discretize(n)
-    t = np.linspace(*dep.horizon, nt)
+    t = np.linspace(*dep.horizon_nondim, nt)
     z = disc.mesh.free_nodes
     amp = 1e-3 * (1.0 + np.arange(k))
     q = np.sin(np.pi * z / 2)[None, :, None] * np.cos(1e-3 * t)[:, None, None] * amp

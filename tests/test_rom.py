@@ -58,7 +58,7 @@ def test_projection_matches_fe_matrices_on_refinement(state):
     errs = []
     for n in (10, 20, 40):
         disc = fem.discretize(n)
-        w = rom.mode_shape(disc.mesh.free_nodes)
+        w = rom.assumed_mode(disc.mesh.free_nodes)
         M, G, K = fem.matrices(disc, ell, ld, ldd, S.Ft, S.mt)
         fe = np.array([banded.quadratic(A, w) for A in (M, G, K)])
         errs.append(np.abs(fe - exact) / np.abs(exact).clip(min=1e-300))
@@ -82,8 +82,8 @@ def test_unknown_model_and_keywords_rejected():
 def test_fixed_length_is_harmonic_with_constant_energy():
     T = 3000.0
     d = hold(S, S.time_to_si(T))
-    t = np.linspace(0, d.horizon[1], 2001)
-    r = rom.one_mode_response(d, 2e-3, t_eval=t)
+    t = np.linspace(0, d.horizon_nondim[1], 2001)
+    r = rom.one_mode_response(d, 2e-3, t_eval_nondim=t)
     c = r.coefficients
     psi = float(c.frequency(1.0))
     assert np.max(np.abs(r.q - 2e-3 * np.cos(psi * t))) < 1e-8 * 2e-3
@@ -93,11 +93,12 @@ def test_fixed_length_is_harmonic_with_constant_energy():
 
 def test_phase_is_the_integral_of_the_frequency():
     d = constant_acceleration(S, S.acceleration_to_si(5e-7), S.time_to_si(6000.0))
-    t = np.linspace(0, d.horizon[1], 7)
+    t = np.linspace(0, d.horizon_nondim[1], 7)
     w = rom.wkb(d, t, amplitude=1.0)
     c = w.coefficients
     for ti, ph in zip(t, w.phase, strict=True):
-        ref, _ = quad(lambda s: float(c.frequency(d.length(s))), 0.0, ti, epsabs=0, epsrel=1e-12)
+        ref, _ = quad(lambda s: float(c.frequency(d.length_nondim(s))), 0.0, ti, epsabs=0,
+                      epsrel=1e-12)
         assert ph == pytest.approx(ref, rel=1e-11, abs=1e-14)
     assert w.mean_frequency[0] == pytest.approx(w.frequency[0])
     assert np.allclose(w.mean_frequency[1:], w.phase[1:] / t[1:])
@@ -105,8 +106,8 @@ def test_phase_is_the_integral_of_the_frequency():
 
 def _wkb_errors(vt, l_end=3.0, samples=20001):
     d = constant_rate(S, S.rate_to_si(vt), S.time_to_si((l_end - 1.0) / vt))
-    t = np.linspace(0, d.horizon[1], samples)
-    r = rom.one_mode_response(d, 1e-3, t_eval=t)
+    t = np.linspace(0, d.horizon_nondim[1], samples)
+    r = rom.one_mode_response(d, 1e-3, t_eval_nondim=t)
     w = rom.wkb(d, t, amplitude=1e-3)
     pk = envelope(t, r.q)
     ok = np.isfinite(pk)
@@ -140,11 +141,11 @@ def test_wkb_error_shrinks_with_the_rate():
 
 def test_wkb_energy_falls_when_lengthening_and_diverges_when_shortening():
     up = constant_rate(S, S.rate_to_si(5e-4), S.time_to_si(20000.0))
-    t = np.linspace(0, up.horizon[1], 500)
+    t = np.linspace(0, up.horizon_nondim[1], 500)
     e_up = rom.wkb(up, t, amplitude=1e-3).energy
     assert np.all(np.diff(e_up) < 0)
     down = constant_rate(S, S.rate_to_si(-5e-4), S.time_to_si(21980.0), S.length_to_si(11.0))
-    t = np.linspace(0, down.horizon[1], 500)
+    t = np.linspace(0, down.horizon_nondim[1], 500)
     w = rom.wkb(down, t, amplitude=1e-3)
     assert np.all(np.diff(w.energy) > 0)
     # adiabatic invariant: E / psi constant, so E ~ l^(-1/2) as l -> 0 (heavy tip)
@@ -322,13 +323,13 @@ def test_paper_figure_scenarios_load_and_agree():
                   "d_shortening_acceleration"):
         sc = load_scenario(SCENARIO_DIR / f"fig02{panel}.toml")
         dep = sc.build_deployment()
-        ell = dep.length(np.array(dep.horizon))
+        ell = dep.length_nondim(np.array(dep.horizon_nondim))
         s = dep.system
         if "rate" in panel:
-            assert abs(abs(float(dep.rate(0.0))) - 5e-4) < 1e-12
+            assert abs(abs(float(dep.rate_nondim(0.0))) - 5e-4) < 1e-12
         else:
-            assert abs(abs(float(dep.acceleration(0.0))) - 5e-7) < 1e-15
-            assert float(dep.rate(0.0)) == 0.0
+            assert abs(abs(float(dep.acceleration_nondim(0.0))) - 5e-7) < 1e-15
+            assert float(dep.rate_nondim(0.0)) == 0.0
         if panel.startswith(("a", "c")):
             assert ell[0] == pytest.approx(1.0) and ell[1] > ell[0]
         else:                               # descents start above L0 and stop before l -> 0
@@ -339,17 +340,17 @@ def test_paper_figure_scenarios_load_and_agree():
 def test_paper_set_differs_only_through_chi_and_the_rate_term():
     # fixed length: chi, kappa and delta multiply lddot or ldot, so the sets agree exactly
     d = hold(S, S.time_to_si(2000.0))
-    t = np.linspace(0, d.horizon[1], 501)
-    g = rom.one_mode_response(d, 1e-3, t_eval=t)
-    p = rom.one_mode_response(d, 1e-3, t_eval=t, model="paper")
+    t = np.linspace(0, d.horizon_nondim[1], 501)
+    g = rom.one_mode_response(d, 1e-3, t_eval_nondim=t)
+    p = rom.one_mode_response(d, 1e-3, t_eval_nondim=t, model="paper")
     assert np.max(np.abs(g.q - p.q)) < 1e-9 * 1e-3
     # constant rate: only delta ldot^2/l^2 = 4 kappa vt^2/l^2 differs; it shifts the
     # frequency by 2 kappa vt^2 / (alpha l) relative (first order), i.e. a phase drift
     vt = 5e-4
     d = constant_rate(S, S.rate_to_si(vt), S.time_to_si(4000.0))
-    t = np.linspace(0, d.horizon[1], 4001)
-    g = rom.one_mode_response(d, 1e-3, t_eval=t)
-    p = rom.one_mode_response(d, 1e-3, t_eval=t, model="paper")
+    t = np.linspace(0, d.horizon_nondim[1], 4001)
+    g = rom.one_mode_response(d, 1e-3, t_eval_nondim=t)
+    p = rom.one_mode_response(d, 1e-3, t_eval_nondim=t, model="paper")
     c = p.coefficients
     w = rom.wkb(d, t, amplitude=1e-3)
     dphase = np.cumsum(np.gradient(t) * w.frequency * 2 * c.kappa * vt**2
@@ -364,13 +365,13 @@ def test_wkb_any_profile_start_cruise_stop():
     """Smooth start, cruise, smooth stop (a piecewise profile): WKB still leading order."""
     vt = 5e-4
     d = start_cruise_stop(S, S.rate_to_si(vt), S.time_to_si(1000.0),
-                          target_length=S.length_to_si(3.0),
-                          hold_time=S.time_to_si(1000.0))
-    t = np.linspace(*d.horizon, 20001)
-    r = rom.one_mode_response(d, 1e-3, t_eval=t)
+                          target_length_m=S.length_to_si(3.0),
+                          hold_time_s=S.time_to_si(1000.0))
+    t = np.linspace(*d.horizon_nondim, 20001)
+    r = rom.one_mode_response(d, 1e-3, t_eval_nondim=t)
     w = rom.wkb(d, t, amplitude=1e-3)
     # the phase is exact across the profile's breakpoints
-    ref, _ = quad(lambda s: float(w.coefficients.frequency(d.length(s))), 0.0, t[-1],
+    ref, _ = quad(lambda s: float(w.coefficients.frequency(d.length_nondim(s))), 0.0, t[-1],
                   points=d.ppoly.x[1:-1], epsabs=0, epsrel=1e-12, limit=200)
     assert w.phase[-1] == pytest.approx(ref, rel=1e-10)
     # leading order: amplitude error below eps/4 (A0'/(A0 psi)) as for constant rate
@@ -398,7 +399,7 @@ def test_first_mode_projection_identities():
                               S.length_to_si(2.0))):
         tether = Tether(dep, disc)
         t = np.array([0.0])
-        ell, ld, ldd = dep.state(t)
+        ell, ld, ldd = dep.state_nondim(t)
         M, G, K = fem.matrices(disc, ell[0], ld[0], ldd[0], S.Ft, S.mt)
         q1, v1 = _nondim(*initial.mode(tether, mode=1, tip_amplitude_m=1e-3))
         fm = rom.first_mode(tether, t, q1[None], v1[None])
@@ -415,10 +416,10 @@ def test_one_mode_output_times_across_profile_pieces():
     """Output times anywhere (none in some pieces of the profile) give the same values as
     a dense run."""
     d = start_cruise_stop(S, S.rate_to_si(5e-4), S.time_to_si(1000.0),
-                          target_length=S.length_to_si(3.0))
-    dense = rom.one_mode_response(d, 1e-3, t_eval=np.linspace(*d.horizon, 5001))
-    few = np.array([100.0, 4500.0, d.horizon[1]])
-    r = rom.one_mode_response(d, 1e-3, t_eval=few)
+                          target_length_m=S.length_to_si(3.0))
+    dense = rom.one_mode_response(d, 1e-3, t_eval_nondim=np.linspace(*d.horizon_nondim, 5001))
+    few = np.array([100.0, 4500.0, d.horizon_nondim[1]])
+    r = rom.one_mode_response(d, 1e-3, t_eval_nondim=few)
     ref = np.interp(few, dense.t, dense.q)
     exact_rows = np.isin(few, dense.t)
     assert np.allclose(r.q[exact_rows], dense.q[np.isin(dense.t, few)], rtol=0, atol=1e-9 * 1e-3)

@@ -169,10 +169,10 @@ def test_nondimensional_deployment_matches_closed_form():
         "system": {"preset": "table1"},
         "deployment": {"kind": "constant_rate", "rate_nondim": 5e-4, "duration_nondim": 1e4},
     }).build_deployment()
-    t0, t1 = d.horizon
+    t0, t1 = d.horizon_nondim
     assert math.isclose(t1 - t0, 1e4, rel_tol=1e-12)
-    assert math.isclose(float(d.length(t1)), 6.0, rel_tol=1e-12)
-    assert math.isclose(float(d.rate(t0)), 5e-4, rel_tol=1e-12)
+    assert math.isclose(float(d.length_nondim(t1)), 6.0, rel_tol=1e-12)
+    assert math.isclose(float(d.rate_nondim(t0)), 5e-4, rel_tol=1e-12)
 
 
 def test_constant_rate_to_target_length():

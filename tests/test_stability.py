@@ -19,7 +19,7 @@ S = td.table1()
 
 def _ascent(system, vt, tbar_end, initial_length=None):
     return td.constant_rate(system, system.rate_to_si(vt), system.time_to_si(tbar_end),
-                            initial_length=initial_length)
+                            initial_length_m=initial_length)
 
 
 def _seconds(system, tbar):
@@ -33,7 +33,7 @@ def _seconds(system, tbar):
 def test_fixed_length_eigenvalues_are_the_natural_frequencies(method):
     """Hold at 1000 m: lam = +-i omega, omega -> exact Bessel frequencies at O(h^2)."""
     L = 1000.0
-    dep = td.hold(S, 100.0, length=L)
+    dep = td.hold(S, 100.0, length_m=L)
     exact_w = exact.natural_frequencies(S, L, 3)
     errs = []
     ns = (50, 100, 200)
@@ -55,7 +55,7 @@ def test_tip_added_mass_lowers_the_frequencies_to_the_exact_ones():
     """TipLoad(added_mass_kg) [kg] enters the eigen-analysis as the exact solution's
     tip added mass: same O(h^2) convergence to natural_frequencies(tip_added_mass_kg)."""
     L, ma = 1000.0, 5000.0
-    dep = td.hold(S, 100.0, length=L)
+    dep = td.hold(S, 100.0, length_m=L)
     exact_w = exact.natural_frequencies(S, L, 3, tip_added_mass_kg=ma)
     assert np.all(exact_w < exact.natural_frequencies(S, L, 3))
     errs = []
@@ -74,7 +74,7 @@ def test_sparse_and_dense_agree_along_an_ascent_through_divergence():
     lstar = exact.fe_divergence_length(s, s.rate_to_si(vt), 30) / s.reference_length
     dep = _ascent(s, vt, 1.15 * lstar / vt)
     tether = td.Tether(dep, 30)
-    times = _seconds(s, np.linspace(0.0, dep.horizon[1], 60))
+    times = _seconds(s, np.linspace(0.0, dep.horizon_nondim[1], 60))
     hd = st.eigenvalues(tether, times, 3, method="dense")
     hs = st.eigenvalues(tether, times, 3, method="sparse")
     rel = np.abs(hd.lam_nondim - hs.lam_nondim) / np.abs(hd.lam_nondim)
@@ -98,7 +98,7 @@ def test_eigenvalues_are_the_qep_of_the_tethers_matrices():
     """Lumped mass, tip added mass [kg] and damping [N s/m] reach the eigen-analysis:
     the tracked eigenvalues are the lowest of a dense generalized eigen-solve of the
     linearised pencil of fem.matrices with the converted tip load."""
-    dep = td.constant_acceleration(S, 0.01, 600.0, initial_length=1500.0, initial_rate=1.0)
+    dep = td.constant_acceleration(S, 0.01, 600.0, initial_length_m=1500.0, initial_rate_m_s=1.0)
     mesh = td.graded_mesh(45, 3.0)
     load = td.TipLoad(added_mass_kg=2000.0, damping_n_s_m=400.0)
     tether = td.Tether(dep, mesh, lumped_mass=True, load=load)
@@ -106,9 +106,9 @@ def test_eigenvalues_are_the_qep_of_the_tethers_matrices():
     h = st.eigenvalues(tether, times, 3, method="sparse")
     n = mesh.n
     for i, t_s in enumerate(times):
-        ell, ld, ldd = dep.state(S.time_to_nondim(t_s))
+        ell, ld, ldd = dep.state_nondim(S.time_to_nondim(t_s))
         M, G, K = (banded.to_dense(A) for A in td.matrices(
-            td.discretize(mesh), float(ell), float(ld), float(ldd), S.Ft, S.mt, lumped=True,
+            td.discretize(mesh), float(ell), float(ld), float(ldd), S.Ft, S.mt, lumped_mass=True,
             tip_added_mass=S.mass_to_nondim(2000.0), tip_damping=S.damping_to_nondim(400.0)))
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -G]])
         B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
@@ -121,7 +121,7 @@ def test_eigenvalues_are_the_qep_of_the_tethers_matrices():
 def test_history_si_views_and_callback():
     """The SI properties are the system's conversions of the nondimensional arrays, and
     the callback sees every instant in seconds with the fraction done."""
-    dep = td.constant_rate(S, 1.2, 3000.0, initial_length=500.0)
+    dep = td.constant_rate(S, 1.2, 3000.0, initial_length_m=500.0)
     tether = td.Tether(dep, 12)
     times = np.linspace(0.0, 3000.0, 5)
     seen = []
@@ -206,7 +206,7 @@ def test_accelerating_ascent_general_path_matches_frozen_critical_length():
     dep = td.constant_acceleration(s, a, dur)
     ct = st.critical_time(td.Tether(dep, 20))
     assert ct.kind == "divergence" and ct.method == "general"
-    ell, vt, at = dep.state(ct.t_nondim)
+    ell, vt, at = dep.state_nondim(ct.t_nondim)
     lstar = float(st.critical_length_nondim(20, s.Ft, float(vt), acceleration_nondim=float(at),
                                             mt=s.mt))
     assert abs(lstar / ell - 1) < 1e-9
@@ -272,14 +272,14 @@ def test_fe_critical_time_converges_to_continuum_at_first_order():
 
 def test_effective_base_tension_closed_form():
     a = 0.01
-    dep = td.constant_acceleration(S, a, 500.0, initial_rate=1.0)
+    dep = td.constant_acceleration(S, a, 500.0, initial_rate_m_s=1.0)
     t_s = np.linspace(0.0, 500.0, 7)
     L, v, acc = dep.state_si(t_s)
     ref = S.net_lift - S.aerostat_mass * acc - S.tether_mass_per_length * (
         (S.gravity + acc) * L + v**2)
     assert np.allclose(st.effective_base_tension(dep, t_s), ref, rtol=1e-12, atol=1e-6)
     # continuum critical time: L(t*) equals exact.divergence_length at (v(t*), a)
-    dep = td.constant_acceleration(S, a, 1500.0, initial_rate=1.0)
+    dep = td.constant_acceleration(S, a, 1500.0, initial_rate_m_s=1.0)
     ct = st.continuum_critical_time(dep)
     assert ct.found
     assert abs(ct.length_m - exact.divergence_length(S, ct.rate_m_s, a)) < 1e-6 * ct.length_m
@@ -306,7 +306,7 @@ def test_slow_descent_first_mode_growth_matches_modal_estimate():
     ef = h.efolding_time_s[:, 0]
     assert np.all(np.isfinite(ef)) and np.all(ef > 0)
     ct = st.critical_time(tether)
-    assert ct.kind == "flutter" and ct.t_nondim == dep.horizon[0]
+    assert ct.kind == "flutter" and ct.t_nondim == dep.horizon_nondim[0]
 
 
 def test_descent_higher_modes_growth_unbounded_as_length_vanishes():

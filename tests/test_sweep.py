@@ -29,11 +29,11 @@ def test_steady_drag_gives_the_closed_form_static_deflection():
     model = aero_model("drag", drag_coefficient=0.3)
     wind = UniformWind(3.0)
     H, _ = tip_force(model, S, wind, L, 0.0, 0.0)
-    d = dep.hold(S, 100.0, length=L)
+    d = dep.hold(S, 100.0, length_m=L)
     errs = []
     for n in (8, 16, 32):
         tether = Tether(d, n)
-        y, _ = initial.static_deflection(tether, float(H))
+        y, _ = initial.static_shape(tether, float(H))
         y_exact = exact.static_deflection(S, L, float(H), tether.disc.mesh.free_nodes * L)
         errs.append(np.max(np.abs(y - y_exact)) / np.max(np.abs(y_exact)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
@@ -43,11 +43,11 @@ def test_steady_drag_gives_the_closed_form_static_deflection():
 
 def test_run_started_at_the_wind_equilibrium_stays_there():
     model = aero_model("drag", drag_coefficient=0.3)
-    d = dep.hold(S, S.time_to_si(60.0), length=L)
+    d = dep.hold(S, S.time_to_si(60.0), length_m=L)
     load = tip_load(model, UniformWind(3.0), d)
     tether = Tether(d, 12, load=load)
     H = load.force_n(0.0)
-    q0, v0 = initial.static_deflection(tether, float(H))
+    q0, v0 = initial.static_shape(tether, float(H))
     sol = simulate(tether, q0, v0, rtol=1e-9)
     dev = np.max(np.abs(sol.deflection_m[:, :, 0] - q0[None, :]))
     # equilibrium of the discrete system: only round-off drives the state away
@@ -57,7 +57,7 @@ def test_run_started_at_the_wind_equilibrium_stays_there():
 # ------------------------------------------------------------- harmonic forcing
 def _setup(n=10, zeta=0.05):
     """Fixed length, paper model; a Stokes viscosity chosen for ~zeta modal damping."""
-    d0 = dep.hold(S, 1.0, length=L)
+    d0 = dep.hold(S, 1.0, length_m=L)
     disc = discretize(n)
     m0 = aero_model("paper")
     ma = S.mass_to_nondim(m0.added_mass(S))
@@ -91,7 +91,7 @@ def test_harmonic_gust_steady_state_matches_the_frequency_domain_solution():
     w = 0.8 * w1
     U = 1.0
     periods = 8
-    d = dep.hold(S, S.time_to_si(periods * 2 * np.pi / w), length=L)
+    d = dep.hold(S, S.time_to_si(periods * 2 * np.pi / w), length_m=L)
     mf = S.displaced_air_mass
     c_si = model.stokes_damping(S)
     w_si = S.frequency_to_si(w)
@@ -99,7 +99,7 @@ def test_harmonic_gust_steady_state_matches_the_frequency_domain_solution():
     f_hat = S.force_to_nondim(1.5 * mf * U * w_si - 1j * c_si * U)
     Q = _exact_response(disc, ma, c_nd, w, f_hat)
     load = tip_load(model, UniformGust(U, w_si), d)
-    t = np.linspace(0.0, d.horizon[1], 400)
+    t = np.linspace(0.0, d.horizon_nondim[1], 400)
     sol = simulate(Tether(d, disc, load=load), S.length_to_si(Q.real),
                    (1j * w * Q).real * S.velocity_scale, t_eval_s=S.time_to_si(t),
                    rtol=1e-10, atol=1e-14, slope_limit_rad=None)
@@ -118,7 +118,7 @@ def test_resonance_peak_at_the_natural_frequency():
     ws = w1 * np.linspace(0.8, 1.2, 21)
     period = 2 * np.pi / w1
     horizon = 30 * period     # transient of mode 1 decays as exp(-zeta w1 t) ~ 6e-9
-    d = dep.hold(S, S.time_to_si(horizon), length=L)
+    d = dep.hold(S, S.time_to_si(horizon), length_m=L)
     U = 1.0
     # fixed step T1/40: the 4th-order scheme's phase error (w dt)^4 / 4320 ~ 1e-7
     res = frequency_sweep(Tether(d, disc), S.frequency_to_si(ws), amplitude_m_s=U,
@@ -150,7 +150,7 @@ def test_resonance_peak_at_the_natural_frequency():
 
 def test_batched_columns_equal_one_by_one_runs():
     disc, model, ma, c_nd, w1 = _setup(n=8)
-    d = dep.hold(S, S.time_to_si(200.0), length=L)
+    d = dep.hold(S, S.time_to_si(200.0), length_m=L)
     ws = S.frequency_to_si(w1 * np.linspace(0.5, 2.0, 12))   # > 8 columns: wide path
     kw = dict(amplitude_m_s=2.0, model=model, modes=1, eigen_points=2,
               step_s=S.time_to_si(0.25), output_points=801)
@@ -164,7 +164,7 @@ def test_batched_columns_equal_one_by_one_runs():
 def test_steady_wind_column_is_removed_from_the_gust_response():
     """Linearity: with a steady wind the sweep reports the gust's own response."""
     disc, model, ma, c_nd, w1 = _setup(n=6)
-    d = dep.hold(S, S.time_to_si(150.0), length=L)
+    d = dep.hold(S, S.time_to_si(150.0), length_m=L)
     ws = S.frequency_to_si(w1 * np.array([0.7, 1.4]))
     kw = dict(amplitude_m_s=1.0, model=model, modes=1, eigen_points=2,
               step_s=S.time_to_si(0.25))
@@ -179,7 +179,7 @@ def test_crossing_times_and_bad_input():
     ct = crossing_times(t, curve, [5.5, 15.0])
     np.testing.assert_allclose(ct[0], [4.5, np.nan], equal_nan=True)
     np.testing.assert_allclose(ct[1], [np.nan, 5.0], equal_nan=True)
-    tether = Tether(dep.hold(S, 10.0, length=L), 4)
+    tether = Tether(dep.hold(S, 10.0, length_m=L), 4)
     with pytest.raises(InputError, match="frequencies"):
         frequency_sweep(tether, [-1.0], amplitude_m_s=1.0)
     with pytest.raises(InputError, match="drag"):

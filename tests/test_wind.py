@@ -249,7 +249,7 @@ def test_tip_load_is_the_tip_force():
 
 def test_inviscid_uniform_wind_leaves_the_tether_at_rest():
     s = table1()
-    d = dep.hold(s, s.time_to_si(200.0), length=5.0)
+    d = dep.hold(s, s.time_to_si(200.0), length_m=5.0)
     load = tip_load(aero_model("inviscid"), UniformWind(20.0), d)
     sol = simulate(Tether(d, 8, load=load), np.zeros(8))
     assert np.all(sol.q_nondim == 0.0)
@@ -268,7 +268,7 @@ def test_inclination_of_a_straight_tether():
 
 def test_monitor_warns_beyond_limit():
     s = table1()
-    d = dep.hold(s, s.time_to_si(50.0), length=10.0)
+    d = dep.hold(s, s.time_to_si(50.0), length_m=10.0)
     n = 5
     q0 = np.linspace(0.2, 1.0, n) * 0.5               # slope 0.05 -> 2.86 deg
     sol = simulate(Tether(d, n), s.length_to_si(q0))

@@ -104,8 +104,8 @@ class CaseStudy:
         """Lines a person can act on: verdict, wind offset, small-angle check, advice."""
         f = self.forced
         s, dep, sol = f.system, f.deployment, f.solution
-        t0, t1 = dep.horizon
-        L1 = s.length_to_si(float(dep.length(t1)))
+        t0, t1 = dep.horizon_nondim
+        L1 = s.length_to_si(float(dep.length_nondim(t1)))
         tip = sol.tip_deflection_m[:, 0]
         first = self.critical if self.critical.found else self.continuum
         before = sol.time_s <= (first.time_s if first.found else np.inf)
@@ -132,7 +132,7 @@ class CaseStudy:
         onset = self.simulated_onset_s
         if onset is not None:
             lines.append(f"  simulation: divergence (potential energy < 0) from t = {onset:.0f} s "
-                         f"(L = {s.length_to_si(float(dep.length(s.time_to_nondim(onset)))):.0f}"
+                         f"(L = {float(dep.state_si(onset)[0]):.0f}"
                          " m)")
         if f.inclination.warning:
             lines.append(f"  {f.inclination.warning}")
@@ -146,7 +146,7 @@ class CaseStudy:
                              "model's offsets are not reliable (check with a nonlinear "
                              "model or limit the exposure)")
         else:
-            v = float(s.rate_to_si(np.max(np.abs(dep.rate(dep.ppoly.x)))))
+            v = float(s.rate_to_si(np.max(np.abs(dep.rate_nondim(dep.ppoly.x)))))
             fb = exact.divergence_buoyancy(s, L1, v)
             cont = self.continuum.length_m if self.continuum.found else first.length_m
             lines.append(
@@ -217,7 +217,7 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     # past divergence the linear model only grows without bound: run to 1 % of t* beyond
     # the predicted t*, enough for the simulation to show the divergence itself. Flutter
     # (a descent, unstable from the start) grows slowly: the whole deployment is run.
-    overrun = crit.found and crit.kind == "divergence" and crit.t_nondim > dep.horizon[0]
+    overrun = crit.found and crit.kind == "divergence" and crit.t_nondim > dep.horizon_nondim[0]
     t_end_s = crit.time_s + OVERRUN * (crit.time_s - t0_s) if overrun else None
     fr = _run_forced(sc2, tether, wind, model, t_end_s=t_end_s, callback=callback)
     times_s = np.linspace(t0_s, t1_s, eigen_points)

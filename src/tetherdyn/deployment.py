@@ -59,12 +59,12 @@ class Deployment:
     kind: str = field(default="custom")
 
     def __post_init__(self) -> None:
-        t0, t1 = self.horizon
+        t0, t1 = self.horizon_nondim
         if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
             raise InputError("deployment: the horizon must have positive duration")
         lmin, tmin = _minimum(self.ppoly, t0, t1)
         if lmin <= 0.0:
-            tz = t0 if self.ppoly(t0) <= 0.0 else self.time_at_length(0.0)
+            tz = t0 if self.ppoly(t0) <= 0.0 else self.time_at_length_nondim(0.0)
             ts = self.system.time_to_si(t1 if tz is None else tz)
             raise InputError(
                 f"deployment: the tether length reaches zero at t = {ts:.6g} s "
@@ -73,28 +73,28 @@ class Deployment:
 
     # ------------------------------------------------------------------ queries
     @property
-    def horizon(self) -> tuple[float, float]:
+    def horizon_nondim(self) -> tuple[float, float]:
         """Start and end of the profile in nondimensional time."""
         x = self.ppoly.x
         return float(x[0]), float(x[-1])
 
     @property
-    def duration(self) -> float:
+    def duration_nondim(self) -> float:
         """Duration in nondimensional time."""
-        t0, t1 = self.horizon
+        t0, t1 = self.horizon_nondim
         return t1 - t0
 
     @property
     def duration_s(self) -> float:
         """Duration [s]."""
-        return self.system.time_to_si(self.duration)
+        return self.system.time_to_si(self.duration_nondim)
 
-    def check_times(self, t) -> np.ndarray:
+    def check_times_nondim(self, t) -> np.ndarray:
         """Return ``t`` as an array, raising :class:`InputError` if outside the horizon."""
         t = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(t)):
             raise InputError("times must be finite numbers (got NaN or infinity)")
-        t0, t1 = self.horizon
+        t0, t1 = self.horizon_nondim
         tol = 1e-12 * max(1.0, abs(t1))
         if t.size and (np.nanmin(t) < t0 - tol or np.nanmax(t) > t1 + tol):
             raise InputError(
@@ -104,30 +104,30 @@ class Deployment:
             )
         return t
 
-    def state(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state_nondim(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(l, ldot, lddot)`` at nondimensional times ``t`` (any shape)."""
         t = np.asarray(t, dtype=float)
         return self.ppoly(t), self.ppoly(t, 1), self.ppoly(t, 2)
 
-    def length(self, t) -> np.ndarray:
+    def length_nondim(self, t) -> np.ndarray:
         """Nondimensional length ``l`` at nondimensional times ``t``."""
         return self.ppoly(np.asarray(t, dtype=float))
 
-    def rate(self, t) -> np.ndarray:
+    def rate_nondim(self, t) -> np.ndarray:
         """Nondimensional rate ``ldot`` at nondimensional times ``t``."""
         return self.ppoly(np.asarray(t, dtype=float), 1)
 
-    def acceleration(self, t) -> np.ndarray:
+    def acceleration_nondim(self, t) -> np.ndarray:
         """Nondimensional acceleration ``lddot`` at nondimensional times ``t``."""
         return self.ppoly(np.asarray(t, dtype=float), 2)
 
-    def time_at_length(self, l_target: float, *, after: float | None = None) -> float | None:
+    def time_at_length_nondim(self, l_target: float, *, after: float | None = None) -> float | None:
         """First nondimensional time at which ``l`` equals ``l_target`` (None if never).
 
         Searched from ``after`` (nondimensional; default the start of the horizon) to
         the end of the horizon.
         """
-        t0, t1 = self.horizon
+        t0, t1 = self.horizon_nondim
         if after is not None:
             t0 = max(t0, float(after))
         shifted = PPoly(self.ppoly.c.copy(), self.ppoly.x.copy())
@@ -136,21 +136,27 @@ class Deployment:
         r = r[(r >= t0) & (r <= t1)]
         return float(r.min()) if r.size else None
 
+    @property
+    def horizon_s(self) -> tuple[float, float]:
+        """Start and end of the profile [s]."""
+        t0, t1 = self.horizon_nondim
+        return float(self.system.time_to_si(t0)), float(self.system.time_to_si(t1))
+
     def state_si(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(L [m], Ldot [m/s], Lddot [m/s^2])`` at times ``t_s`` [s]."""
         s = self.system
-        ell, v, a = self.state(s.time_to_nondim(np.asarray(t_s, dtype=float)))
+        ell, v, a = self.state_nondim(s.time_to_nondim(np.asarray(t_s, dtype=float)))
         return s.length_to_si(ell), s.rate_to_si(v), s.acceleration_to_si(a)
 
-    def minimum_length(self) -> tuple[float, float]:
+    def minimum_length_nondim(self) -> tuple[float, float]:
         """Smallest nondimensional length over the horizon and the time it occurs."""
-        t0, t1 = self.horizon
+        t0, t1 = self.horizon_nondim
         return _minimum(self.ppoly, t0, t1)
 
     def as_attrs(self) -> dict[str, object]:
         """Description of the profile for result attributes."""
-        t0, t1 = self.horizon
-        l0, l1 = self.length([t0, t1])
+        t0, t1 = self.horizon_nondim
+        l0, l1 = self.length_nondim([t0, t1])
         return {
             "deployment": self.description,
             "deployment_kind": self.kind,
@@ -192,23 +198,21 @@ def _polys(segments: list[tuple[float, list[float]]], t_start: float = 0.0):
     return c, np.array(x)
 
 
-def _initial_length(system: System, initial_length: float | None) -> float:
-    if initial_length is None:
+def _initial_length(system: System, initial_length_m: float | None) -> float:
+    if initial_length_m is None:
         return system.reference_length
-    return require_positive("initial_length", initial_length, "m")
+    return require_positive("initial_length_m", initial_length_m, "m")
 
 
 # ------------------------------------------------------------------------- builders
 def constant_rate(
-    system: System, rate: float, duration: float, initial_length: float | None = None
+    system: System, rate_m_s: float, duration_s: float, initial_length_m: float | None = None
 ) -> Deployment:
-    """Constant pay-out (``rate > 0``) or reel-in (``rate < 0``).
-
-    Parameters: ``rate`` [m/s], ``duration`` [s], ``initial_length`` [m] (default ``L0``).
-    """
-    v = require_finite("rate", rate)
-    dur = require_positive("duration", duration, "s")
-    L0 = _initial_length(system, initial_length)
+    """Constant pay-out (``rate_m_s > 0``) or reel-in (``rate_m_s < 0``) for
+    ``duration_s``, from ``initial_length_m`` (default ``L0``)."""
+    v = require_finite("rate_m_s", rate_m_s)
+    dur = require_positive("duration_s", duration_s, "s")
+    L0 = _initial_length(system, initial_length_m)
     c, x = _polys([(dur, [L0, v])])
     return Deployment(system, _si_pieces_to_nondim(system, c, x),
                       f"constant rate {v:g} m/s for {dur:g} s from {L0:g} m", "constant_rate")
@@ -216,16 +220,17 @@ def constant_rate(
 
 def constant_acceleration(
     system: System,
-    acceleration: float,
-    duration: float,
-    initial_length: float | None = None,
-    initial_rate: float = 0.0,
+    acceleration_m_s2: float,
+    duration_s: float,
+    initial_length_m: float | None = None,
+    initial_rate_m_s: float = 0.0,
 ) -> Deployment:
-    """Constant acceleration [m/s^2] for ``duration`` [s], from ``initial_rate`` [m/s]."""
-    a = require_finite("acceleration", acceleration)
-    v0 = require_finite("initial_rate", initial_rate)
-    dur = require_positive("duration", duration, "s")
-    L0 = _initial_length(system, initial_length)
+    """Constant acceleration for ``duration_s``, from ``initial_rate_m_s`` and
+    ``initial_length_m`` (default ``L0``)."""
+    a = require_finite("acceleration_m_s2", acceleration_m_s2)
+    v0 = require_finite("initial_rate_m_s", initial_rate_m_s)
+    dur = require_positive("duration_s", duration_s, "s")
+    L0 = _initial_length(system, initial_length_m)
     c, x = _polys([(dur, [L0, v0, 0.5 * a])])
     return Deployment(
         system, _si_pieces_to_nondim(system, c, x),
@@ -236,43 +241,45 @@ def constant_acceleration(
 
 def start_cruise_stop(
     system: System,
-    rate: float,
-    ramp_time: float,
-    target_length: float | None = None,
-    cruise_until: float | None = None,
-    initial_length: float | None = None,
-    hold_time: float = 0.0,
+    rate_m_s: float,
+    ramp_time_s: float,
+    target_length_m: float | None = None,
+    cruise_until_s: float | None = None,
+    initial_length_m: float | None = None,
+    hold_time_s: float = 0.0,
 ) -> Deployment:
-    """Smooth start from rest, cruise at ``rate``, smooth stop, optional hold.
+    """Smooth start from rest, cruise at ``rate_m_s``, smooth stop, optional hold.
 
-    The rate follows a smoothstep ``v (3 s^2 - 2 s^3)`` over ``ramp_time`` [s] at each
+    The rate follows a smoothstep ``v (3 s^2 - 2 s^3)`` over ``ramp_time_s`` at each
     end, so the acceleration is continuous and zero at rest (the profile of the paper's
-    case studies, Figs. 16c). Give exactly one of ``target_length`` [m] (the length at
-    rest after the stop) or ``cruise_until`` [s] (time at which the stop begins).
-    ``hold_time`` [s] appends a hold at the final length.
+    case studies, Figs. 16c). Give exactly one of ``target_length_m`` (the length at
+    rest after the stop) or ``cruise_until_s`` (time at which the stop begins).
+    ``hold_time_s`` appends a hold at the final length.
     """
-    v = require_finite("rate", rate)
+    v = require_finite("rate_m_s", rate_m_s)
     if v == 0.0:
-        raise InputError("start_cruise_stop: rate must be non-zero")
-    T = require_positive("ramp_time", ramp_time, "s")
-    hold_time = require_finite("hold_time", hold_time)
+        raise InputError("start_cruise_stop: rate_m_s must be non-zero")
+    T = require_positive("ramp_time_s", ramp_time_s, "s")
+    hold_time = require_finite("hold_time_s", hold_time_s)
     if hold_time < 0:
-        raise InputError(f"hold_time must not be negative, got {hold_time:g} s")
-    L0 = _initial_length(system, initial_length)
+        raise InputError(f"hold_time_s must not be negative, got {hold_time:g} s")
+    L0 = _initial_length(system, initial_length_m)
     ramp_dist = v * T / 2.0
+    target_length, cruise_until = target_length_m, cruise_until_s
     if (target_length is None) == (cruise_until is None):
-        raise InputError("start_cruise_stop: give exactly one of target_length or cruise_until")
+        raise InputError("start_cruise_stop: give exactly one of target_length_m or "
+                         "cruise_until_s")
     if target_length is not None:
-        Lt = require_positive("target_length", target_length, "m")
+        Lt = require_positive("target_length_m", target_length, "m")
         cruise_dist = (Lt - L0) - 2.0 * ramp_dist
         if cruise_dist / v < 0:
             raise InputError(
                 f"start_cruise_stop: target {Lt:g} m is closer to {L0:g} m than the two "
-                f"ramps cover ({2 * abs(ramp_dist):g} m); shorten ramp_time"
+                f"ramps cover ({2 * abs(ramp_dist):g} m); shorten ramp_time_s"
             )
         cruise_time = cruise_dist / v
     else:
-        tc = require_positive("cruise_until", cruise_until, "s")
+        tc = require_positive("cruise_until_s", cruise_until, "s")
         cruise_time = tc - T
         if cruise_time < 0:
             raise InputError(f"start_cruise_stop: cruise_until {tc:g} s is before the ramp ends")
@@ -293,10 +300,10 @@ def start_cruise_stop(
     )
 
 
-def hold(system: System, duration: float, length: float | None = None) -> Deployment:
-    """Fixed length [m] for ``duration`` [s] (default length ``L0``)."""
-    dur = require_positive("duration", duration, "s")
-    L = _initial_length(system, length)
+def hold(system: System, duration_s: float, length_m: float | None = None) -> Deployment:
+    """Fixed length ``length_m`` (default ``L0``) for ``duration_s``."""
+    dur = require_positive("duration_s", duration_s, "s")
+    L = _initial_length(system, length_m)
     c, x = _polys([(dur, [L])])
     return Deployment(system, _si_pieces_to_nondim(system, c, x),
                       f"hold at {L:g} m for {dur:g} s", "hold")
@@ -306,23 +313,24 @@ def from_table(
     system: System,
     path: str | Path | None = None,
     *,
-    time: np.ndarray | None = None,
-    length: np.ndarray | None = None,
+    time_s: np.ndarray | None = None,
+    length_m: np.ndarray | None = None,
 ) -> Deployment:
-    """Profile from a CSV table with columns ``time_s,length_m`` (or from arrays).
+    """Profile from a CSV table with columns ``time_s,length_m`` (or from the arrays
+    ``time_s`` [s] and ``length_m`` [m]).
 
     The length is interpolated by a C2 cubic spline (``not-a-knot`` ends), so rate and
     acceleration are continuous. Times must be strictly increasing.
     """
     if path is not None:
-        time, length = read_columns(path, ("time_s", "length_m"))
+        time_s, length_m = read_columns(path, ("time_s", "length_m"))
         src = f"table {path}"
     else:
-        if time is None or length is None:
-            raise InputError("from_table: give a path or both time and length arrays")
+        if time_s is None or length_m is None:
+            raise InputError("from_table: give a path or both time_s and length_m arrays")
         src = "deployment table"
-    t = np.asarray(time, dtype=float)
-    L = np.asarray(length, dtype=float)
+    t = np.asarray(time_s, dtype=float)
+    L = np.asarray(length_m, dtype=float)
     check_abscissa(t, "time_s", src)
     if L.shape != t.shape or not np.all(np.isfinite(L)):
         raise InputError(f"{src}: length_m must be finite and match time_s in size")
@@ -346,10 +354,11 @@ def concatenate(*profiles: Deployment) -> Deployment:
     for p in profiles:
         if p.system != system:
             raise InputError("concatenate: profiles belong to different systems")
-        t0, t1 = p.horizon
+        t0, t1 = p.horizon_nondim
         if prev is not None:
-            l_prev, v_prev = prev.length(prev.horizon[1]), prev.rate(prev.horizon[1])
-            l_next, v_next = p.length(t0), p.rate(t0)
+            t_prev = prev.horizon_nondim[1]
+            l_prev, v_prev = prev.length_nondim(t_prev), prev.rate_nondim(t_prev)
+            l_next, v_next = p.length_nondim(t0), p.rate_nondim(t0)
             tol = 1e-9 * max(1.0, abs(l_prev))
             if abs(l_prev - l_next) > tol or abs(v_prev - v_next) > 1e-9 * max(1.0, abs(v_prev)):
                 raise InputError(

@@ -81,21 +81,23 @@ class Mesh:
         return self.nodes[1:]
 
 
-def uniform_mesh(n: int) -> Mesh:
-    """``n`` equal elements."""
+def uniform_mesh(elements: int) -> Mesh:
+    """``elements`` equal elements."""
+    n = elements
     if not isinstance(n, int | np.integer) or n < 1:
         raise InputError(f"mesh: number of elements must be a positive integer, got {n!r}")
     return Mesh(np.linspace(0.0, 1.0, int(n) + 1))
 
 
-def graded_mesh(n: int, ratio: float) -> Mesh:
-    """``n`` elements growing geometrically from the base, last/first size = ``ratio``.
+def graded_mesh(elements: int, ratio: float) -> Mesh:
+    """``elements`` elements growing geometrically from the base, last/first size = ``ratio``.
 
     Useful because divergence starts at the base (DESIGN section 5): a finer first
     element moves the finite-element critical time toward the continuum value.
     """
+    n = elements
     if not isinstance(n, int | np.integer) or n < 1 or not np.isfinite(ratio) or ratio <= 0:
-        raise InputError("graded_mesh: needs n >= 1 and a positive ratio")
+        raise InputError("graded_mesh: needs elements >= 1 and a positive ratio")
     if n == 1 or ratio == 1.0:
         return uniform_mesh(n)
     q = ratio ** (1.0 / (n - 1))
@@ -252,14 +254,14 @@ def stiffness_coefficients(l, ldot, lddot, Ft: float, mt: float):
 
 
 def matrices(
-    disc: Discretization,
+    discretization: Discretization,
     l,
     ldot,
     lddot,
     Ft: float,
     mt: float,
     *,
-    lumped: bool = False,
+    lumped_mass: bool = False,
     tip_added_mass: float = 0.0,
     tip_damping: float = 0.0,
     tension_mass: float | None = None,
@@ -270,7 +272,7 @@ def matrices(
     ----------
     Ft, mt:
         Nondimensional net lift and aerostat mass (:class:`~tetherdyn.system.System`).
-    lumped:
+    lumped_mass:
         Row-sum lumped string mass (the paper's choice) instead of consistent mass.
     tip_added_mass:
         Extra nondimensional mass on the aerostat's lateral motion (added air mass).
@@ -293,7 +295,8 @@ def matrices(
     shape = np.broadcast_shapes(l.shape, ldot.shape, lddot.shape)
     l, ldot, lddot = (np.broadcast_to(a, shape)[..., None, None] for a in (l, ldot, lddot))
     mtt = mt if tension_mass is None else tension_mass
-    base_mass = disc.lumped_mass if lumped else disc.mass
+    disc = discretization
+    base_mass = disc.lumped_mass if lumped_mass else disc.mass
     M = l * base_mass
     G = (2.0 * ldot) * disc.transport
     k_tr, k_ce, k_st, k_we = stiffness_coefficients(l, ldot, lddot, Ft, mtt)

@@ -6,7 +6,7 @@ is the aerostat) and its rate of change at fixed ``z = x / L`` [m/s], shape ``(n
 
 * :func:`mode` - a natural mode of the system frozen at an instant, scaled to a tip
   amplitude (the free vibration of paper Figs. 2-8);
-* :func:`static_deflection` - the static shape under a lateral tip force (``K q = f``);
+* :func:`static_shape` - the static shape under a lateral tip force (``K q = f``);
 * :func:`rest` - the straight tether at rest;
 * :func:`from_arrays` - user deflections [m] and velocities [m/s], checked.
 """
@@ -24,7 +24,7 @@ from .integrate import check_state
 from .model import Tether
 from .qep import DENSE_EIGH_MAX, qep_eigenvalues
 
-__all__ = ["mode", "static_deflection", "rest", "from_arrays", "MODE_KINDS"]
+__all__ = ["mode", "static_shape", "rest", "from_arrays", "MODE_KINDS"]
 
 MODE_KINDS = ("frozen", "fixed_length")
 """What :func:`mode` freezes: the instant's ``l, ldot, lddot`` (``"frozen"``) or only
@@ -34,7 +34,7 @@ MODE_KINDS = ("frozen", "fixed_length")
 def _instant(tether: Tether, time_s: float | None) -> float:
     """Nondimensional instant ``time_s`` [s] (default: start of the deployment)."""
     if time_s is None:
-        return tether.deployment.horizon[0]
+        return tether.deployment.horizon_nondim[0]
     return float(tether.check_times_s(require_finite("time_s", time_s)))
 
 
@@ -85,9 +85,9 @@ def mode(
     ld = tether.state_nondim(t)[1]
     if kind == "fixed_length" and (ld != 0.0 or tether.state_nondim(t)[2] != 0.0):
         held = tether.with_deployment(
-            hold(s, tether.deployment.duration_s, length=float(s.length_to_si(
+            hold(s, tether.deployment.duration_s, length_m=float(s.length_to_si(
                 tether.state_nondim(t)[0]))))
-        M, G, K = held.matrices_nondim(held.deployment.horizon[0])
+        M, G, K = held.matrices_nondim(held.deployment.horizon_nondim[0])
         ld = 0.0
     if ld == 0.0:
         if n <= DENSE_EIGH_MAX:
@@ -112,7 +112,7 @@ def mode(
     return _to_si(tether, np.real(phi), np.real(lam[j] * phi))
 
 
-def static_deflection(
+def static_shape(
     tether: Tether,
     tip_force_n: float,
     time_s: float | None = None,
@@ -122,14 +122,14 @@ def static_deflection(
     ``K`` frozen at ``time_s`` [s] (default: start of the deployment); zero velocity.
     """
     if not isinstance(tether, Tether):
-        raise InputError("static_deflection: the first argument must be a Tether")
+        raise InputError("static_shape: the first argument must be a Tether")
     s = tether.system
     f = np.zeros(tether.n)
     f[-1] = s.force_to_nondim(require_finite("tip_force_n", tip_force_n))
     K = tether.matrices_nondim(_instant(tether, time_s)).K
     q = banded.solve(K, f)
     if not np.all(np.isfinite(q)):
-        raise InputError("static_deflection: the frozen stiffness is singular (divergence)")
+        raise InputError("static_shape: the frozen stiffness is singular (divergence)")
     return _to_si(tether, q, np.zeros(tether.n))
 
 

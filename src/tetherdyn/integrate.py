@@ -188,17 +188,17 @@ class Solution:
     @property
     def length_nondim(self) -> np.ndarray:
         """``l`` at the output times (nt,)."""
-        return np.asarray(self.deployment.length(self.t_nondim))
+        return np.asarray(self.deployment.length_nondim(self.t_nondim))
 
     @property
     def rate_nondim(self) -> np.ndarray:
         """``ldot`` at the output times (nt,)."""
-        return np.asarray(self.deployment.rate(self.t_nondim))
+        return np.asarray(self.deployment.rate_nondim(self.t_nondim))
 
     @property
     def acceleration_nondim(self) -> np.ndarray:
         """``lddot`` at the output times (nt,)."""
-        return np.asarray(self.deployment.acceleration(self.t_nondim))
+        return np.asarray(self.deployment.acceleration_nondim(self.t_nondim))
 
     @property
     def tip_nondim(self) -> np.ndarray:
@@ -500,12 +500,13 @@ def _slope(q: np.ndarray, inv_dz: np.ndarray, ell: float) -> tuple[float, int, i
 
 
 # ------------------------------------------------------------------------ driver
-def check_state(n: int, q0, v0=None) -> tuple[np.ndarray, np.ndarray]:
-    """Validate an initial state of ``n`` unknowns; return float copies of shape ``(n, k)``.
+def check_state(unknowns: int, q0, v0=None) -> tuple[np.ndarray, np.ndarray]:
+    """Validate an initial state of ``unknowns`` unknowns; return float copies of shape ``(n, k)``.
 
     ``q0`` of shape ``(n,)`` or ``(n, k)``; ``v0`` the same shape or None (rest). Units
     are the caller's (the check is on shapes and finiteness).
     """
+    n = unknowns
     try:
         q = np.array(q0, dtype=float)
     except (TypeError, ValueError):
@@ -627,7 +628,7 @@ def simulate(
     disc = tether.disc
     s = tether.system
     if t_span_s is None:
-        t0, t1 = deployment.horizon
+        t0, t1 = deployment.horizon_nondim
     else:
         try:
             a_s, b_s = (float(x) for x in t_span_s)
@@ -637,7 +638,7 @@ def simulate(
         if not (np.isfinite(a_s) and np.isfinite(b_s) and b_s > a_s):
             raise InputError(f"t_span_s must be finite and increasing, got {t_span_s!r}")
         t0, t1 = float(s.time_to_nondim(a_s)), float(s.time_to_nondim(b_s))
-        deployment.check_times([t0, t1])
+        deployment.check_times_nondim([t0, t1])
     rtol = require_positive("rtol", rtol)
     atol = require_positive("atol", atol)
     cfl = require_positive("cfl", cfl)
@@ -695,7 +696,7 @@ def simulate(
         if model.state_nondim(t0)[0] <= length_floor:
             t_end, floor_hit = t0, True
         else:
-            t_hit = deployment.time_at_length(length_floor, after=t0)
+            t_hit = deployment.time_at_length_nondim(length_floor, after=t0)
             if t_hit is not None and t_hit <= t1:
                 t_end, floor_hit = t_hit, True
 

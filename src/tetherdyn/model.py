@@ -180,7 +180,7 @@ class Tether:
     @property
     def horizon_s(self) -> tuple[float, float]:
         """Start and end of the deployment [s]."""
-        t0, t1 = self.deployment.horizon
+        t0, t1 = self.deployment.horizon_nondim
         s = self.system
         return float(s.time_to_si(t0)), float(s.time_to_si(t1))
 
@@ -295,13 +295,13 @@ class Tether:
         :func:`tetherdyn.fem.matrices` for the forms.
         """
         t_arr = np.asarray(t, dtype=float)
-        ell, ld, ldd = self.deployment.state(t_arr)
+        ell, ld, ldd = self.deployment.state_nondim(t_arr)
         s = self.system
         if self._damping_const is not None:
             damping = self._damping_const
         else:
             damping = np.vectorize(self.tip_damping_nondim, otypes=[float])(t_arr)
-        return matrices(self.disc, ell, ld, ldd, s.Ft, s.mt, lumped=self.lumped_mass,
+        return matrices(self.disc, ell, ld, ldd, s.Ft, s.mt, lumped_mass=self.lumped_mass,
                         tip_added_mass=self._tip_added, tip_damping=damping)
 
     def matrices(self, time_s) -> Matrices:
@@ -313,4 +313,4 @@ class Tether:
         t = np.asarray(time_s, dtype=float)
         if not np.all(np.isfinite(t)):
             raise InputError("times must be finite numbers of seconds")
-        return self.deployment.check_times(self.system.time_to_nondim(t))
+        return self.deployment.check_times_nondim(self.system.time_to_nondim(t))

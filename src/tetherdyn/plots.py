@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from .casestudy import CaseStudy
 from .errors import InputError
 from .results import atomic_path
-from .rom import Comparison, mode_shape
+from .rom import Comparison, assumed_mode
 from .stability import EigenHistory
 from .sweep import SweepResult
 
@@ -184,7 +184,7 @@ def plot_mode_shape(c: Comparison, ax) -> None:
     end = np.real(c.modal.shape[-1])
     ax.plot(z, np.concatenate([[0.0], end]), "s:", ms=2.5, color="C1",
             label=f"FE first mode, l = {c.wkb_modal.length[-1]:.3g} (end)")
-    ax.plot(zz, mode_shape(zz), color="C3", label="sin(pi z / 2)")
+    ax.plot(zz, assumed_mode(zz), color="C3", label="sin(pi z / 2)")
     ax.set_xlabel("z = x / L")
     ax.set_ylabel("mode shape (tip = 1)")
     ax.legend(fontsize=7)
@@ -292,7 +292,7 @@ def _time_figure(sc, tether, sol, crit, cont, what):
     """One time-domain figure (``what``: deflection, energies or scaled) of a run of
     :func:`~tetherdyn.charts.run_with_critical_times` (nondimensional axes)."""
     dep = tether.deployment
-    vt = float(dep.rate(dep.horizon[0]))
+    vt = float(dep.rate_nondim(dep.horizon_nondim[0]))
     t = sol.t_nondim
     total = sol.total_nondim
     fig, ax = new_figure(width=6.4, height=3.2)
@@ -380,7 +380,7 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
     t_s = sol.time_s
     fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
     ax_a, ax_b, ax_c, ax_d = axes.ravel()
-    zmax = float(np.max(s.length_to_si(sol.deployment.length(sol.deployment.ppoly.x))))
+    zmax = float(np.max(s.length_to_si(sol.deployment.length_nondim(sol.deployment.ppoly.x))))
     z = np.linspace(0.0, zmax, 300)
     u = f.wind.speed(z, 0.0) if f.wind is not None else np.zeros_like(z)
     ax_a.plot(u, z / 1e3)
@@ -397,8 +397,8 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
     ax_b.set_xlabel("time [s]")
     ax_b.set_ylabel("aerostat deflection [m]")
     ax_b.set_title("(b) tip deflection")
-    tt = np.linspace(*sol.deployment.horizon, 800)
-    ax_c.plot(s.time_to_si(tt), s.rate_to_si(sol.deployment.rate(tt)))
+    tt = np.linspace(*sol.deployment.horizon_nondim, 800)
+    ax_c.plot(s.time_to_si(tt), s.rate_to_si(sol.deployment.rate_nondim(tt)))
     ax_c.set_xlabel("time [s]")
     ax_c.set_ylabel("ascent rate [m/s]")
     ax_c.set_title("(c) ascent rate")

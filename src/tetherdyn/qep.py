@@ -178,7 +178,9 @@ def _scale_estimate(M: np.ndarray, K: np.ndarray) -> float:
     return s if s > 0 and math.isfinite(s) else 1.0
 
 
-def check_modes(k: int, n: int) -> None:
+def check_modes(k: int, unknowns: int) -> None:
+    """Refuse a number of modes ``k`` that is not an integer in ``1..unknowns``."""
+    n = unknowns
     if not isinstance(k, int | np.integer) or k < 1:
         raise InputError(f"k must be a positive integer number of modes, got {k!r}")
     if k > n:

@@ -127,7 +127,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     hist, crit, cont = cs.history, cs.critical, cs.continuum
     tether = sol.tether                 # the scenario's model (with the run's tip load)
     s, dep, disc, lumped = tether.system, tether.deployment, tether.disc, tether.lumped_mass
-    t0, t1 = dep.horizon
+    t0, t1 = dep.horizon_nondim
     cut_short = cs.info["run_overrun_fraction"] > 0
     lam, tq = hist.lam_nondim, hist.t_nondim
     tt = np.linspace(t0, t1, 4001)
@@ -241,7 +241,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         ("deployment", dep.description or dep.kind, ""),
         ("duration", f"{dep.duration_s:.6g}", "s"),
         ("initial / final length",
-         f"{s.length_to_si(dep.length(t0)):.6g} / {s.length_to_si(dep.length(t1)):.6g}", "m"),
+         f"{s.length_to_si(dep.length_nondim(t0)):.6g} / "
+         f"{s.length_to_si(dep.length_nondim(t1)):.6g}", "m"),
         ("largest pay-out rate", f"{vmax:.6g}", "m/s"),
         ("finite elements", f"{disc.n}" + (" (lumped mass)" if lumped else ""), ""),
     ]

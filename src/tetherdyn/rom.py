@@ -93,8 +93,8 @@ __all__ = [
     "output_times",
     "compare_with_fe",
     "discrepancies",
-    "mode_shape",
-    "mode_slope",
+    "assumed_mode",
+    "assumed_mode_slope",
     "projection",
     "Coefficients",
     "coefficients",
@@ -110,12 +110,12 @@ MODELS = ("galerkin", "paper")
 _QUAD_X, _QUAD_W = np.polynomial.legendre.leggauss(32)   # smooth integrands: ~1e-16
 
 
-def mode_shape(z) -> np.ndarray:
+def assumed_mode(z) -> np.ndarray:
     """Assumed mode ``W(z) = sin(pi z / 2)`` (paper eq. 13), ``z`` in ``[0, 1]``."""
     return np.sin(0.5 * np.pi * np.asarray(z, dtype=float))
 
 
-def mode_slope(z) -> np.ndarray:
+def assumed_mode_slope(z) -> np.ndarray:
     """``W'(z) = (pi / 2) cos(pi z / 2)``."""
     return 0.5 * np.pi * np.cos(0.5 * np.pi * np.asarray(z, dtype=float))
 
@@ -129,7 +129,7 @@ def projection(form: fem.Form) -> float:
     exact to rounding.
     """
     z = 0.5 * (_QUAD_X + 1.0)
-    W, dW = mode_shape(z), mode_slope(z)
+    W, dW = assumed_mode(z), assumed_mode_slope(z)
     return float(0.5 * np.dot(_QUAD_W, form(z, W, dW, W, dW)))
 
 
@@ -221,7 +221,7 @@ def coefficients(Ft: float, mt: float, *, model: str = "galerkin") -> Coefficien
             scale=2.0, mt=mt, Ft=Ft,
         )
     P = {name: projection(form) for name, form in fem.FORMS.items()}
-    tip = float(mode_shape(1.0)) ** 2
+    tip = float(assumed_mode(1.0)) ** 2
     s = 1.0 / P["mass"]
     return Coefficients(
         model="galerkin",
@@ -267,28 +267,29 @@ def one_mode_response(
     v0: float = 0.0,
     *,
     model: str = "galerkin",
-    t_span: tuple[float, float] | None = None,
-    t_eval=None,
+    t_span_nondim: tuple[float, float] | None = None,
+    t_eval_nondim=None,
     rtol: float = 1e-10,
     atol: float | None = None,
 ) -> OneModeSolution:
     """Integrate the one-mode equation (eq. 14) from ``q(t0) = q0``, ``q'(t0) = v0``.
 
-    Any deployment profile; ``t_span`` defaults to its horizon, ``t_eval`` (output
+    Any deployment profile; ``t_span_nondim`` defaults to its horizon, ``t_eval_nondim`` (output
     times, nondimensional) to 4001 equally spaced instants. Eighth-order Runge-Kutta
     (DOP853) with relative tolerance ``rtol`` and absolute tolerance ``atol``
     (default ``1e-12`` times the initial amplitude).
     """
     coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
-    t0, t1 = t_span if t_span is not None else deployment.horizon
-    deployment.check_times([t0, t1])
+    t0, t1 = t_span_nondim if t_span_nondim is not None else deployment.horizon_nondim
+    deployment.check_times_nondim([t0, t1])
     if not t1 > t0:
-        raise InputError("one-mode model: t_span must be increasing")
-    t_out = np.linspace(t0, t1, 4001) if t_eval is None else deployment.check_times(t_eval)
+        raise InputError("one-mode model: t_span_nondim must be increasing")
+    t_out = (np.linspace(t0, t1, 4001) if t_eval_nondim is None
+             else deployment.check_times_nondim(t_eval_nondim))
     tol = 1e-12 * max(1.0, abs(t1))
     if (t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) <= 0)
             or t_out[0] < t0 - tol or t_out[-1] > t1 + tol):
-        raise InputError("one-mode model: t_eval must increase within t_span")
+        raise InputError("one-mode model: t_eval_nondim must increase within t_span_nondim")
     t_out = np.clip(t_out, t0, t1)
     q0 = float(q0)
     v0 = float(v0)
@@ -296,7 +297,7 @@ def one_mode_response(
         atol = 1e-12 * max(abs(q0), abs(v0), 1e-300)
 
     def rhs(t, y):
-        ell, ld, ldd = deployment.state(t)
+        ell, ld, ldd = deployment.state_nondim(t)
         return [y[1], -(coef.damping(ld) * y[1] + coef.stiffness(ell, ld, ldd) * y[0])
                 / coef.mass(ell)]
 
@@ -318,7 +319,7 @@ def one_mode_response(
         y = r.y[:, -1]
     t = t_out
     Y = np.concatenate(ys, axis=1)
-    ell, ld, ldd = deployment.state(t)
+    ell, ld, ldd = deployment.state_nondim(t)
     q, v = Y[0], Y[1]
     energy = 0.5 * (coef.mass(ell) * v**2 + coef.stiffness(ell, ld, ldd) * q**2) / coef.scale
     return OneModeSolution(t=t, q=q, v=v, length=ell, rate=ld, acceleration=ldd,
@@ -364,20 +365,20 @@ def wkb(
     consecutive output times and breakpoints of the profile.
     """
     coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
-    t = deployment.check_times(np.atleast_1d(np.asarray(t, dtype=float)))
+    t = deployment.check_times_nondim(np.atleast_1d(np.asarray(t, dtype=float)))
     if t.ndim != 1 or np.any(np.diff(t) <= 0):
         raise InputError("wkb: t must be one-dimensional and strictly increasing")
-    t0 = float(t[0]) if t0 is None else float(deployment.check_times(t0))
+    t0 = float(t[0]) if t0 is None else float(deployment.check_times_nondim(t0))
     amp = float(amplitude)
     if not np.isfinite(amp):
         raise InputError("wkb: amplitude must be finite")
-    ell = deployment.length(t)
+    ell = deployment.length_nondim(t)
     psi = coef.frequency(ell)
     phase = _cumulative_phase(deployment, coef, t, t0)
     dt = t - t0
     with np.errstate(divide="ignore", invalid="ignore"):
         psibar = np.where(dt != 0, phase / np.where(dt != 0, dt, 1.0), psi)
-    l0 = float(deployment.length(t0))
+    l0 = float(deployment.length_nondim(t0))
     inv = coef.static_stiffness(ell) * coef.mass(ell)
     a0 = amp * float(coef.static_stiffness(l0) * coef.mass(l0)) ** 0.25
     A0 = a0 / inv**0.25
@@ -395,7 +396,7 @@ def _cumulative_phase(deployment: Deployment, coef: Coefficients, t: np.ndarray,
     gx, gw = np.polynomial.legendre.leggauss(8)
     a, b = nodes[:-1], nodes[1:]
     tq = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * gx[None, :]
-    seg = 0.5 * (b - a) * (coef.frequency(deployment.length(tq)) @ gw)
+    seg = 0.5 * (b - a) * (coef.frequency(deployment.length_nondim(tq)) @ gw)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     cum -= cum[np.searchsorted(nodes, t0)]
     return cum[np.searchsorted(nodes, t)]
@@ -529,7 +530,7 @@ class Comparison:
 
 
 def output_times(deployment: Deployment, *, samples_per_period: float = 40.0,
-                 minimum: int = 2001, t_span: tuple[float, float] | None = None,
+                 minimum: int = 2001, t_span_nondim: tuple[float, float] | None = None,
                  model: str = "galerkin") -> np.ndarray:
     """Equally spaced instants resolving the one-mode period everywhere on the horizon.
 
@@ -537,8 +538,8 @@ def output_times(deployment: Deployment, *, samples_per_period: float = 40.0,
     (enough for the peak envelope: parabolic peaks err by ``O((2 pi / 40)^4)``).
     """
     coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
-    t0, t1 = t_span if t_span is not None else deployment.horizon
-    lmin, _ = deployment.minimum_length()
+    t0, t1 = t_span_nondim if t_span_nondim is not None else deployment.horizon_nondim
+    lmin, _ = deployment.minimum_length_nondim()
     psi_max = float(coef.frequency(lmin))
     n = max(int(minimum), int(np.ceil((t1 - t0) * psi_max / (2 * np.pi) * samples_per_period)))
     return np.linspace(t0, t1, n + 1)
@@ -585,7 +586,7 @@ def compare_with_fe(
     if amp == 0.0:
         raise InputError("compare_with_fe: the initial aerostat deflection must be non-zero")
     span = None if t_span_s is None else tuple(float(s.time_to_nondim(x)) for x in t_span_s)
-    t = output_times(deployment, samples_per_period=samples_per_period, t_span=span,
+    t = output_times(deployment, samples_per_period=samples_per_period, t_span_nondim=span,
                      model=model)
     opts = dict(t_span_s=(float(s.time_to_si(t[0])), float(s.time_to_si(t[-1]))),
                 t_eval_s=s.time_to_si(t), rtol=rtol,
@@ -598,8 +599,8 @@ def compare_with_fe(
         raise IntegrationError(f"finite-element run stopped early: {sol.message}")
     t = sol.t_nondim
     fe_tip = sol.tip_nondim[:, 0]
-    rom = one_mode_response(deployment, amp, float(v0[-1]), model=model, t_eval=t,
-                            t_span=(t[0], t[-1]))
+    rom = one_mode_response(deployment, amp, float(v0[-1]), model=model, t_eval_nondim=t,
+                            t_span_nondim=(t[0], t[-1]))
     w = wkb(deployment, t, amplitude=amp, model=model)
     fe_env = envelope(t, fe_tip, method=envelope_method)
     rom_env = envelope(t, rom.q, method=envelope_method)
@@ -612,7 +613,7 @@ def compare_with_fe(
         t=t, length=sol.length_nondim, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
         rom_envelope=rom_env, wkb=w, t_modal=tm, modal=modal, wkb_modal=wm,
         rom_energy=rom.energy[idx], z=z, fe_shape=np.real(modal.shape[0]),
-        assumed_shape=mode_shape(z), deployment=deployment, model=model,
+        assumed_shape=assumed_mode(z), deployment=deployment, model=model,
     )
 
 

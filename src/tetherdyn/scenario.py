@@ -459,22 +459,22 @@ class Scenario:
                             f"at {rate:g} m/s"
                         )
                     duration = (target - start) / rate
-                return _dep.constant_rate(s, rate, duration, initial_length=initial)
+                return _dep.constant_rate(s, rate, duration, initial_length_m=initial)
             if kind == "constant_acceleration":
                 v0 = pick("initial_rate_m_s", "initial_rate_nondim", s.rate_to_si) or 0.0
-                return _dep.constant_acceleration(s, acc, duration, initial_length=initial,
-                                                  initial_rate=v0)
+                return _dep.constant_acceleration(s, acc, duration, initial_length_m=initial,
+                                                  initial_rate_m_s=v0)
             if kind == "start_cruise_stop":
                 return _dep.start_cruise_stop(
                     s, rate,
                     pick("ramp_time_s", "ramp_time_nondim", s.time_to_si),
-                    target_length=target,
-                    cruise_until=pick("cruise_until_s", "cruise_until_nondim", s.time_to_si),
-                    initial_length=initial,
-                    hold_time=pick("hold_time_s", "hold_time_nondim", s.time_to_si) or 0.0,
+                    target_length_m=target,
+                    cruise_until_s=pick("cruise_until_s", "cruise_until_nondim", s.time_to_si),
+                    initial_length_m=initial,
+                    hold_time_s=pick("hold_time_s", "hold_time_nondim", s.time_to_si) or 0.0,
                 )
             if kind == "hold":
-                return _dep.hold(s, duration, length=initial)
+                return _dep.hold(s, duration, length_m=initial)
             if kind == "table":
                 return _dep.from_table(s, v["table"])
         except InputError as exc:
@@ -528,7 +528,7 @@ class Scenario:
             if kind == "static":
                 force = (v["tip_force_nondim"] * s.force_scale
                          if v["tip_force_nondim"] is not None else v["tip_force_n"])
-                return _init.static_deflection(tether, force)
+                return _init.static_shape(tether, force)
             if kind == "file":
                 return _init.from_arrays(tether, _deflection_from_table(v["file"], tether.disc))
         except InputError as exc:
@@ -541,7 +541,7 @@ class Scenario:
         s = deployment.system
         v = self["integrator"]
         ev = self["events"]
-        t0, t1 = deployment.horizon
+        t0, t1 = deployment.horizon_nondim
         if v["t_end_s"] is not None or v["t_end_nondim"] is not None:
             t_end = (v["t_end_nondim"] if v["t_end_nondim"] is not None
                      else t0 + s.time_to_nondim(v["t_end_s"]))
@@ -886,7 +886,7 @@ def _run_forced(scenario, tether: Tether, wind: WindField | None, model: AeroMod
     if start == "equilibrium":
         f0 = (float(np.atleast_1d(load.force_n(t0_s))[0]) if load.force_n is not None
               else 0.0)
-        q0, v0 = _init.static_deflection(tether, f0)
+        q0, v0 = _init.static_shape(tether, f0)
     else:
         q0, v0 = scenario.build_initial_state(tether)
     with np.errstate(over="ignore", invalid="ignore"):

@@ -184,17 +184,17 @@ class EigenHistory:
     @property
     def length_nondim(self) -> np.ndarray:
         """Frozen ``l`` (nt,)."""
-        return np.asarray(self.tether.deployment.length(self.t_nondim))
+        return np.asarray(self.tether.deployment.length_nondim(self.t_nondim))
 
     @property
     def rate_nondim(self) -> np.ndarray:
         """Frozen ``ldot`` (nt,)."""
-        return np.asarray(self.tether.deployment.rate(self.t_nondim))
+        return np.asarray(self.tether.deployment.rate_nondim(self.t_nondim))
 
     @property
     def acceleration_nondim(self) -> np.ndarray:
         """Frozen ``lddot`` (nt,)."""
-        return np.asarray(self.tether.deployment.acceleration(self.t_nondim))
+        return np.asarray(self.tether.deployment.acceleration_nondim(self.t_nondim))
 
     @property
     def length_m(self) -> np.ndarray:
@@ -450,13 +450,13 @@ def _result(dep: Deployment, t: float | None, kind: str, method: str, n: int | N
             extra: str = "") -> CriticalTime:
     s = dep.system
     if t is None:
-        t0, t1 = dep.horizon
+        t0, t1 = dep.horizon_nondim
         msg = (f"stable over the whole deployment (to t = {s.time_to_si(t1):.6g} s, "
-               f"L = {s.length_to_si(float(dep.length(t1))):.6g} m){extra}")
+               f"L = {s.length_to_si(float(dep.length_nondim(t1))):.6g} m){extra}")
         return CriticalTime(math.nan, math.nan, math.nan, math.nan, "none", method, msg, n)
-    ell = float(dep.length(t))
+    ell = float(dep.length_nondim(t))
     L = s.length_to_si(ell)
-    v = s.rate_to_si(float(dep.rate(t)))
+    v = s.rate_to_si(float(dep.rate_nondim(t)))
     msg = (f"{kind} at t* = {s.time_to_si(t):.6g} s (tbar = {t:.6g}), length = elevation "
            f"= {L:.6g} m, rate {v:.4g} m/s{extra}")
     return CriticalTime(float(s.time_to_si(t)), L, L, v, kind, method, msg, n,
@@ -475,7 +475,7 @@ def _is_constant_rate_ascent(dep: Deployment) -> float | None:
     return vt
 
 
-def critical_length_nondim(disc: Discretization | int, Ft: float, rate_nondim, *,
+def critical_length_nondim(discretization: Discretization | int, Ft: float, rate_nondim, *,
                            acceleration_nondim: float = 0.0, mt: float = 0.0) -> np.ndarray:
     """Nondimensional length ``l*`` at which the FE stiffness ``K`` becomes singular.
 
@@ -488,7 +488,7 @@ def critical_length_nondim(disc: Discretization | int, Ft: float, rate_nondim, *
     is the smallest positive real generalized eigenvalue (dense, small ``n``).
     Returns ``<= 0`` where ``K`` is singular or indefinite at every length.
     """
-    disc = discretize(disc)
+    disc = discretize(discretization)
     vt = np.asarray(rate_nondim, dtype=float)
     at = float(acceleration_nondim)
     if at == 0.0:
@@ -575,15 +575,15 @@ def critical_time(
     if not isinstance(samples, int | np.integer) or samples < 2:
         raise InputError(f"samples must be an integer >= 2, got {samples!r}")
     s = deployment.system
-    t0, t1 = deployment.horizon
+    t0, t1 = deployment.horizon_nondim
     vt = _is_constant_rate_ascent(deployment)
     damping = tether.load.damping_n_s_m
     if fast_path and vt is not None and not callable(damping) and damping >= 0:
         lstar = float(critical_length_nondim(disc, s.Ft, vt))
-        if lstar <= float(deployment.length(t0)):
+        if lstar <= float(deployment.length_nondim(t0)):
             return _result(deployment, t0, DIVERGENCE, "constant-rate", disc.n,
                            " (already past the critical length at the start)")
-        ts = deployment.time_at_length(lstar)
+        ts = deployment.time_at_length_nondim(lstar)
         if ts is None:
             return _result(deployment, None, "none", "constant-rate", disc.n)
         return _result(deployment, ts, DIVERGENCE, "constant-rate", disc.n)
@@ -666,8 +666,8 @@ def effective_base_tension(deployment: Deployment, time_s) -> np.ndarray:
 
 def _effective_base_tension_nondim(deployment: Deployment, t) -> np.ndarray:
     s = deployment.system
-    t = deployment.check_times(t)
-    ell, vt, at = deployment.state(t)
+    t = deployment.check_times_nondim(t)
+    ell, vt, at = deployment.state_nondim(t)
     # nondimensional: 1 - mt at - l (1/Ft + at) - vt^2, times F
     return s.net_lift * (1.0 - s.mt * at - ell * (1.0 / s.Ft + at) - vt**2)
 
@@ -681,7 +681,7 @@ def continuum_critical_time(deployment: Deployment) -> CriticalTime:
     """
     s = deployment.system
     pp = deployment.ppoly
-    t0, t1 = deployment.horizon
+    t0, t1 = deployment.horizon_nondim
     if _effective_base_tension_nondim(deployment, t0) <= 0:
         return _result(deployment, t0, DIVERGENCE, "continuum", None,
                        " (effective base tension not positive at the start)")

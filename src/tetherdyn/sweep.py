@@ -116,8 +116,8 @@ class SweepResult:
                 "resonance_length_m": var(
                     ("frequency", "mode"),
                     np.where(np.isfinite(rt),
-                             s.length_to_si(self.deployment.length(np.nan_to_num(
-                                 rt, nan=self.deployment.horizon[0]))), np.nan),
+                             s.length_to_si(self.deployment.length_nondim(np.nan_to_num(
+                                 rt, nan=self.deployment.horizon_nondim[0]))), np.nan),
                     "m", "tether length at the resonance time"),
                 "peak_inclination_deg": var(("frequency",), self.peak_inclination_deg
                                             if self.peak_inclination_deg is not None
@@ -290,7 +290,7 @@ def frequency_sweep(
     ws = np.concatenate([w_si, [0.0]]) if with_steady else w_si
     if with_steady:
         amps[-1] = 0.0
-    t0, t1 = (deployment.horizon if t_span_s is None
+    t0, t1 = (deployment.horizon_nondim if t_span_s is None
               else tuple(float(s.time_to_nondim(x)) for x in t_span_s))
     wn = s.frequency_to_nondim(w_si)
     if output_points is None:
@@ -362,7 +362,7 @@ def frequency_sweep(
             "stability_added_mass": int(stability_added_mass),
             "envelope_method": envelope_method, "columns": int(amps.size)}
     return SweepResult(deployment=deployment, frequencies=wn, amplitude=amp, t=t_out,
-                       length=deployment.length(t_out), tip=tip, envelope=env,
+                       length=deployment.length_nondim(t_out), tip=tip, envelope=env,
                        energy=energy_all[:, :k], eigen_times=te, natural=nat,
                        resonance_times=rt, solution=sol if batched else None, info=info,
                        peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit_deg)

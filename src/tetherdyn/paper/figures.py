@@ -108,7 +108,7 @@ def figure_6(scenario, *, mesh: int | None = None, reduced: bool = False):
             top = ax.secondary_xaxis("top", functions=(s.time_to_si, s.time_to_nondim))
             top.set_xlabel("time [s]")
             where = "near the onset" if zoom else "whole ascent"
-            ax.set_title(f"{name} nodes, {where}: vt = {float(dep.rate(t[0])):g}, "
+            ax.set_title(f"{name} nodes, {where}: vt = {float(dep.rate_nondim(t[0])):g}, "
                          f"{n} elements (node 1 is the ground roller)", fontsize=8)
             ax.legend(fontsize=7, ncol=2)
             figs.append(fig)
