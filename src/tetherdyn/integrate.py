@@ -237,7 +237,8 @@ class Stepper:
     Class attributes: ``name``, ``description``, ``order`` (of the local error
     estimate's method), ``control`` (``"error"``: steps from a local error estimate;
     ``"stability"``: steps from :meth:`stable_step`), ``requires_lumped`` (the method
-    needs a diagonal mass matrix). ``attempt(t, h, q, v, a, adaptive)`` returns an
+    needs a diagonal mass matrix), ``options`` (the names of :func:`simulate`'s
+    method options it uses, recorded in the result). ``attempt(t, h, q, v, a, adaptive)`` returns an
     :class:`Attempt`; ``start(t, q, v)`` the initial acceleration.
     """
 
@@ -246,6 +247,7 @@ class Stepper:
     order: ClassVar[int] = 2
     control: ClassVar[str] = "error"
     requires_lumped: ClassVar[bool] = False
+    options: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, model: Tether, columns: int, *, rho_infinity: float = 0.8,
                  cfl: float = 0.9):
@@ -392,6 +394,7 @@ class CentralDifference(Newmark):
     beta = 0.0
     control = "stability"
     requires_lumped = True
+    options = ("cfl",)
 
     def __init__(self, model: Tether, columns: int, *, cfl: float = 0.9, **options):
         super().__init__(model, columns, **options)
@@ -426,6 +429,7 @@ class GeneralizedAlpha(Stepper):
 
     name = "galpha"
     description = "generalized-alpha (order 2, implicit, damps unresolved high modes)"
+    options = ("rho_infinity",)
 
     def __init__(self, model: Tether, columns: int, *, rho_infinity: float = 0.8, **options):
         super().__init__(model, columns, **options)
@@ -684,10 +688,10 @@ def simulate(
                    lumped_mass=tether.lumped_mass, adaptive=dt is None,
                    slope_limit_rad=slope_limit, length_floor_m=length_floor_m,
                    max_step_s=max_step_s, first_step_s=first_step_s,
-                   resolve_modes=resolve_modes, steps_per_period=steps_per_period, cfl=cfl,
+                   resolve_modes=resolve_modes, steps_per_period=steps_per_period,
                    n_elements=n, columns=k)
-    if method == "galpha":
-        options["rho_infinity"] = rho_infinity
+    options.update({k: v for k, v in dict(rho_infinity=rho_infinity, cfl=cfl).items()
+                    if k in cls.options})
     dz = 1.0 / disc.mesh.h[:, None]                  # 1 / element size
 
     # --- length floor: the first time l falls to the floor is known from the profile

@@ -274,8 +274,14 @@ class Tether:
         """
         tm = self.tip_mass_nondim
         coefs = [self._weights(tj) for tj in t]
-        out = []
+        out: list[float] = []        # flat: np.array of a flat list is the cheapest
         for terms in rows:
+            if len(terms) == 1:      # the common case: one instant per row
+                j, cm, cg, ck = terms[0]
+                ell, g, k0, k1, k2, k3, d = coefs[j]
+                out.extend((cm * ell, cg * g + ck * k0, ck * k1, ck * k2, ck * k3,
+                            cm * tm + cg * d))
+                continue
             r0 = r1 = r2 = r3 = r4 = r5 = 0.0
             for j, cm, cg, ck in terms:
                 ell, g, k0, k1, k2, k3, d = coefs[j]
@@ -285,8 +291,9 @@ class Tether:
                 r3 += ck * k2
                 r4 += ck * k3
                 r5 += cm * tm + cg * d
-            out.append((r0, r1, r2, r3, r4, r5))
-        return (np.array(out) @ self._basis).reshape(len(rows), 3, self.n)
+            out.extend((r0, r1, r2, r3, r4, r5))
+        return np.array(out).reshape(len(rows), 6).dot(self._basis).reshape(
+            len(rows), 3, self.n)
 
     def matrices_nondim(self, t) -> Matrices:
         """``M, G, K`` (banded ``(..., 3, n)``) at nondimensional time(s) ``t``.
