@@ -32,21 +32,21 @@ def _sweep_bench() -> None:
     t = time.perf_counter()
     single = sweep_from_scenario(sc, batched=False)
     t_s = time.perf_counter() - t
-    scale = np.max(np.abs(batched.tip))
-    diff = np.max(np.abs(batched.tip - single.tip)) / scale
+    scale = np.max(np.abs(batched.tip_nondim))
+    diff = np.max(np.abs(batched.tip_nondim - single.tip_nondim)) / scale
     # step-doubling error estimate on 10 of the frequencies
     s = batched.deployment.system
-    w = s.frequency_to_si(batched.frequencies[::10])
+    w = s.frequency_to_si(batched.frequencies_nondim[::10])
     dt = batched.info["step"]                        # nondimensional
     tether = Tether(batched.deployment, mesh=50)
-    kw = dict(amplitude_m_s=float(batched.amplitude), modes=1, eigen_points=2,
-              output_points=batched.t.size)
+    kw = dict(amplitude_m_s=float(batched.amplitude_m_s), modes=1, eigen_points=2,
+              output_points=batched.t_nondim.size)
     a = frequency_sweep(tether, w, step_s=s.time_to_si(dt), **kw)
     b = frequency_sweep(tether, w, step_s=s.time_to_si(dt / 2), **kw)
-    err = np.max(np.abs(a.tip - b.tip)) * 16 / 15 / np.max(np.abs(b.tip))
-    k = batched.frequencies.size
+    err = np.max(np.abs(a.tip_nondim - b.tip_nondim)) * 16 / 15 / np.max(np.abs(b.tip_nondim))
+    k = batched.frequencies_nondim.size
     print(f"sweep of {k} gust frequencies, Fig. 14 ascent, 50 elements, fixed step "
-          f"{dt:.3g} (tbar), {batched.t.size} output times")
+          f"{dt:.3g} (tbar), {batched.t_nondim.size} output times")
     print(f"{'run':<28}{'wall [s]':>10}{'ratio':>8}  accuracy")
     print(f"{'one by one (baseline)':<28}{t_s:>10.2f}{1.0:>8.2f}  "
           f"time-step error ~ {err:.1e} (relative, step doubling)")

@@ -124,8 +124,8 @@ def test_resonance_peak_at_the_natural_frequency():
     res = frequency_sweep(Tether(d, disc), S.frequency_to_si(ws), amplitude_m_s=U,
                           model=model, modes=1, eigen_points=2,
                           step_s=S.time_to_si(period / 40))
-    late = res.t > horizon - 3 * period
-    amp = np.nanmean(res.envelope[late], axis=0)
+    late = res.t_nondim > horizon - 3 * period
+    amp = np.nanmean(res.envelope_nondim[late], axis=0)
     mf = S.displaced_air_mass
     c_si = model.stokes_damping(S)
     exact_amp = np.array([
@@ -144,8 +144,8 @@ def test_resonance_peak_at_the_natural_frequency():
     frozen = Tether(d, disc, load=TipLoad(added_mass_kg=model.added_mass(S),
                                           damping_n_s_m=_damping_si(c_nd)))
     hist = stability.eigenvalues(frozen, [0.0], k=1)
-    assert res.natural[0, 0] == pytest.approx(hist.lam_nondim[0, 0].imag, rel=1e-12)
-    assert res.natural[0, 0] == pytest.approx(w1 * math.sqrt(1 - zeta**2), rel=0.02)
+    assert res.natural_nondim[0, 0] == pytest.approx(hist.lam_nondim[0, 0].imag, rel=1e-12)
+    assert res.natural_nondim[0, 0] == pytest.approx(w1 * math.sqrt(1 - zeta**2), rel=0.02)
 
 
 def test_batched_columns_equal_one_by_one_runs():
@@ -156,9 +156,9 @@ def test_batched_columns_equal_one_by_one_runs():
               step_s=S.time_to_si(0.25), output_points=801)
     a = frequency_sweep(Tether(d, disc), ws, batched=True, **kw)
     b = frequency_sweep(Tether(d, disc), ws, batched=False, **kw)
-    scale = np.max(np.abs(a.tip))
-    assert np.max(np.abs(a.tip - b.tip)) <= 1e-12 * scale
-    np.testing.assert_array_equal(np.isnan(a.envelope), np.isnan(b.envelope))
+    scale = np.max(np.abs(a.tip_nondim))
+    assert np.max(np.abs(a.tip_nondim - b.tip_nondim)) <= 1e-12 * scale
+    np.testing.assert_array_equal(np.isnan(a.envelope_nondim), np.isnan(b.envelope_nondim))
 
 
 def test_steady_wind_column_is_removed_from_the_gust_response():
@@ -170,7 +170,7 @@ def test_steady_wind_column_is_removed_from_the_gust_response():
               step_s=S.time_to_si(0.25))
     a = frequency_sweep(Tether(d, disc), ws, **kw)
     b = frequency_sweep(Tether(d, disc), ws, steady_wind=UniformWind(15.0), **kw)
-    assert np.max(np.abs(a.tip - b.tip)) <= 1e-9 * np.max(np.abs(a.tip))
+    assert np.max(np.abs(a.tip_nondim - b.tip_nondim)) <= 1e-9 * np.max(np.abs(a.tip_nondim))
 
 
 def test_crossing_times_and_bad_input():

@@ -16,7 +16,7 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .casestudy import CaseStudy
+from .casestudy import CaseStudy, NonlinearAscent
 from .errors import InputError
 from .results import atomic_path
 from .rom import Comparison, assumed_mode
@@ -28,6 +28,7 @@ __all__ = [
     "plot_simulation", "plot_tip", "plot_energies",
     "comparison_figures", "plot_envelope", "plot_frequency", "plot_mode_shape", "plot_energy",
     "chart_figure", "eigenvalue_figure", "sweep_figure", "case_study_figure",
+    "nonlinear_ascent_figure",
 ]
 
 STYLE: dict[str, object] = {
@@ -327,16 +328,16 @@ def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: 
     frequency with its envelope; (c) its total energy; (d) the envelope surface over
     time and gust frequency with the natural-frequency curves."""
     s = result.deployment.system
-    w = result.frequencies
+    w = result.frequencies_nondim
     j = int(np.argmin(np.abs(w - highlight))) if highlight is not None else w.size // 2
-    t_s = s.time_to_si(result.t)
-    te_s = s.time_to_si(result.eigen_times)
+    t_s = s.time_to_si(result.t_nondim)
+    te_s = s.time_to_si(result.eigen_times_nondim)
     fig, axes = new_figure(nrows=2, ncols=2, width=9.0, height=6.4)
     ax_a, ax_b, ax_c, ax_d = axes.ravel()
-    for i in range(result.natural.shape[1]):
-        ax_a.plot(te_s, result.natural[:, i], label=f"w{i + 1}")
+    for i in range(result.natural_nondim.shape[1]):
+        ax_a.plot(te_s, result.natural_nondim[:, i], label=f"w{i + 1}")
     ax_a.axhline(w[j], color="k", ls="--", lw=0.8, label=f"gust w = {w[j]:.4g}")
-    for ts in result.resonance_times[j]:
+    for ts in result.resonance_times_nondim[j]:
         if np.isfinite(ts):
             for ax in (ax_a, ax_b, ax_c):
                 ax.axvline(s.time_to_si(ts), color="r", ls=":", lw=0.8)
@@ -345,22 +346,22 @@ def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: 
     ax_a.set_ylabel("natural frequency w L0 / c")
     ax_a.set_title("(a) first natural frequencies")
     ax_a.legend(fontsize=7)
-    ax_b.plot(t_s, s.length_to_si(result.tip[:, j]), lw=0.6, label="tip deflection")
-    ax_b.plot(t_s, s.length_to_si(result.envelope[:, j]), "k", lw=1.0, label="envelope")
+    ax_b.plot(t_s, s.length_to_si(result.tip_nondim[:, j]), lw=0.6, label="tip deflection")
+    ax_b.plot(t_s, s.length_to_si(result.envelope_nondim[:, j]), "k", lw=1.0, label="envelope")
     ax_b.set_xlabel("time [s]")
     ax_b.set_ylabel("aerostat deflection [m]")
     ax_b.set_title(f"(b) tip response, w L0/c = {w[j]:.4g}")
     ax_b.legend(fontsize=7)
-    ax_c.plot(t_s, s.energy_to_si(result.energy[:, j]))
+    ax_c.plot(t_s, s.energy_to_si(result.energy_nondim[:, j]))
     ax_c.set_xlabel("time [s]")
     ax_c.set_ylabel("total energy [J]")
     ax_c.set_title("(c) total energy")
-    env = s.length_to_si(result.envelope)
+    env = s.length_to_si(result.envelope_nondim)
     if w.size > 1:
         mesh = ax_d.pcolormesh(t_s, w, np.ma.masked_invalid(env.T), shading="nearest")
         fig.colorbar(mesh, ax=ax_d, label="envelope [m]")
-        for i in range(result.natural.shape[1]):
-            ax_d.plot(te_s, result.natural[:, i], "w", lw=0.8)
+        for i in range(result.natural_nondim.shape[1]):
+            ax_d.plot(te_s, result.natural_nondim[:, i], "w", lw=0.8)
         ax_d.set_ylim(w.min(), w.max())
     else:
         ax_d.plot(t_s, env[:, 0])
@@ -417,4 +418,51 @@ def case_study_figure(cs: CaseStudy, *, title: str = ""):
                 ax.axvline(ct.time_s, color=style[0], ls=style[1:], lw=0.8, label=label)
     ax_b.legend(fontsize=7) if cs.critical.found or cs.continuum.found else None
     fig.suptitle(title or f"{cs.name}: {cs.verdict}", fontsize=8)
+    return fig
+
+
+def nonlinear_ascent_figure(na: NonlinearAscent, *, title: str = ""):
+    """Altitude and winch angle against tether length along a case study's ascent, one
+    line per atmosphere, touchdown marked, the linear model's ``L*`` (and ``t*``) marked."""
+    fig, (ax_a, ax_b) = new_figure(nrows=1, ncols=2, width=9.0, height=3.6)
+    L = na.lengths_m / 1e3
+    alt = na.series("altitude_m") / 1e3
+    ang = na.series("winch_angle_deg")
+    ax_a.plot(L, L, color="0.7", lw=0.8, ls="--", label="vertical tether (z = L)")
+    for i, (lab, td) in enumerate(zip(na.labels, na.touchdown, strict=True)):
+        name = {"paper": "paper: constant density, fixed lift",
+                "isa": "ISA, constant-volume sphere"}.get(lab, lab)
+        line, = ax_a.plot(L, alt[i], marker=".", ms=3, lw=1.0, label=name)
+        ax_b.plot(L, ang[i], marker=".", ms=3, lw=1.0, color=line.get_color(), label=name)
+        if td is not None:
+            x = td.touchdown_length_m / 1e3
+            t = na.touchdown_time_s[i]
+            ax_a.plot([x], [td.altitude_m / 1e3], "v", color=line.get_color(),
+                      label=f"touchdown {td.touchdown_length_m:.0f} m (t = {t:.0f} s)")
+            ax_b.plot([x], [td.winch_angle_deg], "v", color=line.get_color())
+    lin = na.linear
+    for key, tkey, style, label in (("critical_length_m", "critical_time_s", "r:", "FE"),
+                                    ("continuum_critical_length_m",
+                                     "continuum_critical_time_s", "k-.", "continuum")):
+        if lin.get(key) is not None:
+            for ax in (ax_a, ax_b):
+                ax.axvline(lin[key] / 1e3, color=style[0], ls=style[1:], lw=0.8,
+                           label=f"linear L* {label} {lin[key]:.0f} m "
+                                 f"(t* = {lin[tkey]:.0f} s)" if ax is ax_b else None)
+    if lin.get("inclination_first_length_m") is not None:
+        ax_b.axvline(lin["inclination_first_length_m"] / 1e3, color="0.5", lw=0.6, ls=":",
+                     label=f"linear run past {lin['inclination_limit_deg']:g} deg")
+    top = float(np.nanmax(alt)) if np.any(np.isfinite(alt)) else 1.0
+    ax_a.set_ylim(0.0, 1.15 * top)
+    ax_a.set_xlabel("tether length [km]")
+    ax_a.set_ylabel("aerostat altitude [km]")
+    ax_a.set_title("(a) altitude", fontsize=9)
+    ax_a.legend(fontsize=6, loc="upper left")
+    ax_b.set_ylim(0.0, 95.0)
+    ax_b.set_xlabel("tether length [km]")
+    ax_b.set_ylabel("winch angle from vertical [deg]")
+    ax_b.set_title("(b) tether angle at the winch", fontsize=9)
+    ax_b.legend(fontsize=6, loc="upper left")
+    fig.suptitle(title or f"{na.name}: nonlinear quasi-static ascent ({na.method})",
+                 fontsize=7)
     return fig

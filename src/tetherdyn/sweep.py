@@ -46,32 +46,84 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class SweepResult:
-    """A resonance sweep (nondimensional arrays; ``to_dataset`` adds SI).
+    """A resonance sweep: SI properties over nondimensional arrays (``to_dataset``
+    labels both).
 
-    ``frequencies`` (k,) gust angular frequencies ``w L0 / c``; ``t`` (nt,) output times;
-    ``tip`` (nt, k) tip deflection of each column (gust response only, the steady
-    response removed when there is one); ``envelope`` (nt, k) its envelope (NaN where
-    undefined: before the first and after the last peak); ``energy`` (nt, k) total
-    energy; ``eigen_times`` (ne,) and ``natural`` (ne, modes) natural frequencies;
-    ``resonance_times`` (k, modes) first crossing of ``w_i(t) = w_j`` (NaN if none);
-    ``solution`` the integration (all columns, the steady column last if any).
+    ``frequencies_rad_s`` (k,) gust angular frequencies; ``time_s`` (nt,) output times;
+    ``tip_deflection_m`` (nt, k) tip deflection of each column (gust response only, the
+    steady response removed when there is one); ``envelope_m`` (nt, k) its envelope
+    (NaN where undefined: before the first and after the last peak); ``energy_j``
+    (nt, k) total energy; ``eigen_times_s`` (ne,) and ``natural_frequencies_rad_s``
+    (ne, modes); ``resonance_times_s`` (k, modes) first crossing of ``w_i(t) = w_j``
+    (NaN if none); ``solution`` the integration (all columns, the steady column last if
+    any). The same arrays in the paper's variables carry ``_nondim`` names.
     """
 
     deployment: Deployment
-    frequencies: np.ndarray
-    amplitude: float
-    t: np.ndarray
-    length: np.ndarray
-    tip: np.ndarray
-    envelope: np.ndarray
-    energy: np.ndarray
-    eigen_times: np.ndarray
-    natural: np.ndarray
-    resonance_times: np.ndarray
+    frequencies_nondim: np.ndarray
+    amplitude_m_s: float
+    t_nondim: np.ndarray
+    length_nondim: np.ndarray
+    tip_nondim: np.ndarray
+    envelope_nondim: np.ndarray
+    energy_nondim: np.ndarray
+    eigen_times_nondim: np.ndarray
+    natural_nondim: np.ndarray
+    resonance_times_nondim: np.ndarray
     solution: Solution | None = None
     info: dict = field(default_factory=dict)
     peak_inclination_deg: np.ndarray | None = None
     inclination_limit_deg: float = 5.0
+
+    @property
+    def system(self):
+        """The system of the sweep."""
+        return self.deployment.system
+
+    @property
+    def frequencies_rad_s(self) -> np.ndarray:
+        """Gust angular frequencies [rad/s] (k,)."""
+        return self.system.frequency_to_si(self.frequencies_nondim)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Output times [s] (nt,)."""
+        return self.system.time_to_si(self.t_nondim)
+
+    @property
+    def length_m(self) -> np.ndarray:
+        """Tether length [m] (nt,)."""
+        return self.system.length_to_si(self.length_nondim)
+
+    @property
+    def tip_deflection_m(self) -> np.ndarray:
+        """Gust response of the aerostat [m] (nt, k)."""
+        return self.system.length_to_si(self.tip_nondim)
+
+    @property
+    def envelope_m(self) -> np.ndarray:
+        """Envelope of the gust response [m] (nt, k)."""
+        return self.system.length_to_si(self.envelope_nondim)
+
+    @property
+    def energy_j(self) -> np.ndarray:
+        """Total energy [J] (nt, k)."""
+        return self.system.energy_to_si(self.energy_nondim)
+
+    @property
+    def eigen_times_s(self) -> np.ndarray:
+        """Instants of the eigen-analysis [s] (ne,)."""
+        return self.system.time_to_si(self.eigen_times_nondim)
+
+    @property
+    def natural_frequencies_rad_s(self) -> np.ndarray:
+        """Natural angular frequencies [rad/s] (ne, modes)."""
+        return self.system.frequency_to_si(self.natural_nondim)
+
+    @property
+    def resonance_times_s(self) -> np.ndarray:
+        """First times [s] at which a natural frequency meets each gust (k, modes)."""
+        return self.system.time_to_si(self.resonance_times_nondim)
 
     @property
     def warning(self) -> str | None:
@@ -92,22 +144,22 @@ class SweepResult:
         def var(dims, data, units, name):
             return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": name})
 
-        rt = self.resonance_times
+        rt = self.resonance_times_nondim
         ds = xr.Dataset(
             data_vars={
-                "envelope": var(("time", "frequency"), self.envelope, "1",
+                "envelope": var(("time", "frequency"), self.envelope_nondim, "1",
                                 "tip-response envelope / L0"),
-                "envelope_m": var(("time", "frequency"), s.length_to_si(self.envelope), "m",
+                "envelope_m": var(("time", "frequency"), s.length_to_si(self.envelope_nondim), "m",
                                   "tip-response envelope"),
-                "tip_deflection_m": var(("time", "frequency"), s.length_to_si(self.tip), "m",
+                "tip_deflection_m": var(("time", "frequency"), s.length_to_si(self.tip_nondim), "m",
                                         "aerostat deflection due to the gust"),
-                "total_energy": var(("time", "frequency"), self.energy, "1",
+                "total_energy": var(("time", "frequency"), self.energy_nondim, "1",
                                     "total energy / (F L0)"),
-                "length_m": var(("time",), s.length_to_si(self.length), "m", "tether length"),
-                "natural_frequency": var(("eigen_time", "mode"), self.natural, "1",
+                "length_m": var(("time",), self.length_m, "m", "tether length"),
+                "natural_frequency": var(("eigen_time", "mode"), self.natural_nondim, "1",
                                          "natural angular frequency w L0 / c"),
                 "natural_frequency_rad_s": var(("eigen_time", "mode"),
-                                               s.frequency_to_si(self.natural), "rad/s",
+                                               s.frequency_to_si(self.natural_nondim), "rad/s",
                                                "natural angular frequency"),
                 "resonance_time": var(("frequency", "mode"), rt, "1",
                                       "time t* at which mode i crosses the gust frequency"),
@@ -121,26 +173,26 @@ class SweepResult:
                     "m", "tether length at the resonance time"),
                 "peak_inclination_deg": var(("frequency",), self.peak_inclination_deg
                                             if self.peak_inclination_deg is not None
-                                            else np.full(self.frequencies.size, np.nan),
+                                            else np.full(self.frequencies_nondim.size, np.nan),
                                             "deg", "largest tether inclination"),
                 "peak_envelope_m": var(("frequency",),
-                                       s.length_to_si(_nanmax0(self.envelope)), "m",
+                                       s.length_to_si(_nanmax0(self.envelope_nondim)), "m",
                                        "largest envelope over the deployment"),
             },
             coords={
-                "tbar": var(("time",), self.t, "1", "time t c / L0"),
-                "time_s": var(("time",), s.time_to_si(self.t), "s", "time"),
-                "frequency_nondim": var(("frequency",), self.frequencies, "1",
+                "tbar": var(("time",), self.t_nondim, "1", "time t c / L0"),
+                "time_s": var(("time",), s.time_to_si(self.t_nondim), "s", "time"),
+                "frequency_nondim": var(("frequency",), self.frequencies_nondim, "1",
                                         "gust angular frequency w L0 / c"),
-                "frequency_rad_s": var(("frequency",), s.frequency_to_si(self.frequencies),
+                "frequency_rad_s": var(("frequency",), s.frequency_to_si(self.frequencies_nondim),
                                        "rad/s", "gust angular frequency"),
-                "eigen_time_s": var(("eigen_time",), s.time_to_si(self.eigen_times), "s",
+                "eigen_time_s": var(("eigen_time",), s.time_to_si(self.eigen_times_nondim), "s",
                                     "time of the eigenvalue analysis"),
-                "mode": var(("mode",), np.arange(1, self.natural.shape[1] + 1), "1",
+                "mode": var(("mode",), np.arange(1, self.natural_nondim.shape[1] + 1), "1",
                             "mode number"),
             },
             attrs={"title": "tetherdyn resonance sweep",
-                   "gust_amplitude_m_s": float(self.amplitude)},
+                   "gust_amplitude_m_s": float(self.amplitude_m_s)},
         )
         ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
         ds.attrs.update(netcdf_attrs(self.deployment.as_attrs()))
@@ -361,10 +413,11 @@ def frequency_sweep(
                      else np.nan),
             "stability_added_mass": int(stability_added_mass),
             "envelope_method": envelope_method, "columns": int(amps.size)}
-    return SweepResult(deployment=deployment, frequencies=wn, amplitude=amp, t=t_out,
-                       length=deployment.length_nondim(t_out), tip=tip, envelope=env,
-                       energy=energy_all[:, :k], eigen_times=te, natural=nat,
-                       resonance_times=rt, solution=sol if batched else None, info=info,
+    return SweepResult(deployment=deployment, frequencies_nondim=wn, amplitude_m_s=amp,
+                       t_nondim=t_out, length_nondim=deployment.length_nondim(t_out),
+                       tip_nondim=tip, envelope_nondim=env, energy_nondim=energy_all[:, :k],
+                       eigen_times_nondim=te, natural_nondim=nat, resonance_times_nondim=rt,
+                       solution=sol if batched else None, info=info,
                        peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit_deg)
 
 

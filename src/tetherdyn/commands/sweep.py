@@ -60,11 +60,11 @@ def run(args: argparse.Namespace) -> int:
         s = res.deployment.system
         peak = ds["peak_envelope_m"].values
         j = int(np.nanargmax(peak)) if np.any(np.isfinite(peak)) else 0
-        print(f"sweep of {res.frequencies.size} gust frequencies "
-              f"({res.frequencies.min():.4g}..{res.frequencies.max():.4g} w L0/c, "
-              f"{s.frequency_to_si(res.frequencies.min()):.4g}.."
-              f"{s.frequency_to_si(res.frequencies.max()):.4g} rad/s) in {wall:.2f} s")
-        print(f"largest response: {peak[j]:.4g} m at w L0/c = {res.frequencies[j]:.4g} "
+        print(f"sweep of {res.frequencies_nondim.size} gust frequencies "
+              f"({res.frequencies_nondim.min():.4g}..{res.frequencies_nondim.max():.4g} w L0/c, "
+              f"{s.frequency_to_si(res.frequencies_nondim.min()):.4g}.."
+              f"{s.frequency_to_si(res.frequencies_nondim.max()):.4g} rad/s) in {wall:.2f} s")
+        print(f"largest response: {peak[j]:.4g} m at w L0/c = {res.frequencies_nondim[j]:.4g} "
               f"(first resonance t* = {ds['resonance_time_s'].values[j, 0]:.4g} s)")
         if res.warning:
             print(res.warning)
