@@ -1,5 +1,11 @@
 """One-mode reduced-order model and its WKB asymptotics (paper section III).
 
+This module is the package's nondimensional namespace for researchers: like the
+paper's section III it works in the paper's variables throughout (``l``, ``tbar``,
+``eta = y / L0``, :mod:`tetherdyn.system`), and its time arguments say so
+(``t_span_nondim``, ``t_eval_nondim``). Its entry from a dimensional model is
+:func:`compare_with_fe`, which takes a :class:`~tetherdyn.model.Tether` and an SI state.
+
 One-mode model (paper eq. 14)
 -----------------------------
 The deflection is approximated by one assumed mode, ``eta(z, t) = W(z) q(t)`` with
