@@ -22,21 +22,31 @@ only as a force: the linear model's stiffness does not see it).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from . import exact, stability
-from .errors import InputError
+from .aerodynamics import ConstantDrag
+from .atmosphere import ConstantAtmosphere, StandardAtmosphere
+from .errors import InputError, require_positive
+from .lift import ConstantVolumeLift, FixedLift, sphere_volume
 from .model import TipLoad
 from .results import netcdf_attrs
 from .scenario import ForcedResponse, Scenario, _prepare, _run_forced, load_scenario
+from .statics import StaticsProblem, _grounded, solve_equilibrium
+from .tethermodel import Aerostat, HorizontalWind, TetherLine
+from .wind import TableProfile
 
 __all__ = [
     "CaseStudy",
     "run_case_study",
     "case_study_path",
+    "case_study_tether",
+    "NonlinearAscent",
+    "nonlinear_ascent",
 ]
 
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"
@@ -226,3 +236,485 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
                      info={"eigen_points": eigen_points,
                            "stability_added_mass": int(bool(frozen.load.added_mass_kg)),
                            "run_overrun_fraction": OVERRUN if overrun else 0.0})
+
+
+# ======================================================= the ascent, nonlinear statics
+def case_study_tether(mass_per_length_kg_m: float = 3.75) -> TetherLine:
+    """A realistic tether of ``mass_per_length_kg_m`` (3.75 kg/m: the Table 1 tether).
+
+    The paper gives only the mass per length. The values are engineering estimates for
+    an electromechanical aerostat tether of that weight (an aramid strength member with
+    copper conductors and a polyurethane jacket, the construction makers describe), not a
+    datasheet:
+
+    * diameter 45 mm: 3.75 kg/m at a mean density of about 2360 kg/m^3 (aramid 1440,
+      copper 8960, jacket about 1200 kg/m^3, about half the mass in the aramid);
+    * ``EA = 75 MN``: about 1.3e-3 m^2 of aramid (1.9 kg/m at 1440 kg/m^3) at a rope
+      modulus of about 58 GPa, half the Kevlar 49 fibre modulus (112 GPa, DuPont Kevlar
+      technical guide) for the helix and the conductors' slack; stretch 0.47 % at the
+      350 kN of the Table 1 aerostat;
+    * breaking strength 2.3 MN (fibre area x 3.0 GPa yarn strength x 0.6 rope
+      efficiency), working load 900 kN (a factor of about 2.5);
+    * ``C_dn = 1.2``: a circular cylinder in cross-flow at Reynolds numbers 1e4-1e5
+      (Hoerner, *Fluid-Dynamic Drag*, 1965, ch. 3; 45 mm in 5-30 m/s of air);
+      ``C_dt = 0.008`` on ``pi d``: skin friction of a long cylinder in axial flow
+      (the TetherLine default, MoorDyn's form).
+
+    Scaled with ``mass_per_length_kg_m`` at the same construction (``d ~ sqrt``,
+    ``EA`` and strengths proportional).
+    """
+    k = require_positive("tether mass per length", mass_per_length_kg_m, "kg/m") / 3.75
+    return TetherLine(mass_per_length_kg_m, axial_stiffness_n=75e6 * k,
+                      diameter_m=0.045 * math.sqrt(k), normal_drag_coefficient=1.2,
+                      tangential_drag_coefficient=0.008, working_load_n=900e3 * k,
+                      breaking_strength_n=2.3e6 * k)
+
+
+LIMIT_NAMES = ("none", "touchdown", "working_load", "min_elevation", "lift_exhausted")
+"""Limit codes of :class:`NonlinearAscent` (the operating envelope's)."""
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearAscent:
+    """The quasi-static nonlinear equilibrium along a case study's ascent.
+
+    ``lengths_m`` (n,) unstretched lengths and their instants ``time_s`` / ``rate_m_s``
+    / ``acceleration_m_s2``; one row per atmosphere (``labels``: ``"paper"``, constant
+    density and fixed lift; ``"isa"``, ISA and a constant-volume helium sphere):
+    ``states[i][j]`` the :class:`~tetherdyn.statics.Equilibrium` (None where no
+    equilibrium exists), ``limit[i, j]`` the limit met (codes :data:`LIMIT_NAMES`),
+    ``touchdown[i]`` the airborne state at the touchdown length (None if none).
+    ``linear`` holds the linear model's verdict (empty when built from a scenario).
+    """
+
+    name: str
+    lengths_m: np.ndarray
+    time_s: np.ndarray
+    rate_m_s: np.ndarray
+    acceleration_m_s2: np.ndarray
+    labels: tuple[str, ...]
+    descriptions: tuple[str, ...]
+    problems: tuple
+    states: tuple
+    limit: np.ndarray
+    touchdown: tuple
+    touchdown_time_s: np.ndarray
+    method: str
+    linear: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+    def series(self, name: str) -> np.ndarray:
+        """An :class:`Equilibrium` attribute (e.g. ``"altitude_m"``) as (atmosphere, length)."""
+        out = np.full(self.limit.shape, np.nan)
+        for i, row in enumerate(self.states):
+            for j, e in enumerate(row):
+                if e is not None:
+                    out[i, j] = float(getattr(e, name))
+        return out
+
+    @property
+    def touchdown_length_m(self) -> np.ndarray:
+        """Touchdown length [m] per atmosphere (NaN if none within the run)."""
+        return np.array([np.nan if td is None else td.touchdown_length_m
+                         for td in self.touchdown])
+
+    def first_limit(self, i: int) -> tuple[int, float]:
+        """``(code, length [m])`` of the first limit met in atmosphere ``i`` (0, NaN)."""
+        hit = np.flatnonzero(self.limit[i] != 0)
+        if not hit.size:
+            return 0, math.nan
+        return int(self.limit[i, hit[0]]), float(self.lengths_m[hit[0]])
+
+    def working_load_until_m(self, i: int) -> float:
+        """Length [m] up to which the working load is exceeded from the start (linear
+        interpolation of the largest tension between lengths; NaN if not exceeded)."""
+        wl = self.problems[i].tether.working_load_n
+        mt = self.series("max_tension_n")[i]
+        if wl is None or not mt[0] > wl:
+            return math.nan
+        below = np.flatnonzero(mt <= wl)
+        if not below.size:
+            return float(self.lengths_m[-1])
+        j = int(below[0])
+        L0, L1 = self.lengths_m[j - 1], self.lengths_m[j]
+        return float(L0 + (mt[j - 1] - wl) / (mt[j - 1] - mt[j]) * (L1 - L0))
+
+    def to_dataset(self):
+        """Labelled dataset (SI, ``units`` and ``long_name`` on every variable)."""
+        import xarray as xr  # noqa: PLC0415 - as the other results
+
+        def var(dims, data, units, long_name):
+            return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
+
+        g = ("atmosphere", "length")
+        data = {
+            "time_s": var(("length",), self.time_s, "s", "time of the ascent at the length"),
+            "rate_m_s": var(("length",), self.rate_m_s, "m s-1", "pay-out rate Ldot"),
+            "acceleration_m_s2": var(("length",), self.acceleration_m_s2, "m s-2",
+                                     "pay-out acceleration Lddot"),
+        }
+        for name, units, long_name in (
+                ("altitude_m", "m", "aerostat altitude"),
+                ("blow_by_m", "m", "horizontal distance of the aerostat from the winch"),
+                ("winch_angle_deg", "degree", "tether angle from vertical at the winch"),
+                ("winch_elevation_deg", "degree", "tether elevation at the winch"),
+                ("winch_tension_n", "N", "winch tension"),
+                ("vertical_winch_n", "N", "vertical tension at the winch V_b"),
+                ("effective_winch_tension_n", "N", "effective winch tension "
+                 "T_b - rhoA v^2 (1 + eps_b)^2"),
+                ("max_tension_n", "N", "largest tether tension"),
+                ("aerostat_angle_deg", "degree", "tether angle from vertical at the aerostat")):
+            data[name] = var(g, self.series(name), units, long_name)
+        data["limit"] = var(g, self.limit.astype(np.int8), "1", "limit met: " + ", ".join(
+            f"{k}={n}" for k, n in enumerate(LIMIT_NAMES)))
+        td = self.touchdown
+        per = ("atmosphere",)
+        data["touchdown_length_m"] = var(per, self.touchdown_length_m, "m",
+                                         "tether length at touchdown (V_b = 0)")
+        data["touchdown_time_s"] = var(per, self.touchdown_time_s, "s", "time of touchdown")
+        for name, attr, units, long_name in (
+                ("touchdown_altitude_m", "altitude_m", "m", "aerostat altitude at touchdown"),
+                ("touchdown_blow_by_m", "blow_by_m", "m", "blow-by at touchdown"),
+                ("touchdown_tension_n", "winch_tension_n", "N", "winch tension at touchdown")):
+            data[name] = var(per, [np.nan if t is None else getattr(t, attr) for t in td],
+                             units, long_name)
+        codes = [self.first_limit(i) for i in range(len(self.labels))]
+        data["first_limit"] = var(per, np.array([c for c, _ in codes], np.int8), "1",
+                                  "first limit met with increasing length (codes as limit)")
+        data["first_limit_length_m"] = var(per, [x for _, x in codes], "m",
+                                           "first sampled length at which a limit is met")
+        data["working_load_exceeded_until_m"] = var(
+            per, [self.working_load_until_m(i) for i in range(len(self.labels))], "m",
+            "length up to which the working load is exceeded from the start")
+        data["max_altitude_m"] = var(per, np.nanmax(self.series("altitude_m"), axis=1), "m",
+                                     "highest aerostat altitude of the ascent")
+        lin = self.linear
+        for key, units, long_name in (
+                ("critical_time_s", "s", "linear model: finite-element critical time t*"),
+                ("critical_length_m", "m", "linear model: finite-element critical length L*"),
+                ("continuum_critical_time_s", "s", "linear model: continuum t*"),
+                ("continuum_critical_length_m", "m", "linear model: continuum L*"),
+                ("inclination_first_time_s", "s", "linear run: inclination past its limit "
+                 "from this time"),
+                ("inclination_first_length_m", "m", "linear run: inclination past its limit "
+                 "from this length"),
+                ("inclination_peak_deg", "degree", "linear run: largest tether inclination")):
+            value = lin.get(key)
+            data[f"linear_{key}"] = var((), np.nan if value is None else float(value), units,
+                                        long_name)
+        coords = {
+            "atmosphere": var(("atmosphere",), np.array(self.labels), "1",
+                              "paper: constant density, fixed lift; isa: ICAO standard "
+                              "atmosphere, constant-volume helium sphere"),
+            "length": var(("length",), self.lengths_m, "m", "unstretched tether length"),
+        }
+        ds = xr.Dataset(data, coords=coords)
+        tl = self.problems[0].tether
+        attrs = {"Conventions": "CF-1.10", "case": self.name,
+                 "title": "tetherdyn: case study ascent, nonlinear quasi-static equilibrium",
+                 "method": self.method, "tether_axial_stiffness_n": tl.axial_stiffness_n,
+                 "tether_diameter_m": tl.diameter_m,
+                 "tether_normal_drag_coefficient": tl.normal_drag_coefficient,
+                 "tether_tangential_drag_coefficient": tl.tangential_drag_coefficient,
+                 "tether_working_load_n": tl.working_load_n,
+                 "linear_verdict": lin.get("verdict"),
+                 "linear_inclination_warning": lin.get("inclination_warning")}
+        for lab, desc in zip(self.labels, self.descriptions, strict=True):
+            attrs[f"{lab}_description"] = desc
+        attrs.update(self.info)
+        ds.attrs.update(netcdf_attrs(attrs))
+        return ds
+
+    def summary(self, sample_lengths_m=(2000.0, 4000.0, 6000.0, 8000.0)) -> str:
+        """The "nonlinear statics" block of ``tetherdyn case-study``."""
+        tl = self.problems[0].tether
+        ea = ("inextensible" if tl.inextensible else f"EA {tl.axial_stiffness_n / 1e6:g} MN")
+        wl = ("" if tl.working_load_n is None
+              else f", working load {tl.working_load_n / 1e3:g} kN")
+        lines = [f"nonlinear statics ({self.method}; tether {tl.mass_per_length_kg_m:g} kg/m, "
+                 f"{ea}, d {1e3 * tl.diameter_m:g} mm, C_dn {tl.normal_drag_coefficient:g}, "
+                 f"C_dt {tl.tangential_drag_coefficient:g}{wl}):"]
+        alt, x, ang, T = (self.series(k) for k in ("altitude_m", "blow_by_m",
+                                                    "winch_angle_deg", "winch_tension_n"))
+        for i, (lab, desc) in enumerate(zip(self.labels, self.descriptions, strict=True)):
+            lines.append(f"  {lab}: {desc}")
+            pts = []
+            for Ls in sample_lengths_m:
+                j = int(np.argmin(np.abs(self.lengths_m - Ls)))
+                if abs(self.lengths_m[j] - Ls) > 1.0 or self.limit[i, j] in (1, 4):
+                    continue
+                pts.append(f"{self.lengths_m[j] / 1e3:g} km: z {alt[i, j]:.0f} m, blow-by "
+                           f"{x[i, j]:.0f} m, {ang[i, j]:.1f} deg, {T[i, j] / 1e3:.0f} kN")
+            if pts:
+                lines.append("    at L = " + "; ".join(pts))
+            td = self.touchdown[i]
+            wlu = self.working_load_until_m(i)
+            if not math.isnan(wlu):
+                lines.append(f"    working load exceeded from the start to L = {wlu:.0f} m")
+            if td is not None:
+                lines.append(
+                    f"    touchdown at L = {td.touchdown_length_m:.0f} m "
+                    f"(t = {self.touchdown_time_s[i]:.0f} s): altitude {td.altitude_m:.0f} m, "
+                    f"blow-by {td.blow_by_m:.0f} m, winch tension "
+                    f"{td.winch_tension_n / 1e3:.0f} kN; beyond it the surplus lies on the "
+                    "ground")
+            elif np.any(self.limit[i] == 4):
+                j = int(np.flatnonzero(self.limit[i] == 4)[0])
+                lines.append(f"    lift exhausted (no equilibrium) from L = "
+                             f"{self.lengths_m[j]:.0f} m")
+            else:
+                lines.append(f"    no touchdown up to L = {self.lengths_m[-1]:.0f} m "
+                             f"(altitude {alt[i, -1]:.0f} m)")
+        lin = self.linear
+        if lin:
+            crit = (f"{lin['critical_kind']} at t* = {lin['critical_time_s']:.0f} s, "
+                    f"L* = {lin['critical_length_m']:.0f} m"
+                    if lin.get("critical_time_s") is not None else "no critical time")
+            if lin.get("continuum_critical_time_s") is not None:
+                crit += (f" (continuum {lin['continuum_critical_time_s']:.0f} s, "
+                         f"{lin['continuum_critical_length_m']:.0f} m)")
+            lines.append(f"  linear model: {crit}")
+            if lin.get("inclination_first_length_m") is not None:
+                lines.append(f"    it tilts the tether past {lin['inclination_limit_deg']:g} "
+                             f"deg from L = {lin['inclination_first_length_m']:.0f} m "
+                             f"(t = {lin['inclination_first_time_s']:.0f} s), up to "
+                             f"{lin['inclination_peak_deg']:.1f} deg")
+            ref = lin.get("continuum_critical_length_m") or lin.get("critical_length_m")
+            tds = [(lab, td) for lab, td in zip(self.labels, self.touchdown, strict=True)
+                   if td is not None]
+            if ref is not None and tds:
+                lines.append("    nonlinear touchdown " + ", ".join(
+                    f"{ref - td.touchdown_length_m:.0f} m ({lab})" for lab, td in tds)
+                    + " before the continuum L*")
+        return "\n".join(lines)
+
+
+def _ascent_inputs(which):
+    """System, deployment, wind field, aero model, name, case study (or None)."""
+    if isinstance(which, CaseStudy):
+        f = which.forced
+        return f.system, f.deployment, f.wind, f.model, which.name, which, f.tether.n
+    if isinstance(which, Scenario):
+        sc, name = which, Path(which.source).stem
+    elif str(which) in ("1", "2"):
+        sc, name = load_scenario(case_study_path(which)), f"case study {'I' * int(which)}"
+    else:
+        sc, name = load_scenario(which), Path(str(which)).stem
+    sc2, tether, wind, model = _prepare(sc, None)
+    return tether.system, tether.deployment, wind, model, name, None, tether.n
+
+
+def _steady_wind(wind, direction_deg: float) -> HorizontalWind | None:
+    """The steady horizontal wind of a case study's field; tables held at their ends
+    (nodes of a grounded or nearly grounded tether dip a little below 0 m)."""
+    if wind is None:
+        return None
+    if isinstance(wind, TableProfile) and not wind.extrapolate:
+        wind = replace(wind, extrapolate=True, _pchip=None)
+    return HorizontalWind(wind, direction_deg)
+
+
+def _instant_of_length(dep, lengths_m: np.ndarray):
+    """Time, rate and acceleration at each length of a (non-decreasing) ascent."""
+    t0, t1 = dep.horizon_s
+    t = np.linspace(t0, t1, 40001)
+    L, _, _ = dep.state_si(t)
+    if np.any(np.diff(L) < -1e-9 * max(1.0, float(np.max(L)))):
+        raise InputError("nonlinear ascent: the deployment is not an ascent (its length "
+                         "decreases)")
+    Lm = np.maximum.accumulate(L)
+    keep = np.concatenate([[True], np.diff(Lm) > 0])
+    ts = np.interp(lengths_m, Lm[keep], t[keep])
+    _, v, a = dep.state_si(ts)
+    return ts, np.asarray(v, float), np.asarray(a, float)
+
+
+def _quasi_static(problem, L, v, a, mesh, initial, payout: bool, refine: int):
+    """The pay-out state at ``L`` without the touchdown search (may have ``V_b < 0``);
+    ``refine`` central-difference passes on the family derivative ``dR/dL``."""
+    if not payout or (v == 0.0 and a == 0.0):
+        return solve_equilibrium(problem, L, mesh=mesh, initial=initial, find_touchdown=False)
+    kw = dict(mesh=mesh, rate_m_s=v, acceleration_m_s2=a, find_touchdown=False)
+    state = solve_equilibrium(problem, L, initial=initial, **kw)
+    dL = L / 100.0
+    fam = None
+    for _ in range(refine):
+        plus = solve_equilibrium(problem, L + dL, initial=state, family_derivative=fam, **kw)
+        minus = solve_equilibrium(problem, L - dL, initial=state, family_derivative=fam, **kw)
+        fam = (plus.position_m - minus.position_m) / (2.0 * dL)
+        state = solve_equilibrium(problem, L, initial=state, family_derivative=fam, **kw)
+    return state
+
+
+def _sweep(problem, lengths, times, rates, accels, mesh, payout, refine):
+    """States, limits, touchdown state and time along the ascent for one problem."""
+    n = lengths.size
+    states: list = [None] * n
+    limit = np.zeros(n, dtype=np.int8)
+    prev, td, t_td = None, None, math.nan
+    wl = problem.tether.working_load_n
+
+    def vb(L, state_box):
+        v, a = (float(np.interp(L, lengths, rates)), float(np.interp(L, lengths, accels)))
+        try:
+            e = _quasi_static(problem, L, v, a, mesh, state_box[0], payout, refine)
+        except InputError:
+            return -1.0
+        if e.vertical_winch_n > 0.0:
+            state_box[0] = e
+        return e.vertical_winch_n
+
+    for j, L in enumerate(lengths):
+        if td is not None:
+            e = _grounded(problem, td, float(L))
+        else:
+            try:
+                e = _quasi_static(problem, float(L), float(rates[j]), float(accels[j]), mesh,
+                                  prev, payout, refine)
+            except InputError:
+                e = None
+            if e is None or e.touchdown:
+                if prev is None:
+                    limit[j:] = 4
+                    break
+                box = [prev]
+                L_td = brentq(vb, prev.length_m, float(L), args=(box,),
+                              xtol=1e-9 * float(L), rtol=1e-13, maxiter=200)
+                air = box[0]
+                if e is None and air.vertical_winch_n > 1e-3 * abs(prev.vertical_winch_n):
+                    # no equilibrium, and V_b did not go to zero: the lift ran out
+                    limit[j:] = 4
+                    break
+                if air.length_m != L_td:   # the state exactly at the root
+                    air = _quasi_static(problem, L_td, float(np.interp(L_td, lengths, rates)),
+                                        float(np.interp(L_td, lengths, accels)), mesh, air,
+                                        payout, refine)
+                td = replace(air, touchdown_length_m=float(L_td))
+                t_td = float(np.interp(L_td, lengths, times))
+                e = _grounded(problem, td, float(L))
+        states[j] = e
+        if e.touchdown:
+            limit[j] = 1
+        elif wl is not None and e.max_tension_n > wl:
+            limit[j] = 2
+        if not e.touchdown:
+            prev = e
+    return states, limit, td, t_td
+
+
+def nonlinear_ascent(which, *, lengths_m=None, step_m: float = 500.0,
+                     mesh: int | None = None, tether: TetherLine | None = None,
+                     wind: str | HorizontalWind | None = "scenario",
+                     aerostat_drag_coefficient: float | None = None, payout: bool = True,
+                     refine: int = 1, gas_fill_altitude_m: float = 0.0,
+                     atmospheres: tuple[str, ...] = ("paper", "isa")) -> NonlinearAscent:
+    """The case study's ascent re-examined with the nonlinear statics.
+
+    ``which``: a :class:`CaseStudy` (its linear verdict is carried along), a
+    :class:`~tetherdyn.scenario.Scenario`, a path or ``1``/``2``. At ``lengths_m``
+    (default: every ``step_m`` from the start length to the end length) the quasi-static
+    state of the pay-out is computed by :mod:`tetherdyn.statics` at the instant's rate
+    and acceleration (``payout=True``: the transport terms, the aerostat's velocity in
+    its drag and the tether's material velocity in the tether drag; the family
+    derivative ``dR/dL`` refined ``refine`` times by central differences, since the
+    self-similar ``R / L`` is exact only in zero wind and underestimates ``V_b`` by some
+    6 kN at 9 km in the representative wind) or, with ``payout=False``, the plain
+    statics ``solve_equilibrium`` (the pay-out terms neglected).
+
+    Two problems (``atmospheres``):
+
+    * ``"paper"`` - the paper's assumptions: constant air density (the system's,
+      1.205 kg/m^3), fixed net buoyancy ``F_b`` (500 kN) with the gas inside the mass;
+    * ``"isa"`` - the ICAO standard atmosphere and a constant-volume helium sphere of
+      the system's radius (30 m: 1.131e5 m^3), filled at ``gas_fill_altitude_m``
+      (default sea level: 19.1 t of helium) and sealed; the aerostat mass (15 t) is then
+      the hull and payload without the gas.
+
+    Both use the aerostat drag ``C_D`` of the scenario's ``[wind]`` (default 0.2, on
+    ``pi r^2``) and its added-mass coefficient, the steady wind of ``[wind]`` (``wind``:
+    ``"scenario"``, None for still air, or a :class:`~tetherdyn.tethermodel.HorizontalWind`)
+    blowing from 270 deg, and ``tether`` (default :func:`case_study_tether`). The
+    touchdown length is found by ``brentq`` on the winch's vertical tension of the same
+    quasi-static states; beyond it the grounded state (surplus on the ground) is shown.
+    ``mesh``: elements (default the scenario's).
+    """
+    system, dep, field_, model, name, cs, n_case = _ascent_inputs(which)
+    mesh_n = int(n_case if mesh is None else mesh)
+    t0, t1 = dep.horizon_s
+    L0, L1 = (float(x) for x in dep.state_si(np.array([t0, t1]))[0])
+    if lengths_m is None:
+        step = require_positive("step", step_m, "m")
+        inner = np.arange(math.floor(L0 / step + 1.0) * step, L1, step)
+        Ls = np.concatenate([[L0], inner[inner > L0 + 1e-6 * step], [L1]])
+        if Ls[-1] - Ls[-2] < 1e-6 * step:
+            Ls = Ls[:-1]
+    else:
+        Ls = np.asarray(lengths_m, dtype=float)
+        if Ls.ndim != 1 or Ls.size == 0 or np.any(np.diff(Ls) <= 0) or Ls[0] <= 0:
+            raise InputError("nonlinear ascent: lengths must be positive and increasing")
+    times, rates, accels = _instant_of_length(dep, Ls)
+    if isinstance(wind, str):
+        if wind != "scenario":
+            raise InputError(f"nonlinear ascent: wind must be 'scenario', None or a "
+                             f"HorizontalWind, got {wind!r}")
+        hw = _steady_wind(field_, 270.0)
+    else:
+        hw = wind
+    tl = case_study_tether(system.tether_mass_per_length) if tether is None else tether
+    cd = model.drag_coefficient if aerostat_drag_coefficient is None \
+        else aerostat_drag_coefficient
+    drag = ConstantDrag(cd)
+    problems, descs = [], []
+    for atm in atmospheres:
+        if atm == "paper":
+            ae = Aerostat(system.aerostat_mass, system.radius, FixedLift(system.buoyancy),
+                          drag, model.added_mass_coefficient)
+            problems.append(StaticsProblem(tl, ae, hw, ConstantAtmosphere(system.air_density),
+                                           system.gravity))
+            descs.append(f"constant density {system.air_density:g} kg/m^3, fixed lift "
+                         f"{system.buoyancy / 1e3:g} kN")
+        elif atm == "isa":
+            isa = StandardAtmosphere()
+            vol = sphere_volume(system.radius)
+            lift = ConstantVolumeLift.filled_at(vol, gas_fill_altitude_m, isa)
+            ae = Aerostat(system.aerostat_mass, system.radius, lift, drag,
+                          model.added_mass_coefficient)
+            problems.append(StaticsProblem(tl, ae, hw, isa, system.gravity))
+            descs.append(f"ISA, constant-volume helium sphere r {system.radius:g} m (gas "
+                         f"{lift.gas_mass_kg / 1e3:.1f} t, full at {gas_fill_altitude_m:g} m)")
+        else:
+            raise InputError(f"nonlinear ascent: unknown atmosphere {atm!r}; choose paper "
+                             "or isa")
+    rows, limits, tds, t_tds = [], [], [], []
+    for p in problems:
+        st, lim, td, t_td = _sweep(p, Ls, times, rates, accels, mesh_n, payout, refine)
+        rows.append(tuple(st))
+        limits.append(lim)
+        tds.append(td)
+        t_tds.append(t_td)
+    how = ("quasi-static pay-out state at the instant's rate and acceleration"
+           + (f", dR/dL refined {refine}x" if refine else ", self-similar dR/dL")
+           if payout else "static equilibrium (pay-out terms neglected)")
+    method = f"FE {mesh_n} elements, {how}, aerostat C_D {cd:g}"
+    linear = {}
+    if cs is not None:
+        inc = cs.forced.inclination
+        c = cs.critical if cs.critical.found else None
+        cc = cs.continuum if cs.continuum.found else None
+        linear = {"verdict": cs.verdict,
+                  "critical_kind": None if c is None else c.kind,
+                  "critical_time_s": None if c is None else c.time_s,
+                  "critical_length_m": None if c is None else c.length_m,
+                  "continuum_critical_time_s": None if cc is None else cc.time_s,
+                  "continuum_critical_length_m": None if cc is None else cc.length_m,
+                  "inclination_limit_deg": inc.limit_deg,
+                  "inclination_first_time_s": inc.first_time_s,
+                  "inclination_first_length_m": inc.first_length_m,
+                  "inclination_peak_deg": inc.peak_deg,
+                  "inclination_warning": inc.warning}
+    return NonlinearAscent(name, Ls, times, rates, accels, tuple(atmospheres), tuple(descs),
+                           tuple(problems), tuple(rows), np.vstack(limits), tuple(tds),
+                           np.array(t_tds), method, linear,
+                           info={"wind": "none" if hw is None else hw.describe(),
+                                 "payout_terms": int(bool(payout)), "refine": refine,
+                                 "gas_fill_altitude_m": gas_fill_altitude_m})

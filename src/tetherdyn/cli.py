@@ -25,6 +25,8 @@ COMMANDS: list[str] = [
     "chart",
     "plan",
     "stability",
+    "equilibrium",
+    "envelope",
 ]
 
 

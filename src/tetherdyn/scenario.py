@@ -47,16 +47,29 @@ import numpy as np
 
 from . import deployment as _dep
 from . import initial as _init
+from .aerodynamics import ConstantDrag, MorrisonDrag
+from .atmosphere import AtmosphereModel, ConstantAtmosphere, StandardAtmosphere
 from .errors import InputError, ScenarioError
 from .fem import Discretization, discretize, graded_mesh, uniform_mesh
 from .integrate import METHODS, Solution, simulate
+from .lift import (
+    GASES,
+    ConstantVolumeLift,
+    FixedLift,
+    LiftModel,
+    PressureHeightLift,
+    VentedLift,
+    sphere_volume,
+)
 from .model import Tether, TipLoad
 from .qep import METHODS as _EIGEN_METHODS
 from .results import netcdf_attrs, to_dataset
 from .rom import MODELS as ROM_MODELS
 from .rom import Comparison, compare_with_fe
+from .statics import StaticsProblem
 from .system import System, table1
 from .tables import check_abscissa, read_columns
+from .tethermodel import Aerostat, HorizontalWind, TetherLine
 from .wind import INTERPOLATIONS as WIND_INTERPOLATIONS
 from .wind import MODELS as WIND_MODELS
 from .wind import (
@@ -93,6 +106,11 @@ __all__ = [
     "STABILITY",
     "SWEEP",
     "WIND",
+    "ATMOSPHERE",
+    "TETHER",
+    "LIFT",
+    "ENVELOPE",
+    "envelope_lengths",
 ]
 
 FIELD_TYPES = ("float", "int", "bool", "str", "path", "list[float]", "false")
@@ -512,6 +530,95 @@ class Scenario:
         except InputError as exc:
             raise ScenarioError(f"{self.source}: {exc}") from None
 
+    # ------------------------------------------------------ the nonlinear statics
+    def build_atmosphere(self, system: System | None = None) -> AtmosphereModel:
+        """The atmosphere of ``[atmosphere]`` (constant: ``[system] air_density_kg_m3``
+        unless ``density_kg_m3`` is given; isa: the standard atmosphere)."""
+        v = self["atmosphere"]
+        if v["model"] == "isa":
+            return StandardAtmosphere()
+        s = system if system is not None else self.build_system()
+        rho = v["density_kg_m3"] if v["density_kg_m3"] is not None else s.air_density
+        try:
+            return ConstantAtmosphere(rho, v["temperature_k"], v["pressure_pa"],
+                                      v["viscosity_pa_s"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [atmosphere]: {exc}") from None
+
+    def build_lift(self, system: System | None = None,
+                   atmosphere: AtmosphereModel | None = None) -> LiftModel:
+        """The lift model of ``[lift]`` (``fixed``: ``[system] buoyancy_n``)."""
+        s = system if system is not None else self.build_system()
+        v = self["lift"]
+        model = v["model"]
+        try:
+            if model == "fixed":
+                return FixedLift(s.buoyancy)
+            vol = v["volume_m3"] if v["volume_m3"] is not None else sphere_volume(s.radius)
+            if model == "constant_volume":
+                if v["gas_mass_kg"] is not None:
+                    return ConstantVolumeLift(vol, v["gas_mass_kg"])
+                atm = atmosphere if atmosphere is not None else self.build_atmosphere(s)
+                return ConstantVolumeLift.filled_at(vol, v["fill_altitude_m"], atm, v["gas"])
+            if model == "vented":
+                return VentedLift(vol, v["gas"])
+            if model == "pressure_height":
+                return PressureHeightLift(vol, v["pressure_height_m"], v["gas"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [lift]: {exc}") from None
+        raise ScenarioError(f"{self.source}: [lift]: unknown model {model!r}")
+
+    def build_statics_wind(self, speed_m_s: float | None = None) -> HorizontalWind | None:
+        """The steady wind of the statics: ``[wind]``'s profile (gusts left out) from
+        ``[wind] direction_deg``, or a uniform ``speed_m_s`` [m/s] from that direction
+        instead; None without wind."""
+        v = self["wind"]
+        try:
+            if speed_m_s is not None:
+                if speed_m_s < 0:
+                    raise InputError(f"wind speed must be non-negative, got {speed_m_s:g} m/s")
+                return HorizontalWind.uniform(speed_m_s, v["direction_deg"])
+            steady = _steady_profile(v)
+            return None if steady is None else HorizontalWind(steady, v["direction_deg"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [wind]: {exc}") from None
+
+    def build_statics(self, *, wind_speed_m_s: float | None = None) -> StaticsProblem:
+        """The :class:`~tetherdyn.statics.StaticsProblem` the scenario describes.
+
+        ``[system]`` gives the tether's mass per length, the aerostat's mass (hull and
+        payload; with the ``fixed`` lift the gas too) and radius, and gravity;
+        ``[atmosphere]``, ``[lift]`` and ``[tether]`` the rest; ``[wind]`` the steady
+        profile and direction, the sphere's drag (``drag_coefficient`` or
+        ``drag_correlation = "morrison"``) and ``added_mass_coefficient``.
+        ``wind_speed_m_s`` replaces the profile by a uniform wind of that speed.
+        """
+        s = self.build_system()
+        atm = self.build_atmosphere(s)
+        lift = self.build_lift(s, atm)
+        wind = self.build_statics_wind(wind_speed_m_s)
+        t, w = self["tether"], self["wind"]
+        ea = t["axial_stiffness_n"] if t["axial_stiffness_n"] is not None else math.inf
+        try:
+            tether = TetherLine(s.tether_mass_per_length, ea, t["diameter_m"],
+                                t["normal_drag_coefficient"], t["tangential_drag_coefficient"],
+                                t["working_load_n"], t["breaking_strength_n"])
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: [tether]: {exc}") from None
+        drag = (MorrisonDrag() if w["drag_correlation"] == "morrison"
+                else ConstantDrag(w["drag_coefficient"]))
+        try:
+            aerostat = Aerostat(s.aerostat_mass, s.radius, lift, drag,
+                                w["added_mass_coefficient"])
+            return StaticsProblem(tether, aerostat, wind, atm, s.gravity)
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: {exc}") from None
+
+    def final_length_m(self) -> float:
+        """Tether length [m] at the end of ``[deployment]``."""
+        dep = self.build_deployment()
+        return float(np.asarray(dep.state_si(dep.horizon_s[1])[0]).ravel()[0])
+
     def build_initial_state(self, tether: Tether) -> tuple[np.ndarray, np.ndarray]:
         """Initial deflection [m] and velocity [m/s] of ``[initial]`` for ``tether``
         (built by :mod:`tetherdyn.initial`; the tether's added mass shapes a mode)."""
@@ -739,6 +846,21 @@ def gust_amplitude(values, system: System) -> float | None:
     return None
 
 
+def _steady_profile(v: Mapping[str, Any]) -> WindField | None:
+    """The steady profile of validated ``[wind]`` values (None for ``profile = "none"``)."""
+    prof = v["profile"]
+    if prof == "representative":
+        return RepresentativeProfile()
+    if prof == "table":
+        if v["table"] is not None:
+            return TableProfile.from_csv(v["table"], interpolation=v["interpolation"],
+                                         extrapolate=v["extrapolate"])
+        return default_table(interpolation=v["interpolation"], extrapolate=v["extrapolate"])
+    if prof == "uniform":
+        return UniformWind(v["speed_m_s"])
+    return None
+
+
 def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, AeroModel]:
     """The wind field (None when ``[wind]`` has neither profile nor gust) and the model.
 
@@ -748,18 +870,9 @@ def wind_from_scenario(scenario, system: System) -> tuple[WindField | None, Aero
     v = scenario["wind"]
     fields: list[WindField] = []
     try:
-        prof = v["profile"]
-        if prof == "representative":
-            fields.append(RepresentativeProfile())
-        elif prof == "table":
-            if v["table"] is not None:
-                fields.append(TableProfile.from_csv(v["table"], interpolation=v["interpolation"],
-                                                    extrapolate=v["extrapolate"]))
-            else:
-                fields.append(default_table(interpolation=v["interpolation"],
-                                            extrapolate=v["extrapolate"]))
-        elif prof == "uniform":
-            fields.append(UniformWind(v["speed_m_s"]))
+        steady = _steady_profile(v)
+        if steady is not None:
+            fields.append(steady)
         amp = gust_amplitude(v, system)
         has_freq = v["gust_frequency_rad_s"] is not None or v["gust_frequency_nondim"] is not None
         if amp is not None and has_freq:
@@ -1341,9 +1454,175 @@ WIND = register_section(Section(
               positive=True),
         Field("stability_added_mass", "bool", "", True,
               "Carry the added mass and aerodynamic damping into the eigenvalue analysis."),
+        Field("direction_deg", "float", "deg", 270.0,
+              "Direction the steady wind blows FROM, meteorological (degrees clockwise "
+              "from north: 270 is a westerly, blowing towards +x east). Used by the "
+              "nonlinear statics (`tetherdyn equilibrium`, `tetherdyn envelope`); the "
+              "linear model is planar."),
+        Field("drag_correlation", "str", "", "constant",
+              "Sphere drag coefficient of the nonlinear statics: constant "
+              "(drag_coefficient) or morrison (Morrison 2013 correlation C_D(Re) with the "
+              "local density and viscosity, held at its Re = 1e6 value beyond its range).",
+              choices=("constant", "morrison")),
     ),
     alternatives=(("gust_amplitude_m_s", "gust_amplitude_nondim"),
                   ("gust_frequency_rad_s", "gust_frequency_nondim")),
     check=_check_wind,
     run_by=forced_response,
 ))
+
+
+# ------------------------------------------------------ sections of the statics
+# The nonlinear equilibrium in wind (`tetherdyn equilibrium`, `tetherdyn envelope`,
+# Scenario.build_statics). The paper's cases are unchanged: every default reproduces
+# the linear model's assumptions (constant air density, fixed buoyancy).
+
+
+def _non_negative_keys(section_name: str, keys: tuple[tuple[str, str], ...]):
+    def check(v: dict) -> None:
+        for key, unit in keys:
+            x = v[key]
+            if x is not None and x < 0:
+                u = f" {unit}" if unit not in ("", "1") else ""
+                raise ScenarioError(f"{section_name}.{key} must be non-negative, "
+                                    f"got {x:g}{u}")
+    return check
+
+
+ATMOSPHERE = register_section(Section(
+    "atmosphere",
+    "Air properties against altitude for the nonlinear statics: constant (the paper's, "
+    "the default) or the ICAO standard atmosphere at geometric altitude.",
+    fields=(
+        Field("model", "str", "", "constant",
+              "constant: the values below at every altitude; isa: the ICAO 1993 standard "
+              "atmosphere (package ambiance), valid from -5 km to 81 km.",
+              choices=("constant", "isa")),
+        Field("density_kg_m3", "float", "kg/m^3", None,
+              "Air density of the constant atmosphere; default: [system] "
+              "air_density_kg_m3 (1.205).", kinds=("constant",), positive=True),
+        Field("temperature_k", "float", "K", 288.15,
+              "Temperature of the constant atmosphere (gas density of the lift models).",
+              kinds=("constant",), positive=True),
+        Field("pressure_pa", "float", "Pa", 101325.0,
+              "Pressure of the constant atmosphere (gas density of the lift models).",
+              kinds=("constant",), positive=True),
+        Field("viscosity_pa_s", "float", "Pa s", 1.789e-5,
+              "Dynamic viscosity of the constant atmosphere (Reynolds number of the "
+              "Morrison drag correlation).", kinds=("constant",), positive=True),
+    ),
+    discriminator="model",
+))
+
+
+def _check_tether(v: dict) -> None:
+    _non_negative_keys("tether", (("diameter_m", "m"), ("normal_drag_coefficient", "1"),
+                                  ("tangential_drag_coefficient", "1")))(v)
+    wl, bs = v["working_load_n"], v["breaking_strength_n"]
+    if wl is not None and bs is not None and wl > bs:
+        raise ScenarioError(f"tether.working_load_n ({wl:g} N) exceeds "
+                            f"tether.breaking_strength_n ({bs:g} N)")
+
+
+TETHER = register_section(Section(
+    "tether",
+    "The elastic tether of the nonlinear statics (its mass per length is [system] "
+    "tether_mass_per_length_kg_m).",
+    fields=(
+        Field("axial_stiffness_n", "float", "N", None,
+              "Axial stiffness EA; absent: inextensible.", positive=True),
+        Field("diameter_m", "float", "m", 0.0,
+              "Diameter for the tether's Morison drag; 0: no tether drag."),
+        Field("normal_drag_coefficient", "float", "1", 1.2,
+              "C_dn of the drag normal to the tether, on the diameter (cylinder in "
+              "cross-flow)."),
+        Field("tangential_drag_coefficient", "float", "1", 0.008,
+              "C_dt of the drag along the tether, on pi d (MoorDyn's convention)."),
+        Field("working_load_n", "float", "N", None,
+              "Working load: the equilibrium reports the margin to it and the envelope "
+              "flags lengths beyond it.", positive=True),
+        Field("breaking_strength_n", "float", "N", None,
+              "Minimum breaking strength (reported; at least the working load).",
+              positive=True),
+    ),
+    check=_check_tether,
+))
+
+_BUOYANT = ("constant_volume", "vented", "pressure_height")
+
+LIFT = register_section(Section(
+    "lift",
+    "Buoyancy and gas mass of the aerostat against altitude (nonlinear statics). With a "
+    "model other than fixed, [system] aerostat_mass_kg is the hull and payload WITHOUT "
+    "the lifting gas.",
+    fields=(
+        Field("model", "str", "", "fixed",
+              "fixed: the constant [system] buoyancy_n, gas inside aerostat_mass_kg (the "
+              "paper's); constant_volume: hull volume and gas mass fixed (superpressure), "
+              "buoyancy rho_air(z) V g; vented: a full hull with the gas at ambient "
+              "pressure and temperature, the excess vented; pressure_height: a ballonet "
+              "keeps the gross lift constant up to pressure_height_m, vented above.",
+              choices=("fixed",) + _BUOYANT),
+        Field("volume_m3", "float", "m^3", None,
+              "Hull volume; default: the sphere of [system] radius_m.", kinds=_BUOYANT,
+              positive=True),
+        Field("gas", "str", "", "helium", "Lifting gas.", choices=tuple(GASES),
+              kinds=_BUOYANT),
+        Field("gas_mass_kg", "float", "kg", None, "Mass of gas sealed in the hull.",
+              kinds=("constant_volume",), positive=True),
+        Field("fill_altitude_m", "float", "m", 0.0,
+              "Instead of gas_mass_kg: the hull is full at ambient pressure and "
+              "temperature at this altitude, then sealed.", kinds=("constant_volume",)),
+        Field("pressure_height_m", "float", "m", None,
+              "Pressure height: the hull is full (ballonet empty) at this altitude.",
+              kinds=("pressure_height",)),
+    ),
+    discriminator="model",
+    alternatives=(("gas_mass_kg", "fill_altitude_m"),),
+    requires={"pressure_height": (("pressure_height_m",),)},
+))
+
+
+def _check_envelope(v: dict) -> None:
+    u = v["wind_speeds_m_s"]
+    if len(u) == 0 or any(x < 0 for x in u):
+        raise ScenarioError("envelope.wind_speeds_m_s must hold non-negative speeds")
+    L = v["lengths_m"]
+    if L is not None and (len(L) == 0 or L[0] <= 0
+                          or any(b <= a for a, b in zip(L, L[1:], strict=False))):
+        raise ScenarioError("envelope.lengths_m must be positive and strictly increasing")
+
+
+ENVELOPE = register_section(Section(
+    "envelope",
+    "Operating envelope (`tetherdyn envelope`): the equilibrium over a grid of wind "
+    "speeds and tether lengths, and the first limit met (touchdown, working load, "
+    "minimum elevation, lift exhausted).",
+    fields=(
+        Field("wind_speeds_m_s", "list[float]", "m/s", (0.0, 5.0, 10.0, 15.0, 20.0, 25.0),
+              "Wind speeds of the grid."),
+        Field("lengths_m", "list[float]", "m", None,
+              "Tether lengths of the grid (increasing); default: 20 equal steps up to "
+              "the deployment's final length."),
+        Field("wind", "str", "", "uniform",
+              "uniform: a uniform wind of each speed from [wind] direction_deg; profile: "
+              "the [wind] profile scaled to each speed at reference_altitude_m.",
+              choices=("uniform", "profile")),
+        Field("reference_altitude_m", "float", "m", 10.0,
+              "Altitude at which a scaled profile has the grid's speed."),
+        Field("min_elevation_deg", "float", "deg", 0.0,
+              "Smallest admissible tether elevation above horizontal at the winch."),
+        Field("elements", "int", "1", 30, "Finite elements of each equilibrium.",
+              positive=True),
+    ),
+    check=_check_envelope,
+))
+
+
+def envelope_lengths(scenario: Scenario) -> np.ndarray:
+    """``[envelope] lengths_m``, or 20 equal steps up to the deployment's final length."""
+    given = scenario["envelope"]["lengths_m"]
+    if given is not None:
+        return np.asarray(given, dtype=float)
+    return np.linspace(0.0, scenario.final_length_m(), 21)[1:]
+

@@ -61,7 +61,7 @@ from scipy.optimize import brentq, root
 
 from . import exact, fem
 from .aerodynamics import sphere_drag, tether_drag
-from .atmosphere import AtmosphereModel, ConstantAtmosphere
+from .atmosphere import MIN_ALTITUDE_M, AtmosphereModel, ConstantAtmosphere
 from .errors import InputError, require_finite, require_positive
 from .results import netcdf_attrs
 from .system import System
@@ -404,7 +404,12 @@ def _newton(sys: _FESystem, r0: np.ndarray, scale: float, *, xtol: float, max_it
     """
     r = r0.copy()
     L = sys.length_m
-    R, J, _ = sys.residual(r, scale)
+    try:
+        R, J, _ = sys.residual(r, scale)
+    except InputError:
+        if float(r[:, 2].min()) >= MIN_ALTITUDE_M:
+            raise
+        raise _NewtonFailure("start far below the ground") from None
     for it in range(1, max_iter + 1):
         try:
             dq = solve_banded((_KL, _KU), J, -R[1:].ravel(), check_finite=False)
@@ -423,7 +428,17 @@ def _newton(sys: _FESystem, r0: np.ndarray, scale: float, *, xtol: float, max_it
         while True:
             trial = r.copy()
             trial[1:] += alpha * dr
-            Rt, Jt, _ = sys.residual(trial, scale)
+            try:
+                Rt, Jt, _ = sys.residual(trial, scale)
+            except InputError:
+                # a trial iterate far below the ground (outside the standard
+                # atmosphere's -5 km): not a bad input, a step to shorten
+                if float(trial[:, 2].min()) >= MIN_ALTITUDE_M:
+                    raise
+                alpha *= 0.5
+                if alpha < 1.0 / 1024:
+                    raise _NewtonFailure("damped Newton: no acceptable step") from None
+                continue
             simplified = solve_banded((_KL, _KU), J, -Rt[1:].ravel(), check_finite=False)
             ns = float(np.linalg.norm(simplified))
             if np.isfinite(ns) and (ns <= (1.0 - 0.25 * alpha) * norm
@@ -867,7 +882,8 @@ def _grounded(problem: StaticsProblem, air: Equilibrium, length_m: float) -> Equ
     top = pos[-1]
     return replace(air, length_m=float(length_m), altitude_m=float(top[2]),
                    blow_by_m=float(np.hypot(top[0], top[1])),
-                   winch_tension_n=Hn, vertical_winch_n=0.0, effective_winch_tension_n=Hn,
+                   winch_angle_deg=90.0, winch_tension_n=Hn, vertical_winch_n=0.0,
+                   effective_winch_tension_n=Hn,
                    touchdown=True, position_m=pos, tension_n=tension, sigma_m=sigma,
                    reaction_n=Hn * e, method=air.method + " (grounded beyond touchdown)",
                    touchdown_state=air)

@@ -3,41 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import re
 from dataclasses import replace
 
-from ..errors import InputError
 from ..planning import describe_plan
 from ..system import table1
-from ._common import check_positive
-
-_UNITS = {
-    "m": {"m": 1.0, "km": 1e3},
-    "N": {"N": 1.0, "kN": 1e3, "MN": 1e6},
-    "m/s": {"m/s": 1.0, "km/h": 1 / 3.6},
-    "m/s^2": {"m/s^2": 1.0, "m/s2": 1.0},
-    "kg": {"kg": 1.0, "t": 1e3},
-    "kg/m": {"kg/m": 1.0},
-}
-
-
-def parse_quantity(text: str, unit: str, option: str) -> float:
-    """``"12km"`` -> 12000.0 (SI ``unit``); a bare number is taken in ``unit``."""
-    m = re.fullmatch(r"\s*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z/^0-9]*)\s*", str(text))
-    if not m:
-        raise InputError(f"{option}: cannot read {text!r} as a number with a unit")
-    try:
-        x = float(m.group(1))
-    except ValueError:
-        raise InputError(f"{option}: cannot read {text!r} as a number") from None
-    suffix = m.group(2)
-    if not suffix:
-        return x
-    table = _UNITS.get(unit, {unit: 1.0})
-    if suffix not in table:
-        raise InputError(f"{option}: unit {suffix!r} not understood; use one of "
-                         + ", ".join(table))
-    return x * table[suffix]
+from ._common import check_positive, parse_quantity
 
 
 def add_system_options(p: argparse.ArgumentParser) -> None:
