@@ -1,0 +1,538 @@
+"""The nonlinear tether in wind: semi-discrete equations of motion (NONLINEAR sections 1-2).
+
+:class:`NonlinearTether` is the dynamic counterpart of :mod:`tetherdyn.statics`: the same
+mesh on the mapped coordinate ``zeta = 1 - sigma / L(t)``, the same unknowns (3D positions
+``r_j`` [m] of the free nodes ``1..n``; node 0 is the winch at the origin, node ``n`` the
+aerostat), the same loads. **It works in SI units throughout, time included**: ``t`` [s],
+``q`` [m], ``v = r_t`` [m/s] (the rate at a fixed ``zeta``), ``a = r_tt`` [m/s^2]; the
+length history comes from a :class:`~tetherdyn.deployment.Deployment` through
+:meth:`~tetherdyn.deployment.Deployment.state_si`.
+
+Residual (free rows, arrays ``(n, 3)``)::
+
+    R = rhoA [L Mb a + 2 Ldot Tr v + Lddot Tr q - (Ldot^2 / L) C q]     (Kronecker I_3)
+        + M_a(z_n) a_n e_n + F_int(q, v) - f_ext(t, q, v)
+
+``Mb, Tr, C`` are the linear model's mass (consistent or row-sum lumped), transport and
+centrifugal basis matrices (:mod:`tetherdyn.fem`), so per component the inertia and
+transport terms are exactly the linear model's ``M``, ``G`` and the transport part of
+``K``. ``F_int_a = int N_a' T t dzeta`` with ``T = EA eps + c_KV Deps/Dt`` on taut
+elements (0 when slack); ``Deps/Dt = (t . d_t) / (L h) - (1 + eps) Ldot / L`` is the
+material rate of the strain of a linear element. ``f_ext``: tether weight (consistent),
+tether drag (Morison, 3-point Gauss, on the wind relative to the MATERIAL velocity
+``V = r_t + c r_zeta``, ``c = (1 - zeta) Ldot / L``) and at node ``n`` the aerostat: lift
+model ``B(z)``, weight ``(m + m_gas) g``, drag on ``u - r_t``, the unsteady-wind force
+``(1 + C_a) rho Vol du/dt``; ``M_a = m + m_gas + C_a rho(z) Vol``.
+
+The wind is a :class:`~tetherdyn.tethermodel.HorizontalWind`; unlike the statics, its
+field is evaluated at the actual time (``field.speed(z, t)``), so gusts are allowed (one
+column only).
+
+Jacobian (:meth:`NonlinearTether.jacobian`): ``cm dR/da + cg dR/dv + ck dR/dq`` in LAPACK
+banded storage, unknowns interleaved (``3 p + c``), ``kl = ku = 5`` (the layout of
+:func:`tetherdyn.statics.blocks_to_banded`). Mass, transport, elastic and Kelvin-Voigt
+blocks are analytic; tether drag by per-element central differences (as the statics);
+the aerostat's loads by central differences in its position and velocity.
+
+The winch reaction is row 0 of the residual (section 4: exact for linear elements);
+:meth:`NonlinearTether.diagnostics` returns it with the tensions and the energies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_banded
+
+from . import fem
+from .aerodynamics import sphere_drag, tether_drag
+from .deployment import Deployment
+from .errors import InputError, require_finite
+from .fem import Matrices
+from .statics import (
+    Equilibrium,
+    StaticsProblem,
+    blocks_to_banded,
+    fem_matvec,
+    payout_state,
+)
+
+__all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "KL", "KU"]
+
+KL = KU = 5
+"""Lower and upper bandwidths of the interleaved block-tridiagonal Jacobian."""
+
+_GX, _GWT = np.polynomial.legendre.leggauss(3)
+_GS = 0.5 * (_GX + 1.0)
+_GW = 0.5 * _GWT
+_EYE = np.eye(3)
+_EZ = np.array([0.0, 0.0, 1.0])
+_BX, _BW = np.polynomial.legendre.leggauss(8)
+
+
+def banded_to_dense(ab: np.ndarray, kl: int = KL, ku: int = KU) -> np.ndarray:
+    """Dense copy of a LAPACK banded matrix ``ab`` (kl + ku + 1, N)."""
+    N = ab.shape[1]
+    out = np.zeros((N, N))
+    for i in range(N):
+        for j in range(max(0, i - kl), min(N, i + ku + 1)):
+            out[i, j] = ab[ku + i - j, j]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Diagnostics:
+    """Derived quantities of one state [SI].
+
+    ``tension_n`` (n,) element tensions (elastic + internal damping); ``reaction_n`` (3,)
+    the force of the tether on the winch (minus row 0 of the residual);
+    ``winch_tension_n`` the tension at the winch from the reaction (with the momentum
+    flux ``rhoA v^2 (1 + eps_b)`` of the material entering along the tangent removed, as
+    :mod:`tetherdyn.statics`); ``vertical_winch_n`` the vertical component of the
+    tether's own pull (touchdown when ``<= 0``); ``winch_angle_deg`` from vertical;
+    ``energies_j`` kinetic (``1/2 r_t . M r_t``, the frame velocity), gravity,
+    buoyancy (``-int_0^z B``), elastic and their total.
+    """
+
+    tension_n: np.ndarray
+    reaction_n: np.ndarray
+    winch_tension_n: float
+    vertical_winch_n: float
+    winch_angle_deg: float
+    energies_j: dict[str, float]
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearTether:
+    """The elastic tether with its aerostat in wind, for dynamics (SI, time in seconds).
+
+    Parameters
+    ----------
+    problem:
+        The :class:`~tetherdyn.statics.StaticsProblem` (tether line, aerostat, wind,
+        atmosphere, gravity).
+    deployment:
+        The length history (its ``system`` only sets the scales of the deployment).
+    mesh:
+        A :class:`~tetherdyn.fem.Mesh`, :class:`~tetherdyn.fem.Discretization` or number
+        of uniform elements (at least 2).
+    lumped_mass:
+        Row-sum lumped string mass instead of consistent (the linear model's option).
+    internal_damping_n_s:
+        Kelvin-Voigt coefficient ``c_KV`` [N s] in ``T = EA eps + c_KV Deps/Dt``.
+    """
+
+    problem: StaticsProblem
+    deployment: Deployment
+    mesh: fem.Mesh | fem.Discretization | int = 50
+    lumped_mass: bool = False
+    internal_damping_n_s: float = 0.0
+    disc: fem.Discretization = field(init=False, repr=False)
+
+    linear = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.problem, StaticsProblem):
+            raise InputError("NonlinearTether: problem must be a StaticsProblem")
+        if not isinstance(self.deployment, Deployment):
+            raise InputError("NonlinearTether: deployment must be a Deployment")
+        disc = fem.discretize(self.mesh)
+        object.__setattr__(self, "disc", disc)
+        object.__setattr__(self, "mesh", disc.mesh)
+        object.__setattr__(self, "lumped_mass", bool(self.lumped_mass))
+        c = require_finite("internal damping", self.internal_damping_n_s)
+        if c < 0:
+            raise InputError("internal damping must be non-negative")
+        object.__setattr__(self, "internal_damping_n_s", c)
+        w = self.problem.wind
+        if w is not None and w.field.columns not in (None, 1):
+            raise InputError("NonlinearTether: batched (multi-column) winds are not supported")
+        t0, t1 = self.deployment.horizon_s
+        ts = np.linspace(t0, t1, 201)
+        Lmax = float(np.max(self.deployment.state_si(ts)[0]))
+        object.__setattr__(self, "_ea", float(self.problem.fe_stiffness(Lmax)))
+        object.__setattr__(self, "_mass_basis",
+                           disc.lumped_mass if self.lumped_mass else disc.mass)
+        h0 = float(disc.mesh.h[0])
+        object.__setattr__(self, "_row0", (0.0 if self.lumped_mass else h0 / 6.0,
+                                           0.5 - h0 / 6.0,
+                                           -(1.0 - (1.0 - h0) ** 3) / (3.0 * h0 * h0)))
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def n(self) -> int:
+        """Free nodes (the last is the aerostat)."""
+        return self.disc.n
+
+    @property
+    def axial_stiffness_n(self) -> float:
+        """``EA`` [N] used (the penalty value for an inextensible line)."""
+        return self._ea
+
+    @property
+    def horizon_s(self) -> tuple[float, float]:
+        """Start and end of the deployment [s]."""
+        return self.deployment.horizon_s
+
+    def state_si(self, t: float) -> tuple[float, float, float]:
+        """``(L [m], Ldot [m/s], Lddot [m/s^2])`` at time ``t`` [s], as floats."""
+        L, v, a = self.deployment.state_si(float(t))
+        return float(L), float(v), float(a)
+
+    def wind(self, z, t: float) -> np.ndarray:
+        """Wind velocity (..., 3) [m/s] at altitudes ``z`` [m] and time ``t`` [s]."""
+        z = np.asarray(z, dtype=float)
+        w = self.problem.wind
+        if w is None:
+            return np.zeros(z.shape + (3,))
+        sp = w.scale * np.asarray(w.field.speed(z, t), dtype=float)
+        return np.broadcast_to(sp, z.shape)[..., None] * w.unit(z)
+
+    def wind_rate(self, z, t: float) -> np.ndarray:
+        """``du/dt`` (..., 3) [m/s^2] at fixed altitude."""
+        z = np.asarray(z, dtype=float)
+        w = self.problem.wind
+        if w is None or getattr(w.field, "steady", False):
+            return np.zeros(z.shape + (3,))
+        dt = np.asarray(w.field.time_derivative(z, t), dtype=float)
+        return (w.scale * np.broadcast_to(dt, z.shape))[..., None] * w.unit(z)
+
+    def aerostat_mass_kg(self, z: float) -> float:
+        """Inertia of the aerostat ``m + m_gas(z) + C_a rho(z) Vol`` [kg]."""
+        p = self.problem
+        _, m_gas = p.aerostat_state(np.asarray(z, dtype=float))
+        ae = p.aerostat
+        rho = p.atmosphere.density(np.asarray(z, dtype=float))
+        return float(ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3)
+
+    # ----------------------------------------------------------- aerostat loads
+    def _aerostat(self, t: float, r, v, a):
+        """Aerostat residual contribution ``M_a a - f_top`` (..., 3) and ``f_top``."""
+        p = self.problem
+        ae = p.aerostat
+        z = np.asarray(r[..., 2], dtype=float)
+        B, m_gas = p.aerostat_state(z)
+        rho = p.atmosphere.density(z)
+        f = np.zeros(np.shape(r))
+        f[..., 2] = B - (ae.mass_kg + m_gas) * p.gravity_m_s2
+        u = self.wind(z, t)
+        rel = u - v
+        f = f + sphere_drag(rho, p.atmosphere.viscosity(z), ae.radius_m, rel, ae.drag)
+        du = self.wind_rate(z, t)
+        f = f + ((1.0 + ae.added_mass_coefficient) * rho * ae.volume_m3)[..., None] * du
+        Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3
+        return Ma[..., None] * a - f, f
+
+    # -------------------------------------------------------------- tether drag
+    def _drag(self, t, ra, rb, va, vb, L, Ld):
+        """Consistent nodal drag loads (fa, fb) of elements (..., ne, 3)."""
+        tl = self.problem.tether
+        nodes = self.mesh.nodes
+        h = self.mesh.h
+        ell = L * h
+        d = rb - ra
+        dist = np.linalg.norm(d, axis=-1)
+        tt = d / dist[..., None]
+        stretch = dist / ell
+        sv = _GS[:, None, None]
+        rq = (1.0 - sv) * ra[..., None, :, :] + sv * rb[..., None, :, :]
+        vq = (1.0 - sv) * va[..., None, :, :] + sv * vb[..., None, :, :]
+        zeta_q = nodes[:-1] + _GS[:, None] * h                         # (nq, ne)
+        cq = (1.0 - zeta_q) * Ld / L
+        Vq = vq + (cq / h)[..., None] * d[..., None, :, :]
+        zq = rq[..., 2]
+        u = self.wind(zq, t) - Vq
+        rho = self.problem.atmosphere.density(zq)
+        f = tether_drag(rho, u, tt[..., None, :, :], stretch[..., None, :], tl.diameter_m,
+                        tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
+        wq = _GW[:, None, None]
+        fa = ell[:, None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
+        fb = ell[:, None] * np.sum(wq * sv * f, axis=-3)
+        return fa, fb
+
+    @property
+    def _has_drag(self) -> bool:
+        return self.problem.tether.has_drag
+
+    # --------------------------------------------------------------- evaluation
+    def _evaluate(self, t: float, q, v, a, jac: bool, bilateral: bool = False):
+        n = self.n
+        q = np.asarray(q, dtype=float).reshape(n, 3)
+        v = np.asarray(v, dtype=float).reshape(n, 3)
+        a = np.asarray(a, dtype=float).reshape(n, 3)
+        L, Ld, Ldd = self.state_si(t)
+        p = self.problem
+        rho_a = p.tether.mass_per_length_kg_m
+        disc = self.disc
+        h = self.mesh.h
+        ell = L * h
+        r = np.vstack([np.zeros(3), q])
+        rv = np.vstack([np.zeros(3), v])
+        # inertia and transport (free rows), row 0
+        mb = self._mass_basis
+        coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
+        Rf = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
+              + fem_matvec(coefq, q))
+        m01, t01, c01 = self._row0
+        R0 = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
+                      - (Ld * Ld / L) * c01 * q[0])
+        # elastic + Kelvin-Voigt
+        ea = self._ea
+        d = r[1:] - r[:-1]
+        dist = np.linalg.norm(d, axis=1)
+        tt = d / dist[:, None]
+        stretch = dist / ell
+        taut = stretch > 1.0
+        T = ea * (stretch - 1.0)
+        if not bilateral:
+            T = np.where(taut, T, 0.0)
+        Tt = T[:, None] * tt
+        F = np.zeros_like(r)
+        F[:-1] -= Tt
+        F[1:] += Tt
+        K = None
+        if jac:
+            tt2 = tt[:, :, None] * tt[:, None, :]
+            K = (ea / ell)[:, None, None] * tt2 + (T / dist)[:, None, None] * (_EYE - tt2)
+            # a slack element's exact derivative is 0; Newton's matrix keeps the taut
+            # axial stiffness (a zero block would make the next step huge)
+        cKV = self.internal_damping_n_s
+        Cv = None
+        if cKV > 0.0:
+            dv = rv[1:] - rv[:-1]
+            rate = np.sum(tt * dv, axis=1) / ell - stretch * Ld / L
+            Td = np.where(taut, cKV * rate, 0.0)
+            Tdt = Td[:, None] * tt
+            F[:-1] -= Tdt
+            F[1:] += Tdt
+            T = T + Td
+            if jac:
+                P = _EYE - tt[:, :, None] * tt[:, None, :]
+                dTd = (cKV / ell)[:, None] * (np.einsum("eij,ej->ei", P, dv) / dist[:, None]
+                                              - (Ld / L) * tt)
+                Kd = tt[:, :, None] * dTd[:, None, :] + (Td / dist)[:, None, None] * P
+                K = K + np.where(taut[:, None, None], Kd, 0.0)
+                Cv = np.where(taut[:, None, None],
+                              (cKV / ell)[:, None, None] * tt[:, :, None] * tt[:, None, :],
+                              0.0)
+        # external: weight
+        w = p.weight_per_length_n_m
+        fext = np.zeros_like(r)
+        fext[:-1, 2] -= 0.5 * w * ell
+        fext[1:, 2] -= 0.5 * w * ell
+        if self._has_drag:
+            fa, fb = self._drag(t, r[:-1], r[1:], rv[:-1], rv[1:], L, Ld)
+            fext[:-1] += fa
+            fext[1:] += fb
+        Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1])
+        R = np.vstack([R0[None], Rf]) + F - fext
+        R[-1] += Rtop
+        if not jac:
+            return R, T, None, ftop
+        blocks = self._blocks(t, q, v, a, r, rv, L, Ld, Ldd, K, Cv)
+        return R, T, blocks, ftop
+
+    def _blocks(self, t, q, v, a, r, rv, L, Ld, Ldd, K, Cv):
+        """Block tridiagonal ``(diag, upper, lower)`` of dR/da, dR/dv, dR/dq."""
+        n = self.n
+        p = self.problem
+        rho_a = p.tether.mass_per_length_kg_m
+        disc = self.disc
+
+        def scalar_blocks(ab):
+            dg = ab[1][:, None, None] * _EYE
+            up = ab[0, 1:][:, None, None] * _EYE
+            lo = ab[2, :-1][:, None, None] * _EYE
+            return [dg, up, lo]
+
+        A = scalar_blocks(rho_a * L * self._mass_basis)
+        Bv = scalar_blocks(2.0 * rho_a * Ld * disc.transport)
+        Cq = scalar_blocks(rho_a * (Ldd * disc.transport
+                                    - (Ld * Ld / L) * disc.centrifugal))
+
+        def add_element(target, Ke, sign=1.0):
+            # element e couples nodes e and e+1 (free indices e-1 and e)
+            target[0] += sign * Ke
+            target[0][:-1] += sign * Ke[1:]
+            target[1] -= sign * Ke[1:]
+            target[2] -= sign * Ke[1:]
+
+        add_element(Cq, K)
+        if Cv is not None:
+            add_element(Bv, Cv)
+        if self._has_drag:
+            ell = L * self.mesh.h
+            ra, rb, va, vb = r[:-1], r[1:], rv[:-1], rv[1:]
+            dpos = 1e-6 * ell
+            rel = np.linalg.norm(self.wind(0.5 * (ra[:, 2] + rb[:, 2]), t)
+                                 - 0.5 * (va + vb), axis=1)
+            dvel = 1e-6 * np.maximum(1.0, rel + abs(Ld))
+            ne = ell.size
+            pert = np.zeros((24, ne, 12))
+            for k in range(12):
+                step = dpos if k < 6 else dvel
+                pert[2 * k, :, k] = step
+                pert[2 * k + 1, :, k] = -step
+            Fa, Fb = self._drag(t, ra[None] + pert[..., 0:3], rb[None] + pert[..., 3:6],
+                                va[None] + pert[..., 6:9], vb[None] + pert[..., 9:12], L, Ld)
+            steps = np.concatenate([np.tile(dpos, (6, 1)), np.tile(dvel, (6, 1))])  # (12, ne)
+            da = (Fa[0::2] - Fa[1::2]) / (2.0 * steps[:, :, None])     # (12, ne, 3)
+            db = (Fb[0::2] - Fb[1::2]) / (2.0 * steps[:, :, None])
+            for target, k0 in ((Cq, 0), (Bv, 6)):
+                faa = np.transpose(da[k0:k0 + 3], (1, 2, 0))
+                fab = np.transpose(da[k0 + 3:k0 + 6], (1, 2, 0))
+                fba = np.transpose(db[k0:k0 + 3], (1, 2, 0))
+                fbb = np.transpose(db[k0 + 3:k0 + 6], (1, 2, 0))
+                target[0] -= fbb
+                target[0][:-1] -= faa[1:]
+                target[1] -= fab[1:]
+                target[2] -= fba[1:]
+        # aerostat: mass, and central differences in its altitude (its loads depend on
+        # the position only through it) and its velocity, in one vectorised call
+        z = float(q[-1, 2])
+        A[0][-1] += self.aerostat_mass_kg(z) * _EYE
+        dz = 1e-4 * max(1.0, 1e-3 * abs(z))
+        dvv = 1e-6 * max(1.0, float(np.linalg.norm(self.wind(z, t) - v[-1])))
+        rs = np.tile(q[-1], (8, 1))
+        vs = np.tile(v[-1], (8, 1))
+        rs[0, 2] += dz
+        rs[1, 2] -= dz
+        for k in range(3):
+            vs[2 + 2 * k, k] += dvv
+            vs[3 + 2 * k, k] -= dvv
+        Rs, _ = self._aerostat(t, rs, vs, np.tile(a[-1], (8, 1)))
+        Cq[0][-1][:, 2] += (Rs[0] - Rs[1]) / (2 * dz)
+        Bv[0][-1] += ((Rs[2::2] - Rs[3::2]) / (2 * dvv)).T
+        del n
+        return A, Bv, Cq
+
+    # ------------------------------------------------------------------ interface
+    def residual(self, t: float, q, v, a) -> np.ndarray:
+        """Residual (n, 3) [N] of the free nodes at time ``t`` [s]."""
+        R, _, _, _ = self._evaluate(t, q, v, a, False)
+        return R[1:]
+
+    def jacobian(self, t: float, q, v, cm: float, cg: float, ck: float, a=None) -> np.ndarray:
+        """``cm dR/da + cg dR/dv + ck dR/dq`` in banded storage (11, 3n), interleaved.
+
+        ``a`` (default 0) enters only through the altitude dependence of the aerostat's
+        added mass and gas mass."""
+        a = np.zeros((self.n, 3)) if a is None else a
+        _, _, (A, B, C), _ = self._evaluate(t, q, v, a, True)
+        parts = [cm * A[i] + cg * B[i] + ck * C[i] for i in range(3)]
+        return blocks_to_banded(*parts)
+
+    def residual_and_jacobian(self, t, q, v, a, cm, cg, ck, bilateral: bool = False):
+        """Residual (n, 3), banded Jacobian combination and element tensions, one pass.
+
+        ``bilateral``: elements carry compression ``EA eps < 0`` too (a smooth problem
+        for Newton's first iterations; equal to the true one when all stay taut)."""
+        R, T, (A, B, C), _ = self._evaluate(t, q, v, a, True, bilateral)
+        parts = [cm * A[i] + cg * B[i] + ck * C[i] for i in range(3)]
+        return R[1:], blocks_to_banded(*parts), T
+
+    def tangent(self, t: float, q, v, a=None) -> Matrices:
+        """``M = dR/da``, ``G = dR/dv``, ``K = dR/dq`` (each banded (11, 3n), SI)."""
+        a = np.zeros((self.n, 3)) if a is None else a
+        _, _, (A, B, C), _ = self._evaluate(t, q, v, a, True)
+        return Matrices(blocks_to_banded(*A), blocks_to_banded(*B), blocks_to_banded(*C))
+
+    # ---------------------------------------------------------------- diagnostics
+    def diagnostics(self, t: float, q, v, a) -> Diagnostics:
+        """Tensions, winch reaction, winch tension and angle, energies of one state."""
+        q = np.asarray(q, dtype=float).reshape(self.n, 3)
+        v = np.asarray(v, dtype=float).reshape(self.n, 3)
+        R, T, _, _ = self._evaluate(t, q, v, a, False)
+        L, Ld, _ = self.state_si(t)
+        p = self.problem
+        rho_a = p.tether.mass_per_length_kg_m
+        pull = -R[0]
+        t0 = q[0] / np.linalg.norm(q[0])
+        ea = self._ea
+        flux_eff = float(pull @ t0)
+        if Ld == 0.0:
+            Tb = float(np.linalg.norm(pull))
+        else:   # remove the momentum flux, as statics does
+            Tb = (flux_eff + rho_a * Ld * Ld) / (1.0 - rho_a * Ld * Ld / ea)
+        eps_b = Tb / ea
+        own = pull + rho_a * Ld * Ld * (1.0 + eps_b) * t0
+        Vb = float(own[2])
+        angle = math.degrees(math.atan2(math.hypot(own[0], own[1]), own[2]))
+        return Diagnostics(T, pull, float(Tb), Vb, angle, self.energies(t, q, v))
+
+    def energies(self, t: float, q, v) -> dict[str, float]:
+        """Kinetic, gravity, buoyancy, elastic and total energy [J] of a state."""
+        q = np.asarray(q, dtype=float).reshape(self.n, 3)
+        v = np.asarray(v, dtype=float).reshape(self.n, 3)
+        L, _, _ = self.state_si(t)
+        p = self.problem
+        rho_a = p.tether.mass_per_length_kg_m
+        z = float(q[-1, 2])
+        kin = 0.5 * rho_a * L * float(np.sum(v * fem_matvec(self._mass_basis, v)))
+        kin += 0.5 * self.aerostat_mass_kg(z) * float(v[-1] @ v[-1])
+        # gravity: tether (consistent: int w L z dzeta with linear z) and aerostat
+        h = self.mesh.h
+        zz = np.concatenate([[0.0], q[:, 2]])
+        w = p.weight_per_length_n_m
+        grav = w * L * float(np.sum(0.5 * h * (zz[:-1] + zz[1:])))
+        _, m_gas = p.aerostat_state(np.asarray(z))
+        grav += float((p.aerostat.mass_kg + m_gas) * p.gravity_m_s2 * z)
+        zb = 0.5 * z * (_BX + 1.0)
+        B, _ = p.aerostat_state(zb)
+        buoy = -0.5 * z * float(np.sum(_BW * np.asarray(B, dtype=float)))
+        r = np.vstack([np.zeros(3), q])
+        dist = np.linalg.norm(np.diff(r, axis=0), axis=1)
+        eps = np.maximum(dist / (L * h) - 1.0, 0.0)
+        elastic = 0.5 * self._ea * float(np.sum(L * h * eps * eps))
+        total = kin + grav + buoy + elastic
+        return {"kinetic": kin, "gravity": grav, "buoyancy": buoy, "elastic": elastic,
+                "total": total}
+
+    # -------------------------------------------------------------- initial state
+    def quasi_static_state(self, t: float | None = None, *, guess=None,
+                           xtol: float = 1e-12, max_iter: int = 30):
+        """The quasi-static state at ``t`` [s] (default the start): ``(q, v)`` (n, 3).
+
+        The equilibrium family followed along ``L(t)`` with the self-similar family
+        derivative ``R_L = R / L`` (exact in zero wind): ``v = Ldot q / L``,
+        ``a = Lddot q / L``. Started from :func:`~tetherdyn.statics.payout_state` (or
+        ``guess``: positions (n, 3) or (n+1, 3), or an Equilibrium) on the same mesh and
+        polished by Newton on this model's residual (so it is an exact discrete
+        equilibrium of these equations, mass lumping and damping included).
+        """
+        t = self.horizon_s[0] if t is None else float(t)
+        L, Ld, Ldd = self.state_si(t)
+        if guess is None:
+            eq = payout_state(self.problem, L, Ld, Ldd, mesh=self.mesh)
+            if eq.touchdown:
+                raise InputError(f"quasi-static state at L = {L:g} m is past touchdown")
+            q = eq.position_m[1:].copy()
+        elif isinstance(guess, Equilibrium):
+            q = guess.position_m[1:] * (L / guess.length_m)
+        else:
+            g = np.asarray(guess, dtype=float)
+            q = (g[1:] if g.shape[0] == self.n + 1 else g).copy()
+        cg, cm = Ld / L, Ldd / L
+        for _ in range(max_iter):
+            R, J, _ = self.residual_and_jacobian(t, q, cg * q, cm * q, cm, cg, 1.0)
+            dq = solve_banded((KL, KU), J, -R.ravel(), check_finite=False).reshape(-1, 3)
+            q = q + dq
+            if float(np.max(np.abs(dq))) <= xtol * L:
+                return q, cg * q
+        raise InputError(f"quasi-static state at t = {t:g} s: Newton did not converge")
+
+    def as_attrs(self) -> dict[str, object]:
+        """Model inputs for result attributes."""
+        p = self.problem
+        return {"model": "nonlinear", "n_elements": self.n,
+                "lumped_mass": int(self.lumped_mass),
+                "axial_stiffness_n": self._ea,
+                "internal_damping_n_s": self.internal_damping_n_s,
+                "tether_diameter_m": p.tether.diameter_m,
+                "wind": "none" if p.wind is None else p.wind.describe(),
+                "atmosphere": p.atmosphere.describe(),
+                "lift": type(p.aerostat.lift).__name__,
+                "aerostat_drag": p.aerostat.drag.describe(),
+                "added_mass_coefficient": p.aerostat.added_mass_coefficient}

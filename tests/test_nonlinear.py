@@ -1,0 +1,237 @@
+"""The nonlinear tether dynamics (tetherdyn.nonlinear, tetherdyn.nlintegrate).
+
+References are independent of the code under test: full finite differences of the
+residual, the linear model (tetherdyn.model / tetherdyn.integrate), the exact continuum
+frequencies (tetherdyn.exact), the FE statics (tetherdyn.statics) and the closed-form
+vertical tension ``P = F - m a - rhoA (g + a)(L - x)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from tetherdyn import banded, exact
+from tetherdyn.aerodynamics import ConstantDrag
+from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
+from tetherdyn.deployment import constant_acceleration, constant_rate, hold
+from tetherdyn.integrate import simulate
+from tetherdyn.model import Tether
+from tetherdyn.nlintegrate import simulate_nonlinear
+from tetherdyn.nonlinear import NonlinearTether, banded_to_dense
+from tetherdyn.statics import StaticsProblem, solve_equilibrium
+from tetherdyn.system import table1
+from tetherdyn.tethermodel import Aerostat, HorizontalWind, TetherLine
+from tetherdyn.wind import RepresentativeProfile
+
+S = table1(reference_length=800.0)
+RHOA = S.tether_mass_per_length
+
+
+def _bare(ea: float) -> StaticsProblem:
+    """Zero wind, no tether or aerostat drag, no added mass: the linear model's physics."""
+    return StaticsProblem(TetherLine(RHOA, ea),
+                          Aerostat.from_system(S, drag=ConstantDrag(0.0),
+                                               added_mass_coefficient=0.0),
+                          None, ConstantAtmosphere(S.air_density), S.gravity)
+
+
+def _windy() -> StaticsProblem:
+    wind = HorizontalWind(RepresentativeProfile(), 250.0)
+    return StaticsProblem.from_system(S, axial_stiffness_n=5e7, diameter_m=0.03, wind=wind,
+                                      atmosphere=StandardAtmosphere())
+
+
+def _lateral(ab: np.ndarray) -> np.ndarray:
+    return banded_to_dense(ab)[0::3, 0::3]
+
+
+def _rel(a, b) -> float:
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+# ------------------------------------------------------------------ Jacobian
+def test_jacobian_matches_finite_differences_of_the_residual():
+    dep = constant_acceleration(S, 0.05, 60.0, 3000.0, 1.2)
+    m = NonlinearTether(_windy(), dep, mesh=8, internal_damping_n_s=2e5)
+    q0, v0 = m.quasi_static_state(10.0)
+    rng = np.random.default_rng(1)
+    q = q0 + 0.2 * rng.normal(size=q0.shape)     # small against the stretch: all taut
+    v = v0 + 0.5 * rng.normal(size=q0.shape)
+    a = 0.1 * rng.normal(size=q0.shape)
+    t, cm, cg, ck = 10.0, 0.7, 0.3, 0.05
+    J = banded_to_dense(m.jacobian(t, q, v, cm, cg, ck, a=a))
+    assert np.all(m.diagnostics(t, q, v, a).tension_n > 0)
+    N = q.size
+    Jfd = np.zeros((N, N))
+    for k in range(N):
+        for which, c, step in ((0, ck, 1e-5), (1, cg, 1e-5), (2, cm, 1e-4)):
+            x = [q.copy(), v.copy(), a.copy()]
+            x[which].flat[k] += step
+            rp = m.residual(t, *x).ravel()
+            x[which].flat[k] -= 2 * step
+            rm = m.residual(t, *x).ravel()
+            Jfd[:, k] += c * (rp - rm) / (2 * step)
+    # central differences: truncation O(step^2) and round-off |R| eps / step, both
+    # far below 1e-6 of the largest entry (the axial stiffness EA / ell)
+    assert _rel(J, Jfd) < 1e-6
+    # block tridiagonal: nothing outside the band
+    assert np.all(np.abs(np.triu(Jfd, 6)) == 0) and np.all(np.abs(np.tril(Jfd, -6)) == 0)
+
+
+# -------------------------------------------------- tangent = the linear model
+@pytest.mark.parametrize("lumped, accel", [(False, 0.002), (True, 0.0)])
+def test_tangent_lateral_block_is_the_linear_model(lumped, accel):
+    """NONLINEAR section 5: in zero wind the lateral block of the tangent about the
+    vertical quasi-static state is the linear model's M, G, K, except that the geometric
+    term is P / (L (1 + P/EA)). That stretch factor is applied to the linear K from the
+    closed-form P; the rest must agree to 1e-9.
+
+    (EA >= 1e15 cannot show 1e-9 in double precision with positions as unknowns: the
+    tension EA (|d| / ell - 1) is quantised at EA * 2.2e-16 = 0.2 N, 1e-6 of P. EA =
+    3e11 keeps both the quantisation and the O(eps m a / P) inertia terms near 1e-10.)
+    """
+    ea = 3e11
+    dep = (constant_acceleration(S, accel, 100.0, 800.0, 1.2) if accel
+           else constant_rate(S, 1.2, 100.0, 800.0))
+    n, t = 16, 40.0
+    m = NonlinearTether(_bare(ea), dep, mesh=n, lumped_mass=lumped)
+    q, v = m.quasi_static_state(t)
+    L, Ld, Ldd = m.state_si(t)
+    assert np.abs(q[:, :2]).max() == 0.0
+    Mn, Gn, Kn = (_lateral(x) for x in m.tangent(t, q, v, a=Ldd * q / L))
+    lin = Tether(dep, mesh=n, lumped_mass=lumped)
+    Ml, Gl, Kl = (banded.to_dense(x) for x in lin.matrices_nondim(S.time_to_nondim(t)))
+    L0, c, F = S.reference_length, S.wave_speed, S.net_lift
+    Ml, Gl, Kl = Ml * RHOA * L0, Gl * RHOA * c, Kl * F / L0       # to SI
+    assert _rel(Mn, Ml) < 1e-12
+    assert _rel(Gn, Gl) < 1e-12
+    z = m.mesh.nodes
+    h = np.diff(z)
+    P = F - S.aerostat_mass * Ldd - RHOA * (S.gravity + Ldd) * L * (1.0 - 0.5 * (z[1:] + z[:-1]))
+    eps = P / ea
+    dK = np.zeros((n + 1, n + 1))
+    for e in range(n):
+        dK[e:e + 2, e:e + 2] -= (P[e] / (L * h[e])) * (eps[e] / (1.0 + eps[e])) * np.array(
+            [[1.0, -1.0], [-1.0, 1.0]])
+    dK = dK[1:, 1:]
+    assert _rel(Kn, Kl + dK) < 1e-9
+    # the raw difference is the stretch term, of relative size P / EA
+    raw = np.abs(Kn - Kl).max() / np.abs(Kl).max()
+    assert raw == pytest.approx(np.abs(dK).max() / np.abs(Kl).max(), rel=1e-2)
+    assert 0.3 * P.max() / ea < raw < P.max() / ea
+
+
+# ------------------------------------------------------ fixed-length dynamics
+def test_energy_is_conserved_at_fixed_length_without_damping():
+    m = NonlinearTether(_bare(5e7), hold(S, 100.0, 2000.0), mesh=10)
+    q, v = m.quasi_static_state()
+    v = v.copy()
+    v[:, 0] = 2.0 * m.mesh.nodes[1:]               # a lateral kick: 2 m/s at the top
+    rtol = 1e-6
+    sol = simulate_nonlinear(m, (q, v), rtol=rtol, atol=rtol, rho_infinity=1.0)
+    assert sol.status == 0
+    E, K = sol.energies_j["total"], sol.energies_j["kinetic"]
+    # trapezoidal generalized-alpha: no numerical dissipation, energy error of the
+    # order of the local tolerance (relative to the energy of the motion)
+    assert (E.max() - E.min()) / K.max() < rtol
+    damped = simulate_nonlinear(m, (q, v), rtol=rtol, atol=rtol, rho_infinity=0.5)
+    Ed = damped.energies_j["total"]
+    assert Ed[-1] < Ed[0]                          # rho_inf < 1 dissipates
+
+
+def test_first_lateral_frequency_converges_at_second_order():
+    """Small free vibration in the first mode at 1000 m, trapezoidal steps of T/40.
+
+    The discrete frequency of the trapezoidal rule obeys tan(w_d h / 2) = w h / 2 exactly
+    for a linear mode; it is inverted to get w. Stretch correction: the lateral tension
+    is T / (1 + eps), lowering w by about P / (2 EA) = 2e-8 relative at EA = 1e13, far
+    below the FE errors (>= 5e-7), so the inextensible exact frequency is the reference.
+    """
+    L = 1000.0
+    w_ex = exact.natural_frequencies(S, L, 1)[0]
+    errs, ns = [], (8, 16, 32)
+    for n in ns:
+        m = NonlinearTether(_bare(1e13), hold(S, 400.0, L), mesh=n)
+        q, v = m.quasi_static_state()
+        Mt, _, Kt = m.tangent(0.0, q, v)
+        Md, Kd = _lateral(Mt), _lateral(Kt)
+        lam, vec = eigh(Kd, Md)
+        period = 2 * np.pi / np.sqrt(lam[0])
+        h = period / 40
+        q1 = q.copy()
+        q1[:, 0] = 1e-3 * vec[:, 0] / np.abs(vec[:, 0]).max()
+        sol = simulate_nonlinear(m, (q1, v), step_s=h, t_span_s=(0.0, 3 * period),
+                                 rho_infinity=1.0, rtol=1e-8, atol=1e-10)
+        x = sol.position_m[:, :, 0] @ (Md @ vec[:, 0])
+        cos_wh = np.sum((x[2:] + x[:-2]) * x[1:-1]) / (2 * np.sum(x[1:-1] ** 2))
+        w_d = np.arccos(cos_wh) / h
+        w = 2 / h * np.tan(w_d * h / 2)
+        assert w == pytest.approx(np.sqrt(lam[0]), rel=1e-8)
+        errs.append((w - w_ex) / w_ex)
+    errs = np.array(errs)
+    assert np.all(errs > 0)                        # consistent mass, linear elements: stiff
+    order = -np.polyfit(np.log(ns), np.log(errs), 1)[0]
+    assert 1.8 < order < 2.4
+    assert errs[-1] < 3e-6
+
+
+def test_static_equilibrium_in_wind_stays_put():
+    L = 2000.0
+    p = StaticsProblem.from_system(S, axial_stiffness_n=5e7, diameter_m=0.03,
+                                   wind=HorizontalWind.uniform(10.0))
+    eq = solve_equilibrium(p, L, mesh=16)
+    m = NonlinearTether(p, hold(S, 120.0, L), mesh=16)
+    rtol = 1e-6
+    sol = simulate_nonlinear(m, (eq.position_m, None), rtol=rtol, atol=rtol)
+    assert sol.status == 0
+    drift = np.abs(sol.position_m - eq.position_m[1:]).max()
+    # the statics converged to 1e-12 L: the residual imbalance moves nothing visible
+    assert drift < rtol * 1e-3 * L
+    np.testing.assert_allclose(sol.tension_n[-1], eq.tension_n, rtol=1e-9)
+    assert sol.winch_angle_deg[-1] == pytest.approx(eq.winch_angle_deg, abs=1e-9)
+    assert sol.winch_tension_n[-1] == pytest.approx(eq.winch_tension_n, rel=1e-9)
+
+
+# ------------------------------------------------- small amplitude = linear run
+def _tilted(q0: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Lateral offsets ``x`` with every chord kept (so no tension is added)."""
+    r = np.vstack([np.zeros(3), q0])
+    d = np.linalg.norm(np.diff(r, axis=0), axis=1)
+    dx = np.diff(np.concatenate([[0.0], x]))
+    q = np.zeros_like(q0)
+    q[:, 0] = x
+    q[:, 2] = np.cumsum(np.sqrt(d * d - dx * dx))
+    return q
+
+
+def test_small_lateral_motion_follows_the_linear_model():
+    """Pay-out at 1.2 m/s from 800 m; both models with generalized-alpha (rho 0.9) on the
+    same fixed steps, so their time-discretisation errors cancel. The relative lateral
+    difference falls as the amplitude squared to a floor of order P/EA (the stretch
+    term, growing with the phase w t)."""
+    n, T = 10, 20.0
+    te = np.linspace(0.0, T, 21)
+    dep = constant_rate(S, 1.2, T, 800.0)
+    lin = Tether(dep, mesh=n)
+
+    def difference(ea, amp):
+        m = NonlinearTether(_bare(ea), dep, mesh=n)
+        q0, v0 = m.quasi_static_state()
+        z = m.mesh.nodes[1:]
+        sl = simulate(lin, amp * z, t_eval_s=te, method="galpha", step_s=0.05,
+                      rho_infinity=0.9, slope_limit_rad=None)
+        v = v0.copy()
+        v[:, 0] = 0.0
+        sn = simulate_nonlinear(m, (_tilted(q0, amp * z), v), t_eval_s=te, step_s=0.05,
+                                rtol=1e-8, atol=1e-8, rho_infinity=0.9)
+        assert sn.status == 0
+        xl, xn = sl.deflection_m[:, :, 0], sn.position_m[:, :, 0]
+        return float(np.abs(xn - xl).max() / np.abs(xl).max())
+
+    d32, d8 = difference(1e11, 32.0), difference(1e11, 8.0)
+    assert 10.0 < d32 / d8 < 17.0                  # (32/8)^2 = 16, less the floor
+    p_ea = S.net_lift / 1e9
+    floor = difference(1e9, 4.0)
+    assert 0.3 * p_ea < floor < 5.0 * p_ea
