@@ -31,6 +31,7 @@ docs: $(STAMP)
 	$(PY) scripts/docs_cli.py
 	$(PY) scripts/validation.py
 	$(PY) scripts/gallery.py
+	$(PY) scripts/docs_api.py
 
 reproduce: $(STAMP)
 	$(VENV)/bin/tetherdyn reproduce --out tetherdyn-out/reproduce

@@ -137,19 +137,23 @@ def _numbers_case(n):
 CAPTIONS: dict[int, dict] = {
     2: dict(
         paper="The aerostat's (tip) deflection from the finite elements with the WKB "
-              "envelope `A0` (eq. 21): (a) lengthening and (b) shortening at constant "
-              "`vt = 5e-4`, (c) lengthening and (d) shortening from rest at constant "
-              "`at = 5e-7`, Table 1 with `L0 = 1 m`.",
+              "envelope `A0` (eq. 21): (a) lengthening at constant `vt = 5e-4` and (b) "
+              "shortening at constant `vt = -5e-4`, (c) lengthening at constant "
+              "`at = 5e-7` and (d) shortening at constant `at = -5e-7`, both from rest, "
+              "Table 1 with `L0 = 1 m`.",
         ours="The same four cases: FE tip deflection (grey), its envelope through the "
              "half-cycle peaks, the envelope of the one-mode model integrated numerically "
              "and the WKB `A0`. The amplitude grows while lengthening and falls while "
              "shortening (adiabatic invariant `E / psi`). Largest relative gap between the "
              "FE envelope and `A0`: {gap_a} (a), {gap_b} (b), {gap_c} (c), {gap_d} (d); the "
-             "largest gaps come at the end of the shortening runs, where `l -> 0.05` and "
-             "the deployment is no longer slow compared with the vibration.",
+             "largest gaps come at the end of the shortening runs, where `l` falls to "
+             "0.05 (b) and 0.1 (d) and the deployment is no longer slow compared with the "
+             "vibration.",
         differences=[
-            "The shortening runs start from `l = 11` (the end of the lengthening run) and "
-            "stop at `l = 0.05`: the paper does not state their initial length.",
+            "The shortening runs start from `l = 11` (the end of the lengthening run); "
+            "the constant-rate run (b) stops at `l = 0.05`, the constant-acceleration run "
+            "(d) at `l = 0.1` (`tbar = 6603`): the paper states neither their initial nor "
+            "their final length.",
             "Initial state: the first mode of the system frozen at the start with a tip "
             "deflection `1e-3 L0`; the paper states neither the mode normalisation nor "
             "the amplitude (the envelope shape does not depend on it).",

@@ -13,6 +13,7 @@ from . import (
     sweep,
     wind,
 )
+from ._version import __version__ as __version__
 from .charts import deployment_chart
 from .deployment import (
     Deployment,
@@ -72,8 +73,6 @@ from .wind import (
     monitor_inclination,
     tip_load,
 )
-
-__version__ = "0.1.0"
 
 __all__ = [
     # the model and its inputs (SI)

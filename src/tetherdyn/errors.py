@@ -6,6 +6,9 @@ one-line message; the command line prints that line and exits non-zero.
 
 from __future__ import annotations
 
+__all__ = ["TetherdynError", "InputError", "ScenarioError", "IntegrationError",
+           "require_finite", "require_positive"]
+
 
 class TetherdynError(Exception):
     """Base class of every error tetherdyn raises on purpose."""

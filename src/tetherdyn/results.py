@@ -3,6 +3,13 @@
 :func:`to_dataset` gives every quantity both nondimensionally (the paper's variables)
 and in SI units, with ``units`` and ``long_name`` attributes, and keeps every input
 (system, deployment, integrator options, why the run stopped) as dataset attributes.
+The datasets of tetherdyn follow the xarray/CF conventions (:func:`cf_attrs`,
+:func:`time_coords`): the ``time`` dimension is indexed by time in seconds (so
+``ds.sel(time=600.0, method="nearest")`` and ``ds.tip_deflection_m.plot()`` work in
+seconds), the nondimensional time is the non-index coordinate ``tbar``, every variable
+and coordinate has ``units`` and ``long_name``, and the global attributes carry
+``Conventions = "CF-1.10"``, ``history``, the tetherdyn version and, when known, the
+scenario's text.
 :func:`write_netcdf` and :func:`write_csv` write atomically: to a temporary file in the
 destination folder, renamed into place only when complete, so an interrupted run never
 leaves a partial file. :func:`atomic_path` is the one helper for that; every writer in
@@ -13,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import datetime
 import math
 import os
 import tempfile
@@ -23,11 +31,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ._version import __version__
 from .errors import InputError
 from .system import System
 
 __all__ = [
     "to_dataset",
+    "CONVENTIONS",
+    "cf_attrs",
+    "time_coords",
     "netcdf_attrs",
     "write_netcdf",
     "write_csv",
@@ -79,20 +91,65 @@ def _var(dims, data, units: str, long_name: str) -> xr.Variable:
     return xr.Variable(dims, np.asarray(data), attrs={"units": units, "long_name": long_name})
 
 
+CONVENTIONS = "CF-1.10"
+"""The metadata conventions the datasets of tetherdyn follow."""
+
+
+def cf_attrs(title: str, *, created_by: str, scenario_text: str | None = None,
+             history: str | None = None) -> dict[str, str]:
+    """The global attributes every tetherdyn dataset carries.
+
+    ``title``; ``Conventions`` (:data:`CONVENTIONS`); ``source`` and
+    ``tetherdyn_version`` (``tetherdyn.__version__``); ``history``: one line
+    ``"<UTC time>: created by tetherdyn <version> (<created_by>)"``, before an earlier
+    ``history`` if one is given (CF: newest first); ``scenario_text``, the scenario
+    file's text, when given.
+    """
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    line = f"{now}: created by tetherdyn {__version__} ({created_by})"
+    out = {
+        "title": title,
+        "Conventions": CONVENTIONS,
+        "source": f"tetherdyn {__version__}",
+        "tetherdyn_version": __version__,
+        "history": line if not history else f"{line}\n{history}",
+    }
+    if scenario_text is not None:
+        out["scenario_text"] = str(scenario_text)
+    return out
+
+
+def time_coords(time_s, tbar=None, *, dim: str = "time",
+                long_name: str = "time") -> dict[str, xr.Variable]:
+    """Coordinates of a time dimension: ``dim`` itself, the index, in seconds; its copy
+    ``<dim>_s`` (the name results have always had); and, if given, the nondimensional
+    ``tbar`` (``t c / L0``) as a non-index coordinate."""
+    t = np.asarray(time_s, dtype=float)
+    out = {dim: _var((dim,), t, "s", long_name),
+           f"{dim}_s": _var((dim,), t, "s", long_name)}
+    if tbar is not None:
+        out["tbar"] = _var((dim,), tbar, "1", "nondimensional time t c / L0")
+    return out
+
+
 # ------------------------------------------------------------------------ dataset
 def to_dataset(
     solution,
     *,
     system: System | None = None,
     attrs: Mapping[str, Any] | None = None,
+    scenario_text: str | None = None,
 ) -> xr.Dataset:
     """Label a :class:`~tetherdyn.integrate.Solution` (nondimensional and SI).
 
     Dimensions: ``time``, ``node`` (the free nodes, the last is the aerostat) and, for
-    solutions with ``k > 1`` columns, ``case``. Coordinates ``tbar`` and ``time_s``
-    (time), ``zeta`` (node, ``x / L``); ``height_m(time, node)`` is the nodes' height,
-    which grows with ``L(t)``. ``system``, if given, must be the deployment's (a check);
-    ``attrs`` are added to the dataset's attributes (e.g. the scenario's values).
+    solutions with ``k > 1`` columns, ``case``. Coordinates: ``time`` (the index, in
+    seconds), ``time_s`` (the same seconds), ``tbar`` (nondimensional time), ``zeta``
+    (node, ``x / L``); ``height_m(time, node)`` is the nodes' height, which grows with
+    ``L(t)``. ``system``, if given, must be the deployment's (a check); ``attrs`` are
+    added to the dataset's attributes (e.g. the scenario's values); ``scenario_text``,
+    the scenario file's text, is kept as the attribute ``scenario_text``. Global
+    attributes follow CF-1.10 (:func:`cf_attrs`).
     """
     s = solution.deployment.system
     if system is not None and system != s:
@@ -150,8 +207,7 @@ def to_dataset(
                                    "total energy (kinetic + potential)"),
         },
         coords={
-            "tbar": _var(("time",), t, "1", "time t c / L0"),
-            "time_s": _var(("time",), s.time_to_si(t), "s", "time"),
+            **time_coords(s.time_to_si(t), t),
             "zeta": _var(("node",), zeta, "1", "position along the tether x / L"),
             "node": _var(("node",), np.arange(1, n + 1), "1",
                          "free node index (the last is the aerostat)"),
@@ -160,7 +216,6 @@ def to_dataset(
     if k > 1:
         ds = ds.assign_coords(case=_var(("case",), np.arange(k), "1", "case (column) index"))
     info: dict[str, Any] = {
-        "title": "tetherdyn simulation",
         "conventions_note": "variables without suffix are nondimensional (paper variables); "
                             "suffixes _m, _s, _m_s, _m_s2, _j are SI",
         "status": int(solution.status),
@@ -177,8 +232,10 @@ def to_dataset(
     ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
     ds.attrs.update(netcdf_attrs(solution.deployment.as_attrs()))
     ds.attrs.update(netcdf_attrs(dict(solution.options or {}), prefix="integrator."))
-    if attrs:
-        ds.attrs.update(netcdf_attrs(attrs))
+    extra = netcdf_attrs(attrs) if attrs else {}
+    ds.attrs = {**cf_attrs("tetherdyn simulation", created_by="tetherdyn.results.to_dataset",
+                           scenario_text=scenario_text, history=extra.pop("history", None)),
+                **ds.attrs, **extra}
     return ds
 
 

@@ -98,6 +98,7 @@ __all__ = [
     "Comparison",
     "output_times",
     "compare_with_fe",
+    "tip_peaks",
     "discrepancies",
     "assumed_mode",
     "assumed_mode_slope",
@@ -508,7 +509,10 @@ class Comparison:
     ``modal`` (:class:`FirstMode` of the FE run: frequency, shape, energy),
     ``wkb_modal`` (WKB at the same instants) and ``rom_energy``. Mode shape at the
     start (Fig. 4): ``z`` (free nodes), ``fe_shape`` (real part, tip = 1),
-    ``assumed_shape`` ``sin(pi z / 2)``. :attr:`discrepancies` gives the numbers of
+    ``assumed_shape`` ``sin(pi z / 2)``. At the peaks of the FE tip deflection (at
+    most ``modal_instants`` of them, evenly picked): ``t_peaks``, ``modal_peaks`` and
+    ``wkb_peaks``, the same phase of every cycle, so the first-mode energy there is
+    free of its within-cycle oscillation. :attr:`discrepancies` gives the numbers of
     :func:`discrepancies`. Nondimensional throughout.
     """
 
@@ -528,6 +532,9 @@ class Comparison:
     assumed_shape: np.ndarray
     deployment: Deployment
     model: str
+    t_peaks: np.ndarray | None = None
+    modal_peaks: FirstMode | None = None
+    wkb_peaks: WKB | None = None
 
     @property
     def discrepancies(self) -> dict[str, float]:
@@ -614,13 +621,32 @@ def compare_with_fe(
     tm = t[idx]
     modal = first_mode(tether, tm, sol.q_nondim[idx, :, 0], sol.v_nondim[idx, :, 0])
     wm = wkb(deployment, tm, amplitude=amp, model=model, t0=float(t[0]))
+    pk = tip_peaks(fe_tip)
+    if pk.size > modal_instants:
+        pk = pk[np.unique(np.linspace(0, pk.size - 1, max(2, int(modal_instants)))
+                          .round().astype(int))]
+    tp = t[pk]
+    modal_pk = first_mode(tether, tp, sol.q_nondim[pk, :, 0], sol.v_nondim[pk, :, 0]) \
+        if pk.size else None
+    wkb_pk = wkb(deployment, tp, amplitude=amp, model=model, t0=float(t[0])) \
+        if pk.size else None
     z = disc.mesh.free_nodes
     return Comparison(
         t=t, length=sol.length_nondim, fe_tip=fe_tip, fe_envelope=fe_env, rom_q=rom.q,
         rom_envelope=rom_env, wkb=w, t_modal=tm, modal=modal, wkb_modal=wm,
         rom_energy=rom.energy[idx], z=z, fe_shape=np.real(modal.shape[0]),
         assumed_shape=assumed_mode(z), deployment=deployment, model=model,
+        t_peaks=tp, modal_peaks=modal_pk, wkb_peaks=wkb_pk,
     )
+
+
+def tip_peaks(x: np.ndarray) -> np.ndarray:
+    """Indices of the local maxima of ``|x|`` (the peaks of both signs of the tip
+    deflection), first and last samples excluded."""
+    a = np.abs(np.asarray(x, dtype=float))
+    if a.size < 3:
+        return np.zeros(0, dtype=int)
+    return np.flatnonzero((a[1:-1] >= a[:-2]) & (a[1:-1] > a[2:])) + 1
 
 
 DISCREPANCIES = {
@@ -630,7 +656,12 @@ DISCREPANCIES = {
     "frequency_psi": "max |psi / omega_FE - 1|, WKB frequency against FE Im(lam_1)",
     "frequency_psibar": "max |psibar / omega_FE - 1|, the paper's mean frequency against FE",
     "energy_fe_wkb": "max |E_WKB / E_FE - 1|, WKB energy against FE first-mode energy",
-    "energy_growth_fe_wkb": "max |(E_WKB/E_WKB(0)) / (E_FE/E_FE(0)) - 1|, relative change",
+    "energy_growth_fe_wkb": "max |(E_WKB/E_WKB(0)) / (E_FE/E_FE(0)) - 1|, relative change, "
+                            "at equally spaced instants (includes the FE energy's "
+                            "within-cycle oscillation, of relative size ~ ldot/(2 l omega))",
+    "energy_growth_fe_wkb_peaks": "the same relative change sampled at the peaks of the FE "
+                                  "tip deflection (one phase per cycle: the cycle trend), "
+                                  "normalised at the first peak",
     "energy_rom_wkb": "max |E_ROM / E_WKB - 1|, one-mode energy against WKB",
     "shape_max_difference": "max |phi_FE - sin(pi z/2)| at the start (tip-normalised)",
 }
@@ -655,19 +686,31 @@ def discrepancies(c: Comparison) -> dict[str, float]:
         "frequency_psibar": rel(c.wkb_modal.mean_frequency, c.modal.frequency),
         "energy_fe_wkb": rel(e_w, e_fe),
         "energy_growth_fe_wkb": rel(e_w / e_w[0], e_fe / e_fe[0]),
+        "energy_growth_fe_wkb_peaks": _peak_energy_growth(c),
         "energy_rom_wkb": rel(c.rom_energy, e_w),
         "shape_max_difference": float(np.max(np.abs(c.fe_shape - c.assumed_shape))),
     }
+
+
+def _peak_energy_growth(c: Comparison) -> float:
+    """``max |(E_WKB/E_WKB(p0)) / (E_FE/E_FE(p0)) - 1|`` over the tip-deflection peaks."""
+    if c.modal_peaks is None or c.wkb_peaks is None or c.t_peaks.size < 2:
+        return float("nan")
+    e_fe, e_w = c.modal_peaks.energy, c.wkb_peaks.energy
+    r = np.abs((e_w / e_w[0]) / (e_fe / e_fe[0]) - 1.0)
+    r = r[np.isfinite(r)]
+    return float(np.max(r)) if r.size else float("nan")
 
 
 def discrepancy_table(rows: dict[str, dict[str, float]]) -> str:
     """Plain-text table of discrepancies, one row per case (name -> numbers)."""
     keys = list(DISCREPANCIES)
     width = max([4] + [len(k) for k in rows])
-    head = "case".ljust(width) + "".join(f"  {k:>20s}" for k in keys)
+    col = max(20, *(len(k) for k in keys))
+    head = "case".ljust(width) + "".join(f"  {k:>{col}s}" for k in keys)
     lines = [head]
     for name, d in rows.items():
-        lines.append(name.ljust(width) + "".join(f"  {d[k]:20.4g}" for k in keys))
+        lines.append(name.ljust(width) + "".join(f"  {d[k]:{col}.4g}" for k in keys))
     lines.append("")
     lines.extend(f"{k}: {v}" for k, v in DISCREPANCIES.items())
     return "\n".join(lines)

@@ -235,12 +235,20 @@ class EigenHistory:
         """True where the instant is classified stable (nt,)."""
         return self.classification == STABLE
 
-    def to_dataset(self):
-        """The history as an :class:`xarray.Dataset` (SI and nondimensional)."""
+    def to_dataset(self, *, scenario_text: str | None = None):
+        """The history as an :class:`xarray.Dataset` (SI and nondimensional, CF-1.10).
+
+        Dimensions ``time`` (indexed by the instants in seconds; ``time_s`` the same
+        seconds, ``time_nondim`` the nondimensional instants) and ``mode``.
+        ``scenario_text``, the scenario file's text, is kept as an attribute.
+        """
         import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
 
+        from .results import cf_attrs, netcdf_attrs, time_coords  # noqa: PLC0415 - as xarray
+
+        tm = ("time", "mode")
         mode = np.arange(1, self.k + 1)
-        coords = {"time_s": ("time", self.time_s, {"units": "s", "long_name": "time"}),
+        coords = {**time_coords(self.time_s),
                   "time_nondim": ("time", self.t_nondim,
                                   {"units": "1", "long_name": "time tbar = t c / L0"}),
                   "mode": ("mode", mode, {"units": "1", "long_name": "mode number"})}
@@ -248,21 +256,35 @@ class EigenHistory:
             {
                 "length_m": ("time", self.length_m, {"units": "m",
                                                      "long_name": "tether length = elevation"}),
-                "real_nondim": (("time", "mode"), self.lam_nondim.real,
-                                {"long_name": "Re lambda (growth rate)", "units": "1"}),
-                "imag_nondim": (("time", "mode"), self.lam_nondim.imag,
-                                {"long_name": "Im lambda (angular frequency)", "units": "1"}),
-                "growth_rate": (("time", "mode"), self.growth_rate_1_s, {"units": "1/s"}),
-                "angular_frequency": (("time", "mode"), self.angular_frequency_rad_s,
-                                      {"units": "rad/s"}),
-                "efolding_time": (("time", "mode"), self.efolding_time_s, {"units": "s"}),
-                "error_nondim": (("time", "mode"), self.error_nondim, {"units": "1"}),
-                "classification": ("time", self.classification.astype(str)),
+                "real_nondim": (tm, self.lam_nondim.real,
+                                {"long_name": "Re lambda (growth rate), nondimensional",
+                                 "units": "1"}),
+                "imag_nondim": (tm, self.lam_nondim.imag,
+                                {"long_name": "Im lambda (angular frequency), nondimensional",
+                                 "units": "1"}),
+                "growth_rate": (tm, self.growth_rate_1_s,
+                                {"units": "s-1", "long_name": "growth rate Re lambda"}),
+                "angular_frequency": (tm, self.angular_frequency_rad_s,
+                                      {"units": "rad/s",
+                                       "long_name": "angular frequency Im lambda"}),
+                "efolding_time": (tm, self.efolding_time_s,
+                                  {"units": "s", "long_name": "e-folding time of a growing "
+                                   "mode (inf when not growing)"}),
+                "error_nondim": (tm, self.error_nondim,
+                                 {"units": "1", "long_name": "residual-based error estimate "
+                                  "of the eigenvalue, nondimensional"}),
+                "classification": ("time", self.classification.astype(str),
+                                   {"units": "1", "long_name": "stability of the frozen "
+                                    "system: stable, divergence or flutter"}),
             },
             coords=coords,
             attrs={**self.system.as_attrs(), "method": self.method, "rtol": self.rtol,
                    **{k: v for k, v in self.options.items() if isinstance(v, int | float | str)}},
         )
+        ds.attrs = {**cf_attrs("tetherdyn eigenvalue history",
+                               created_by="tetherdyn.stability.EigenHistory.to_dataset",
+                               scenario_text=scenario_text),
+                    **netcdf_attrs(ds.attrs)}
         return ds
 
 

@@ -31,7 +31,7 @@ from .envelope import envelope as _envelope
 from .errors import InputError, ScenarioError, require_finite
 from .integrate import Solution, simulate
 from .model import Tether, TipLoad
-from .results import netcdf_attrs
+from .results import cf_attrs, netcdf_attrs, time_coords
 from .scenario import gust_amplitude, wind_from_scenario
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 
@@ -137,8 +137,14 @@ class SweepResult:
                 f"{float(p.max()):.3g} deg); the linear response scales with the gust "
                 "amplitude, lower it for physical offsets")
 
-    def to_dataset(self):
-        """The sweep as a labelled ``xarray.Dataset`` (NetCDF-ready)."""
+    def to_dataset(self, *, scenario_text: str | None = None):
+        """The sweep as a labelled ``xarray.Dataset`` (NetCDF-ready, CF-1.10).
+
+        Dimensions ``time`` (indexed in seconds; ``tbar`` the nondimensional time),
+        ``frequency`` (indexed by the gust angular frequency in rad/s), ``eigen_time``
+        (the instants of the eigen-analysis, indexed in seconds) and ``mode``.
+        ``scenario_text``, the scenario file's text, is kept as an attribute.
+        """
         s = self.deployment.system
 
         def var(dims, data, units, name):
@@ -180,18 +186,21 @@ class SweepResult:
                                        "largest envelope over the deployment"),
             },
             coords={
-                "tbar": var(("time",), self.t_nondim, "1", "time t c / L0"),
-                "time_s": var(("time",), s.time_to_si(self.t_nondim), "s", "time"),
+                **time_coords(s.time_to_si(self.t_nondim), self.t_nondim),
+                "frequency": var(("frequency",), s.frequency_to_si(self.frequencies_nondim),
+                                 "rad/s", "gust angular frequency"),
                 "frequency_nondim": var(("frequency",), self.frequencies_nondim, "1",
                                         "gust angular frequency w L0 / c"),
                 "frequency_rad_s": var(("frequency",), s.frequency_to_si(self.frequencies_nondim),
                                        "rad/s", "gust angular frequency"),
-                "eigen_time_s": var(("eigen_time",), s.time_to_si(self.eigen_times_nondim), "s",
-                                    "time of the eigenvalue analysis"),
+                **time_coords(s.time_to_si(self.eigen_times_nondim), dim="eigen_time",
+                              long_name="time of the eigenvalue analysis"),
                 "mode": var(("mode",), np.arange(1, self.natural_nondim.shape[1] + 1), "1",
                             "mode number"),
             },
-            attrs={"title": "tetherdyn resonance sweep",
+            attrs={**cf_attrs("tetherdyn resonance sweep",
+                              created_by="tetherdyn.sweep.SweepResult.to_dataset",
+                              scenario_text=scenario_text),
                    "gust_amplitude_m_s": float(self.amplitude_m_s)},
         )
         ds.attrs.update(netcdf_attrs(s.as_attrs(), prefix="system."))
