@@ -12,6 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 BENCHMARKS: list[str] = [
     "bench_rom",
     "bench_integrate",
+    "bench_kernels",
     "peer_moordyn",
     "bench_wind",
     "bench_stability",

@@ -37,11 +37,26 @@ with ``k`` right-hand sides, step control over all columns), dense output by cub
 Hermite interpolation at ``t_eval_s``, and events (small slope limit, length floor,
 non-finite state, step-size underflow). The model is used only through the interface
 of :mod:`tetherdyn.model`.
+
+Kernels (``kernels=``)
+----------------------
+The arithmetic of a step (forming the step matrices from the model's basis, the
+right-hand side, the banded solve, the update) and the driver's per-step reductions
+(error norm, non-finite check, slope, Hermite output) run either as compiled numba
+kernels (:mod:`tetherdyn.kernels`, ``"numba"``, the default) or as plain NumPy/LAPACK
+(``"numpy"``). The choice is :func:`simulate`'s ``kernels=`` argument; its default is
+the environment variable ``TETHERDYN_KERNELS`` (``numpy`` or ``numba``), read once when
+this module is imported (:data:`DEFAULT_KERNELS`). The two paths give the same results
+to round-off (a few ulps times the condition of the step matrices; the banded solves
+pivot alike). The kernels are compiled on first use and cached on disk (``cache=True``):
+only the first run on a machine pays the compilation (a few seconds).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -58,7 +73,30 @@ from .model import Tether
 from .qep import lowest_frequencies
 from .system import System
 
-__all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS"]
+__all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS",
+           "KERNELS", "DEFAULT_KERNELS"]
+
+KERNELS = ("numba", "numpy")
+"""The implementations of the step arithmetic (``kernels=`` of :func:`simulate`)."""
+
+
+def _default_kernels() -> str:
+    name = os.environ.get("TETHERDYN_KERNELS", "").strip().lower() or "numba"
+    if name not in KERNELS:
+        raise InputError(f"TETHERDYN_KERNELS={name!r}: choose numba or numpy")
+    return name
+
+
+DEFAULT_KERNELS: str = _default_kernels()
+"""Default of ``kernels=``: ``$TETHERDYN_KERNELS`` at import, else ``"numba"``."""
+
+
+def _kernel_module(kernels: str | None):
+    """The compiled kernels module for ``kernels="numba"`` (imported on first use), or None."""
+    name = DEFAULT_KERNELS if kernels is None else kernels
+    if name not in KERNELS:
+        raise InputError(f"unknown kernels {kernels!r}; choose from {', '.join(KERNELS)}")
+    return importlib.import_module(".kernels", __package__) if name == "numba" else None
 
 _GBSV = get_lapack_funcs("gbsv", (np.zeros(1),))
 _GBMV = get_blas_funcs("gbmv", (np.zeros(1),))
@@ -250,10 +288,31 @@ class Stepper:
     options: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, model: Tether, columns: int, *, rho_infinity: float = 0.8,
-                 cfl: float = 0.9):
+                 cfl: float = 0.9, kernels=None):
         self.m = model
         self.n = model.n
         self.k = columns
+        self.kn = kernels                    # the compiled kernels module, or None (NumPy)
+        self._zero_f = np.zeros((2, columns))
+
+    def _parts(self, ts, rows):
+        """``(coef, basis)`` of the rows (:meth:`Tether.combine_parts_nondim`), or for a
+        model without that member its formed rows with the identity."""
+        parts = getattr(self.m, "combine_parts_nondim", None)
+        if parts is not None:
+            return parts(ts, rows)
+        out = self.m.combine_nondim(ts, rows)
+        return np.eye(len(rows)), out.reshape(len(rows), 3 * self.n)
+
+    def _forces(self, ts) -> np.ndarray:
+        """Tip forces at the instants ``ts`` as an array (len(ts), k)."""
+        fs = [self.m.tip_force_nondim(tj, self.k) for tj in ts]
+        if all(isinstance(f, float) and f == 0.0 for f in fs):
+            return self._zero_f[:len(ts)]
+        out = np.empty((len(ts), self.k))
+        for i, f in enumerate(fs):
+            out[i] = f
+        return out
 
     def start(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Acceleration ``M^-1 (f - G v - K q)`` at ``t`` (one solve)."""
@@ -308,6 +367,13 @@ class Gauss4(Stepper):
         """One collocation step of size ``h`` (one banded solve)."""
         m, n = self.m, self.n
         ts = [t + _GCL[0] * h, t + _GCL[1] * h]
+        if self.kn is not None:
+            coef, basis = self._parts(ts, self._weights(h))
+            q1, v1, info = self.kn.gauss4_step(coef, basis, self._forces(ts), q, v, h,
+                                               self.bA[0], self.bA[1])
+            if info != 0:
+                raise np.linalg.LinAlgError("singular step matrix")
+            return q1, v1
         out = m.combine_nondim(ts, self._weights(h)).reshape(8, 3 * n)
         f = [m.tip_force_nondim(ts[0], self.k), m.tip_force_nondim(ts[1], self.k)]
         ab = np.zeros((2 * n, 10))
@@ -363,15 +429,28 @@ class Newmark(Stepper):
     description = "Newmark average acceleration (order 2, implicit, A-stable)"
     beta = 0.25
 
-    def _matrices(self, t1: float, h: float):
+    def _rows(self, h: float):
+        """Rows ``M + h/2 G + beta h^2 K``, ``G``, ``K`` (the order of
+        :func:`tetherdyn.kernels.alpha_step`)."""
         bh2 = self.beta * h * h
-        rows = [((0, 1.0, 0.5 * h, bh2),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)]
-        return self.m.combine_nondim([t1], rows)
+        return [((0, 1.0, 0.5 * h, bh2),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)]
+
+    def _matrices(self, t1: float, h: float):
+        return self.m.combine_nondim([t1], self._rows(h))
 
     def attempt(self, t, h, q, v, a, adaptive):
         m = self.m
         t1 = t + h
         bh2 = self.beta * h * h
+        if self.kn is not None:
+            coef, basis = self._parts([t1], self._rows(h))
+            q1, v1, a1, info = self.kn.alpha_step(coef, basis, self._forces([t1])[0], q, v, a,
+                                                  h, self.beta, 0.5, 0.0, 0.0)
+            if info != 0:
+                raise np.linalg.LinAlgError("singular matrix")
+            self._last = (coef, basis)
+            err = (abs(self.beta - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
+            return Attempt(q1, v1, a1, [(t, q, v, a, t1, q1, v1, a1)], 1, err)
         out = self._matrices(t1, h)
         qp = q + h * v + ((0.5 - self.beta) * h * h) * a
         vp = v + (0.5 * h) * a
@@ -400,10 +479,9 @@ class CentralDifference(Newmark):
         super().__init__(model, columns, **options)
         self.cfl = cfl
 
-    def _matrices(self, t1: float, h: float):
-        rows = [((0, 1.0, 0.5 * h, 0.0),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),),
+    def _rows(self, h: float):
+        return [((0, 1.0, 0.5 * h, 0.0),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),),
                 ((0, 1.0, 0.0, 0.0),)]
-        return self.m.combine_nondim([t1], rows)
 
     def attempt(self, t, h, q, v, a, adaptive):
         return super().attempt(t, h, q, v, a, False)
@@ -413,7 +491,12 @@ class CentralDifference(Newmark):
         return self.cfl * 2.0 / _omega_max_bound(M[1], K)
 
     def stable_step(self) -> float:
-        return self.stable_step_at(self._last[3], self._last[2])
+        last = self._last
+        if isinstance(last, tuple):                      # compiled path: (coef, basis)
+            coef, basis = last
+            mk = coef[[3, 2]].dot(basis).reshape(2, 3, self.n)
+            return self.stable_step_at(mk[0], mk[1])
+        return self.stable_step_at(last[3], last[2])
 
 
 class GeneralizedAlpha(Stepper):
@@ -444,6 +527,15 @@ class GeneralizedAlpha(Stepper):
         ta = t + (1.0 - af) * h
         cg = (1.0 - af) * gm * h
         ck = (1.0 - af) * bt * h * h
+        if self.kn is not None:
+            coef, basis = self._parts([ta], [((0, 1.0 - am, cg, ck),), ((0, 0.0, 1.0, 0.0),),
+                                             ((0, 0.0, 0.0, 1.0),), ((0, 1.0, 0.0, 0.0),)])
+            q1, v1, a1, info = self.kn.alpha_step(coef, basis, self._forces([ta])[0], q, v, a,
+                                                  h, bt, gm, am, af)
+            if info != 0:
+                raise np.linalg.LinAlgError("singular matrix")
+            err = (abs(bt - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
+            return Attempt(q1, v1, a1, [(t, q, v, None, t + h, q1, v1, None)], 1, err)
         out = m.combine_nondim([ta], [((0, 1.0 - am, cg, ck),), ((0, 1.0, 0.0, 0.0),),
                                       ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)])
         qp = q + h * v + ((0.5 - bt) * h * h) * a
@@ -487,6 +579,20 @@ def _hermite(theta: float, h: float, q0, v0, q1, v1, a0=None, a1=None):
             3 * t2 - 2 * theta
         v = (d00 * q0 + d01 * q1) / h + d10 * v0 + d11 * v1
     return q, v
+
+
+def _compiled_hermite(kn):
+    """:func:`_hermite` by the compiled kernel (same arguments)."""
+    def hermite(theta, h, q0, v0, q1, v1, a0=None, a1=None):
+        if a0 is None:
+            return kn.hermite(float(theta), h, q0, v0, q1, v1, q0, q1, False)
+        return kn.hermite(float(theta), h, q0, v0, q1, v1, a0, a1, True)
+    return hermite
+
+
+def _state_sum(q: np.ndarray, v: np.ndarray) -> float:
+    """``sum(q) + sum(v)``: finite unless the state is."""
+    return q.sum() + v.sum()
 
 
 def _slope(q: np.ndarray, inv_dz: np.ndarray, ell: float) -> tuple[float, int, int]:
@@ -563,6 +669,7 @@ def simulate(
     steps_per_period: float = 20.0,
     cfl: float = 0.9,
     rho_infinity: float = 0.8,
+    kernels: str | None = None,
 ) -> Solution:
     """Integrate ``tether`` from an initial state over ``t_span_s``.
 
@@ -612,6 +719,9 @@ def simulate(
     rho_infinity:
         Spectral radius of ``"galpha"`` for unresolved modes, in ``[0, 1]``
         (1: no numerical damping).
+    kernels:
+        ``"numba"`` (compiled kernels) or ``"numpy"``; default :data:`DEFAULT_KERNELS`
+        (the environment variable ``TETHERDYN_KERNELS``). Same results to round-off.
 
     Returns
     -------
@@ -625,6 +735,10 @@ def simulate(
     if method not in STEPPERS:
         raise InputError(f"unknown method {method!r}; choose from {', '.join(STEPPERS)}")
     cls = STEPPERS[method]
+    kn = _kernel_module(kernels)
+    hermite, slope, state_sum = _hermite, _slope, _state_sum
+    if kn is not None:
+        hermite, slope, state_sum = (_compiled_hermite(kn), kn.slope, kn.finite_sum)
     if cls.requires_lumped and not tether.lumped_mass:
         raise InputError(f"method {method!r} is an explicit lumped-mass scheme; build the "
                          "Tether with lumped_mass=True")
@@ -689,7 +803,7 @@ def simulate(
                    slope_limit_rad=slope_limit, length_floor_m=length_floor_m,
                    max_step_s=max_step_s, first_step_s=first_step_s,
                    resolve_modes=resolve_modes, steps_per_period=steps_per_period,
-                   n_elements=n, columns=k)
+                   n_elements=n, columns=k, kernels="numpy" if kn is None else "numba")
     options.update({k: v for k, v in dict(rho_infinity=rho_infinity, cfl=cfl).items()
                     if k in cls.options})
     dz = 1.0 / disc.mesh.h[:, None]                  # 1 / element size
@@ -705,7 +819,7 @@ def simulate(
                 t_end, floor_hit = t_hit, True
 
     if slope_limit is not None:
-        s0, e0, _ = _slope(q, dz, model.state_nondim(t0)[0])
+        s0, e0, _ = slope(q, dz, model.state_nondim(t0)[0])
         if s0 > slope_limit:
             raise InputError(f"the initial state has slope {s0:.3g} rad at element {e0 + 1}, "
                              f"above the slope limit {slope_limit:g} rad; lower the "
@@ -713,7 +827,7 @@ def simulate(
                              "false switches the check off)")
 
     # --- stepper and initial acceleration
-    stepper = cls(model, k, rho_infinity=rho_infinity, cfl=cfl)
+    stepper = cls(model, k, rho_infinity=rho_infinity, cfl=cfl, kernels=kn)
     a = stepper.start(t0, q, v)
     nsolves = 1
     expo = 1.0 / (cls.order + 1)
@@ -825,25 +939,31 @@ def simulate(
             q1, v1, a1, segs = att.q, att.v, att.a, att.segments
             err = 0.0
             if adaptive:
-                sq = scale(q, q1)
-                acc = np.sum((att.error_q / sq) ** 2, axis=0)
-                dof = n
-                if att.error_v is not None:
-                    acc = acc + np.sum((att.error_v / scale(v, v1)) ** 2, axis=0)
-                    dof = 2 * n
-                err = float(np.max(np.sqrt(acc / dof)))
+                if kn is not None:
+                    ev = att.error_v
+                    err = float(kn.error_norm(q, q1, att.error_q, v, v1,
+                                              att.error_q if ev is None else ev, atol, rtol,
+                                              ev is not None))
+                else:
+                    sq = scale(q, q1)
+                    acc = np.sum((att.error_q / sq) ** 2, axis=0)
+                    dof = n
+                    if att.error_v is not None:
+                        acc = acc + np.sum((att.error_v / scale(v, v1)) ** 2, axis=0)
+                        dof = 2 * n
+                    err = float(np.max(np.sqrt(acc / dof)))
                 if not math.isfinite(err):
                     err = math.inf
                 if err > 1.0:
                     nrej += 1
                     h = (hs * max(shrink, safety * err ** -expo) if math.isfinite(err)
                          else hs * shrink)
-                    worst = np.abs(att.error_q) / sq
+                    worst = np.abs(att.error_q) / scale(q, q1)
                     worst_node = int(np.argmax(np.max(worst, axis=1))) if worst.size else -1
                     continue
             # ---- accept: check each segment
             for ta, qa, va, aa, tb, qb, vb, ab_ in segs:
-                sb = float(qb.sum() + vb.sum())
+                sb = float(state_sum(qb, vb))
                 if not math.isfinite(sb):
                     j = fail_node(qb) if fail_node(qb) >= 0 else fail_node(vb)
                     z = disc.mesh.free_nodes[j]
@@ -858,15 +978,15 @@ def simulate(
                 hseg = tb - ta
                 if slope_limit is not None:
                     lb = model.state_nondim(tb)[0]
-                    sl, e, c = _slope(qb, dz, lb)
+                    sl, e, c = slope(qb, dz, lb)
                     if sl > slope_limit:
                         def g(tt, ta=ta, hseg=hseg, qa=qa, va=va, qb=qb, vb=vb):
-                            qi, _ = _hermite((tt - ta) / hseg, hseg, qa, va, qb, vb)
-                            return _slope(qi, dz, model.state_nondim(tt)[0])[0] - slope_limit
+                            qi, _ = hermite((tt - ta) / hseg, hseg, qa, va, qb, vb)
+                            return slope(qi, dz, model.state_nondim(tt)[0])[0] - slope_limit
                         ga = g(ta)
                         te = brentq(g, ta, tb, xtol=1e-12 * max(1.0, abs(tb))) if ga < 0 else ta
-                        qe, ve = _hermite((te - ta) / hseg, hseg, qa, va, qb, vb, aa, ab_)
-                        _, e, c = _slope(qe, dz, model.state_nondim(te)[0])
+                        qe, ve = hermite((te - ta) / hseg, hseg, qa, va, qb, vb, aa, ab_)
+                        _, e, c = slope(qe, dz, model.state_nondim(te)[0])
                         zz = disc.mesh.nodes
                         status, event, t_event = 1, "slope_limit", te
                         message = (f"the tether slope reached the small-slope limit "
@@ -890,7 +1010,7 @@ def simulate(
                 else:
                     while ie < t_eval.size and t_eval[ie] <= tb:
                         th = (t_eval[ie] - ta) / hseg
-                        qi, vi = _hermite(th, hseg, qa, va, qb, vb, aa, ab_)
+                        qi, vi = hermite(th, hseg, qa, va, qb, vb, aa, ab_)
                         record(t_eval[ie], qi, vi)
                         ie += 1
                 if event is not None:

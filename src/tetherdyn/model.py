@@ -39,6 +39,9 @@ The integrators (:mod:`tetherdyn.integrate`) and the stability analysis
     The linear combinations ``sum_j w[r, j, 0] M(t_j) + w[r, j, 1] G(t_j) +
     w[r, j, 2] K(t_j)`` for rows ``r`` (shape ``(rows, 3, n)``): the steppers' stage
     and step matrices, in one product.
+``combine_parts_nondim(t, weights)`` (optional)
+    The same as two factors ``(coef, basis)``, ``coef @ basis``, for the compiled
+    kernels; a model without it is served through ``combine_nondim``.
 ``tip_force_nondim(t)``
     Force on the aerostat's unknown: ``0.0`` or an array broadcastable to ``(k,)``.
 ``tip_mass_nondim``
@@ -272,6 +275,18 @@ class Tether:
         ``(rows, 3, n)``, formed by one product with the constant basis matrices (the
         steppers' hot path: plain floats until that product).
         """
+        coef, basis = self.combine_parts_nondim(t, rows)
+        return coef.dot(basis).reshape(len(rows), 3, self.n)
+
+    def combine_parts_nondim(self, t, rows) -> tuple[np.ndarray, np.ndarray]:
+        """The two factors of :meth:`combine_nondim`: ``(coef, basis)`` with
+        ``combine_nondim(t, rows) == (coef @ basis).reshape(rows, 3, n)``.
+
+        ``coef`` (rows, 6) the weights of the constant basis matrices (mass, transport,
+        centrifugal, stiffness, weight, aerostat entry), ``basis`` (6, 3 n) those matrices
+        in banded storage (read-only). For the compiled kernels
+        (:mod:`tetherdyn.kernels`), which form the product themselves.
+        """
         tm = self.tip_mass_nondim
         coefs = [self._weights(tj) for tj in t]
         out: list[float] = []        # flat: np.array of a flat list is the cheapest
@@ -292,8 +307,7 @@ class Tether:
                 r4 += ck * k3
                 r5 += cm * tm + cg * d
             out.extend((r0, r1, r2, r3, r4, r5))
-        return np.array(out).reshape(len(rows), 6).dot(self._basis).reshape(
-            len(rows), 3, self.n)
+        return np.array(out).reshape(len(rows), 6), self._basis
 
     def matrices_nondim(self, t) -> Matrices:
         """``M, G, K`` (banded ``(..., 3, n)``) at nondimensional time(s) ``t``.

@@ -34,6 +34,7 @@ from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
 from . import banded
 from .errors import InputError
+from .threads import single_blas
 
 __all__ = [
     "RTOL",
@@ -69,7 +70,8 @@ def dense_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray):
     C[:n, n:] = np.eye(n)
     C[n:, :n] = -MiK
     C[n:, n:] = -MiG
-    w, V = sla.eig(C, check_finite=False)
+    with single_blas():
+        w, V = sla.eig(C, check_finite=False)
     return w, V[:n]
 
 
@@ -204,8 +206,9 @@ def lowest_frequencies(M: np.ndarray, K: np.ndarray, k: int) -> np.ndarray:
     n = M.shape[-1]
     Ks = 0.5 * (K + banded.transpose(K))
     if n <= DENSE_EIGH_MAX:
-        w2 = sla.eigh(banded.to_dense(Ks), banded.to_dense(M), eigvals_only=True,
-                      subset_by_index=[0, k - 1])
+        with single_blas():
+            w2 = sla.eigh(banded.to_dense(Ks), banded.to_dense(M), eigvals_only=True,
+                          subset_by_index=[0, k - 1])
     else:
         w2 = spla.eigsh(banded.to_sparse(Ks), k=k, M=banded.to_sparse(M), sigma=0.0,
                         which="LM", return_eigenvectors=False)

@@ -18,6 +18,12 @@ keyword options it declares among ``mesh`` (number of elements, for fast runs) a
 ``reduced`` (a cheaper run: coarse mesh, fewer sweep points). It returns a matplotlib
 ``Figure``, a sequence or mapping of figures (one per panel), optionally paired with an
 ``xarray.Dataset`` of the data it computed: ``(figure_or_figures, dataset)``.
+
+Threads: each worker process (``jobs > 1``) starts with single-threaded BLAS/LAPACK
+(:func:`tetherdyn.threads.limit_worker_threads`, by ``threadpoolctl``): ``jobs``
+workers, each with OpenBLAS's default of one thread per core, would oversubscribe the
+CPUs on the small matrices of the figures. ``TETHERDYN_BLAS_THREADS`` sets another
+count per worker (``0``: the libraries' default).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from .errors import InputError
 from .paper import figures
 from .plots import save_figure
 from .progress import progress_bar
+from .threads import limit_worker_threads
 
 __all__ = [
     "FigureSpec",
@@ -424,7 +431,8 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                 advance(len(records))
         else:
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx) as ex:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx,
+                                     initializer=limit_worker_threads) as ex:
                 pending = {ex.submit(run_figure, n, out, **opts): n for n in order}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)

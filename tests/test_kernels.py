@@ -1,0 +1,123 @@
+"""The compiled kernels (numba) against the pure-NumPy path on the same runs.
+
+Tolerance: a fixed-step run is the same arithmetic in another order, so the paths
+agree to a few ulps times the condition of the step matrices, amplified over the run;
+``RTOL_FIXED = 1e-10`` relative to the largest deflection holds that with margin
+(observed: about 1e-13). An adaptive run's step sizes come from a local error estimate
+that is a difference of two solutions (step doubling) or of two accelerations, i.e.
+round-off relative to the estimate is amplified by ``|q| / |error|`` ~ ``1 / rtol``:
+the step sequences differ at ``~1e-3`` relative, so adaptive runs are compared
+step-by-step (one adaptive attempt from the same state: round-off) and, as whole runs,
+on a common output grid to the tolerance the run was asked for.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tetherdyn import initial
+from tetherdyn.deployment import start_cruise_stop
+from tetherdyn.integrate import STEPPERS, _kernel_module, simulate
+from tetherdyn.model import Tether, TipLoad
+from tetherdyn.system import table1
+
+pytest.importorskip("numba")
+
+RTOL_FIXED = 1e-10      # fixed steps: round-off times the condition of the steps
+METHODS = ("gauss4", "newmark", "galpha", "central")
+
+
+def _tether(lumped=True, force=True, n=12):
+    s = table1(reference_length=1.0)
+    d = start_cruise_stop(s, rate_m_s=1.2, ramp_time_s=60.0, target_length_m=400.0)
+    load = TipLoad(force_n=(lambda t: np.array([0.5, -1.0]) * np.sin(0.7 * t))
+                   if force else None, damping_n_s_m=0.3)
+    tether = Tether(d, mesh=n, lumped_mass=lumped, load=load)
+    q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=0.01)
+    return tether, np.stack([q0, -2.0 * q0], axis=1), np.stack([v0, 0.5 * v0], axis=1)
+
+
+def _close(a, b, rtol, scale=None):
+    scale = max(np.max(np.abs(a)), 1e-300) if scale is None else scale
+    return np.max(np.abs(a - b)) / scale <= rtol
+
+
+def _velocity_scale(tether, t, q, v):
+    """``max |v| + omega_max max |q|``: the velocity scale of the discrete system (a
+    velocity of a step ``v + h a`` carries the round-off of ``a ~ M^-1 K q``)."""
+    M, _, K = tether.matrices_nondim(t)
+    w2 = np.max((np.abs(K).sum(axis=0)) / np.abs(M[1]))
+    return float(np.max(np.abs(v)) + np.sqrt(w2) * np.max(np.abs(q)))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_fixed_steps_agree_to_round_off(method):
+    tether, q0, v0 = _tether()
+    step = 2e-4 if method == "central" else 0.05
+    r = [simulate(tether, q0, v0, method=method, step_s=step, t_span_s=(0.0, 10.0),
+                  kernels=k) for k in ("numpy", "numba")]
+    assert r[0].status == r[1].status == 0
+    assert r[0].nsteps == r[1].nsteps
+    np.testing.assert_array_equal(r[0].t_nondim, r[1].t_nondim)
+    assert _close(r[0].q_nondim, r[1].q_nondim, RTOL_FIXED)
+    assert _close(r[0].v_nondim, r[1].v_nondim, RTOL_FIXED)
+    assert r[0].options["kernels"] == "numpy" and r[1].options["kernels"] == "numba"
+
+
+@pytest.mark.parametrize("method", ["gauss4", "newmark", "galpha"])
+@pytest.mark.parametrize("lumped", [False, True])
+def test_one_adaptive_attempt_agrees_to_round_off(method, lumped):
+    tether, q0, v0 = _tether(lumped=lumped)
+    t, h = 3.0, 0.2
+    att = []
+    for k in ("numpy", "numba"):
+        st = STEPPERS[method](tether, 2, kernels=_kernel_module(k))
+        a = st.start(t, q0, v0)
+        att.append(st.attempt(t, h, q0, v0, a, True))
+    a, b = att
+    assert _close(a.q, b.q, RTOL_FIXED)
+    assert _close(a.v, b.v, RTOL_FIXED, _velocity_scale(tether, t, q0, v0))
+    scale = np.max(np.abs(a.q))
+    assert np.max(np.abs(a.error_q - b.error_q)) <= RTOL_FIXED * scale
+    assert a.nsolves == b.nsolves
+
+
+@pytest.mark.parametrize("method", ["gauss4", "newmark", "galpha"])
+def test_adaptive_runs_agree_to_the_tolerance(method):
+    tether, q0, v0 = _tether(lumped=False)
+    te = np.linspace(0.0, 10.0, 41)
+    rtol = 1e-8
+    r = [simulate(tether, q0, v0, method=method, rtol=rtol, t_span_s=(0.0, 10.0),
+                  t_eval_s=te, kernels=k) for k in ("numpy", "numba")]
+    assert r[0].status == r[1].status == 0
+    assert abs(r[0].nsteps - r[1].nsteps) <= max(2, r[0].nsteps // 50)
+    assert _close(r[0].q_nondim, r[1].q_nondim, 1e3 * rtol)
+
+
+def test_adaptive_central_and_single_column_no_force():
+    tether, q0, v0 = _tether(force=False)
+    r = [simulate(tether, q0[:, 0], v0[:, 0], method="central", t_span_s=(0.0, 2.0),
+                  kernels=k) for k in ("numpy", "numba")]
+    assert r[0].nsteps == r[1].nsteps
+    assert _close(r[0].q_nondim, r[1].q_nondim, RTOL_FIXED)
+
+
+def test_slope_event_and_hermite_output_agree():
+    tether, q0, v0 = _tether(lumped=False)
+    te = np.linspace(0.0, 5.0, 23)
+    dq = np.abs(np.diff(np.vstack([np.zeros((1, 2)), q0]), axis=0)) / tether.mesh.h[:, None]
+    limit = 1.001 * float(dq.max()) / tether.state_nondim(0.0)[0]
+    r = [simulate(tether, q0, v0, step_s=0.05, t_span_s=(0.0, 5.0), t_eval_s=te,
+                  slope_limit_rad=limit, kernels=k) for k in ("numpy", "numba")]
+    assert r[0].event == r[1].event
+    assert r[0].q_nondim.shape == r[1].q_nondim.shape
+    assert _close(r[0].q_nondim, r[1].q_nondim, RTOL_FIXED)
+    if r[0].event_time_s is not None:
+        assert abs(r[0].event_time_s - r[1].event_time_s) <= 1e-8 * r[0].event_time_s
+
+
+def test_kernel_option_is_checked():
+    tether, q0, v0 = _tether()
+    with pytest.raises(Exception, match="kernels"):
+        simulate(tether, q0, v0, step_s=0.1, t_span_s=(0.0, 1.0), kernels="fortran")
