@@ -5,7 +5,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench lint venv clean docs reproduce
+.PHONY: demo test fuzz bench lint venv clean docs reproduce
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -22,6 +22,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -n 2 tests
+
+# Property-based fuzzing of the scenario reader, many more examples than `make test`
+# (FUZZ_EXAMPLES=20000 make fuzz for a longer run).
+FUZZ_EXAMPLES ?= 2000
+fuzz: $(STAMP)
+	TETHERDYN_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q tests/test_fuzz.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

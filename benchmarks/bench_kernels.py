@@ -6,6 +6,12 @@ the same 2n x 2n stage system (the floor of the NumPy path).
 (b) The demo ascent (Table 1, 1 m -> 9 km at 1.2 m/s, 60 s ramps, 50 elements, mode 1
 with 0.01 m at the aerostat; adaptive gauss4, rtol 1e-6, 4001 output points) by each
 path, with its tip-deflection error (relative L2) against a tight reference (rtol 1e-10).
+(c) Case study II end to end (``run_case_study(2)``: critical time, forced run in the
+table wind, eigenvalue history) by each path (``integrate.DEFAULT_KERNELS``), with the
+tip error before 8000 s against an rtol 1e-8 run.
+(d) The 100-frequency gust sweep of ``fig14_gust_ascent.toml`` (batched columns, fixed
+step; as ``benchmarks/bench_wind.py``) by each path, with the tip error against the same
+sweep at half the step (the time-step error of the run).
 
 Runs are paired and alternated (A B A B ...); min and median are reported (the machine
 may be shared). The kernels are compiled (or loaded from the cache) before timing.
@@ -19,9 +25,13 @@ import time
 import numpy as np
 
 from tetherdyn import initial
+from tetherdyn import integrate as _integrate
+from tetherdyn.casestudy import case_study_path, run_case_study
 from tetherdyn.deployment import start_cruise_stop
 from tetherdyn.integrate import _GBSV, Gauss4, _kernel_module, simulate
 from tetherdyn.model import Tether
+from tetherdyn.scenario import load_scenario
+from tetherdyn.sweep import frequency_sweep, sweep_from_scenario
 from tetherdyn.system import table1
 
 PAIRS = 5
@@ -95,6 +105,71 @@ def demo_table(pairs: int = 3):
     return res, err, sols
 
 
+def _with_kernels(name, fn):
+    """``fn()`` with the default kernels set to ``name`` (what every run inside uses)."""
+    old = _integrate.DEFAULT_KERNELS
+    _integrate.DEFAULT_KERNELS = name
+    try:
+        return fn()
+    finally:
+        _integrate.DEFAULT_KERNELS = old
+
+
+def case_table(pairs: int = 3):
+    sc = load_scenario(case_study_path(2))
+    ref_sc = sc.updated({"integrator": {"rtol": 1e-8}})
+    ref = _with_kernels("numba", lambda: run_case_study(ref_sc)).forced.solution
+    out = {}
+
+    def run(k):
+        out[k] = _with_kernels(k, lambda: run_case_study(sc))
+
+    run("numba")                                              # compile / load
+    res = _paired({"numba": lambda: run("numba"), "numpy": lambda: run("numpy")}, pairs)
+    err = {}
+    for k, cs in out.items():
+        sol = cs.forced.solution
+        tip, rtip = sol.tip_deflection_m[:, 0], ref.tip_deflection_m[:, 0]
+        before = sol.time_s < 8000.0
+        rt = np.interp(sol.time_s[before], ref.time_s, rtip)
+        err[k] = float(np.max(np.abs(tip[before] - rt)) / np.max(np.abs(rt)))
+    return res, err, out
+
+
+def sweep_table(pairs: int = 3):
+    sc = load_scenario(case_study_path(1).parent / "fig14_gust_ascent.toml")
+    out = {}
+
+    def run(k):
+        out[k] = _with_kernels(k, lambda: sweep_from_scenario(sc, batched=True))
+
+    run("numba")
+    res = _paired({"numba": lambda: run("numba"), "numpy": lambda: run("numpy")}, pairs)
+    b = out["numba"]
+    s = b.deployment.system
+    tether = Tether(b.deployment, mesh=b.info["elements"])
+    kw = dict(amplitude_m_s=float(b.amplitude_m_s), modes=1, eigen_points=2,
+              output_points=b.t_nondim.size)
+    ref = _with_kernels("numba", lambda: frequency_sweep(
+        tether, s.frequency_to_si(b.frequencies_nondim),
+        step_s=s.time_to_si(b.info["step"] / 2), **kw)).tip_nondim
+    m = min(ref.shape[0], *(r.tip_nondim.shape[0] for r in out.values()))  # common rows
+    err = {k: float(np.max(np.abs(r.tip_nondim[:m] - ref[:m])) / np.max(np.abs(ref[:m])))
+           for k, r in out.items()}
+    return res, err, out
+
+
+def _ratio_rows(title, res, err):
+    print(title)
+    hdr = f"{'kernels':>8s} {'min':>8s} {'median':>8s} {'error':>9s}"
+    print(hdr)
+    print("-" * len(hdr))
+    for k in ("numba", "numpy"):
+        print(f"{k:>8s} {res[k][0]:8.3f} {res[k][1]:8.3f} {err[k]:9.1e}")
+    print(f"numpy / numba: {res['numpy'][0] / res['numba'][0]:.2f}x (min), "
+          f"{res['numpy'][1] / res['numba'][1]:.2f}x (median)")
+
+
 def main() -> None:
     t0 = time.perf_counter()
     print("(a) one fixed gauss4 step (attempt), demo ascent, us; min / median of "
@@ -117,6 +192,12 @@ def main() -> None:
         print(f"{k:>8s} {res[k][0]:8.3f} {res[k][1]:8.3f} {sols[k].nsteps:7d} {err[k]:9.1e}")
     print(f"numpy / numba: {res['numpy'][0] / res['numba'][0]:.2f}x (min), "
           f"{res['numpy'][1] / res['numba'][1]:.2f}x (median)")
+    res, err, _ = case_table()
+    _ratio_rows("\n(c) case study II end to end (run_case_study(2)), wall s; tip error "
+                "before 8000 s vs rtol 1e-8", res, err)
+    res, err, _ = sweep_table()
+    _ratio_rows("\n(d) 100-frequency sweep, fig14_gust_ascent.toml (batched), wall s; tip "
+                "error vs half step", res, err)
     print(f"(benchmark wall time {time.perf_counter() - t0:.0f} s; shared machine, "
           "timings noisy)")
 

@@ -1,47 +1,61 @@
 """Side-by-side benchmark against MoorDyn (lumped-mass mooring-line model, PyPI ``moordyn``).
 
 The same physical problem in both codes: the paper's Table 1 aerostat (tether 3.75 kg/m,
-aerostat 15 000 kg, buoyancy 500 kN) on a vertical tether from a fixed ground point.
+aerostat 15 000 kg, buoyancy 500 kN, net lift 352.85 kN) on a vertical tether from a
+fixed ground point.
 
 Cases
 -----
-(a) fixed length L = 100 m, 1000 m, 5000 m: free vibration released from rest in the
-    exact first mode shape (small amplitude, 0.1 % of L at the aerostat);
-(b) pay-out from 100 m at 1.2 m/s for 1000 s, started from a consistent moving state
-    (the tether already paying out at 1.2 m/s, the same lateral shape at rest).
+(a) fixed length L = 100 m, 1000 m, 5000 m: free vibration for 2000 s released from rest
+    in the exact first mode shape (small amplitude, 0.1 % of L at the aerostat);
+(b) pay-out 100 m -> 1300 m at 1.2 m/s (1000 s, all the pay-out there is), started from a
+    consistent moving state (the tether already paying out at 1.2 m/s, the same lateral
+    shape at rest).
 
-For each run the first lateral natural frequency is measured from the aerostat's lateral
-motion by one shared function (zero crossings located by cubic Hermite interpolation of
-position and velocity; a least-squares fit of the crossing times for fixed length, one
-period between alternate crossings for the pay-out) and compared with the exact
-continuum frequency of :func:`tetherdyn.exact.natural_frequencies` (for the pay-out: the
-exact fixed-length value at the current length, averaged over the same period).
+Both codes run with 10, 25, 50 and 100 segments (tetherdyn: elements) and write the
+aerostat's lateral position and velocity every 0.25 s (``SAMPLE_S``; the first period is
+13 s at 100 m and longer above). The first lateral natural frequency is measured from
+those samples by one shared function (zero crossings located by cubic Hermite
+interpolation of position and velocity; a least-squares fit of the crossing times for
+fixed length, one period between alternate crossings for the pay-out) and compared with
+the exact continuum frequency of :func:`tetherdyn.exact.natural_frequencies` (for the
+pay-out: the exact fixed-length value at the current length, averaged over the same
+period).
+
+Every run is its own process (``python peer_moordyn.py --worker SPEC OUT``): the table
+gives the whole process's wall time (interpreter, imports, set-up, run, output) and the
+in-process time of the run alone (model set-up and time integration).
 
 How MoorDyn represents the problem
 ----------------------------------
 * "water" density = air density 1.205 kg/m^3; the aerostat is a free point of mass
   15 000 kg and volume ``F_b / (rho_air g)`` (buoyancy 500 kN), no drag, no added mass;
-* the tether: diameter 1 mm (its displaced air, 9.5e-7 kg/m, lightens its weight by
-  2.5e-7 relative; with 1 cm the frequency at 5000 m moves by about 7e-6), EA chosen for
-  a strain of 1e-4 at the aerostat (the stretch then shifts MoorDyn's converged
-  frequency by a few 1e-6; the benchmark also runs a 10x softer tether), no bending stiffness,
-  drag or added mass; the unstretched length and mass per unstretched length are set so
-  that the stretched static tether has the exact length L and mass 3.75 kg/m x L;
+* the tether: the axial stiffness of a real tether. 3.75 kg/m is the mass of a steel wire
+  rope of about 30 mm (6-strand, steel core; minimum breaking force about 684 kN, so the
+  aerostat's 353 kN is a safety factor of 1.9). Its metallic area is about
+  ``m / rho_steel = 3.75 / 7850 = 4.8e-4 m^2`` and the rope's effective modulus (the
+  strands' helices make it well below steel's 200 GPa) about 86 GPa, so
+  ``EA = 4.1e7 N`` (``EA_WIRE``; strain 0.86 % at the aerostat). Diameter 1 mm for the
+  displaced air only (9.5e-7 kg/m, a lightening of 2.5e-7 relative), no bending
+  stiffness, drag or added mass; the unstretched length and mass per unstretched length
+  are set so that the stretched static tether has the exact length L and mass
+  3.75 kg/m x L. The stretch is physics the inextensible exact value does not have: it
+  shows as an offset of MoorDyn's converged frequency (printed);
 * the initial state (exact static lumped equilibrium plus the lateral shape, and for the
   pay-out the nodes' axial velocities) is written as a MoorDyn state file and loaded;
-* time integration, with the step set by the axial wave speed ``sqrt(EA / rhoA)`` across
-  a segment (``omega_max = 2 sqrt(EA / rhoA) / segment``): at fixed length MoorDyn's
-  default 2nd-order Runge-Kutta with critical internal damping of the axial waves
-  (BA = -1; it does not touch the lateral motion) at ``omega_max dt = 0.6 x 2 sqrt(2)``
-  = 1.70, inside RK2's limit 2 for critically damped waves (0.8 x 2 sqrt(2) diverges).
-  During the pay-out internal damping must be off (it acts on the pay-out's own stretch
-  rate and would add a tension ``zeta sqrt(EA rhoA) v / N``, percent-level), so there
-  MoorDyn's RK4, stable without damping, at ``omega_max dt = 0.8 x 2 sqrt(2)`` (its
-  limit on the imaginary axis is 2 sqrt(2)), the step re-set (rarely) each time the
-  segments have grown 5 %;
+* time integration: MoorDyn's RK4 without internal damping, at its largest stable step.
+  The step is bounded by the axial waves, ``omega_max = 2 sqrt(EA / rhoA) / segment``
+  (3300 m/s with the wire's EA); the limit of ``omega_max dt`` is found for each case and
+  segment count by bisection on short runs (``PROBE_STEPS`` steps: above the limit the
+  axial modes grow by orders of magnitude), and the run uses 99 % of it (a run that
+  still diverges is repeated at 95 %). RK2, MoorDyn's default, is not used: without
+  damping it is unstable on the imaginary axis, and the internal axial damping it needs
+  leaves the lateral modes undamped, where its amplification ``1 + (omega dt)^4 / 8``
+  per step grows without bound over the millions of steps of a 2000 s run;
 * the pay-out uses MoorDyn's unstretched-length rate (``SetLineUnstretchedLengthVel``),
   which rescales all segments' rest lengths uniformly: the material does not move
-  along the tether, so there are no axial-transport (Coriolis, centripetal) terms.
+  along the tether, so there are no axial-transport (Coriolis, centripetal) terms. The
+  step is re-set (``SetDt``) each time the segments have grown 5 %.
 
 Run ``.venv/bin/pip install -e '.[peers]'`` to install the pinned MoorDyn; without it this
 benchmark prints why it is skipped and returns.
@@ -50,12 +64,15 @@ benchmark prints why it is skipped and returns.
 from __future__ import annotations
 
 import ctypes
+import json
 import math
 import os
 import shutil
 import struct
+import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from importlib.metadata import version
 from pathlib import Path
@@ -63,28 +80,33 @@ from pathlib import Path
 import numpy as np
 from timing import best_of
 
-from tetherdyn import deployment, exact, fem
-from tetherdyn.integrate import simulate
-from tetherdyn.model import Tether
+from tetherdyn import exact
 from tetherdyn.system import System, table1
 
 MOORDYN_VERSION = "2.7.2"
 LENGTHS_M = (100.0, 1000.0, 5000.0)
+DURATION = 2000.0          # s: each fixed-length run
 PAYOUT_RATE = 1.2          # m/s
 PAYOUT_START = 100.0       # m
-PAYOUT_DURATION = 1000.0   # s
+PAYOUT_END = 1300.0        # m
+PAYOUT_DURATION = (PAYOUT_END - PAYOUT_START) / PAYOUT_RATE   # 1000 s
+SAMPLE_S = 0.25            # output sampling of both codes [s]
 AMPLITUDE = 1e-3           # lateral amplitude at the aerostat / L
-N_PERIODS = 8              # fixed-length runs last this many exact periods
-TIP_STRAIN = 1e-4          # MoorDyn EA = F / TIP_STRAIN
+SEGMENTS = (10, 25, 50, 100)
+STEPS_PER_PERIOD = (20, 40)          # tetherdyn's fixed implicit steps per exact period
+EA_WIRE = 4.1e7            # N: 30 mm steel wire rope, 3.75 kg/m (see the module docstring)
+MBF_WIRE = 684e3           # N: its minimum breaking force
+TIP_STRAIN = 1e-4          # run_moordyn's default (a near-inextensible tether, the tests')
 LINE_DIAMETER = 1e-3       # m
 RK4_LIMIT = 2.0 * math.sqrt(2.0)   # RK4 stability limit on the imaginary axis, omega dt
-# MoorDyn time scheme, internal damping (BA/-zeta) and step as a fraction of RK4_LIMIT
-MOORDYN_FIXED = ("RK2", -1.0, 0.6)      # fixed length: default scheme, critical damping
-MOORDYN_PAYOUT = ("RK4", 0.0, 0.8)      # pay-out: no damping (see the module docstring)
+MOORDYN_SCHEME = ("RK4", 0.0)      # MoorDyn time scheme and internal damping (BA/-zeta)
+STEP_MARGIN = 0.99         # MoorDyn runs at this fraction of its probed stability limit
+RETRY_MARGIN = 0.95        # ... and at this one if the long run still diverges
+PROBE_STEPS = 3000         # steps of one stability probe
+DEFAULT_OMEGA_DT = 1.0     # run_moordyn's default omega_max dt (well inside the limit)
 GROWTH = 1.05              # pay-out: re-set MoorDyn's step when segments grow by 5 %
 LATE_LENGTH = 700.0        # m: pay-out accuracy measured from here on
 PIECE_GROWTH = 1.25        # pay-out: re-set tetherdyn's step when the tether grows 25 %
-SAMPLES_PER_PERIOD = 40    # output sampling of the aerostat's motion
 
 
 # --------------------------------------------------------------- shared measurement
@@ -136,26 +158,39 @@ class Run:
     case: str
     segments: int
     step: str          # step size as printed [s]
-    wall: float        # best wall time [s]
-    cpu: float         # best CPU time of the process [s] (less sensitive to a busy machine)
+    wall: float        # in-process wall time of the run [s] (best of the repeats)
+    cpu: float         # in-process CPU time [s]
     t: np.ndarray      # s
     x: np.ndarray      # m
     v: np.ndarray      # m/s
     note: str = ""     # e.g. how often the peer's setters were called
     steps_per_period: int = 0   # tetherdyn: steps per exact first period
+    process: float = math.nan   # wall time of the whole process [s] (worker runs)
+    omega_dt: float = 0.0       # MoorDyn: omega_max dt used
+
+
+def _sample_times(duration: float, sample_s: float) -> np.ndarray:
+    """Output times ``0, sample_s, ...`` up to ``duration`` [s] (both codes)."""
+    n_out = int(math.floor(duration / sample_s + 1e-9))
+    return sample_s * np.arange(n_out + 1)
 
 
 # ------------------------------------------------------------------------ tetherdyn
 def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
                   steps_per_period: int, duration: float, rate: float = 0.0,
-                  lumped: bool = True, repeats: int = 5) -> Run:
+                  lumped: bool = True, repeats: int = 5, sample_s: float = SAMPLE_S) -> Run:
     """tetherdyn: ``n_elements`` linear elements, fixed implicit steps of ``T1 / steps_per_period``.
 
     ``T1`` is the exact first period at the current length. At fixed ``length`` [m] one
     step size serves the whole ``duration`` [s]; for a pay-out at ``rate`` [m/s] the run
     is continued piece by piece, the step re-set from the exact period each time the
     length has grown by ``PIECE_GROWTH`` (as MoorDyn's step is re-set as its segments grow).
+    The state is written every ``sample_s`` [s].
     """
+    from tetherdyn import deployment, fem  # noqa: PLC0415 - not needed by MoorDyn's workers
+    from tetherdyn.integrate import simulate  # noqa: PLC0415 - heavy, loaded when used
+    from tetherdyn.model import Tether  # noqa: PLC0415 - heavy, loaded when used
+
     s = system.with_reference_length(length)
     if rate == 0.0:
         breaks = [0.0, duration]
@@ -166,6 +201,7 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
             breaks.append(min(duration, breaks[-1] + (PIECE_GROWTH - 1.0) * L_now / rate))
     steps = [2.0 * math.pi / exact.natural_frequencies(s, length + rate * tb, 1)[0]
              / steps_per_period for tb in breaks[:-1]]
+    t_out = _sample_times(duration, sample_s)
 
     def go():
         if rate == 0.0:
@@ -177,18 +213,25 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
         q = s.length_to_si(AMPLITUDE * exact.mode_shape(tether.disc.mesh.free_nodes, 1.0,
                                                         s.Ft, s.mt))
         v = np.zeros_like(q)
-        ts, xs, vs = [], [], []
+        xs, vs = [], []
         pieces = zip(zip(breaks[:-1], breaks[1:], strict=True), steps, strict=True)
         for k, ((ta, tb), dt_s) in enumerate(pieces):
-            sol = simulate(tether, q, v, t_span_s=(ta, tb), step_s=dt_s)
-            first = 0 if k == 0 else 1          # the joint is the previous piece's end
-            ts.append(sol.time_s[first:])
-            xs.append(sol.deflection_m[first:, -1, 0])
-            vs.append(sol.velocity_m_s[first:, -1, 0])
+            # this piece's samples, framed by its start (the previous piece's last sample
+            # is not repeated) and its end (the state carried on to the next piece)
+            inside = t_out[(t_out > ta) & (t_out <= tb)] if k else t_out[t_out <= tb]
+            head = [ta] if k else []
+            tail = [] if inside.size and inside[-1] == tb else [tb]
+            t_eval = np.concatenate([head, inside, tail])
+            sol = simulate(tether, q, v, t_span_s=(ta, tb), step_s=dt_s, t_eval_s=t_eval)
+            rows = slice(len(head), len(head) + inside.size)
+            xs.append(sol.deflection_m[rows, -1, 0])
+            vs.append(sol.velocity_m_s[rows, -1, 0])
             q, v = sol.deflection_m[-1, :, 0], sol.velocity_m_s[-1, :, 0]
-        return np.concatenate(ts), np.concatenate(xs), np.concatenate(vs)
+        return t_out, np.concatenate(xs), np.concatenate(vs)
 
     wall, cpu, (t, x, xd) = best_of(go, repeats)
+    if t.shape != x.shape:
+        raise RuntimeError(f"tetherdyn output {x.shape} does not match the samples {t.shape}")
     step = f"{steps[0]:.3g}" if len(steps) == 1 else f"{steps[0]:.2g}-{steps[-1]:.2g}"
     return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall, cpu,
                t, x, xd, steps_per_period=steps_per_period)
@@ -308,79 +351,152 @@ def _read_state(path: Path) -> tuple[bytes, list[np.ndarray]]:
     return version, blocks
 
 
+@dataclass(frozen=True)
+class _MoorDynCase:
+    """Everything a MoorDyn run of one case needs before the library is called."""
+
+    system: System
+    length: float           # m (initial length of a pay-out)
+    n: int                  # segments
+    rate: float             # m/s
+    st: _LumpedStatic
+    depth: float            # m: "water" depth, the anchor at z = -depth
+    speed: float            # m/s: axial wave speed sqrt(EA / rhoA)
+    x_nodes: np.ndarray     # initial lateral positions of the N+1 nodes [m]
+    vz_nodes: np.ndarray    # initial axial velocities [m/s]
+
+    def dt(self, omega_dt: float, unstretched: float | None = None) -> float:
+        """MoorDyn's step [s] for ``omega_max dt = omega_dt`` at a rest length [m]."""
+        seg = (self.st.unstretched if unstretched is None else unstretched) / self.n
+        return omega_dt * seg / (2.0 * self.speed)
+
+
+def _moordyn_case(system: System, length: float, n: int, duration: float, rate: float,
+                  tip_strain: float) -> _MoorDynCase:
+    st = _lumped_static(system, length, n, tip_strain)
+    shape = exact.mode_shape(np.clip(st.z / st.z[-1], 0.0, 1.0),
+                             system.length_to_nondim(length), system.Ft, system.mt)
+    return _MoorDynCase(system, length, n, rate, st,
+                        depth=2.0 * (length + abs(rate) * duration) + 100.0,
+                        speed=math.sqrt(st.ea / st.mass_per_length),
+                        x_nodes=AMPLITUDE * length * shape, vz_nodes=rate * st.z / st.z[-1])
+
+
+def _moordyn_start(moordyn, c: _MoorDynCase, work: Path, dtm: float):
+    """Create a MoorDyn system at step ``dtm`` [s] in the case's initial state:
+    (system, aerostat point, line)."""
+    infile = work / "tether.txt"
+    infile.write_text(_input_file(c.system, c.st, c.n, dtm, c.depth, *MOORDYN_SCHEME))
+    md = moordyn.Create(str(infile))
+    moordyn.Init_NoIC(md, [], [])
+    moordyn.SaveState(md, str(work / "layout.bin"))
+    version, blocks = _read_state(work / "layout.bin")
+    # layout: one 6-column block per point (fixed, free), then the line's internal
+    # nodes (N-1 rows): position and velocity
+    if [b.shape for b in blocks] != [(1, 6), (1, 6), (c.n - 1, 6)]:
+        raise RuntimeError(f"unexpected MoorDyn state layout {[b.shape for b in blocks]}")
+    zz = c.st.z - c.depth
+    nodes = np.column_stack([c.x_nodes, np.zeros_like(zz), zz,
+                             np.zeros_like(zz), np.zeros_like(zz), c.vz_nodes])
+    blocks[1][0] = nodes[-1]
+    blocks[2][:] = nodes[1:-1]
+    _write_state(work / "initial.bin", blocks, version)
+    moordyn.LoadState(md, str(work / "initial.bin"))
+    return md, moordyn.GetPoint(md, 2), moordyn.GetLine(md, 1)
+
+
+def _probe_stable(moordyn, c: _MoorDynCase, work: Path, omega_dt: float) -> bool:
+    """Whether ``PROBE_STEPS`` fixed-length steps at ``omega_dt`` leave the axial state
+    near its static equilibrium (above the limit the axial modes grow without bound)."""
+    dtm = c.dt(omega_dt)
+    try:
+        with _Quiet(work / "console.log"):
+            md, _, line = _moordyn_start(moordyn, c, work, dtm)
+            try:
+                moordyn.Step(md, [], [], 0.0, PROBE_STEPS * dtm)
+                z = np.array([moordyn.GetLineNodePos(line, i)[2] for i in range(c.n + 1)])
+            finally:
+                moordyn.Close(md)
+    except RuntimeError:
+        return False
+    dz = np.abs(z - (c.st.z - c.depth))
+    return bool(np.all(np.isfinite(z)) and np.max(dz) < 1e-3 * c.st.unstretched / c.n)
+
+
+_LIMITS: dict[tuple, float] = {}
+
+
+def largest_stable_omega_dt(c: _MoorDynCase, tol: float = 2e-3) -> float:
+    """MoorDyn's stability limit of ``omega_max dt`` for this case (bisection on probes)."""
+    import moordyn  # noqa: PLC0415 - optional peer dependency
+
+    key = (c.length, c.n, c.st.ea)
+    if key in _LIMITS:
+        return _LIMITS[key]
+    work = Path(tempfile.mkdtemp(prefix="tetherdyn-moordyn-probe-"))
+    try:
+        lo, hi = 0.5 * RK4_LIMIT, 1.5 * RK4_LIMIT
+        if not _probe_stable(moordyn, c, work, lo) or _probe_stable(moordyn, c, work, hi):
+            raise RuntimeError("MoorDyn stability probe: no limit between "
+                               f"{lo:.2f} and {hi:.2f}")
+        while hi - lo > tol * lo:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _probe_stable(moordyn, c, work, mid) else (lo, mid)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    _LIMITS[key] = lo
+    return lo
+
+
 def run_moordyn(system: System, case: str, length: float, n_segments: int,
                 duration: float, rate: float = 0.0, tip_strain: float = TIP_STRAIN,
-                repeats: int = 1) -> Run:
-    """MoorDyn: ``n_segments`` segments, scheme and step of ``MOORDYN_FIXED`` / ``_PAYOUT``.
+                repeats: int = 1, omega_dt: float | None = DEFAULT_OMEGA_DT,
+                sample_s: float = SAMPLE_S) -> Run:
+    """MoorDyn: ``n_segments`` segments, RK4 at ``omega_max dt = omega_dt``.
 
     ``length`` [m] (initial length for a pay-out at ``rate`` [m/s]), ``duration`` [s],
-    ``tip_strain``: the tether's strain at the aerostat, which sets EA.
+    ``tip_strain``: the tether's strain at the aerostat, which sets EA; ``omega_dt``:
+    ``omega_max dt``, None for ``STEP_MARGIN`` times the probed stability limit (the
+    benchmark's runs); the default, well inside the limit, keeps MoorDyn's time error
+    out of comparisons of the discrete string (near the limit its frequency moves by a
+    few 1e-5 at 5 segments). Output every ``sample_s``.
     """
     import moordyn  # noqa: PLC0415 - optional peer dependency
 
-    period = 2.0 * math.pi / exact.natural_frequencies(system, length, 1)[0]
-    dt_out = period / SAMPLES_PER_PERIOD
-    n_out = int(math.ceil(duration / dt_out))
-    depth = 2.0 * (length + abs(rate) * duration) + 100.0
-    st = _lumped_static(system, length, n_segments, tip_strain)
-    speed = math.sqrt(st.ea / st.mass_per_length)          # axial wave speed [m/s]
-    scheme, damping, safety = MOORDYN_FIXED if rate == 0.0 else MOORDYN_PAYOUT
-
-    def stable_dt(unstretched):
-        seg = unstretched / n_segments
-        return safety * RK4_LIMIT * seg / (2.0 * speed)
-
-    dtm0 = stable_dt(st.unstretched)
-    shape = exact.mode_shape(np.clip(st.z / st.z[-1], 0.0, 1.0),
-                             system.length_to_nondim(length), system.Ft, system.mt)
-    x_nodes = AMPLITUDE * length * shape
-    vz_nodes = rate * st.z / st.z[-1]
-    rate_u = rate * st.unstretched / length
+    c = _moordyn_case(system, length, n_segments, duration, rate, tip_strain)
+    if omega_dt is None:
+        omega_dt = STEP_MARGIN * largest_stable_omega_dt(c)
+    t_out = _sample_times(duration, sample_s)
+    rate_u = rate * c.st.unstretched / length
     work = Path(tempfile.mkdtemp(prefix="tetherdyn-moordyn-"))
-    infile = work / "tether.txt"
-    infile.write_text(_input_file(system, st, n_segments, dtm0, depth, scheme, damping))
     log = work / "console.log"
-    dtms = [dtm0]
+    dtms = [c.dt(omega_dt)]
 
     def go():
         del dtms[1:]
-        ts, xs, vs = np.empty(n_out + 1), np.empty(n_out + 1), np.empty(n_out + 1)
+        n_out = t_out.size - 1
+        xs, vs = np.empty(n_out + 1), np.empty(n_out + 1)
         with _Quiet(log):
-            md = moordyn.Create(str(infile))
-            moordyn.Init_NoIC(md, [], [])
-            moordyn.SaveState(md, str(work / "layout.bin"))
-            version, blocks = _read_state(work / "layout.bin")
-            # layout: one 6-column block per point (fixed, free), then the line's
-            # internal nodes (N-1 rows): position and velocity
-            if [b.shape for b in blocks] != [(1, 6), (1, 6), (n_segments - 1, 6)]:
-                raise RuntimeError(f"unexpected MoorDyn state layout {[b.shape for b in blocks]}")
-            zz = st.z - depth
-            nodes = np.column_stack([x_nodes, np.zeros_like(zz), zz,
-                                     np.zeros_like(zz), np.zeros_like(zz), vz_nodes])
-            blocks[1][0] = nodes[-1]
-            blocks[2][:] = nodes[1:-1]
-            _write_state(work / "initial.bin", blocks, version)
-            moordyn.LoadState(md, str(work / "initial.bin"))
-            point = moordyn.GetPoint(md, 2)
-            line = moordyn.GetLine(md, 1)
+            md, point, line = _moordyn_start(moordyn, c, work, dtms[0])
             if rate != 0.0:
                 moordyn.SetLineUnstretchedLengthVel(line, rate_u)
-            ts[0], xs[0], vs[0] = 0.0, x_nodes[-1], 0.0
-            t, lu_set = 0.0, st.unstretched
+            xs[0], vs[0] = c.x_nodes[-1], 0.0
+            lu_set = c.st.unstretched
             for i in range(1, n_out + 1):
-                moordyn.Step(md, [], [], t, dt_out)
-                t += dt_out
-                ts[i] = t
+                moordyn.Step(md, [], [], t_out[i - 1], t_out[i] - t_out[i - 1])
                 xs[i] = moordyn.GetPointPos(point)[0]
                 vs[i] = moordyn.GetPointVel(point)[0]
                 if rate != 0.0:
-                    lu = st.unstretched + rate_u * t
+                    lu = c.st.unstretched + rate_u * t_out[i]
                     if lu > GROWTH * lu_set:
                         lu_set = lu
-                        dtms.append(stable_dt(lu))
+                        dtms.append(c.dt(omega_dt, lu))
                         moordyn.SetDt(md, dtms[-1])
             moordyn.Close(md)
-        return ts, xs, vs
+        if not (np.all(np.isfinite(xs))
+                and np.max(np.abs(xs)) < 10.0 * AMPLITUDE * (length + abs(rate) * duration)):
+            raise RuntimeError(f"diverged (largest |x| {np.max(np.abs(xs)):.3g} m)")
+        return t_out, xs, vs
 
     try:
         wall, cpu, (t, x, v) = best_of(go, repeats)
@@ -390,10 +506,71 @@ def run_moordyn(system: System, case: str, length: float, n_segments: int,
                            f"MoorDyn's console output ends with:\n{tail}") from exc
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    step = f"{dtm0:.3g}" if len(dtms) == 1 else f"{dtms[0]:.2g}-{dtms[-1]:.2g}"
+    step = f"{dtms[0]:.3g}" if len(dtms) == 1 else f"{dtms[0]:.2g}-{dtms[-1]:.2g}"
     note = (f"SetLineUnstretchedLengthVel called once, SetDt {len(dtms) - 1} times"
             if rate != 0.0 else "")
-    return Run("MoorDyn", case, n_segments, step, wall, cpu, t, x, v, note)
+    return Run("MoorDyn", case, n_segments, step, wall, cpu, t, x, v, note,
+               omega_dt=omega_dt)
+
+
+# ----------------------------------------------------------- one run in its own process
+def _worker(spec_path: str, out_path: str) -> None:
+    """Run the one simulation ``spec_path`` (JSON) describes; write it to ``out_path``."""
+    spec = json.loads(Path(spec_path).read_text())
+    system = table1()
+    if spec["code"] == "MoorDyn":
+        run = run_moordyn(system, spec["case"], spec["length"], spec["segments"],
+                          spec["duration"], rate=spec["rate"], tip_strain=spec["tip_strain"],
+                          omega_dt=spec["omega_dt"], sample_s=spec["sample_s"])
+    else:
+        run = run_tetherdyn(system, spec["case"], spec["length"], spec["segments"],
+                            spec["steps_per_period"], spec["duration"], rate=spec["rate"],
+                            repeats=1, sample_s=spec["sample_s"])
+    np.savez(out_path, t=run.t, x=run.x, v=run.v,
+             meta=json.dumps({"step": run.step, "wall": run.wall, "cpu": run.cpu,
+                              "note": run.note, "omega_dt": run.omega_dt}))
+
+
+def run_process(code: str, case: str, length: float, segments: int, duration: float,
+                rate: float = 0.0, *, steps_per_period: int = 0, tip_strain: float = 0.0,
+                omega_dt: float = 0.0, sample_s: float = SAMPLE_S) -> Run:
+    """One run as a whole process (``python peer_moordyn.py --worker``), timed from outside."""
+    spec = {"code": code, "case": case, "length": length, "segments": segments,
+            "duration": duration, "rate": rate, "steps_per_period": steps_per_period,
+            "tip_strain": tip_strain, "omega_dt": omega_dt, "sample_s": sample_s}
+    work = Path(tempfile.mkdtemp(prefix="tetherdyn-peer-"))
+    try:
+        (work / "spec.json").write_text(json.dumps(spec))
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--worker",
+               str(work / "spec.json"), str(work / "out.npz")]
+        t0 = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        process = time.perf_counter() - t0
+        if done.returncode != 0:
+            raise RuntimeError(f"{code} worker ({case}, N={segments}) failed:\n"
+                               + done.stderr[-3000:])
+        with np.load(work / "out.npz") as f:
+            t, x, v = f["t"], f["x"], f["v"]
+            meta = json.loads(str(f["meta"]))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return Run(code, case, segments, meta["step"], meta["wall"], meta["cpu"], t, x, v,
+               meta["note"], steps_per_period=steps_per_period, process=process,
+               omega_dt=meta["omega_dt"])
+
+
+def moordyn_process(system: System, case: str, length: float, n: int, duration: float,
+                    rate: float = 0.0) -> Run:
+    """MoorDyn with the wire's EA at its largest stable step, as a whole process."""
+    strain = system.net_lift / EA_WIRE
+    c = _moordyn_case(system, length, n, duration, rate, strain)
+    limit = largest_stable_omega_dt(c)
+    try:
+        return run_process("MoorDyn", case, length, n, duration, rate, tip_strain=strain,
+                           omega_dt=STEP_MARGIN * limit)
+    except RuntimeError:
+        return run_process("MoorDyn", case, length, n, duration, rate, tip_strain=strain,
+                           omega_dt=RETRY_MARGIN * limit)
 
 
 # ---------------------------------------------------------------------- evaluation
@@ -445,74 +622,64 @@ def evaluate_payout(run: Run, system: System) -> tuple[Result, np.ndarray, np.nd
 
 def _table(rows: list[Result], payout: bool) -> list[str]:
     err_name = f"|drift|>{LATE_LENGTH:g}m" if payout else "rel. error"
-    head = (f"{'case':<24} {'code':<10} {'segs':>5} {'step [s]':>16} {'wall [s]':>9} "
-            f"{'cpu [s]':>8} "
+    head = (f"{'case':<24} {'code':<10} {'segs':>5} {'step [s]':>20} {'w.dt':>5} "
+            f"{'process [s]':>11} {'run [s]':>8} "
             f"{'omega [rad/s]':>14} {'exact [rad/s]':>14} {err_name:>12}")
     out = [head, "-" * len(head)]
     for r in rows:
+        wdt = f"{r.run.omega_dt:.3f}" if r.run.omega_dt else "-"
         out.append(f"{r.run.case:<24} {r.run.code:<10} {r.run.segments:>5d} "
-                   f"{r.run.step:>16} {r.run.wall:>9.3f} {r.run.cpu:>8.3f} {r.measured:>14.8f} "
-                   f"{r.exact:>14.8f} {r.error:>12.2e}")
+                   f"{r.run.step:>20} {wdt:>5} {r.run.process:>11.3f} {r.run.wall:>8.3f} "
+                   f"{r.measured:>14.8f} {r.exact:>14.8f} {r.error:>+12.2e}")
     return out
 
 
-def _ratios(rows: list[Result]) -> list[str]:
-    """For each MoorDyn run: the cheapest tetherdyn run at equal or better accuracy."""
-    out = []
-    md = [r for r in rows if r.run.code == "MoorDyn"]
-    for m in md:
+def _ratios(rows: list[Result]) -> tuple[list[str], list[float]]:
+    """For each MoorDyn run: the cheapest tetherdyn run at equal or better accuracy, and
+    tetherdyn time / MoorDyn time, whole process and in-process (each the cheapest)."""
+    out, worst = [], []
+    for m in (r for r in rows if r.run.code == "MoorDyn"):
         ok = [t for t in rows if t.run.code == "tetherdyn" and t.run.case == m.run.case
               and abs(t.error) <= abs(m.error)]
+        label = f"  {m.run.case:<24} MoorDyn N={m.run.segments:<3} |err| {abs(m.error):.1e}"
         if not ok:
-            out.append(f"  {m.run.case}: MoorDyn N={m.run.segments} (|err| {abs(m.error):.1e})"
-                       " - no tetherdyn run here is as accurate")
+            out.append(f"{label}: no tetherdyn run here is as accurate")
+            worst.append(math.inf)
             continue
-        best = min(ok, key=lambda r: r.run.wall)
-        out.append(f"  {m.run.case}: MoorDyn N={m.run.segments} |err| {abs(m.error):.1e} "
-                   f"{m.run.wall:.3f} s  vs  tetherdyn n={best.run.segments} "
-                   f"T/{best.run.steps_per_period} |err| "
-                   f"{abs(best.error):.1e} {best.run.wall:.3f} s  ->  "
-                   f"{m.run.wall / best.run.wall:.0f}x wall ({m.run.cpu / best.run.cpu:.0f}x CPU)")
-    return out
-
-
-def _order(rows: list[Result], code: str) -> str:
-    """Observed order of the frequency error between the two coarsest resolutions."""
-    rs = [r for r in rows if r.run.code == code]
-    finest = max(r.run.steps_per_period for r in rs)
-    rs = sorted((r for r in rs if r.run.steps_per_period == finest),
-                key=lambda r: r.run.segments)
-    if len(rs) < 2 or rs[0].error == 0.0 or rs[1].error == 0.0:
-        return "-"
-    p = math.log(abs(rs[0].error / rs[1].error)) / math.log(rs[1].run.segments
-                                                              / rs[0].run.segments)
-    return f"{p:.2f}"
+        bp = min(ok, key=lambda r: r.run.process)
+        bi = min(ok, key=lambda r: r.run.wall)
+        rp, ri = bp.run.process / m.run.process, bi.run.wall / m.run.wall
+        worst.append(rp)
+        out.append(f"{label} {m.run.process:8.2f} s ({m.run.wall:8.2f} s run) | tetherdyn "
+                   f"n={bp.run.segments} T/{bp.run.steps_per_period} |err| "
+                   f"{abs(bp.error):.1e} {bp.run.process:6.2f} s ({bi.run.wall:6.3f} s run"
+                   f", n={bi.run.segments} T/{bi.run.steps_per_period}) | ratio {rp:.4f} "
+                   f"process ({1 / rp:.0f}x less), {ri:.5f} run ({1 / ri:.0f}x less)")
+    return out, worst
 
 
 def _moordyn_limit(rows: list[Result]) -> str:
-    """MoorDyn's error extrapolated to N -> inf (Richardson, order 2): its model offset."""
+    """MoorDyn's error extrapolated to N -> inf (Richardson, order 2, finest two): its
+    model offset (the stretch)."""
     rs = sorted((r for r in rows if r.run.code == "MoorDyn"), key=lambda r: r.run.segments)
     if len(rs) < 2:
         return "-"
-    q = (rs[1].run.segments / rs[0].run.segments) ** 2
-    return f"{(q * rs[1].error - rs[0].error) / (q - 1.0):+.1e}"
+    q = (rs[-1].run.segments / rs[-2].run.segments) ** 2
+    return f"{(q * rs[-1].error - rs[-2].error) / (q - 1.0):+.1e}"
 
 
-def _agreement(rows: list[Result]) -> list[str]:
-    """Relative difference of the two codes' frequencies at equal segment counts."""
-    out = []
-    finest = max(r.run.steps_per_period for r in rows)
-    for m in (r for r in rows if r.run.code == "MoorDyn"):
-        for t in rows:
-            if (t.run.code == "tetherdyn" and t.run.segments == m.run.segments
-                    and t.run.steps_per_period == finest):
-                out.append(f"{t.measured / m.measured - 1.0:+.1e} (N={m.run.segments})")
-    return out
-
-
-MOORDYN_SEGMENTS = (10, 20)
-# tetherdyn runs: (elements, steps per exact first period)
-TETHERDYN_RUNS = ((10, 20), (15, 20), (20, 20), (30, 20), (20, 40), (30, 40), (40, 40))
+def _case_runs(system: System, case: str, length: float, duration: float,
+               rate: float) -> list[Run]:
+    runs = []
+    for n in SEGMENTS:
+        runs.append(moordyn_process(system, case, length, n, duration, rate))
+        print(f"    MoorDyn   N={n:<3} {runs[-1].process:8.2f} s", flush=True)
+    for n in SEGMENTS:
+        for spp in STEPS_PER_PERIOD:
+            runs.append(run_process("tetherdyn", case, length, n, duration, rate,
+                                    steps_per_period=spp))
+            print(f"    tetherdyn n={n:<3} T/{spp} {runs[-1].process:6.2f} s", flush=True)
+    return runs
 
 
 def main() -> None:
@@ -524,115 +691,72 @@ def main() -> None:
               f"`.venv/bin/pip install -e '.[peers]'` (moordyn=={MOORDYN_VERSION})")
         return
     system = table1()
+    strain = system.net_lift / EA_WIRE
     print(f"tetherdyn vs MoorDyn {md_version} on the Table 1 system: tether "
           f"{system.tether_mass_per_length} kg/m, aerostat {system.aerostat_mass:g} kg, "
           f"buoyancy {system.buoyancy / 1e3:g} kN, net lift {system.net_lift / 1e3:.2f} kN")
     print("Model differences:\n"
-          "  MoorDyn: lumped node masses; an elastic tether (EA "
-          f"{system.net_lift / TIP_STRAIN:.3g} N, strain {TIP_STRAIN:g} at the aerostat; rest "
-          "length and mass/length set\n    so that the stretched static tether has the exact "
-          "length and mass); its displaced air "
-          f"({system.air_density * math.pi / 4 * LINE_DIAMETER**2:.1e} kg/m) buoys it "
-          "slightly;\n    pay-out by rescaling all rest lengths: no material moves along "
-          "the tether, no axial-transport terms.\n"
+          f"  MoorDyn: lumped node masses; an elastic tether, EA {EA_WIRE:.3g} N (a 30 mm "
+          "steel wire rope of 3.75 kg/m: metallic area\n    3.75/7850 = 4.8e-4 m^2 x rope "
+          f"modulus about 86 GPa; breaking force about {MBF_WIRE / 1e3:.0f} kN), strain "
+          f"{strain:.2%} at the aerostat;\n    rest length and mass/length set so that the "
+          "stretched static tether has the exact length and mass;\n    pay-out by "
+          "rescaling all rest lengths: no material moves along the tether, no "
+          "axial-transport terms.\n"
           "  tetherdyn: inextensible tether, linear elements with lumped mass (the same "
           "discrete string), material\n    moving along the tether during pay-out "
           "(Coriolis, centripetal and mass-inflow terms).\n"
           "  Neither: drag, added mass, bending stiffness or damping.")
-    fixed_cfg, payout_cfg = MOORDYN_FIXED, MOORDYN_PAYOUT
-    spps = " or ".join(sorted({f"{spp}" for _, spp in TETHERDYN_RUNS}))
-    print(f"Steps: MoorDyn at omega_max dt = {fixed_cfg[2] * RK4_LIMIT:.2f} (fixed length: "
-          f"{fixed_cfg[0]}, critical axial damping) and {payout_cfg[2] * RK4_LIMIT:.2f} "
-          f"(pay-out: {payout_cfg[0]},\n  no damping), omega_max = 2 sqrt(EA/rhoA) / segment "
-          "(axial waves);\n"
-          f"  tetherdyn 2-stage Gauss (order 4, implicit) at {spps} steps per exact first "
-          "period (re-set every 25 % of growth in the pay-out).\n"
-          "Wall time: best of 5 (tetherdyn) and of 2 (MoorDyn) repeats; "
-          "the machine is shared, so\n  timings are noisy (a busy neighbour slows both codes "
-          "alike only on average).")
-    fixed: list[Result] = []
-    lines: list[str] = []
-    for L in LENGTHS_M:
-        period = 2.0 * math.pi / exact.natural_frequencies(system, L, 1)[0]
-        duration = N_PERIODS * period
-        case = f"(a) L = {L:g} m"
-        rows = []
-        for n in MOORDYN_SEGMENTS:
-            rows.append(evaluate_fixed(run_moordyn(system, case, L, n, duration, repeats=2),
-                                       system, L))
-        for n, spp in TETHERDYN_RUNS:
-            rows.append(evaluate_fixed(run_tetherdyn(system, case, L, n, spp, duration),
-                                       system, L))
-        fixed.extend(rows)
-        lines.append(f"  {case}: observed order in N: MoorDyn {_order(rows, 'MoorDyn')}, "
-                     f"tetherdyn {_order(rows, 'tetherdyn')} (expected 2); MoorDyn's error "
-                     f"extrapolated to N->inf {_moordyn_limit(rows)};\n    at equal N "
-                     "(finest steps) the codes differ by " + ", ".join(_agreement(rows)))
-    print(f"\n(a) Fixed length, free vibration over {N_PERIODS} periods from the exact first "
-          f"mode shape (aerostat amplitude {AMPLITUDE:g} L):")
-    print("\n".join(_table(fixed, payout=False)))
-    print("\n".join(lines))
+    print(f"Steps: MoorDyn {MOORDYN_SCHEME[0]} (no damping) at {STEP_MARGIN:.0%} of its "
+          "stability limit of omega_max dt, probed per case and N (column w.dt;\n"
+          "  omega_max = 2 sqrt(EA/rhoA) / segment, the axial waves; RK4's limit on the "
+          f"imaginary axis is {RK4_LIMIT:.3f});\n"
+          "  tetherdyn 2-stage Gauss (order 4, implicit) at "
+          + " or ".join(map(str, STEPS_PER_PERIOD)) + " steps per exact first period "
+          "(re-set every 25 % of growth in the pay-out).\n"
+          f"Output: both codes every {SAMPLE_S:g} s. Times: 'process' is the whole process "
+          "(python, imports, set-up, run, output),\n  'run' the in-process time of the "
+          "simulation; one run each, on a shared machine (timings are noisy).")
 
-    case = f"(b) pay-out {PAYOUT_START:g}->{PAYOUT_START + PAYOUT_RATE * PAYOUT_DURATION:g} m"
-    payout: list[Result] = []
-    drifts = {}
-    for n in MOORDYN_SEGMENTS:
-        r, tm, d = evaluate_payout(run_moordyn(system, case, PAYOUT_START, n, PAYOUT_DURATION,
-                                               rate=PAYOUT_RATE, repeats=2), system)
-        payout.append(r)
-        drifts[f"MoorDyn N={n}"] = (tm, d)
-    for n, spp in TETHERDYN_RUNS:
-        r, tm, d = evaluate_payout(run_tetherdyn(system, case, PAYOUT_START, n, spp,
-                                                 PAYOUT_DURATION, rate=PAYOUT_RATE), system)
-        payout.append(r)
-        drifts[f"tetherdyn n={n}/{spp}"] = (tm, d)
+    results: list[Result] = []
+    for L in LENGTHS_M:
+        case = f"(a) L = {L:g} m"
+        print(f"  running {case} for {DURATION:g} s ...", flush=True)
+        results += [evaluate_fixed(r, system, L)
+                    for r in _case_runs(system, case, L, DURATION, 0.0)]
+    fixed = list(results)
+    case = f"(b) pay-out {PAYOUT_START:g}->{PAYOUT_END:g} m"
+    print(f"  running {case} for {PAYOUT_DURATION:g} s ...", flush=True)
+    payout = [evaluate_payout(r, system)[0]
+              for r in _case_runs(system, case, PAYOUT_START, PAYOUT_DURATION, PAYOUT_RATE)]
+
+    print(f"\n(a) Fixed length, free vibration for {DURATION:g} s from the exact first mode "
+          f"shape (aerostat amplitude {AMPLITUDE:g} L):")
+    print("\n".join(_table(fixed, payout=False)))
+    for L in LENGTHS_M:
+        rows = [r for r in fixed if r.run.case == f"(a) L = {L:g} m"]
+        print(f"  L = {L:g} m: MoorDyn's error extrapolated to N->inf "
+              f"{_moordyn_limit(rows)} (the stretch of the real tether)")
     print(f"\n(b) Pay-out at {PAYOUT_RATE} m/s for {PAYOUT_DURATION:g} s from a consistent "
-          "moving state; omega and exact at the last full period;\n    drift = per-period "
-          "frequency / exact fixed-length frequency at the current length - 1:")
+          "moving state; omega and exact at the last full period;\n    error = largest "
+          "|per-period frequency / exact fixed-length frequency at the current length - 1|"
+          f" once L >= {LATE_LENGTH:g} m:")
     print("\n".join(_table(payout, payout=True)))
     for r in payout:
         if r.run.note:
             print(f"  MoorDyn N={r.run.segments}: {r.run.note}")
-    at = (150.0, 250.0, 500.0, 1000.0, 1250.0)
-    print("  drift (per-period frequency / exact at the current length - 1) at L = "
-          + ", ".join(f"{x:g}" for x in at) + " m:")
-    for name, (tm, d) in drifts.items():
-        vals = np.interp(at, PAYOUT_START + PAYOUT_RATE * tm, d)
-        print(f"    {name:<18} " + "  ".join(f"{x:+.2e}" for x in vals))
-    finest = [list(drifts)[len(MOORDYN_SEGMENTS) - 1], list(drifts)[-1]]
-    early = ", ".join(
-        f"{name} {np.interp(at[0], PAYOUT_START + PAYOUT_RATE * tm, d):+.1e}"
-        for name, (tm, d) in ((k, drifts[k]) for k in finest))
-    print(f"  At {at[0]:g} m the finest runs of both codes drift alike ({early}), more than "
-          "their fixed-length errors:\n  the tether paying out at short length is not "
-          "quite quasi-static. That part is physics, not discretisation\n  error; the "
-          f"accuracy column uses L >= {LATE_LENGTH:g} m.")
-
-    L = LENGTHS_M[-1]
-    soft = TIP_STRAIN * 10.0
-    period = 2.0 * math.pi / exact.natural_frequencies(system, L, 1)[0]
-    sens = [evaluate_fixed(run_moordyn(system, f"(a) L = {L:g} m", L, n, N_PERIODS * period,
-                                       tip_strain=soft, repeats=2), system, L)
-            for n in MOORDYN_SEGMENTS]
-    print(f"\nSensitivity: MoorDyn with a 10x softer tether (tip strain {soft:g}, step "
-          f"{math.sqrt(10):.2f}x larger), L = {L:g} m; compare with the rows above:")
-    print("\n".join(_table(sens, payout=False)[2:]))
-    print(f"  MoorDyn's error extrapolated to N->inf: {_moordyn_limit(sens)} (the stretch; "
-          "a small error at one N can be a cancellation)")
-
-    print("\nWall-time ratio MoorDyn / tetherdyn at equal or better frequency accuracy (the "
-          "cheapest tetherdyn run\nwhose |error| does not exceed MoorDyn's; CPU-time ratio in "
-          "brackets):")
-    print("\n".join(_ratios(fixed) + _ratios(payout)))
-    print("  with the 10x softer MoorDyn tether:")
-    print("\n".join(_ratios(sens + [r for r in fixed if r.run.code == "tetherdyn"])))
-    time_err = ", ".join(f"{-(2.0 * math.pi / spp)**4 / 720:.1e} at {spp}"
-                         for spp in sorted({spp for _, spp in TETHERDYN_RUNS}))
-    print("Expected accuracy: both codes integrate the same lumped-mass string, whose "
-          "frequency error falls as 1/N^2;\n  on top come tetherdyn's time error "
-          f"-(omega dt)^4/720 ({time_err} steps per period), MoorDyn's\n  (negligible) "
-          "time error, and MoorDyn's stretch (compare the sensitivity rows).")
+    lines, worst = _ratios(fixed + payout)
+    print("\ntetherdyn time / MoorDyn time at equal or better frequency accuracy (the "
+          "cheapest tetherdyn run whose |error|\ndoes not exceed MoorDyn's; whole process, "
+          "and in-process run alone):")
+    print("\n".join(lines))
+    bad = sum(1 for w in worst if not w <= 0.1)
+    print(f"Goal (ratio <= 0.1, whole process, every case): met on {len(worst) - bad} of "
+          f"{len(worst)} MoorDyn runs; largest ratio {max(worst):.3f}.")
 
 
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) == 4 and sys.argv[1] == "--worker":
+        _worker(sys.argv[2], sys.argv[3])
+    else:
+        main()

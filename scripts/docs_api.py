@@ -23,7 +23,7 @@ import tetherdyn
 OUT = Path(__file__).resolve().parents[1] / "docs" / "api"
 
 EXTRA = ["results", "statics", "tethermodel", "scenario", "system", "exact", "charts",
-         "planning", "envelope", "errors"]
+         "planning", "envelope", "errors", "limits"]
 """Public modules beyond those the package exports (their names are re-exported, or
 they have no top-level name, like :mod:`tetherdyn.statics`)."""
 

@@ -62,8 +62,8 @@ def test_simulate_hold_end_to_end(tmp_path, capsys):
     scen = tmp_path / "hold.toml"
     scen.write_text(HOLD)
     nc, csv, png = tmp_path / "o.nc", tmp_path / "o.csv", tmp_path / "o.png"
-    code, out, err = run(["simulate", scen, "-o", nc, "--csv", csv, "--plot", png, "--quiet"],
-                         capsys)
+    code, out, err = run(["simulate", scen, "-o", tmp_path, "--csv", "o.csv", "--plot", "o.png",
+                          "--set", 'output.netcdf="o.nc"', "--quiet"], capsys)
     assert code == 0, err
     assert out == ""
     ds = read_netcdf(nc)
@@ -92,21 +92,25 @@ def test_simulate_outputs_from_scenario_and_summary(tmp_path, capsys):
     scen = tmp_path / "run" / "s.toml"
     scen.write_text(HOLD.replace("duration_s = 30.0", "duration_s = 5.0")
                     + '\n[output]\ndirectory = "res"\nnetcdf = "a.nc"\ncsv = "a.csv"\n')
-    code, out, err = run(["simulate", scen], capsys)
+    code, out, err = run(["simulate", scen, "-o", tmp_path / "out"], capsys)
     assert code == 0, err
-    assert (tmp_path / "run" / "res" / "a.nc").is_file()
-    assert (tmp_path / "run" / "res" / "a.csv").is_file()
+    # the [output] names, in its directory inside the output folder (not beside the file)
+    assert (tmp_path / "out" / "res" / "a.nc").is_file()
+    assert (tmp_path / "out" / "res" / "a.csv").is_file()
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["s.toml"]
     assert "final length 100 m" in out and "status:              ok" in out
-    # names on the command line replace the [output] section entirely
-    code, out, err = run(["simulate", scen, "-o", tmp_path / "only.nc", "-q"], capsys)
-    assert code == 0 and (tmp_path / "only.nc").is_file()
-    assert sorted(p.name for p in (tmp_path / "run" / "res").iterdir()) == ["a.csv", "a.nc"]
+    # --plot adds the figure (the NetCDF name with .png) to the [output] files
+    code, out, err = run(["simulate", scen, "-o", tmp_path / "out", "--plot", "-q"], capsys)
+    assert code == 0
+    assert sorted(p.name for p in (tmp_path / "out" / "res").iterdir()) == [
+        "a.csv", "a.nc", "a.png"]
 
 
 def test_set_overrides(tmp_path, capsys):
     scen = tmp_path / "hold.toml"
     scen.write_text(HOLD)
-    code, _, err = run(["simulate", scen, "-o", tmp_path / "s.nc", "-q", "--set",
+    code, _, err = run(["simulate", scen, "-o", tmp_path, "-q", "--set", 'output.netcdf="s.nc"',
+                        "--set",
                         "mesh.elements=4", "--set", "integrator.output_points = 5",
                         "--set", "initial.kind=rest", "--set", "initial.tip_amplitude_m="],
                        capsys)
@@ -155,29 +159,28 @@ def test_bad_input_one_line(tmp_path, capsys, case):
     text, needle = bad_cases(tmp_path)[case]
     p = tmp_path / "bad.toml"
     p.write_text(text)
-    code, out, err = run(["simulate", p, "-o", tmp_path / "x.nc"] if case != "nothing_to_write"
-                         else ["simulate", p], capsys)
+    code, out, err = run(["simulate", p, "-o", tmp_path / "x"], capsys)
     assert code != 0
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert needle in lines[0] and "Traceback" not in err
-    assert not (tmp_path / "x.nc").exists()
+    assert not (tmp_path / "x").exists()
 
 
 def test_bad_output_names(tmp_path, capsys):
     scen = tmp_path / "hold.toml"
     scen.write_text(HOLD)
-    code, _, err = run(["simulate", scen, "--plot", tmp_path / "f.xyz"], capsys)
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "o", "--plot", "f.xyz"], capsys)
     assert code != 0 and len(err.strip().splitlines()) == 1 and "image format" in err
-    (tmp_path / "adir.nc").mkdir()
-    code, _, err = run(["simulate", scen, "-o", tmp_path / "adir.nc", "-q"], capsys)
+    assert not (tmp_path / "o").exists()           # refused before the run: nothing made
+    (tmp_path / "o" / "results.nc").mkdir(parents=True)       # a folder where the file should go
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "o", "-q"], capsys)
     assert code != 0 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
-    assert list((tmp_path / "adir.nc").iterdir()) == [] and sorted(
-        p.name for p in tmp_path.iterdir()) == ["adir.nc", "hold.toml"]
+    assert list((tmp_path / "o" / "results.nc").iterdir()) == []
 
 
 def test_missing_scenario_file(tmp_path, capsys):
-    code, _, err = run(["simulate", tmp_path / "none.toml", "-o", tmp_path / "x.nc"], capsys)
+    code, _, err = run(["simulate", tmp_path / "none.toml", "-o", tmp_path / "x"], capsys)
     assert code != 0 and len(err.strip().splitlines()) == 1 and "no such file" in err
 
 
@@ -220,9 +223,9 @@ def test_simulate_applies_the_wind(tmp_path, capsys):
     downwind; the wind section is not ignored."""
     p = tmp_path / "wind.toml"
     p.write_text(WIND)
-    code, _, err = run(["simulate", p, "-o", tmp_path / "w.nc", "-q"], capsys)
+    code, _, err = run(["simulate", p, "-o", tmp_path, "-q"], capsys)
     assert code == 0, err
-    ds = read_netcdf(tmp_path / "w.nc")
+    ds = read_netcdf(tmp_path / "results.nc")
     tip = ds["tip_deflection_m"].values
     assert tip[0] > 0 and np.max(np.abs(tip - tip[0])) < 1e-6 * tip[0]
     assert np.allclose(ds["wind_speed_m_s"].values, 5.0)

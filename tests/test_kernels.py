@@ -24,6 +24,10 @@ from tetherdyn.system import table1
 
 pytest.importorskip("numba")
 
+from tetherdyn import kernels
+from tetherdyn.fem import energies
+from tetherdyn.wind import AeroModel, UniformGust, default_table, tip_load
+
 RTOL_FIXED = 1e-10      # fixed steps: round-off times the condition of the steps
 METHODS = ("gauss4", "newmark", "galpha", "central")
 
@@ -121,3 +125,75 @@ def test_kernel_option_is_checked():
     tether, q0, v0 = _tether()
     with pytest.raises(Exception, match="kernels"):
         simulate(tether, q0, v0, step_s=0.1, t_span_s=(0.0, 1.0), kernels="fortran")
+
+
+# ------------------------------------------------ the fused attempt and its inputs
+def test_instants_evaluate_the_model_coefficients():
+    tether, _, _ = _tether()
+    _, brk, poly, par = tether.kernel_parts_nondim()
+    t0, t1 = tether.deployment.horizon_nondim
+    ts = np.concatenate([np.linspace(t0 - 1.0, t1 + 1.0, 37), tether.deployment.ppoly.x])
+    got = kernels.instants(ts, brk, poly, par)
+    want = tether.instant_coefficients_nondim(ts)
+    np.testing.assert_allclose(got, want, rtol=1e-14, atol=0.0)
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_fused_attempt_equals_the_formed_rows(adaptive):
+    tether, q0, v0 = _tether()
+    st = STEPPERS["gauss4"](tether, 2, kernels=_kernel_module("numba"))
+    assert st._kparts is not None
+    t, h = 3.0, 0.2
+    fused = st.attempt(t, h, q0, v0, None, adaptive)
+    st._kparts = None                                   # the per-solve kernel path
+    rows = st.attempt(t, h, q0, v0, None, adaptive)
+    assert fused.nsolves == rows.nsolves
+    assert _close(fused.q, rows.q, 1e-13)
+    assert _close(fused.v, rows.v, 1e-13, _velocity_scale(tether, t, q0, v0))
+    for a, b in zip(fused.segments, rows.segments, strict=True):
+        assert a[0] == b[0] and a[4] == b[4]
+        assert _close(a[5], b[5], 1e-13)
+    if adaptive:
+        assert np.max(np.abs(fused.error_q - rows.error_q)) <= 1e-13 * np.max(np.abs(rows.q))
+
+
+def test_time_dependent_damping_takes_the_given_coefficients():
+    s = table1(reference_length=1.0)
+    d = start_cruise_stop(s, rate_m_s=1.2, ramp_time_s=60.0, target_length_m=400.0)
+    tether = Tether(d, mesh=10, load=TipLoad(damping_n_s_m=lambda t: 0.3 + 0.01 * t,
+                                             force_n=lambda t: 0.2 * np.sin(t)))
+    assert tether.kernel_parts_nondim() is None
+    q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=0.01)
+    r = [simulate(tether, q0, v0, step_s=0.05, t_span_s=(0.0, 5.0), kernels=k)
+         for k in ("numpy", "numba")]
+    assert r[0].nsteps == r[1].nsteps
+    assert _close(r[0].q_nondim, r[1].q_nondim, RTOL_FIXED)
+    assert _close(r[0].kinetic_nondim, r[1].kinetic_nondim, RTOL_FIXED)
+
+
+def test_energies_kernel_matches_fem():
+    tether, q0, v0 = _tether(lumped=False)
+    rng = np.random.default_rng(1)
+    ts = np.linspace(0.0, 5.0, 7)
+    Q = rng.standard_normal((7, tether.n, 2))
+    V = rng.standard_normal((7, tether.n, 2))
+    M, _, K = tether.matrices_nondim(ts)
+    want = energies(M, K, Q, V)
+    got = kernels.energies(*tether.kernel_parts_nondim(), ts, Q, V)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_allclose(g, w, rtol=1e-11, atol=1e-13 * np.max(np.abs(w)))
+
+
+def test_vectorised_wind_force_equals_the_instants():
+    s = table1(reference_length=1.0)
+    d = start_cruise_stop(s, rate_m_s=1.2, ramp_time_s=60.0, target_length_m=4000.0)
+    for wind in (UniformGust(np.array([1.0, 2.0, 0.5]), np.array([0.01, 0.02, 0.05])),
+                 default_table() + UniformGust(np.array([1.0, 2.0, 0.5]),
+                                               np.array([0.01, 0.02, 0.05])),
+                 default_table()):
+        tether = Tether(d, mesh=8, load=tip_load(AeroModel("paper"), wind, d))
+        ts = np.linspace(0.5, 2000.0, 6)
+        got = tether.tip_forces_nondim(ts, 3)
+        want = np.array([np.broadcast_to(tether.tip_force_nondim(t, 3), (3,)) for t in ts])
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
+    assert Tether(d, mesh=8).tip_forces_nondim(ts, 3) is None

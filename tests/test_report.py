@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import base64
+import html
 import html.parser
 import io
+import json
 import re
 import shutil
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -15,6 +18,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
+from tetherdyn import __version__
 from tetherdyn.cli import main
 from tetherdyn.exact import divergence_length, fe_divergence_length
 from tetherdyn.report import Report, Verdict, build_report, render_html
@@ -127,7 +131,10 @@ def test_rendered_page_shows_verdict_and_decodes_every_figure(chromium, tmp_path
         assert im["src"].startswith("data:image/png;base64,")
         assert base64.b64decode(im["src"].split(",", 1)[1]) == png
         assert int(im["data-natural-width"]) > 0           # the browser decoded it
-    assert f"{len(imgs)} of {len(imgs)} figures displayed" in dom
+    body = re.search(r"<body([^>]*)>", dom).group(1)
+    assert f'data-figures-decoded="{len(imgs)}"' in body
+    assert f'data-figures-total="{len(imgs)}"' in body
+    assert "figures displayed" not in dom                   # no leftover check line
     assert "&lt;report&gt;" in dom                          # title escaped, not injected
 
 
@@ -153,8 +160,8 @@ def test_scenario_report_in_browser(chromium, tmp_path):
         "[integrator]\noutput_points = 400\n"
         "[events]\nslope_limit_rad = false\n"
     )
-    page = tmp_path / "report.html"
-    assert main(["report", str(scen), "-o", str(page)]) == 0
+    assert main(["report", str(scen), "-o", str(tmp_path)]) == 0
+    page = tmp_path / "ascent_report.html"
     dom = rendered_dom(chromium, page, tmp_path)
     m = re.search(r'<div id="verdict"[^>]*>(.*?)</div>', dom, re.S)
     assert m and "UNSTABLE" in m.group(1)
@@ -186,3 +193,112 @@ def test_wind_scenario_verdict_and_planning_numbers():
     assert len(rep.figures) == 2
     html_text = render_html(rep)
     assert "STABLE" in html_text and "case_study_1.toml" in html_text
+
+
+# --------------------------------------------------------- text and layout checks
+_LAYOUT_SCRIPT = """
+<script>
+window.addEventListener('load', function () {
+  var body = document.body.getBoundingClientRect(), out = {};
+  out.viewport = window.innerWidth;
+  out.scrollWidth = document.documentElement.scrollWidth;
+  out.overflowing = [];
+  document.querySelectorAll('img, table, pre, div, p, h1, h2, ul').forEach(function (el) {
+    var r = el.getBoundingClientRect();
+    if (r.right > body.right + 1 || r.left < body.left - 1) {
+      out.overflowing.push(el.tagName + '#' + el.id + ' ' + r.left + '..' + r.right);
+    }
+  });
+  var order = ['verdict', 'verdict-table', 'warnings', 'inputs', 'figure-1', 'figure-2'];
+  out.tops = order.map(function (id) {
+    var el = document.getElementById(id);
+    return el ? el.getBoundingClientRect().top : null;
+  });
+  var v = document.getElementById('verdict');
+  out.verdictBackground = getComputedStyle(v).backgroundColor;
+  out.verdictText = v.innerText;
+  out.imgWidths = Array.prototype.map.call(document.querySelectorAll('img'), function (im) {
+    return [im.getBoundingClientRect().width, im.naturalWidth];
+  });
+  var pre = document.createElement('pre');
+  pre.id = 'layout';
+  pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>
+"""
+
+
+def layout(chromium: str, page: Path, tmp: Path, width: int = 1000) -> tuple[dict, str]:
+    """Measurements of the rendered page (a copy with a measuring script) and its DOM."""
+    probe = tmp / f"probe-{width}.html"
+    probe.write_text(page.read_text().replace("</body>", _LAYOUT_SCRIPT + "</body>"))
+    res = _browser(chromium, probe, tmp, "--dump-dom", f"--window-size={width},2000")
+    assert res.returncode == 0, res.stderr[-2000:]
+    m = re.search(r'<pre id="layout">(.*?)</pre>', res.stdout, re.S)
+    assert m, "the measuring script did not run"
+    return json.loads(html.unescape(m.group(1))), res.stdout
+
+
+def visible_text(dom: str) -> str:
+    """The page's text without scripts, styles and the embedded images."""
+    dom = re.sub(r"<(script|style)[^>]*>.*?</\1>", " ", dom, flags=re.S)
+    dom = re.sub(r'<pre id="layout">.*?</pre>', " ", dom, flags=re.S)
+    return html.unescape(re.sub(r"<[^>]+>", " ", dom))
+
+
+def test_stable_verdict_with_caveats_is_not_a_plain_stable(chromium, tmp_path):
+    """A run that left the small-angle range reads "STABLE (linear model), but outside
+    its small-angle range from ..." on an amber panel, not a green STABLE."""
+    rep = _synthetic_report(True)
+    caveat = ("outside its small-angle range from 6.083 km (t = 5318 s; 89.5 deg): see the "
+              "nonlinear statics (tetherdyn case-study x)")
+    rep = replace(rep, verdict=replace(rep.verdict, caveats=(caveat,)))
+    page = tmp_path / "report.html"
+    page.write_text(render_html(rep))
+    lay, _ = layout(chromium, page, tmp_path)
+    assert lay["verdictText"].startswith("STABLE (linear model) \u2014 but outside its "
+                                         "small-angle range from 6.083 km")
+    assert lay["verdictBackground"] == "rgb(255, 244, 214)"          # amber, not green
+    plain = replace(rep, verdict=replace(rep.verdict, caveats=()))
+    page.write_text(render_html(plain))
+    lay, _ = layout(chromium, page, tmp_path)
+    assert lay["verdictText"] == "STABLE \u2014 No divergence during the deployment."
+    assert lay["verdictBackground"] == "rgb(227, 244, 227)"          # green
+
+
+def test_report_of_a_packaged_scenario_text_and_layout(chromium, tmp_path, monkeypatch):
+    """`tetherdyn report case_study_2` (by name, from any folder): the page says the
+    verdict with its caveat, the wind and atmosphere, the margin and the action, the date,
+    the version and the scenario text, in engineering units; nothing overflows the page
+    at a desktop or a narrow width, and the sections come in order."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "case_study_2", "--mesh", "10", "--eigen-points", "24", "-q"]) == 0
+    page = tmp_path / "tetherdyn-out" / "case_study_2" / "case_study_2_report.html"
+    lay, dom = layout(chromium, page, tmp_path)
+    text = " ".join(visible_text(dom).split())
+    assert lay["verdictText"].startswith("UNSTABLE")
+    assert "Also: outside its small-angle range from" in lay["verdictText"]
+    assert re.search(r"t\* = [0-9]+\.[0-9] s \(tether length [0-9.]+ km\)",
+                     lay["verdictText"])
+    assert f"tetherdyn {__version__}" in text
+    assert re.search(r"analysed 20[0-9]{2}-[0-9]{2}-[0-9]{2}T", text)
+    assert "wind ([wind]) representative" in text or "wind ([wind]) wind table" in text
+    assert "atmosphere ([atmosphere], nonlinear statics) constant atmosphere" in text
+    assert "Margin to the target" in text and " km (short)" in text
+    assert "Recommended action" in text and "Stop the ascent below 9500 m" in text
+    assert "buoyancy F_b 500 kN" in text and "aerostat mass m 15 t" in text
+    shown = text.split(" Scenario # ")[0]          # the analysis, not the file's own text
+    assert not re.search(r"[0-9]e[+-][0-9]", shown), re.findall(r"\S*[0-9]e[+-][0-9]\S*",
+                                                                shown)
+    assert "figures displayed" not in text
+    scen = re.search(r'<pre id="scenario-text">(.*?)</pre>', dom, re.S)
+    assert scen and html.unescape(scen.group(1)) == (SCENARIOS / "case_study_2.toml").read_text()
+    for width in (1000, 480):
+        lay, _ = layout(chromium, page, tmp_path, width)
+        assert lay["overflowing"] == [], (width, lay["overflowing"])
+        assert lay["scrollWidth"] <= lay["viewport"], width          # no sideways scroll
+        tops = [t for t in lay["tops"] if t is not None]
+        assert tops == sorted(tops) and len(tops) == 6
+        assert all(0 < w <= lay["viewport"] for w, _ in lay["imgWidths"])
+        assert all(nat > 0 for _, nat in lay["imgWidths"])

@@ -1,77 +1,54 @@
-"""tetherdyn: dynamics and deployment stability of tethered aerostats."""
+"""tetherdyn: dynamics and deployment stability of tethered aerostats.
 
-from . import (
-    banded,
-    deployment,
-    fem,
-    initial,
-    integrate,
-    model,
-    qep,
-    rom,
-    stability,
-    sweep,
-    wind,
-)
-from ._version import __version__ as __version__
-from .charts import deployment_chart
-from .deployment import (
-    Deployment,
-    concatenate,
-    constant_acceleration,
-    constant_rate,
-    from_table,
-    hold,
-    start_cruise_stop,
-)
-from .errors import InputError, IntegrationError, ScenarioError, TetherdynError
-from .exact import (
-    continuum_frequencies,
-    divergence_length,
-    fe_divergence_length,
-    mode_shape,
-    natural_frequencies,
-    static_deflection,
-)
-from .fem import Discretization, Mesh, discretize, graded_mesh, matrices, uniform_mesh
-from .integrate import Solution, simulate
-from .model import Tether, TipLoad
-from .planning import max_safe_elevation, required_buoyancy
-from .results import read_netcdf, to_dataset, write_csv, write_netcdf
-from .rom import compare_with_fe, one_mode_response, wkb
-from .scenario import (
-    Field,
-    Scenario,
-    Section,
-    load_scenario,
-    register_section,
-    run_scenario,
-    scenario_from_dict,
-    schema_markdown,
-)
-from .stability import (
-    CriticalTime,
-    EigenHistory,
-    classify,
-    continuum_critical_time,
-    converged_critical_time,
-    critical_length_nondim,
-    critical_time,
-    effective_base_tension,
-    eigenvalues,
-)
-from .sweep import SweepResult, frequency_sweep
-from .system import TABLE1, System, table1
-from .wind import (
-    AeroModel,
-    RepresentativeProfile,
-    SumWind,
-    TableProfile,
-    UniformGust,
-    UniformWind,
-    aero_model,
-    monitor_inclination,
-    tip_load,
+The package loads lazily (SPEC 1, :mod:`lazy_loader`): ``import tetherdyn`` is cheap, and
+each submodule (with its dependencies: SciPy, xarray, Matplotlib, Numba) is imported the
+first time one of its names is used, ``tetherdyn.simulate`` or ``tetherdyn.fem`` alike.
+``EAGER_IMPORT=1`` in the environment loads everything at import (to find import errors).
+"""
+
+import lazy_loader as _lazy
+
+__getattr__, __dir__, _ = _lazy.attach(
+    __name__,
+    submodules=[
+        "banded", "deployment", "fem", "initial", "integrate", "model", "qep", "rom",
+        "stability", "sweep", "wind",
+    ],
+    submod_attrs={
+        "_version": ["__version__"],
+        "charts": ["deployment_chart"],
+        "deployment": [
+            "Deployment", "concatenate", "constant_acceleration", "constant_rate",
+            "from_table", "hold", "start_cruise_stop",
+        ],
+        "errors": ["InputError", "IntegrationError", "ScenarioError", "TetherdynError"],
+        "exact": [
+            "continuum_frequencies", "divergence_length", "fe_divergence_length",
+            "mode_shape", "natural_frequencies", "static_deflection",
+        ],
+        "fem": ["Discretization", "Mesh", "discretize", "graded_mesh", "matrices",
+                "uniform_mesh"],
+        "integrate": ["Solution", "simulate"],
+        "model": ["Tether", "TipLoad"],
+        "planning": ["max_safe_elevation", "required_buoyancy"],
+        "results": ["read_netcdf", "to_dataset", "write_csv", "write_netcdf"],
+        "rom": ["compare_with_fe", "one_mode_response", "wkb"],
+        "scenario": [
+            "Field", "Scenario", "Section", "load_scenario", "register_section",
+            "run_scenario", "scenario_from_dict", "schema_markdown",
+        ],
+        "stability": [
+            "CriticalTime", "EigenHistory", "classify", "continuum_critical_time",
+            "converged_critical_time", "critical_length_nondim", "critical_time",
+            "effective_base_tension", "eigenvalues",
+        ],
+        "sweep": ["SweepResult", "frequency_sweep"],
+        "system": ["TABLE1", "System", "table1"],
+        "wind": [
+            "AeroModel", "RepresentativeProfile", "SumWind", "TableProfile", "UniformGust",
+            "UniformWind", "aero_model", "monitor_inclination", "tip_load",
+        ],
+    },
 )
 
 __all__ = [

@@ -27,6 +27,7 @@ from . import exact
 from . import stability as st
 from .errors import InputError
 from .fem import Discretization, discretize
+from .limits import check_budget
 from .model import TipLoad
 from .results import atomic_path
 from .scenario import Scenario, load_scenario, run_scenario
@@ -92,6 +93,10 @@ def deployment_chart(
     if b.ndim != 1 or b.size == 0 or not np.all(np.isfinite(b)):
         raise InputError("buoyancies must be a non-empty list of finite numbers [N]")
     disc = discretize(elements)
+    check_budget("deployment_chart", memory=40.0 * r.size * disc.n,
+                 work=500.0 * b.size * r.size * disc.n,
+                 detail=f"{b.size} buoyancies x {r.size} rates x {disc.n} elements",
+                 option="the rates or buoyancies")
     L0 = system.reference_length if initial_length_m is None else float(initial_length_m)
     if not L0 > 0:
         raise InputError(f"initial_length_m must be positive, got {L0:g} m")
@@ -193,6 +198,7 @@ def stability_analysis(scenario, *, mesh: int | None = None,
     tether = sc.build(load=TipLoad(added_mass_kg=v["tip_added_mass_kg"],
                                    damping_n_s_m=v["tip_damping_n_s_m"]))
     k = min(v["modes"], tether.n)
+    st.check_eigen_budget(tether.n, v["instants"], k)
     times_s = np.linspace(*tether.horizon_s, v["instants"])
     hist = st.eigenvalues(tether, times_s, k, method=v["method"], callback=callback)
     crit = st.critical_time(tether, k=k, method=v["method"])

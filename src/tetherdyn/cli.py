@@ -11,6 +11,7 @@ import importlib
 import sys
 
 from . import __version__
+from .commands._common import OUTPUT_RULE
 from .errors import TetherdynError
 
 # One entry per subcommand module in tetherdyn.commands (each defines register()).
@@ -27,25 +28,45 @@ COMMANDS: list[str] = [
     "stability",
     "equilibrium",
     "envelope",
+    "scenarios",
+    "check",
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered subcommand."""
+def _named_command(argv: list[str]) -> str | None:
+    """The command module that ``argv`` runs (only it need be loaded): ``""`` for none
+    (``--version``), None when every command is needed (help, no or an unknown command)."""
+    for arg in argv:
+        if arg in ("-h", "--help"):
+            return None
+        if arg == "--version":
+            return ""
+        if not arg.startswith("-"):
+            name = arg.replace("-", "_")  # module case_study registers `case-study`
+            return name if name in COMMANDS else None
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand; given the command line
+    ``argv``, with only the one it runs (each command module loads its own dependencies)."""
     parser = argparse.ArgumentParser(
         prog="tetherdyn",
         description="Dynamics and deployment stability of tethered aerostats.",
+        epilog=OUTPUT_RULE,
     )
     parser.add_argument("--version", action="version", version=f"tetherdyn {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    wanted = None if argv is None else _named_command(argv)
+    for name in COMMANDS if wanted is None else [wanted] if wanted else []:
         importlib.import_module(f"tetherdyn.commands.{name}").register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)

@@ -18,13 +18,15 @@ A profile whose length reaches zero inside its horizon is refused, naming the ti
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
-from .errors import InputError, require_finite, require_positive
+from .errors import InputError, TetherdynWarning, require_finite, require_positive
 from .system import System
 from .tables import check_abscissa, read_columns
 
@@ -62,6 +64,7 @@ class Deployment:
         t0, t1 = self.horizon_nondim
         if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
             raise InputError("deployment: the horizon must have positive duration")
+        _check_numerics(self.system, self.ppoly)
         lmin, tmin = _minimum(self.ppoly, t0, t1)
         if lmin <= 0.0:
             tz = t0 if self.ppoly(t0) <= 0.0 else self.time_at_length_nondim(0.0)
@@ -167,6 +170,51 @@ class Deployment:
 
 
 # ------------------------------------------------------------------------ internals
+LENGTH_LIMIT = 100.0
+"""A length beyond this many times the zero-base-tension length ``F / (rhoA g)`` is
+refused: no net lift holds such a tether (its weight exceeds the lift a hundredfold)."""
+
+
+def _extremes(pp: PPoly, t0: float, t1: float) -> tuple[float, float]:
+    """Smallest and largest value of ``pp`` on ``[t0, t1]``."""
+    cand = [t0, t1]
+    r = pp.derivative().roots(extrapolate=False)
+    cand.extend(float(x) for x in r if t0 <= x <= t1 and np.isfinite(x))
+    vals = pp(np.array(cand))
+    return float(np.min(vals)), float(np.max(vals))
+
+
+def _check_numerics(system: System, pp: PPoly) -> None:
+    """Refuse a profile the model cannot take: non-finite coefficients, pieces shorter
+    than the round-off of the horizon, a rate at or beyond the wave speed ``c`` (the
+    tether's tension cannot carry it: ``rhoA v^2 >= F``), or a length beyond
+    :data:`LENGTH_LIMIT` zero-base-tension lengths."""
+    s = system
+    if not np.all(np.isfinite(pp.c)) or not np.all(np.isfinite(pp.x)):
+        raise InputError("deployment: the profile overflows double precision (a rate, "
+                         "acceleration or duration is too large or a ramp too short)")
+    x = pp.x
+    floor = 64 * np.finfo(float).eps * float(np.max(np.abs(x)))
+    if np.any(np.diff(x) <= floor):
+        k = int(np.argmax(np.diff(x) <= floor))
+        raise InputError(f"deployment: the piece at t = {s.time_to_si(x[k]):.6g} s lasts "
+                         f"{s.time_to_si(x[k + 1] - x[k]):.3g} s, below the round-off of the "
+                         f"horizon ({s.time_to_si(float(x[-1])):.6g} s); lengthen it")
+    t0, t1 = float(x[0]), float(x[-1])
+    with np.errstate(all="ignore"):
+        vmin, vmax = _extremes(pp.derivative(), t0, t1)
+        _, lmax = _extremes(pp, t0, t1)
+    vpeak = max(abs(vmin), abs(vmax))
+    if not vpeak < 1.0:
+        raise InputError(f"deployment: the rate reaches {s.rate_to_si(vpeak):.4g} m/s, at or "
+                         f"beyond the tether's wave speed sqrt(F/rhoA) = {s.wave_speed:.4g} m/s")
+    lz = s.zero_base_tension_length
+    if not s.length_to_si(lmax) <= LENGTH_LIMIT * lz:
+        raise InputError(f"deployment: the length reaches {s.length_to_si(lmax):.4g} m, over "
+                         f"{LENGTH_LIMIT:g} times the {lz:.4g} m at which the net lift holds "
+                         "the tether's weight")
+
+
 def _minimum(pp: PPoly, t0: float, t1: float) -> tuple[float, float]:
     cand = [t0, t1]
     r = pp.derivative().roots(extrapolate=False)
@@ -198,10 +246,30 @@ def _polys(segments: list[tuple[float, list[float]]], t_start: float = 0.0):
     return c, np.array(x)
 
 
+def _rate(system: System, rate_m_s: float, name: str = "rate_m_s") -> float:
+    """``rate_m_s`` as a float, refused at or beyond the wave speed ``c``."""
+    v = require_finite(name, rate_m_s)
+    if abs(v) >= system.wave_speed:
+        raise InputError(f"{name} = {v:g} m/s is at or beyond the tether's wave speed "
+                         f"sqrt(F/rhoA) = {system.wave_speed:.4g} m/s")
+    return v
+
+
+def _length(system: System, length_m: float, name: str) -> float:
+    """``length_m`` as a positive float, refused beyond :data:`LENGTH_LIMIT`
+    zero-base-tension lengths."""
+    L = require_positive(name, length_m, "m")
+    lz = system.zero_base_tension_length
+    if L > LENGTH_LIMIT * lz:
+        raise InputError(f"{name} = {L:g} m is over {LENGTH_LIMIT:g} times the {lz:.4g} m at "
+                         "which the net lift holds the tether's weight (no lift holds it)")
+    return L
+
+
 def _initial_length(system: System, initial_length_m: float | None) -> float:
     if initial_length_m is None:
         return system.reference_length
-    return require_positive("initial_length_m", initial_length_m, "m")
+    return _length(system, initial_length_m, "initial_length_m")
 
 
 # ------------------------------------------------------------------------- builders
@@ -210,7 +278,7 @@ def constant_rate(
 ) -> Deployment:
     """Constant pay-out (``rate_m_s > 0``) or reel-in (``rate_m_s < 0``) for
     ``duration_s``, from ``initial_length_m`` (default ``L0``)."""
-    v = require_finite("rate_m_s", rate_m_s)
+    v = _rate(system, rate_m_s)
     dur = require_positive("duration_s", duration_s, "s")
     L0 = _initial_length(system, initial_length_m)
     c, x = _polys([(dur, [L0, v])])
@@ -228,7 +296,7 @@ def constant_acceleration(
     """Constant acceleration for ``duration_s``, from ``initial_rate_m_s`` and
     ``initial_length_m`` (default ``L0``)."""
     a = require_finite("acceleration_m_s2", acceleration_m_s2)
-    v0 = require_finite("initial_rate_m_s", initial_rate_m_s)
+    v0 = _rate(system, initial_rate_m_s, "initial_rate_m_s")
     dur = require_positive("duration_s", duration_s, "s")
     L0 = _initial_length(system, initial_length_m)
     c, x = _polys([(dur, [L0, v0, 0.5 * a])])
@@ -256,7 +324,7 @@ def start_cruise_stop(
     rest after the stop) or ``cruise_until_s`` (time at which the stop begins).
     ``hold_time_s`` appends a hold at the final length.
     """
-    v = require_finite("rate_m_s", rate_m_s)
+    v = _rate(system, rate_m_s)
     if v == 0.0:
         raise InputError("start_cruise_stop: rate_m_s must be non-zero")
     T = require_positive("ramp_time_s", ramp_time_s, "s")
@@ -270,8 +338,14 @@ def start_cruise_stop(
         raise InputError("start_cruise_stop: give exactly one of target_length_m or "
                          "cruise_until_s")
     if target_length is not None:
-        Lt = require_positive("target_length_m", target_length, "m")
+        Lt = _length(system, target_length, "target_length_m")
         cruise_dist = (Lt - L0) - 2.0 * ramp_dist
+        if Lt != L0 and (Lt - L0) * v < 0:
+            way, sign = ("pays out", "positive") if Lt > L0 else ("reels in", "negative")
+            raise InputError(
+                f"start_cruise_stop: rate_m_s = {v:g} m/s moves away from the target: "
+                f"from {L0:g} m to {Lt:g} m the tether {way}, so the rate must be {sign}"
+            )
         if cruise_dist / v < 0:
             raise InputError(
                 f"start_cruise_stop: target {Lt:g} m is closer to {L0:g} m than the two "
@@ -283,6 +357,11 @@ def start_cruise_stop(
         cruise_time = tc - T
         if cruise_time < 0:
             raise InputError(f"start_cruise_stop: cruise_until {tc:g} s is before the ramp ends")
+    total = 2.0 * T + cruise_time + hold_time
+    if T <= 64 * np.finfo(float).eps * total or not math.isfinite(v / T**3 if T**3 else math.inf):
+        raise InputError(f"start_cruise_stop: ramp_time_s = {T:.3g} s is below the round-off "
+                         f"of the {total:.6g} s profile (or its acceleration overflows); "
+                         "lengthen ramp_time_s")
     L1 = L0 + ramp_dist
     L2 = L1 + v * cruise_time
     segs = [(T, [L0, 0.0, 0.0, v / T**2, -v / (2 * T**3)])]
@@ -339,7 +418,12 @@ def from_table(
         raise InputError(f"{src}: length_m must be positive; row {k + 1} has {L[k]:g} m")
     spline = CubicSpline(t, L)
     pp = _si_pieces_to_nondim(system, spline.c, spline.x - t[0])
-    return Deployment(system, pp, f"{src} ({t.size} rows, cubic spline)", "table")
+    shift = ""
+    if t[0] != 0.0:
+        shift = f", times shifted by {-t[0]:g} s to start at 0"
+        warnings.warn(f"{src}: time_s starts at {t[0]:g} s; the profile's clock starts at its "
+                      f"first row (t = 0 s there)", TetherdynWarning, stacklevel=2)
+    return Deployment(system, pp, f"{src} ({t.size} rows, cubic spline{shift})", "table")
 
 
 def concatenate(*profiles: Deployment) -> Deployment:

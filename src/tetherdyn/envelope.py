@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
-from scipy.signal import hilbert
 
 from .errors import InputError
 
@@ -151,6 +150,7 @@ def _peaks_envelope(t: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def _hilbert_envelope(t: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    from scipy.signal import hilbert  # noqa: PLC0415 - heavy, loaded when used
     dt = np.diff(t)
     uniform = np.ptp(dt) <= 1e-9 * np.mean(dt)
     if uniform:

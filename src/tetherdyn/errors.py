@@ -7,7 +7,7 @@ one-line message; the command line prints that line and exits non-zero.
 from __future__ import annotations
 
 __all__ = ["TetherdynError", "InputError", "ScenarioError", "IntegrationError",
-           "require_finite", "require_positive"]
+           "TetherdynWarning", "require_finite", "require_positive"]
 
 
 class TetherdynError(Exception):
@@ -24,6 +24,11 @@ class ScenarioError(InputError):
 
 class IntegrationError(TetherdynError, RuntimeError):
     """Time integration failed (non-finite state, step size underflow)."""
+
+
+class TetherdynWarning(UserWarning):
+    """A questionable input that tetherdyn accepts, said in one line (e.g. a table whose
+    clock does not start at 0, rows of a wind table far apart)."""
 
 
 def require_finite(name: str, value: float) -> float:

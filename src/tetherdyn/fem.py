@@ -29,6 +29,7 @@ import numpy as np
 
 from . import banded
 from .errors import InputError
+from .limits import check_elements, check_graded
 
 __all__ = [
     "Mesh",
@@ -86,6 +87,7 @@ def uniform_mesh(elements: int) -> Mesh:
     n = elements
     if not isinstance(n, int | np.integer) or n < 1:
         raise InputError(f"mesh: number of elements must be a positive integer, got {n!r}")
+    n = check_elements(n)
     return Mesh(np.linspace(0.0, 1.0, int(n) + 1))
 
 
@@ -100,6 +102,8 @@ def graded_mesh(elements: int, ratio: float) -> Mesh:
         raise InputError("graded_mesh: needs elements >= 1 and a positive ratio")
     if n == 1 or ratio == 1.0:
         return uniform_mesh(n)
+    n = check_elements(n)
+    check_graded(n, float(ratio))
     q = ratio ** (1.0 / (n - 1))
     h = q ** np.arange(n)
     z = np.concatenate([[0.0], np.cumsum(h)]) / h.sum()

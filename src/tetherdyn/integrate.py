@@ -66,6 +66,7 @@ from scipy.linalg import get_blas_funcs, get_lapack_funcs
 from scipy.optimize import brentq
 
 from . import banded
+from . import limits as _limits
 from .deployment import Deployment
 from .errors import InputError, require_positive
 from .fem import Discretization, energies
@@ -148,6 +149,26 @@ class Solution:
     method: str = ""
     options: dict = field(default_factory=dict)
     nsolves: int = 0
+
+    def __post_init__(self) -> None:
+        # a finite but exploding state is a failure, not a result: cut at the first row
+        # beyond GROWTH_LIMIT lengths (reachable with events.slope_limit_rad = false)
+        if self.status < 0 or self.q_nondim.ndim != 3:   # failures already say so
+            return
+        j = _limits.first_explosion(self.q_nondim,
+                                    self.tether.deployment.length_nondim(self.t_nondim))
+        if j is None:
+            return
+        s = self.tether.system
+        ts = float(s.time_to_si(self.t_nondim[j]))
+        for name in ("t_nondim", "q_nondim", "v_nondim", "kinetic_nondim", "potential_nondim"):
+            object.__setattr__(self, name, getattr(self, name)[:j + 1])
+        object.__setattr__(self, "status", -1)
+        object.__setattr__(self, "event", "exploded")
+        object.__setattr__(self, "event_time_s", ts)
+        object.__setattr__(self, "message", (
+            f"the deflection exceeded {_limits.GROWTH_LIMIT:g} tether lengths at t = {ts:.6g} s: "
+            "the motion is unstable (the small-slope model stopped holding long before)"))
 
     # ------------------------------------------------------------- the model
     @property
@@ -305,9 +326,20 @@ class Stepper:
         return np.eye(len(rows)), out.reshape(len(rows), 3 * self.n)
 
     def _forces(self, ts) -> np.ndarray:
-        """Tip forces at the instants ``ts`` as an array (len(ts), k)."""
+        """Tip forces at the instants ``ts`` as an array (len(ts), k) (one vectorised call
+        where the model has ``tip_forces_nondim``)."""
+        many = getattr(self.m, "tip_forces_nondim", None)
+        if many is not None:
+            f = many(ts, self.k)
+            if f is None:
+                if self._zero_f.shape[0] < len(ts):
+                    self._zero_f = np.zeros((len(ts), self.k))
+                return self._zero_f[:len(ts)]
+            return f
         fs = [self.m.tip_force_nondim(tj, self.k) for tj in ts]
         if all(isinstance(f, float) and f == 0.0 for f in fs):
+            if self._zero_f.shape[0] < len(ts):
+                self._zero_f = np.zeros((len(ts), self.k))
             return self._zero_f[:len(ts)]
         out = np.empty((len(ts), self.k))
         for i, f in enumerate(fs):
@@ -351,6 +383,16 @@ class Gauss4(Stepper):
         self.scatter = (col * 10 + band).ravel()
         self.scatter7 = (col * 7 + band - 3).ravel()     # BLAS gbmv storage, kl = ku = 3
         self.bA = _GBA.tolist()
+        self.gw = np.array([*_GA.ravel(), *_GA2.ravel(), *_GC])   # constants of the kernel
+        kp = getattr(model, "kernel_parts_nondim", None)
+        parts = kp() if kp is not None else None
+        if parts is None and hasattr(model, "instant_coefficients_nondim"):
+            # time-dependent coefficients the kernel cannot evaluate: given per attempt
+            parts = (model.combine_parts_nondim([0.0], [((0, 0.0, 0.0, 0.0),)])[1],
+                     np.zeros(0), np.zeros((3, 1, 1)),
+                     np.array([0.0, 0.0, model.tip_mass_nondim, 0.0]))
+        self._kparts = parts            # None: the kernel gets formed rows (gauss4_step)
+        self._no_inst = np.zeros((0, 7))
 
     def _weights(self, h: float):
         """Rows: the four blocks ``delta_ij M_i + h a_ij G_i + h^2 (A^2)_ij K_i`` of the
@@ -408,7 +450,31 @@ class Gauss4(Stepper):
         q1 = q + h * v + (h * h * self.bA[0]) * a1 + (h * h * self.bA[1]) * a2
         return q1, v1
 
+    def _fused(self, t, h, q, v, adaptive):
+        """The attempt by one compiled call (:func:`tetherdyn.kernels.gauss4_attempt`)."""
+        c0, c1 = _GCL
+        if adaptive:
+            hh = 0.5 * h
+            tm = t + hh
+            ts = [t + c0 * hh, t + c1 * hh, tm + c0 * hh, tm + c1 * hh, t + c0 * h, t + c1 * h]
+        else:
+            ts = [t + c0 * h, t + c1 * h]
+        basis, brk, poly, par = self._kparts
+        inst = self._no_inst if brk.size else self.m.instant_coefficients_nondim(ts)
+        q1, v1, qm, vm, eq, ev, info = self.kn.gauss4_attempt(
+            basis, brk, poly, par, inst, np.array(ts), self._forces(ts), q, v, h, self.gw,
+            self.bA[0], self.bA[1], adaptive)
+        if info != 0:
+            raise np.linalg.LinAlgError("singular step matrix")
+        if not adaptive:
+            return Attempt(q1, v1, None, [(t, q, v, None, t + h, q1, v1, None)], 1)
+        return Attempt(q1, v1, None,
+                       [(t, q, v, None, t + hh, qm, vm, None),
+                        (t + hh, qm, vm, None, t + h, q1, v1, None)], 3, eq, ev)
+
     def attempt(self, t, h, q, v, a, adaptive):
+        if self.kn is not None and self._kparts is not None:
+            return self._fused(t, h, q, v, adaptive)
         if not adaptive:
             q1, v1 = self.single(t, h, q, v)
             return Attempt(q1, v1, None, [(t, q, v, None, t + h, q1, v1, None)], 1)
@@ -649,6 +715,50 @@ def _optional_positive(name: str, value, unit: str) -> float | None:
     return None if value is None else require_positive(name, value, unit)
 
 
+def _check_run(tether: Tether, q, v, t0: float, t1: float, t_eval, dt, max_step, rtol: float,
+               length_floor) -> None:
+    """Refuse, before any allocation, a run the numerics cannot take: ``rtol >= 1``, a
+    tether its net lift cannot hold at the start, a length floor not below the start,
+    a step below the round-off of the span, or a run over budget
+    (:func:`tetherdyn.limits.check_simulation`)."""
+    s = tether.system
+    if rtol >= 1.0:
+        raise InputError(f"rtol = {rtol:g} accepts any error (a relative tolerance must be "
+                         "below 1; integrator.rtol, e.g. 1e-6)")
+    ell0 = tether.state_nondim(t0)[0]
+    L0 = float(s.length_to_si(ell0))
+    weight = s.tether_mass_per_length * s.gravity * L0
+    if weight >= s.net_lift:
+        raise InputError(f"the net lift {s.net_lift:.4g} N cannot lift the initial tether: "
+                         f"{L0:.4g} m weighs {weight:.4g} N (zero base tension at "
+                         f"{s.zero_base_tension_length:.4g} m); raise buoyancy_n or shorten it")
+    if length_floor is not None and length_floor > ell0 * (1 + 1e-12):
+        raise InputError(f"length_floor_m = {s.length_to_si(length_floor):.6g} m is above "
+                         f"the length at the start, {L0:.6g} m (events.length_floor_m)")
+    span = t1 - t0
+    steps, how, opt = 1.0, "one step", "shorten the run (integrator.t_end_s)"
+    for h, name in ((max_step, "max_step_s"), (dt, "step_s")):
+        if h is not None:
+            _limits.check_step(h, t0, t1, to_si=s.time_to_si, option=f"integrator.{name}")
+            steps, how = math.ceil(span / h), f"span / {name}"
+            opt = f"raise integrator.{name} or shorten the run"
+    forced = tether.load.force_n is not None
+    if dt is None and (forced or np.any(q) or np.any(v)):
+        w = math.inf
+        for tj in (t0, t1):
+            Mj, _, Kj = tether.matrices_nondim(tj)
+            w = min(w, float(lowest_frequencies(Mj, Kj, 1)[0]))
+        if span * w / math.pi > steps:
+            steps, how = span * w / math.pi, "2 per period of mode 1"
+            opt = "shorten the run (integrator.t_end_s)"
+    rows = None if t_eval is None else int(np.size(t_eval))
+    _limits.check_simulation(
+        n=tether.n, columns=int(np.shape(q)[1]) if np.ndim(q) > 1 else 1, rows=rows,
+        span_nondim=span, steps=float(steps), to_si=s.time_to_si,
+        rows_option="integrator.output_points (t_eval_s)",
+        steps_option=opt, steps_detail=how)
+
+
 def simulate(
     tether: Tether,
     deflection_m: np.ndarray | None = None,
@@ -796,6 +906,7 @@ def simulate(
                              f"leaves the time span [{s.time_to_si(t0):.6g}, "
                              f"{s.time_to_si(t1):.6g}] s")
         t_eval = np.clip(t_eval, t0, t1)
+    _check_run(tether, q, v, t0, t1, t_eval, dt, max_step, rtol, length_floor)
 
     model = tether
     options = dict(method=method, rtol=rtol, atol=atol, step_s=step_s,
@@ -839,7 +950,19 @@ def simulate(
     out_v: list[np.ndarray] = []
     stride = [1, 0]                                      # record every stride-th step
 
+    # with t_eval the number of rows is known: written in place (no list of copies)
+    buf_q = buf_v = None
+    if t_eval is not None:
+        buf_q = np.empty((t_eval.size, n, k))
+        buf_v = np.empty((t_eval.size, n, k))
+
     def record(t, qq, vv):
+        if buf_q is not None:
+            i = len(out_t)
+            buf_q[i] = qq
+            buf_v[i] = vv
+            out_t.append(t)
+            return
         out_t.append(t)
         out_q.append(qq.copy())
         out_v.append(vv.copy())
@@ -858,8 +981,10 @@ def simulate(
     mode_cap = [math.inf, -1.0]                          # cap, l at last update
 
     def update_mode_cap(t):
+        if resolve_modes is None:
+            return
         ell = model.state_nondim(t)[0]
-        if resolve_modes is None or abs(ell - mode_cap[1]) <= 0.05 * mode_cap[1]:
+        if abs(ell - mode_cap[1]) <= 0.05 * mode_cap[1]:
             return
         Mt, _, Kt = model.matrices_nondim(t)
         w = lowest_frequencies(Mt, Kt, resolve_modes)[-1]
@@ -1041,16 +1166,28 @@ def simulate(
         else:
             message = f"reached the end of the time span at t = {s.time_to_si(t_end):.6g} s"
     tt = np.array(out_t)
-    Q = np.array(out_q).reshape(-1, n, k)
-    V = np.array(out_v).reshape(-1, n, k)
+    if buf_q is not None:
+        m_out = len(out_t)
+        Q, V = (buf_q, buf_v) if m_out == t_eval.size else (buf_q[:m_out].copy(),
+                                                            buf_v[:m_out].copy())
+    else:
+        Q = np.array(out_q).reshape(-1, n, k)
+        V = np.array(out_v).reshape(-1, n, k)
+    out_q.clear()
+    out_v.clear()
     # energies at the output times (paper eq. 25)
-    kin = np.zeros((tt.size, k))
-    pot = np.zeros((tt.size, k))
-    for i0 in range(0, tt.size, 2000):                  # chunks bound the (nt, 3, n) stacks
-        sl_ = slice(i0, i0 + 2000)
-        Mt, _, Kt = model.matrices_nondim(tt[sl_])
-        with np.errstate(over="ignore", invalid="ignore"):
-            kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
+    kparts = getattr(model, "kernel_parts_nondim", None) if kn is not None else None
+    kparts = kparts() if kparts is not None else None
+    if kparts is not None:                               # compiled, no (nt, 3, n) stacks
+        kin, pot = kn.energies(*kparts, tt, Q, V)
+    else:
+        kin = np.zeros((tt.size, k))
+        pot = np.zeros((tt.size, k))
+        for i0 in range(0, tt.size, 2000):              # chunks bound the (nt, 3, n) stacks
+            sl_ = slice(i0, i0 + 2000)
+            Mt, _, Kt = model.matrices_nondim(tt[sl_])
+            with np.errstate(over="ignore", invalid="ignore"):
+                kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
     return Solution(tether=tether, t_nondim=tt, q_nondim=Q, v_nondim=V, kinetic_nondim=kin,
                     potential_nondim=pot, status=status, message=message, event=event,
                     event_time_s=None if t_event is None else float(s.time_to_si(t_event)),

@@ -19,6 +19,14 @@ Kernels
     interleaved by node, half bandwidth 3) and its right-hand side, solves it by banded
     Gaussian elimination with partial pivoting (the algorithm of LAPACK ``gbtf2`` /
     ``gbtrs``) and updates ``(q, v)``.
+:func:`gauss4_attempt`
+    A whole ``gauss4`` attempt in one call: the per-instant coefficients at the stage
+    times (from the deployment polynomial, :func:`instants`, or given), the stage
+    matrices from the constant basis, one step or step doubling (three solves) and the
+    error estimate ``(q1 - qc) / 15``.
+:func:`instants`
+    ``(l, 2 ldot, k0..k3, tip damping)`` at instants from the deployment polynomial (the
+    arithmetic of :meth:`tetherdyn.model.Tether.state_nondim` and ``_weights``).
 :func:`alpha_step`
     One generalized-alpha step (Newmark and the explicit central scheme are the case
     ``am = af = 0``): right-hand side, tridiagonal solve with partial pivoting (the
@@ -38,7 +46,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["gauss4_step", "alpha_step", "hermite", "error_norm", "finite_sum", "slope"]
+__all__ = ["gauss4_step", "gauss4_attempt", "instants", "alpha_step", "hermite",
+           "error_norm", "finite_sum", "slope", "energies"]
 
 
 @njit(cache=True, nogil=True)
@@ -66,8 +75,119 @@ def gauss4_step(coef, basis, f, q, v, h, b0, b1):
     ``f`` (2, k) the tip forces at the two stages; ``q, v`` (n, k); ``b0, b1`` the
     weights ``(b A)_j`` of the displacement update.
     """
+    return _g4_solve(_combine(coef, basis), f, 0, q, v, h, b0, b1)
+
+
+@njit(cache=True, nogil=True)
+def instants(ts, breaks, poly, par):
+    """``(l, 2 ldot, k0, k1, k2, k3, d)`` (len(ts), 7) at the instants ``ts`` from the
+    deployment polynomial ``breaks``, ``poly`` (3, pieces, deg + 1) and ``par`` ``(Ft,
+    mt, tip mass, d)``: the floats of :meth:`tetherdyn.model.Tether.instant_coefficients_nondim`."""
+    m = ts.shape[0]
+    out = np.empty((m, 7))
+    nint = poly.shape[1]
+    nc = poly.shape[2]
+    Ft = par[0]
+    mt = par[1]
+    for j in range(m):
+        t = ts[j]
+        i = np.searchsorted(breaks, t, side="right") - 1
+        if i < 0:
+            i = 0
+        elif i >= nint:
+            i = nint - 1
+        tau = t - breaks[i]
+        y = np.zeros(3)
+        for d in range(3):
+            acc = 0.0
+            for p in range(nc):
+                acc = acc * tau + poly[d, i, p]
+            y[d] = acc
+        ell, ld, ldd = y[0], y[1], y[2]
+        out[j, 0] = ell
+        out[j, 1] = 2.0 * ld
+        out[j, 2] = ldd
+        out[j, 3] = -ld * ld / ell
+        out[j, 4] = (1.0 - mt * ldd) / ell
+        out[j, 5] = -(1.0 / Ft + ldd)
+        out[j, 6] = par[3]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _g4_rows(inst, j0, h, gw, tm):
+    """``coef`` (8, 6) of :func:`gauss4_step` from the instants ``j0, j0 + 1`` of
+    ``inst`` (the rows of ``Gauss4._weights`` through ``Tether.combine_parts_nondim``);
+    ``gw`` the Gauss constants ``(A00, A01, A10, A11, A2_00, A2_01, A2_10, A2_11, c0,
+    c1)``."""
+    h2 = h * h
+    coef = np.empty((8, 6))
+    # (stage instant, cm, cg, ck) per row
+    js = (0, 0, 1, 1, 0, 0, 1, 1)
+    cms = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    cgs = (h * gw[0], h * gw[1], h * gw[2], h * gw[3], 0.0, 1.0, 0.0, 1.0)
+    cks = (h2 * gw[4], h2 * gw[5], h2 * gw[6], h2 * gw[7], 1.0, h * gw[8], 1.0, h * gw[9])
+    for r in range(8):
+        w = inst[j0 + js[r]]
+        cm = cms[r]
+        cg = cgs[r]
+        ck = cks[r]
+        coef[r, 0] = cm * w[0]
+        coef[r, 1] = cg * w[1] + ck * w[2]
+        coef[r, 2] = ck * w[3]
+        coef[r, 3] = ck * w[4]
+        coef[r, 4] = ck * w[5]
+        coef[r, 5] = cm * tm + cg * w[6]
+    return coef
+
+
+@njit(cache=True, nogil=True)
+def gauss4_attempt(basis, breaks, poly, par, inst, ts, f, q, v, h, gw, b0, b1, adaptive):
+    """A whole ``gauss4`` attempt from ``(q, v)`` with step ``h``: returns ``(q1, v1, qm,
+    vm, eq, ev, info)``.
+
+    ``ts`` the stage times: 2 (one step) or 6 with ``adaptive`` (the two half steps,
+    then the full step, as ``Gauss4.attempt`` takes them); ``f`` (len(ts), k) the tip
+    forces there. The per-instant coefficients come from the deployment polynomial
+    (:func:`instants`; ``breaks, poly, par`` of
+    :meth:`tetherdyn.model.Tether.kernel_parts_nondim`) or, when ``breaks`` is empty,
+    are ``inst`` (len(ts), 7) with ``par[2]`` the tip mass. Without ``adaptive`` ``qm,
+    vm, eq, ev`` are the new state again. ``info`` as :func:`gauss4_step` (of the first
+    failing solve).
+    """
+    if breaks.shape[0] > 0:
+        inst = instants(ts, breaks, poly, par)
+    tm = par[2]
+    if not adaptive:
+        bands = _combine(_g4_rows(inst, 0, h, gw, tm), basis)
+        q1, v1, info = _g4_solve(bands, f, 0, q, v, h, b0, b1)
+        return q1, v1, q1, v1, q1, v1, info
+    hh = 0.5 * h
+    bands = _combine(_g4_rows(inst, 0, hh, gw, tm), basis)
+    qm, vm, info = _g4_solve(bands, f, 0, q, v, hh, b0, b1)
+    if info != 0:
+        return qm, vm, qm, vm, qm, vm, info
+    bands = _combine(_g4_rows(inst, 2, hh, gw, tm), basis)
+    q1, v1, info = _g4_solve(bands, f, 2, qm, vm, hh, b0, b1)
+    if info != 0:
+        return q1, v1, qm, vm, q1, v1, info
+    bands = _combine(_g4_rows(inst, 4, h, gw, tm), basis)
+    qc, vc, info = _g4_solve(bands, f, 4, q, v, h, b0, b1)
     n, k = q.shape
-    bands = _combine(coef, basis)
+    eq = np.empty((n, k))
+    ev = np.empty((n, k))
+    for r in range(n):
+        for c in range(k):
+            eq[r, c] = (q1[r, c] - qc[r, c]) / 15.0
+            ev[r, c] = (v1[r, c] - vc[r, c]) / 15.0
+    return q1, v1, qm, vm, eq, ev, info
+
+
+@njit(cache=True, nogil=True)
+def _g4_solve(bands, f, j0, q, v, h, b0, b1):
+    """The step of :func:`gauss4_step` from formed ``bands`` (8, 3 n), forces
+    ``f[j0], f[j0 + 1]``."""
+    n, k = q.shape
     N = 2 * n
     # LAPACK gbsv storage, transposed: entry (r, c) at ab[c, 6 + r - c] (kl = ku = 3,
     # 3 rows of fill-in above)
@@ -94,8 +214,8 @@ def gauss4_step(coef, basis, f, q, v, h, b0, b1):
                     s += kb[r + 1] * q[r + 1, col] + pb[r + 1] * v[r + 1, col]
                 x[2 * r + i, col] = -s
     for col in range(k):
-        x[N - 2, col] += f[0, col]
-        x[N - 1, col] += f[1, col]
+        x[N - 2, col] += f[j0, col]
+        x[N - 1, col] += f[j0 + 1, col]
     info = _gbsv3(ab, x)
     q1 = np.empty((n, k))
     v1 = np.empty((n, k))
@@ -361,3 +481,42 @@ def slope(q, inv_dz, ell):
                 be = e
                 bc = c
     return best / ell, be, bc
+
+
+@njit(cache=True, nogil=True)
+def energies(basis, breaks, poly, par, ts, Q, V):
+    """Kinetic ``1/2 v^T M v`` and potential ``1/2 q^T K q`` energies (nt, k) of the
+    states ``Q, V`` (nt, n, k) at the instants ``ts``, with ``M, K`` formed per instant
+    from the constant basis and the deployment polynomial (``breaks, poly, par`` of
+    :meth:`tetherdyn.model.Tether.kernel_parts_nondim`; :func:`tetherdyn.fem.energies`
+    without the ``(nt, 3, n)`` stacks)."""
+    nt, n, k = Q.shape
+    inst = instants(ts, breaks, poly, par)
+    tm = par[2]
+    kin = np.zeros((nt, k))
+    pot = np.zeros((nt, k))
+    mb = np.empty(3 * n)
+    kb = np.empty(3 * n)
+    for it in range(nt):
+        w = inst[it]
+        for i in range(3 * n):
+            mb[i] = w[0] * basis[0, i] + tm * basis[5, i]
+            kb[i] = (w[2] * basis[1, i] + w[3] * basis[2, i] + w[4] * basis[3, i]
+                     + w[5] * basis[4, i])
+        for c in range(k):
+            sk = 0.0
+            sp = 0.0
+            for r in range(n):
+                ym = mb[n + r] * V[it, r, c]
+                yk = kb[n + r] * Q[it, r, c]
+                if r > 0:
+                    ym += mb[2 * n + r - 1] * V[it, r - 1, c]
+                    yk += kb[2 * n + r - 1] * Q[it, r - 1, c]
+                if r < n - 1:
+                    ym += mb[r + 1] * V[it, r + 1, c]
+                    yk += kb[r + 1] * Q[it, r + 1, c]
+                sk += V[it, r, c] * ym
+                sp += Q[it, r, c] * yk
+            kin[it, c] = 0.5 * sk
+            pot[it, c] = 0.5 * sp
+    return kin, pot

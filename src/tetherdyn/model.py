@@ -42,8 +42,15 @@ The integrators (:mod:`tetherdyn.integrate`) and the stability analysis
 ``combine_parts_nondim(t, weights)`` (optional)
     The same as two factors ``(coef, basis)``, ``coef @ basis``, for the compiled
     kernels; a model without it is served through ``combine_nondim``.
+``kernel_parts_nondim()`` (optional)
+    What a compiled kernel needs to form the per-instant coefficients and the stage
+    matrices itself (:meth:`Tether.kernel_parts_nondim`); ``None`` where it cannot (then
+    ``instant_coefficients_nondim(t)`` gives the coefficients of the instants).
 ``tip_force_nondim(t)``
     Force on the aerostat's unknown: ``0.0`` or an array broadcastable to ``(k,)``.
+``tip_forces_nondim(t, columns)`` (optional)
+    The same at many instants: ``None`` (no force) or an array ``(len(t), columns)``;
+    one vectorised call where the force function offers it (``force_n.many``).
 ``tip_mass_nondim``
     Mass of the aerostat's lateral motion (aerostat plus added mass).
 """
@@ -163,6 +170,20 @@ class Tether:
                                          for i in range(c.shape[1])])
         object.__setattr__(self, "_c2", [tuple(float(d[i]) for d in d2)
                                          for i in range(c.shape[1])])
+        # the same coefficients for the compiled kernels: (3, pieces, deg + 1), the
+        # derivatives' padded in front with zeros (Horner's rule gives the same floats)
+        kc = np.zeros((3, c.shape[1], deg + 1))
+        for r, cs in enumerate((self._c0, self._c1, self._c2)):
+            for i, row in enumerate(cs):
+                if row:
+                    kc[r, i, deg + 1 - len(row):] = row
+        kx = np.array(self._x)
+        kpar = np.array([s.Ft, s.mt, self.tip_mass_nondim,
+                         np.nan if self._damping_const is None else self._damping_const])
+        for a in (kc, kx, kpar):
+            a.setflags(write=False)
+        object.__setattr__(self, "_kernel_parts",
+                           None if self._damping_const is None else (basis, kx, kc, kpar))
 
     # ------------------------------------------------------------------ SI views
     @property
@@ -239,6 +260,29 @@ class Tether:
             out.append(y)
         return out[0], out[1], out[2]
 
+    def tip_forces_nondim(self, t, columns: int = 1) -> np.ndarray | None:
+        """:meth:`tip_force_nondim` at the instants ``t``: ``None`` without a force, else
+        an array ``(len(t), columns)``. A force function with a ``many`` attribute (the
+        wind loads of :func:`tetherdyn.wind.tip_load`) is called once for all instants
+        (``many(times_s)`` returning ``(len(t),)`` or ``(len(t), columns)``)."""
+        force = self.load.force_n
+        if force is None:
+            return None
+        many = getattr(force, "many", None)
+        out = np.empty((len(t), columns))
+        if many is None:
+            for i, tj in enumerate(t):
+                out[i] = self.tip_force_nondim(tj, columns)
+            return out
+        s = self.system
+        f = np.asarray(many(s.time_to_si(np.asarray(t, dtype=float))), dtype=float)
+        f = f.reshape(len(t), -1) / s.force_scale
+        if f.shape[1] not in (1, columns):
+            raise InputError(f"load.force_n returned {f.shape[1]} columns; expected 1 or "
+                             f"{columns}")
+        out[:] = f
+        return out
+
     def tip_damping_nondim(self, t: float) -> float:
         """Lateral damping on the aerostat at nondimensional time ``t``."""
         if self._damping_const is not None:
@@ -266,6 +310,24 @@ class Tether:
         k0, k1, k2, k3 = stiffness_coefficients(ell, ld, ldd, self._Ft, self._mt)
         d = self._damping_const
         return ell, 2.0 * ld, k0, k1, k2, k3, d if d is not None else self.tip_damping_nondim(t)
+
+    def instant_coefficients_nondim(self, t) -> np.ndarray:
+        """The per-instant coefficients ``(l, 2 ldot, k0, k1, k2, k3, tip damping)`` of
+        the basis matrices at the instants ``t``, shape ``(len(t), 7)`` (what the
+        compiled kernels form the stage matrices from, with the tip mass)."""
+        return np.array([self._weights(tj) for tj in t]).reshape(len(t), 7)
+
+    def kernel_parts_nondim(self):
+        """``(basis, breaks, poly, params)`` for the compiled kernels, or ``None`` when
+        the tip damping depends on time (then :meth:`instant_coefficients_nondim`).
+
+        ``basis`` (6, 3 n) as in :meth:`combine_parts_nondim`; ``breaks`` and ``poly``
+        (3, pieces, deg + 1) the deployment polynomial of :meth:`state_nondim` (value,
+        first and second derivative, Horner coefficients per piece); ``params`` ``(Ft,
+        mt, tip mass, tip damping)``. A kernel evaluating these gives the same floats as
+        :meth:`combine_parts_nondim` (read-only arrays).
+        """
+        return self._kernel_parts
 
     def combine_nondim(self, t, rows) -> np.ndarray:
         """Linear combinations of ``M, G, K`` at instants ``t`` (nondimensional).

@@ -250,33 +250,85 @@ def chart_figure(ds: xr.Dataset, *, title: str | None = None):
     return fig
 
 
-def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bool = False):
+def _length_axis(ax, t, length_m) -> None:
+    """A twin axis on top of ``ax`` labelling its time ticks with the tether length [km]
+    at those times (any profile: ticks, not a monotonic transform)."""
+    top = ax.twiny()
+    lo, hi = ax.get_xlim()
+    top.set_xlim(lo, hi)
+    ticks = [x for x in ax.get_xticks() if lo <= x <= hi and t[0] <= x <= t[-1]]
+    top.set_xticks(ticks)
+    top.set_xticklabels([f"{np.interp(x, t, length_m) / 1e3:.3g}" for x in ticks])
+    top.set_xlabel("tether length [km]", fontsize=8)
+    top.tick_params(labelsize=7)
+
+
+def _thin_ticks(ax, min_frac: float = 0.08) -> None:
+    """Drop y ticks closer than ``min_frac`` of the axis height to a kept one (a
+    symmetric-log axis labels 0 and +-linthresh next to each other); 0 is kept first."""
+    lo, hi = ax.get_ylim()
+    T = ax.yaxis.get_transform().transform
+    a, b = (float(v) for v in T(np.array([lo, hi])))
+    ticks = [y for y in ax.get_yticks() if min(lo, hi) <= y <= max(lo, hi)]
+    if b == a or len(ticks) < 2:
+        return
+    frac = {y: (float(T(np.array([y]))[0]) - a) / (b - a) for y in ticks}
+    order = sorted(ticks, key=lambda y: (y != 0.0, abs(frac[y] - 0.5)))
+    kept: list[float] = []
+    for y in order:
+        if all(abs(frac[y] - frac[k]) >= min_frac for k in kept):
+            kept.append(y)
+    ax.set_yticks(sorted(kept))
+    ax.set_ylim(lo, hi)
+
+
+def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bool = False,
+                      length_axis: bool = False):
     """Real and imaginary parts of the tracked eigenvalues against time (paper Figs. 9,
-    11): one line per mode; ``si`` for 1/s against seconds."""
-    fig, ax = new_figure(nrows=2, ncols=1, width=6.4, height=5.2, sharex=True)
+    11): one line per mode; ``si`` for 1/s against seconds, ``length_axis`` for the
+    tether length [km] on a twin axis on top.
+
+    Real parts within the classification's tolerance of zero (``|Re lam| <= rtol
+    |lam|``, round-off of a neutral mode) are drawn at zero, so that they neither read
+    as growth nor crowd the symmetric-log axis with labels of 1e-13."""
+    fig, ax = new_figure(nrows=2, ncols=1, width=6.4, height=5.6 if length_axis else 5.2,
+                         sharex=True)
     t = history.time_s if si else history.t_nondim
     lam = history.eigenvalue_1_s if si else history.lam_nondim
+    noise = np.abs(history.lam_nondim.real) <= history.rtol * np.abs(history.lam_nondim)
+    re_plot = np.where(noise, 0.0, lam.real)
     for j in range(history.k):
-        ax[0].plot(t, lam[:, j].real, f"C{j}", label=f"mode {j + 1}")
+        ax[0].plot(t, re_plot[:, j], f"C{j}", label=f"mode {j + 1}")
         ax[1].plot(t, lam[:, j].imag, f"C{j}")
     unit = " [1/s]" if si else ""
     ax[0].axhline(0.0, color="k", lw=0.6)
-    re = np.abs(lam.real[np.isfinite(lam.real)])
+    re = np.abs(re_plot[np.isfinite(re_plot)])
     if np.any(re > 0):
         big = float(re.max())
-        ax[0].set_yscale("symlog", linthresh=max(float(re[re > 0].min()), 1e-9 * big))
+        lt = max(float(re[re > 0].min()), 1e-6 * big)
+        ax[0].set_yscale("symlog", linthresh=lt)
+        if not np.any(re_plot > 0):        # nothing grows: no positive half to label
+            ax[0].set_ylim(top=lt)
+        elif not np.any(re_plot < 0):
+            ax[0].set_ylim(bottom=-lt)
     im = lam.imag[np.isfinite(lam.imag)]
     if np.any(im > 0) and np.all(im >= 0):
         ax[1].set_yscale("symlog", linthresh=float(im[im > 0].min()))
         ax[1].set_ylim(bottom=0.0)
     ax[0].set(ylabel="Re lambda" + unit)
-    ax[1].set(ylabel="Im lambda" + unit, xlabel="time [s]" if si else "tbar")
+    ax[1].set(ylabel="Im lambda" + (" [rad/s]" if si else ""),
+              xlabel="time [s]" if si else "tbar")
     ax[0].legend(fontsize=7)
     unstable = ~history.stable
     if np.any(unstable):
         t0 = t[np.argmax(unstable)]
         for a in ax:
             a.axvline(t0, color="r", lw=0.6, ls=":")
+    for a in ax:
+        if a.get_yscale() == "symlog":
+            _thin_ticks(a)
+    if length_axis:
+        _length_axis(ax[0], t, history.length_m)
     if title:
         fig.suptitle(title)
     return fig
@@ -289,14 +341,20 @@ def _mark(ax, crit, cont):
         ax.axvline(cont.t_nondim, color="r", ls=":", lw=0.7, label="t* continuum")
 
 
-def _time_figure(sc, tether, sol, crit, cont, what):
+def _time_figure(sc, tether, sol, crit, cont, what, *, si: bool = False):
     """One time-domain figure (``what``: deflection, energies or scaled) of a run of
-    :func:`~tetherdyn.charts.run_with_critical_times` (nondimensional axes)."""
+    :func:`~tetherdyn.charts.run_with_critical_times` (nondimensional axes; ``si``: time
+    in seconds with the tether length in km on a twin axis). The title gives the
+    deployment's rate of largest magnitude (the cruise of a start-cruise-stop)."""
     dep = tether.deployment
-    vt = float(dep.rate_nondim(dep.horizon_nondim[0]))
-    t = sol.t_nondim
+    t0, t1 = dep.horizon_nondim
+    grid = np.union1d(np.linspace(t0, t1, 2001), dep.ppoly.x)
+    rates = np.asarray(dep.rate_nondim(grid[(grid >= t0) & (grid <= t1)]), dtype=float)
+    vt = float(rates[np.argmax(np.abs(rates))])
+    s = tether.system
+    t = s.time_to_si(sol.t_nondim) if si else sol.t_nondim
     total = sol.total_nondim
-    fig, ax = new_figure(width=6.4, height=3.2)
+    fig, ax = new_figure(width=6.4, height=3.6 if si else 3.2)
     if what == "deflection":
         node = min(sc["stability"]["node"], tether.n)
         ax.plot(t, sol.q_nondim[:, node - 1, 0], lw=0.8, label=f"node {node + 1}")
@@ -314,10 +372,21 @@ def _time_figure(sc, tether, sol, crit, cont, what):
     else:  # scaled tip
         ax.plot(t, sol.tip_nondim[:, 0] / sol.length_nondim, lw=0.8, label="q_end / l")
         ax.set_ylabel("q_end / l")
-    _mark(ax, crit, cont)
-    ax.set_xlabel("time tbar = t c / L0")
+    if si:
+        if crit.found:
+            ax.axvline(crit.time_s, color="k", ls="--", lw=0.7, label=f"t* FE ({crit.kind})")
+        if cont.found:
+            ax.axvline(cont.time_s, color="r", ls=":", lw=0.7, label="t* continuum")
+        ax.set_xlabel("time [s]")
+        _length_axis(ax, t, sol.length_m)
+        head = (f"{'pay-out' if vt > 0 else 'reel-in' if vt < 0 else 'hold'} at "
+                f"{abs(s.rate_to_si(vt)):.4g} m/s (vt = {vt:.4g})")
+    else:
+        _mark(ax, crit, cont)
+        ax.set_xlabel("time tbar = t c / L0")
+        head = f"vt = {vt:g}"
     ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"vt = {vt:g}, {tether.n} elements; {sol.message}", fontsize=8)
+    ax.set_title(f"{head}, {tether.n} elements; {sol.message}", fontsize=8)
     return fig
 
 

@@ -22,6 +22,7 @@ import html
 import io
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,34 @@ class Verdict:
     mode: str = "none"
     safe_ceiling_fe_m: float | None = None
     required_buoyancy_fe_n: float | None = None
+    caveats: tuple[str, ...] = ()
+    target_length_m: float | None = None
+
+    @property
+    def margin_m(self) -> float | None:
+        """Safe ceiling (continuum) less the deployment's greatest length [m]."""
+        if self.safe_ceiling_m is None or self.target_length_m is None:
+            return None
+        return self.safe_ceiling_m - self.target_length_m
+
+    @property
+    def headline(self) -> tuple[str, str]:
+        """``(word, sentence)``: ``STABLE`` / ``UNSTABLE``, qualified by every caveat
+        (a run outside the model's range or stopped early is not a plain STABLE)."""
+        if self.stable and not self.caveats:
+            return "STABLE", "No divergence during the deployment."
+        if self.stable:
+            return ("STABLE (linear model)", "but " + "; and ".join(self.caveats) + ".")
+        sentence = (f"{self.mode.capitalize()} at t* = {self.critical_time_s:.1f} s "
+                    f"(tether length {eng(self.critical_length_m, 'm')}).")
+        if self.caveats:
+            sentence += " Also: " + "; ".join(self.caveats) + "."
+        return "UNSTABLE", sentence
+
+    @property
+    def css_class(self) -> str:
+        """``stable``, ``caution`` (stable with caveats) or ``unstable``."""
+        return "unstable" if not self.stable else ("caution" if self.caveats else "stable")
 
 
 @dataclass(frozen=True)
@@ -87,6 +116,27 @@ class Report:
     figures: Sequence[tuple[str, bytes]]            # (caption, PNG bytes)
     warnings: Sequence[str] = field(default_factory=tuple)
     summary: Sequence[tuple[str, str, str]] = field(default_factory=tuple)
+    actions: Sequence[str] = field(default_factory=tuple)
+    created: str = ""                                # ISO date and time of the analysis
+    version: str = ""                                # tetherdyn.__version__
+    scenario_text: str = ""                          # the scenario file as read
+
+
+def eng(x: float | None, unit: str, digits: int = 4) -> str:
+    """Engineering spelling of a value in SI ``unit``: ``257.5 kN``, ``9.713 km``,
+    ``1.205 kg/m^3`` (no ``2.5753e+05 N``); an em dash for None."""
+    if x is None or not np.isfinite(x):
+        return "\u2014" if x is None else f"{x} {unit}".rstrip()
+    prefixes = {"N": ((1e6, "MN"), (1e3, "kN")), "m": ((1e3, "km"),),
+                "kg": ((1e3, "t"),), "J": ((1e9, "GJ"), (1e6, "MJ"), (1e3, "kJ"))}
+    for scale, name in prefixes.get(unit, ()):
+        if abs(x) >= scale:
+            return f"{x / scale:.{digits}g} {name}"
+    if x != 0 and (abs(x) >= 1e6 or abs(x) < 1e-3):
+        m, e = f"{x:.{digits - 1}e}".split("e")
+        m = m.rstrip("0").rstrip(".")
+        return f"{m} x 10^{int(e)} {unit}".rstrip()
+    return f"{x:.{digits}g} {unit}".rstrip()
 
 
 # ----------------------------------------------------------------------- analysis
@@ -152,6 +202,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         required_buoyancy_n=None if need is None else float(need.buoyancy_n),
         required_buoyancy_fe_n=None if need is None else float(need.fe_buoyancy_n),
         mode=crit.kind,
+        caveats=tuple(caveats(sc, incl, sol, s.time_to_si(t0))),
+        target_length_m=float(np.max(L)) if vmax > 0 else None,
     )
 
     ts = s.time_to_si(sol.t_nondim - t0)
@@ -226,49 +278,99 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     figs.append(("Tip response: aerostat deflection, largest tether inclination and the "
                  "tether length (dashed: the finite-element critical time t*).", _png(fig)))
 
+    f = cs.forced
+    wind = (f.wind.describe() if f.wind is not None else "none") if "wind" in sc else \
+        "none (no [wind] section)"
+    aero = (f"{f.model.name} model; added air mass {eng(f.model.added_mass(s), 'kg')}"
+            if "wind" in sc else "no aerodynamic load")
+    try:
+        atmosphere = sc.build_atmosphere(s).describe()
+        lift = sc.build_lift(s).describe()
+    except InputError as exc:  # pragma: no cover - validated with the scenario
+        atmosphere = lift = str(exc)
+    L_start = s.length_to_si(dep.length_nondim(t0))
+    L_end = s.length_to_si(dep.length_nondim(t1))
     inputs = [
-        ("tether mass per length rhoA", f"{s.tether_mass_per_length:g}", "kg/m"),
-        ("aerostat mass m", f"{s.aerostat_mass:g}", "kg"),
-        ("buoyancy F_b", f"{s.buoyancy:g}", "N"),
-        ("net lift F = F_b - m g", f"{s.net_lift:.6g}", "N"),
-        ("aerostat radius r", f"{s.radius:g}", "m"),
-        ("gravity g", f"{s.gravity:g}", "m/s^2"),
-        ("air density", f"{s.air_density:g}", "kg/m^3"),
-        ("reference length L0", f"{s.reference_length:g}", "m"),
-        ("wave speed c = sqrt(F / rhoA)", f"{s.wave_speed:.6g}", "m/s"),
-        ("Ft = F / (rhoA g L0)", f"{s.Ft:.6g}", "1"),
-        ("mt = m / (rhoA L0)", f"{s.mt:.6g}", "1"),
+        ("tether mass per length rhoA", f"{s.tether_mass_per_length:g} kg/m", ""),
+        ("aerostat mass m", eng(s.aerostat_mass, "kg"), ""),
+        ("buoyancy F_b", eng(s.buoyancy, "N"), ""),
+        ("net lift F = F_b - m g", eng(s.net_lift, "N"), ""),
+        ("aerostat radius r", eng(s.radius, "m"), ""),
+        ("gravity g", f"{s.gravity:g} m/s^2", ""),
+        ("air density (linear model)", f"{s.air_density:g} kg/m^3", ""),
+        ("atmosphere ([atmosphere], nonlinear statics)", atmosphere, ""),
+        ("lift ([lift])", lift, ""),
+        ("wind ([wind])", wind, ""),
+        ("aerodynamics", aero, ""),
+        ("reference length L0", eng(s.reference_length, "m"), ""),
+        ("wave speed c = sqrt(F / rhoA)", f"{s.wave_speed:.4g} m/s", ""),
+        ("Ft = F / (rhoA g L0)", f"{s.Ft:.4g}", "1"),
+        ("mt = m / (rhoA L0)", f"{s.mt:.4g}", "1"),
         ("deployment", dep.description or dep.kind, ""),
-        ("duration", f"{dep.duration_s:.6g}", "s"),
-        ("initial / final length",
-         f"{s.length_to_si(dep.length_nondim(t0)):.6g} / "
-         f"{s.length_to_si(dep.length_nondim(t1)):.6g}", "m"),
-        ("largest pay-out rate", f"{vmax:.6g}", "m/s"),
+        ("duration", f"{dep.duration_s:.6g} s", ""),
+        ("initial / final length", f"{eng(L_start, 'm')} / {eng(L_end, 'm')}", ""),
+        ("largest pay-out rate", f"{vmax:.4g} m/s", ""),
         ("finite elements", f"{disc.n}" + (" (lumped mass)" if lumped else ""), ""),
     ]
     summary = [
-        ("largest tip deflection", f"{float(np.max(np.abs(tip_m))):.4g}", "m"),
-        ("largest inclination", f"{incl.peak_deg:.3g}", "deg"),
+        ("largest tip deflection", eng(float(np.max(np.abs(tip_m))), "m"), ""),
+        ("largest inclination", f"{incl.peak_deg:.3g} deg", ""),
         ("integration", sol.message, ""),
     ]
+    actions = []
+    for line in cs.summary().splitlines():    # what case-study prints to act on
+        head, _, rest = line.strip().partition(": ")
+        if head in ("action", "caution") and rest:
+            actions.append(("Caution: " if head == "caution" else "")
+                           + rest[0].upper() + rest[1:])
+    try:
+        text = Path(sc.source).read_text(encoding="utf-8")
+    except OSError:
+        text = "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    from . import __version__  # noqa: PLC0415 - the package imports this module lazily
+
     return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),
                   inputs=inputs, verdict=verdict, figures=figs, warnings=warnings,
-                  summary=summary)
+                  summary=summary, actions=actions,
+                  created=datetime.now().astimezone().isoformat(timespec="seconds"),
+                  version=__version__, scenario_text=text)
+
+
+def caveats(sc, incl, sol, t0_s: float) -> list[str]:
+    """What qualifies the verdict: the run left the linear model's small-angle range,
+    or stopped early (an event, or a failure), each in a few words."""
+    out = []
+    if incl.exceeded:
+        name = Path(sc.source).stem
+        out.append(f"outside its small-angle range from {eng(incl.first_length_m, 'm')} "
+                   f"(t = {incl.first_time_s - t0_s:.0f} s; {incl.peak_deg:.3g} deg): see the "
+                   f"nonlinear statics (tetherdyn case-study {name})")
+    if sol.status != 0:
+        out.append(f"the simulation stopped early at t = {sol.time_s[-1] - t0_s:.0f} s "
+                   f"({sol.message})")
+    return out
 
 
 # ---------------------------------------------------------------------------- HTML
 _CSS = """
 body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;color:#222}
-h1{font-size:1.5em} h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:1.6em}
-table{border-collapse:collapse} td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}
-td.num{text-align:right;font-variant-numeric:tabular-nums}
+h1{font-size:1.5em;overflow-wrap:anywhere}
+h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:1.6em}
+p.meta{color:#555;font-size:.9em}
+table{border-collapse:collapse;max-width:100%}
+td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left;overflow-wrap:anywhere}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 .verdict{padding:.8em 1em;border-radius:.4em;font-size:1.15em}
 .stable{background:#e3f4e3;border:1px solid #6a6}
+.caution{background:#fff4d6;border:1px solid #d9a400}
 .unstable{background:#fbe3e3;border:1px solid #c66}
-figure{margin:1em 0} figure img{max-width:100%} figcaption{font-size:.9em;color:#555}
+figure{margin:1em 0} figure img{max-width:100%;height:auto} figcaption{font-size:.9em;color:#555}
 li.warning{color:#8a4b00}
+pre{background:#f6f6f6;border:1px solid #ddd;padding:.6em;overflow-x:auto;font-size:.85em}
 """
 
+# Marks each figure with the width the browser decoded (data-natural-width) and the page
+# with the count (data-figures-decoded / -total on <body>); nothing visible.
 _CHECK_SCRIPT = """
 window.addEventListener('load', function () {
   var imgs = document.querySelectorAll('img'), ok = 0;
@@ -276,30 +378,24 @@ window.addEventListener('load', function () {
     im.setAttribute('data-natural-width', im.naturalWidth);
     if (im.complete && im.naturalWidth > 0) { ok += 1; }
   });
-  var p = document.getElementById('image-check');
-  p.textContent = ok + ' of ' + imgs.length + ' figures displayed';
-  p.setAttribute('data-decoded', ok);
-  p.setAttribute('data-total', imgs.length);
+  document.body.setAttribute('data-figures-decoded', ok);
+  document.body.setAttribute('data-figures-total', imgs.length);
 });
 """
 
 
 def _fmt(x: float | None, unit: str, digits: int = 5) -> str:
-    return "&mdash;" if x is None else f"{x:.{digits}g} {unit}".rstrip()
+    return "&mdash;" if x is None else html.escape(eng(x, unit, digits))
 
 
 def render_html(report: Report) -> str:
     """The report as one self-contained HTML page (figures embedded as data URIs)."""
     e = html.escape
     v = report.verdict
-    word = "STABLE" if v.stable else "UNSTABLE"
-    if v.stable:
-        sentence = "No divergence during the deployment."
-    else:
-        sentence = (f"{v.mode.capitalize()} at t* = {v.critical_time_s:.1f} s "
-                    f"(tether length {v.critical_length_m:.0f} m).")
+    word, sentence = v.headline
+    margin = v.margin_m
     rows = [
-        ("Verdict", word),
+        ("Verdict", e(word)),
         ("Critical time t* (finite elements)", _fmt(v.critical_time_s, "s")),
         ("Length at t* (finite elements)", _fmt(v.critical_length_m, "m")),
         ("Critical time t* (continuum limit)", _fmt(v.continuum_critical_time_s, "s")),
@@ -307,21 +403,36 @@ def render_html(report: Report) -> str:
         ("Safe ceiling at the fastest pay-out rate (continuum)", _fmt(v.safe_ceiling_m, "m")),
         ("Safe ceiling at the fastest pay-out rate (finite elements)",
          _fmt(v.safe_ceiling_fe_m, "m")),
+        ("Greatest length of the deployment (the target)", _fmt(v.target_length_m, "m")),
+        ("Margin to the target (continuum ceiling - target)",
+         "&mdash;" if margin is None else
+         e(("+" if margin >= 0 else "") + eng(margin, "m")
+           + (" (reachable)" if margin >= 0 else " (short)"))),
         ("Required net lift F to reach the greatest length (continuum)",
          _fmt(v.required_net_lift_n, "N")),
         ("Required buoyancy F_b (continuum)", _fmt(v.required_buoyancy_n, "N")),
         ("Required buoyancy F_b (finite elements)", _fmt(v.required_buoyancy_fe_n, "N")),
     ]
+    meta = [f"Scenario: <code>{e(report.source)}</code>"]
+    if report.created:
+        meta.append(f"analysed {e(report.created)}")
+    if report.version:
+        meta.append(f"tetherdyn {e(report.version)}")
     out = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f"<title>{e(report.title)}</title>", f"<style>{_CSS}</style>", "</head><body>",
         f"<h1>{e(report.title)}</h1>",
-        f"<p>Scenario file: <code>{e(report.source)}</code></p>",
+        f'<p class="meta" id="meta">{" &middot; ".join(meta)}</p>',
         "<h2>Verdict</h2>",
-        f'<div id="verdict" class="verdict {"stable" if v.stable else "unstable"}">'
-        f"<strong>{word}</strong> &mdash; {e(sentence)}</div>",
-        '<table id="verdict-table">',
+        f'<div id="verdict" class="verdict {v.css_class}">'
+        f"<strong>{e(word)}</strong> &mdash; {e(sentence)}</div>",
     ]
+    if report.actions:
+        out += ["<h2>Recommended action</h2>", '<ul id="actions">']
+        out += [f"<li>{e(a)}</li>" for a in report.actions]
+        out += ["</ul>"]
+    out += ['<table id="verdict-table">']
     out += [f"<tr><th>{e(k)}</th><td class=\"num\">{val}</td></tr>" for k, val in rows]
     out += ["</table>", "<h2>Warnings</h2>"]
     if report.warnings:
@@ -333,7 +444,7 @@ def render_html(report: Report) -> str:
                 "of the linear model.</p>"]
     out += ["<h2>Inputs</h2>", '<table id="inputs"><tr><th>quantity</th><th>value</th>'
             "<th>unit</th></tr>"]
-    out += [f"<tr><td>{e(q)}</td><td class=\"num\">{e(val)}</td><td>{e(u)}</td></tr>"
+    out += [f"<tr><td>{e(q)}</td><td>{e(val)}</td><td>{e(u)}</td></tr>"
             for q, val, u in report.inputs]
     out += ["</table>"]
     if report.summary:
@@ -347,8 +458,9 @@ def render_html(report: Report) -> str:
         out += [f'<figure id="figure-{k}"><img alt="{e(caption)}" '
                 f'src="data:image/png;base64,{b64}">',
                 f"<figcaption>Figure {k}. {e(caption)}</figcaption></figure>"]
-    out += ['<p id="image-check"></p>', f"<script>{_CHECK_SCRIPT}</script>",
-            "</body></html>", ""]
+    if report.scenario_text:
+        out += ["<h2>Scenario</h2>", f'<pre id="scenario-text">{e(report.scenario_text)}</pre>']
+    out += [f"<script>{_CHECK_SCRIPT}</script>", "</body></html>", ""]
     return "\n".join(out)
 
 

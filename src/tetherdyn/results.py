@@ -26,14 +26,16 @@ import os
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from ._version import __version__
 from .errors import InputError
 from .system import System
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "to_dataset",
@@ -88,6 +90,7 @@ def netcdf_attrs(attrs: Mapping[str, Any], *, prefix: str = "") -> dict[str, Any
 
 
 def _var(dims, data, units: str, long_name: str) -> xr.Variable:
+    import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
     return xr.Variable(dims, np.asarray(data), attrs={"units": units, "long_name": long_name})
 
 
@@ -151,6 +154,7 @@ def to_dataset(
     the scenario file's text, is kept as the attribute ``scenario_text``. Global
     attributes follow CF-1.10 (:func:`cf_attrs`).
     """
+    import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
     s = solution.deployment.system
     if system is not None and system != s:
         raise InputError("to_dataset: system differs from the one the solution was computed "
@@ -276,6 +280,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
 
 def read_netcdf(path: str | Path) -> xr.Dataset:
     """Load a dataset written by :func:`write_netcdf` into memory (file closed)."""
+    import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
     p = Path(path)
     if not p.is_file():
         raise InputError(f"results {p}: no such file")

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import reprlib
 import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -47,6 +48,7 @@ import numpy as np
 
 from . import deployment as _dep
 from . import initial as _init
+from . import limits as _limits
 from .aerodynamics import ConstantDrag, MorrisonDrag
 from .atmosphere import AtmosphereModel, ConstantAtmosphere, StandardAtmosphere
 from .errors import InputError, ScenarioError
@@ -68,7 +70,7 @@ from .rom import MODELS as ROM_MODELS
 from .rom import Comparison, compare_with_fe
 from .statics import StaticsProblem
 from .system import System, table1
-from .tables import check_abscissa, read_columns
+from .tables import check_abscissa, read_columns, read_text
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
 from .wind import INTERPOLATIONS as WIND_INTERPOLATIONS
 from .wind import MODELS as WIND_MODELS
@@ -94,6 +96,8 @@ __all__ = [
     "sections",
     "section",
     "load_scenario",
+    "find_scenario",
+    "packaged_scenarios",
     "scenario_from_dict",
     "schema_markdown",
     "run_scenario",
@@ -243,10 +247,15 @@ class Section:
         for f in self.fields:
             if f.name == name:
                 return f
-        raise ScenarioError(
-            f"[{self.name}]: unknown key {name!r}"
-            + _suggest(name, [f.name for f in self.fields])
-        )
+        names = [f.name for f in self.fields]
+        home = _home_of(name, self.name)
+        if home is not None and str(name).lower() not in {n.lower() for n in names}:
+            right = next(f.name for f in _SECTIONS[home].fields
+                         if f.name.lower() == str(name).lower())
+            raise ScenarioError(f"[{self.name}]: {right} belongs to [{home}], not "
+                                f"[{self.name}]")
+        raise ScenarioError(f"[{self.name}]: unknown key {_short(name)}"
+                            + _suggest(name, names))
 
     def defaults(self) -> dict[str, Any]:
         """Every key with its default value."""
@@ -284,14 +293,45 @@ def section(name: str) -> Section:
         raise ScenarioError(f"unknown section [{name}]" + _suggest(name, list(_SECTIONS))) from None
 
 
-def _suggest(name: str, candidates: list[str]) -> str:
-    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.5)
+def _suggest(name: str, candidates: list[str], *, valid: bool = True) -> str:
+    """``"; did you mean 'x'?"`` (case-insensitive), else the valid names (shortened;
+    nothing if not ``valid``)."""
+    name = str(name)
+    lower = {str(c).lower(): str(c) for c in candidates}
+    if name.lower() in lower:
+        return f"; did you mean {lower[name.lower()]!r}?"
+    close = difflib.get_close_matches(name.lower(), list(lower), n=1, cutoff=0.5)
     if close:
-        return f"; did you mean {close[0]!r}?"
-    return f"; valid: {', '.join(candidates)}" if candidates else ""
+        return f"; did you mean {lower[close[0]]!r}?"
+    if not valid or not candidates:
+        return ""
+    names = ", ".join(map(str, candidates))
+    if len(names) > 80:
+        names = names[:77].rsplit(",", 1)[0] + ", ..."
+    return f"; valid: {names}"
+
+
+def _home_of(key: str, here: str) -> str | None:
+    """The section (other than ``here``) that has a key called ``key`` (any case)."""
+    for sec in _SECTIONS.values():
+        if sec.name != here and any(f.name.lower() == str(key).lower() for f in sec.fields):
+            return sec.name
+    return None
 
 
 # ------------------------------------------------------------------------ validation
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxstring, _REPR.maxother = 2, 4, 3, 40, 40
+
+
+def _short(value: Any) -> str:
+    """A repr of at most about 60 characters, safe for deeply nested values."""
+    try:
+        return _REPR.repr(value)
+    except RecursionError:
+        return f"<nested {type(value).__name__}>"
+
+
 def _convert(value: Any, f: Field, where: str, folder: Path) -> Any:
     """Check ``value`` against the field's type; return it normalised."""
     for t in f.type.split("|"):
@@ -304,7 +344,7 @@ def _convert(value: Any, f: Field, where: str, folder: Path) -> Any:
         if t == "float" and isinstance(value, int | float):
             x = float(value)
             if not math.isfinite(x):
-                raise ScenarioError(f"{where} must be finite, got {value!r}")
+                raise ScenarioError(f"{where} must be finite, got {_short(value)}")
             if f.positive and x <= 0:
                 raise ScenarioError(f"{where} must be positive, got {x:g}"
                                     + (f" {f.unit}" if f.unit not in ("", "1") else ""))
@@ -316,8 +356,9 @@ def _convert(value: Any, f: Field, where: str, folder: Path) -> Any:
         if t == "str" and isinstance(value, str):
             if f.choices and value not in f.choices:
                 raise ScenarioError(
-                    f"{where} = {value!r} is not allowed; choose from "
-                    f"{', '.join(map(str, f.choices))}" + _suggest(value, list(f.choices))
+                    f"{where} = {_short(value)} is not allowed; choose from "
+                    f"{', '.join(map(str, f.choices))}"
+                    + _suggest(value, list(f.choices), valid=False)
                 )
             return value
         if t == "path" and isinstance(value, str) and value:
@@ -328,7 +369,7 @@ def _convert(value: Any, f: Field, where: str, folder: Path) -> Any:
         ):
             return tuple(float(x) for x in value)
     got = type(value).__name__
-    raise ScenarioError(f"{where} expects {f.describe_type()}, got {value!r} ({got})")
+    raise ScenarioError(f"{where} expects {f.describe_type()}, got {_short(value)} ({got})")
 
 
 def _defaults(sec: Section, folder: Path) -> dict[str, Any]:
@@ -342,7 +383,7 @@ def _defaults(sec: Section, folder: Path) -> dict[str, Any]:
 
 def _validate_section(sec: Section, raw: Mapping[str, Any], folder: Path) -> dict[str, Any]:
     if not isinstance(raw, Mapping):
-        raise ScenarioError(f"[{sec.name}] must be a table of keys, got {raw!r}")
+        raise ScenarioError(f"[{sec.name}] must be a table of keys, got {_short(raw)}")
     values = _defaults(sec, folder)
     for key, value in raw.items():
         f = sec.lookup(key)
@@ -433,6 +474,12 @@ class Scenario:
                     sec[key] = value
         return scenario_from_dict(raw, folder=self.folder, source=self.source)
 
+    def unused_sections(self, used) -> list[str]:
+        """Sections written in the scenario that a command using the sections ``used``
+        (names) ignores, in the file's order: for the command to report."""
+        keep = {str(u).strip("[]") for u in used}
+        return [name for name in self.raw if name in self.given and name not in keep]
+
     @property
     def lumped_mass(self) -> bool:
         """Whether the run lumps the string mass: ``[mesh] lumped_mass`` if given, else
@@ -506,7 +553,8 @@ class Scenario:
         try:
             mesh = uniform_mesh(n) if ratio == 1.0 else graded_mesh(n, ratio)
         except InputError as exc:
-            raise ScenarioError(f"{self.source}: [mesh]: {exc}") from None
+            msg = str(exc).removeprefix("mesh: ").removeprefix("graded_mesh: ")
+            raise ScenarioError(f"{self.source}: [mesh]: {msg}") from None
         return discretize(mesh)
 
     def build(self, *, load: TipLoad | None = None) -> Tether:
@@ -658,6 +706,23 @@ class Scenario:
                     f"the deployment (0, {s.time_to_si(t1 - t0):g}] s"
                 )
             t1 = min(t_end, t1)
+        rows = (v["output_points"] if v["output_interval_s"] is None
+                else (t1 - t0) / s.time_to_nondim(v["output_interval_s"]) + 2)
+        option = ("lower integrator.output_points" if v["output_interval_s"] is None
+                  else "raise integrator.output_interval_s")
+        try:
+            _limits.check_budget(
+                f"{self.source}: simulate", memory=32.0 * rows * self["mesh"]["elements"],
+                detail=f"{rows:.3g} output rows x {self['mesh']['elements']} nodes x 32 bytes",
+                option=option)
+        except InputError as exc:
+            raise ScenarioError(str(exc)) from None
+        floor = ev["length_floor_m"]
+        start_m = float(s.length_to_si(deployment.length_nondim(t0)))
+        if floor not in (None, False) and floor > start_m * (1 + 1e-12):
+            raise ScenarioError(f"{self.source}: events.length_floor_m = {floor:g} m is above "
+                                f"the length at the start, {start_m:.6g} m; lower it or set "
+                                "events.length_floor_m = false")
         if v["output_interval_s"] is not None:
             dt_out = s.time_to_nondim(v["output_interval_s"])
             t_eval = np.arange(t0, t1, dt_out)
@@ -678,7 +743,8 @@ class Scenario:
             if v["method"] not in METHODS:
                 raise ScenarioError(
                     f"{self.source}: integrator.method = {v['method']!r} is not allowed; "
-                    f"choose from {', '.join(METHODS)}" + _suggest(v["method"], list(METHODS))
+                    f"choose from {', '.join(METHODS)}"
+                    + _suggest(v["method"], list(METHODS), valid=False)
                 )
             opts["method"] = v["method"]
         if v["step_s"] is not None:
@@ -769,7 +835,8 @@ def scenario_from_dict(
     for name in data:
         if name not in _SECTIONS:
             raise ScenarioError(
-                f"{source}: unknown section [{name}]" + _suggest(name, list(_SECTIONS))
+                f"{source}: unknown section [{_short(name)[1:-1]}]"
+                + _suggest(name, list(_SECTIONS))
             )
     for name, sec in _SECTIONS.items():
         try:
@@ -789,25 +856,55 @@ def scenario_from_dict(
                     raw=MappingProxyType(raw), source=source, folder=folder)
 
 
+PACKAGED_DIR = Path(__file__).resolve().parent / "scenarios"
+"""Folder of the packaged scenarios (read them; never write here)."""
+
+
+def packaged_scenarios() -> dict[str, Path]:
+    """The packaged scenarios by name (file stem), sorted by name."""
+    return {p.stem: p for p in sorted(PACKAGED_DIR.glob("*.toml"))}
+
+
+def find_scenario(name_or_path: str | Path) -> Path:
+    """The scenario file meant by ``name_or_path``: an existing file, else the packaged
+    scenario of that name (``"fig14_gust_ascent"``, with or without ``.toml``); a name
+    that is neither is returned unchanged (reading it then says so)."""
+    p = Path(name_or_path)
+    text = str(name_or_path)
+    if p.exists() or "/" in text or "\\" in text:
+        return p
+    stem = text[:-5] if text.endswith(".toml") else text
+    return packaged_scenarios().get(stem, p)
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a TOML scenario file.
+    """Read and validate a TOML scenario file, or a packaged scenario by name
+    (:func:`packaged_scenarios`, e.g. ``load_scenario("case_study_1")``).
 
     Raises :class:`ScenarioError` for a missing or malformed file (naming the line) and
     for every schema violation.
     """
-    p = Path(path)
+    p = find_scenario(path)
     try:
-        text = p.read_bytes()
+        p.stat()
+        source = read_text(p, "scenario")
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     except FileNotFoundError:
-        raise ScenarioError(f"scenario {p}: no such file") from None
+        stem = p.name[:-5] if p.name.endswith(".toml") else p.name
+        raise ScenarioError(
+            f"scenario {p}: no such file, nor a packaged scenario of that name"
+            + _suggest(stem, list(packaged_scenarios())).replace("; valid: ", "; packaged: ")
+            + " (tetherdyn scenarios list)") from None
     except OSError as exc:
         raise ScenarioError(f"scenario {p}: {exc.strerror or exc}") from None
     try:
-        data = tomllib.loads(text.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise ScenarioError(f"scenario {p}: not a UTF-8 text file") from None
+        data = tomllib.loads(source)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {p}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"scenario {p}: arrays or tables nested too deeply to read "
+                            "(a scenario needs at most one level of lists)") from None
     return scenario_from_dict(data, folder=p.resolve().parent, source=str(p))
 
 
@@ -1250,6 +1347,9 @@ INTEGRATOR = register_section(Section(
 def _check_points(v: dict) -> None:
     if v["output_points"] is not None and v["output_points"] < 2:
         raise ScenarioError("integrator.output_points must be at least 2")
+    if v["rtol"] >= 1.0:
+        raise ScenarioError(f"integrator.rtol = {v['rtol']:g} accepts any error; a relative "
+                            "tolerance must be below 1 (e.g. 1e-6)")
 
 
 INITIAL = register_section(Section(
@@ -1292,9 +1392,12 @@ EVENTS = register_section(Section(
 
 OUTPUT = register_section(Section(
     "output",
-    "Files written by `tetherdyn simulate` (command-line options take precedence).",
+    "Files written by `tetherdyn simulate`, named inside its output folder (`-o/--out`; "
+    "`--csv` and `--plot` add the CSV and the figure).",
     fields=(
-        Field("directory", "path", "", ".", "Folder for the files below."),
+        Field("directory", "path", "", ".",
+              "Folder for the files below, inside the output folder of `tetherdyn "
+              "simulate` (`-o/--out`, default `./tetherdyn-out/<scenario name>/`)."),
         Field("netcdf", "str|false", "", "results.nc", "NetCDF file name; false: none."),
         Field("csv", "str|false", "", False, "CSV file name (time series); false: none."),
         Field("plots", "str|false", "", False,

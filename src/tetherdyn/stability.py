@@ -76,6 +76,7 @@ from . import banded
 from .deployment import Deployment
 from .errors import InputError
 from .fem import Discretization, discretize
+from .limits import check_budget
 from .model import Tether
 from .qep import (
     DENSE_MAX_N,
@@ -288,6 +289,17 @@ class EigenHistory:
         return ds
 
 
+def check_eigen_budget(n: int, instants: int, k: int, vectors: bool = True) -> None:
+    """Refuse an eigenvalue history over the budget (:func:`tetherdyn.limits.check_budget`):
+    memory instants x elements x modes x 16 bytes (the eigenvectors), work instants x
+    (elements^3 dense, or elements x modes x 200 sparse)."""
+    mem = 16.0 * instants * n * k * (1 if vectors else 0) + 24.0 * instants * k
+    per = float(n) ** 3 if n <= DENSE_MAX_N else 200.0 * n * k
+    check_budget("eigenvalues", memory=mem, work=instants * per,
+                 detail=f"{instants} instants x {n} elements x {k} modes",
+                 option="[stability] instants or modes")
+
+
 def eigenvalues(
     tether: Tether,
     times_s,
@@ -326,6 +338,7 @@ def eigenvalues(
     if t.ndim != 1 or t.size == 0:
         raise InputError("times_s must be a non-empty 1-D array of instants [s]")
     nt, n = t.size, disc.n
+    check_eigen_budget(n, nt, k, vectors)
     lam_out = np.empty((nt, k), dtype=complex)
     err_out = np.empty((nt, k))
     vec_out = np.empty((nt, n, k), dtype=complex) if vectors else None

@@ -52,9 +52,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_banded
 from scipy.optimize import brentq, root
@@ -66,6 +66,9 @@ from .errors import InputError, require_finite, require_positive
 from .results import netcdf_attrs
 from .system import System
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "StaticsProblem",
@@ -621,7 +624,9 @@ class Equilibrium:
 
     def to_dataset(self, attrs: dict | None = None) -> xr.Dataset:
         """The equilibrium as an ``xarray.Dataset`` (CF-1.10; units, long_name)."""
+        import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
         def v(dims, data, units, long_name):
+            import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
             return xr.Variable(dims, np.asarray(data), {"units": units,
                                                         "long_name": long_name})
 

@@ -212,8 +212,17 @@ class SweepResult:
 
 def _peak_inclination(sol: Solution) -> np.ndarray:
     """Largest element inclination [deg] over the run, per column (k,)."""
-    th = np.abs(inclination(sol.q_nondim, sol.disc.mesh.nodes, sol.length_nondim))
-    return np.degrees(th.max(axis=(0, 1)))
+    q, nodes, ell = sol.q_nondim, sol.disc.mesh.nodes, sol.length_nondim
+    if q.shape[0] == 0:
+        th = np.abs(inclination(q, nodes, ell))
+        return np.degrees(th.max(axis=(0, 1)))
+    # by blocks of output times: the same maxima without (nt, n, k) temporaries
+    step = max(1, 2**20 // max(1, q[0].size))
+    peak = None
+    for i in range(0, q.shape[0], step):
+        m = np.abs(inclination(q[i:i + step], nodes, ell[i:i + step])).max(axis=(0, 1))
+        peak = m if peak is None else np.maximum(peak, m)
+    return np.degrees(peak)
 
 
 def _nanmax0(a: np.ndarray) -> np.ndarray:
@@ -223,13 +232,21 @@ def _nanmax0(a: np.ndarray) -> np.ndarray:
 
 
 # -------------------------------------------------------------------- eigenvalues
+DENSE_SWEEP_MAX = 64
+"""Largest number of unknowns whose frozen frequencies a sweep finds densely."""
+
+
 def frozen_frequencies_nondim(tether: Tether, t_nondim, *, modes: int = 3) -> np.ndarray:
     """First ``modes`` natural angular frequencies (nondimensional) of ``tether`` frozen
     at nondimensional times ``t_nondim``: the imaginary parts of the quasi-static
     eigenvalues (:func:`tetherdyn.stability.eigenvalues`), increasing; ``(nt, modes)``.
     """
     t = np.asarray(t_nondim, dtype=float)
-    hist = stability.eigenvalues(tether, tether.system.time_to_si(t), k=modes, vectors=False)
+    # dense companion solves up to DENSE_SWEEP_MAX unknowns: about 3x faster than
+    # shift-invert ARPACK at 50 elements, the same frequencies to its tolerance (5e-11)
+    method = "dense" if tether.n <= DENSE_SWEEP_MAX else "auto"
+    hist = stability.eigenvalues(tether, tether.system.time_to_si(t), k=modes, vectors=False,
+                                 method=method)
     w = np.sort(np.abs(hist.lam_nondim.imag), axis=-1)
     return w[..., :modes]
 

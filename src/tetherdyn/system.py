@@ -20,6 +20,7 @@ import math
 from dataclasses import asdict, dataclass, replace
 
 from .errors import InputError, require_positive
+from .limits import check_system_ranges
 
 __all__ = ["System", "TABLE1", "table1"]
 
@@ -67,11 +68,17 @@ class System:
         }
         for name, unit in units.items():
             object.__setattr__(self, name, require_positive(name, getattr(self, name), unit))
+        check_system_ranges({name: getattr(self, name) for name in units})
         weight = self.aerostat_mass * self.gravity
         if self.buoyancy <= weight:
             raise InputError(
                 f"buoyancy {self.buoyancy:g} N does not exceed the aerostat's weight "
                 f"{weight:g} N: the net lift must be positive"
+            )
+        if self.buoyancy - weight < 1e-9 * self.buoyancy:
+            raise InputError(
+                f"net lift {self.buoyancy - weight:.3g} N is within round-off of the "
+                f"buoyancy {self.buoyancy:g} N (below 1e-9 of it); raise buoyancy_n"
             )
 
     # ----------------------------------------------------------------- derived, SI

@@ -6,14 +6,56 @@ columns present, numbers finite, the abscissa strictly increasing.
 
 from __future__ import annotations
 
+import codecs
 import csv
+import stat
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
 
-__all__ = ["read_columns", "check_abscissa"]
+__all__ = ["read_text", "read_columns", "check_abscissa", "MAX_TEXT_BYTES"]
+
+MAX_TEXT_BYTES = 64 * 2**20
+"""Largest scenario or table file read (64 MiB: far beyond any hand-written input)."""
+
+
+def read_text(path: str | Path, what: str = "table") -> str:
+    """The text of a small UTF-8 file (a leading byte-order mark is dropped).
+
+    Raises :class:`InputError` naming ``what`` and the file for a missing file, one that
+    is not a regular file (a folder, a FIFO, a device: reading those blocks or never
+    ends), one over :data:`MAX_TEXT_BYTES`, and a binary or non-UTF-8 file.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise InputError(f"{what} {p}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{what} {p}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(st.st_mode) else "not a regular file")
+        raise InputError(f"{what} {p}: is {kind}; give a regular file")
+    if st.st_size > MAX_TEXT_BYTES:
+        raise InputError(f"{what} {p}: {st.st_size} bytes is over the {MAX_TEXT_BYTES} "
+                         "bytes a scenario or table may have")
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{what} {p}: {exc.strerror or exc}") from None
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    if b"\x00" in data:
+        raise InputError(f"{what} {p}: a binary file (NUL bytes), not UTF-8 text")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(f"{what} {p}: not UTF-8 text (byte {exc.start + 1}, line {line})") \
+            from None
 
 
 def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:
@@ -24,12 +66,10 @@ def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, 
     non-finite value, fewer than two rows).
     """
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"table {p}: no such file")
-    with p.open(newline="") as fh:
-        # keep the physical line numbers (comments and blank lines count) for messages
-        numbered = [(k, line) for k, line in enumerate(fh, start=1)
-                    if line.strip() and not line.startswith("#")]
+    text = read_text(p, "table")
+    # keep the physical line numbers (comments and blank lines count) for messages
+    numbered = [(k, line) for k, line in enumerate(text.splitlines(), start=1)
+                if line.strip() and not line.lstrip().startswith("#")]
     if not numbered:
         raise InputError(f"table {p}: file is empty")
     (_, head_line), *body = numbered

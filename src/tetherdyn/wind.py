@@ -72,6 +72,7 @@ wind is ``u~ = u sqrt(rhoA / F) = u / c`` (its eq. 29): a gust
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -80,7 +81,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from .deployment import Deployment
-from .errors import InputError, require_finite, require_positive
+from .errors import InputError, TetherdynWarning, require_finite, require_positive
 from .model import TipLoad
 from .system import System
 from .tables import check_abscissa, read_columns
@@ -221,6 +222,10 @@ class RepresentativeProfile(WindField):
 
 INTERPOLATIONS = ("pchip", "linear")
 
+MAX_TABLE_SPACING_M = 2000.0
+"""Rows of a wind table further apart than this [m] are warned about (the packaged
+table has a row every 250 m; the shear between distant rows is a guess)."""
+
 
 @dataclass(frozen=True, eq=False)
 class TableProfile(WindField):
@@ -255,6 +260,17 @@ class TableProfile(WindField):
         if self.interpolation not in INTERPOLATIONS:
             raise InputError(f"{self.source}: unknown interpolation {self.interpolation!r}; "
                              f"choose from {', '.join(INTERPOLATIONS)}")
+        if z[0] > 0.0 and not self.extrapolate:
+            raise InputError(f"{self.source}: altitude_m starts at {z[0]:g} m, above the winch "
+                             "(0 m, the tether's first node); add a row at 0 m or set "
+                             "wind.extrapolate = true")
+        gaps = np.diff(z)
+        if gaps.max() > MAX_TABLE_SPACING_M:
+            k = int(np.argmax(gaps))
+            warnings.warn(f"{self.source}: rows at {z[k]:g} m and {z[k + 1]:g} m are "
+                          f"{gaps[k]:g} m apart, over {MAX_TABLE_SPACING_M:g} m: the shear "
+                          "between them is interpolated, not measured", TetherdynWarning,
+                          stacklevel=2)
         z.setflags(write=False)
         u.setflags(write=False)
         object.__setattr__(self, "altitude", z)
@@ -548,6 +564,14 @@ def tip_load(model: AeroModel, wind: WindField, deployment: Deployment) -> TipLo
     def force(t_s):
         L, v, _ = deployment.state_si(t_s)
         return tip_force(model, s, wind, L, v, t_s)[0]
+
+    def many(t_s):
+        # all instants in one call (the integrator's stage times): (m,) or (m, columns)
+        t_s = np.asarray(t_s, dtype=float).reshape(-1, 1)
+        L, v, _ = deployment.state_si(t_s)
+        return tip_force(model, s, wind, L, v, t_s)[0]
+
+    force.many = many
 
     if model.name == "drag":
         def damping(t_s):

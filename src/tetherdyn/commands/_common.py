@@ -8,6 +8,7 @@ import math
 import re
 import sys
 import warnings
+from pathlib import Path
 
 from ..errors import InputError
 
@@ -94,3 +95,62 @@ def one_line_warnings():
         if msg not in seen:
             seen.add(msg)
             print(f"tetherdyn: warning: {msg}", file=sys.stderr)
+
+
+# ------------------------------------------------------------------ the output rule
+OUTPUT_ROOT = Path("tetherdyn-out")
+"""Where every command writes by default: ``./tetherdyn-out/<scenario name>/``."""
+
+OUTPUT_RULE = (
+    "Output: every command that writes files writes them into -o/--out DIR, by default "
+    "./tetherdyn-out/<scenario name>/ (./tetherdyn-out/<command>/ for a command run "
+    "without a scenario), with files named by what they hold; nothing is written beside "
+    "the scenario file or into the installed package. SCENARIO is a scenario file or the "
+    "name of a packaged scenario (tetherdyn scenarios list)."
+)
+"""The output rule, said in ``tetherdyn --help`` and by each command's ``-o`` help."""
+
+_FILE_SUFFIXES = {".nc", ".csv", ".png", ".pdf", ".svg", ".html", ".txt", ".json"}
+_PACKAGE_DIR = Path(__file__).resolve().parent.parent
+
+
+def add_output_option(p: argparse.ArgumentParser, files: str, *,
+                      default: str = "<scenario name>") -> None:
+    """``-o/--out DIR``: the output folder (default ``./tetherdyn-out/<default>/``);
+    ``files`` names what is written there."""
+    p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR", dest="out",
+                   help=f"output folder (default: ./{OUTPUT_ROOT}/{default}/); writes "
+                        f"{files}")
+
+
+def scenario_name(scenario) -> str:
+    """The name of a scenario argument (file stem or packaged name)."""
+    name = Path(str(scenario)).name
+    return name[:-5] if name.endswith(".toml") else name
+
+
+def output_folder(out: Path | None, name: str) -> Path:
+    """The output folder: ``out``, or ``./tetherdyn-out/<name>/`` (the writers create
+    it with the first file, so a run that fails early leaves nothing behind).
+
+    Refuses a path that is an existing file or reads as a file name (``-o run.nc``: the
+    files are named by the command) and a folder inside the installed package."""
+    folder = Path(out) if out is not None else OUTPUT_ROOT / name
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"-o/--out {folder}: is a file; -o/--out names the output folder")
+    if not folder.exists() and folder.suffix.lower() in _FILE_SUFFIXES:
+        raise InputError(f"-o/--out {folder}: -o/--out names the output folder, not a file "
+                         "(the files are named by what they hold); e.g. -o "
+                         f"{folder.parent / folder.stem}")
+    resolved = folder.resolve()
+    if resolved == _PACKAGE_DIR or _PACKAGE_DIR in resolved.parents:
+        raise InputError(f"-o/--out {folder}: refusing to write into the installed package "
+                         f"({_PACKAGE_DIR}); choose a folder of your own")
+    return folder
+
+
+def add_scenario_argument(p: argparse.ArgumentParser, *, nargs: str | None = None,
+                          help: str = "scenario file or packaged scenario name") -> None:
+    """The positional ``SCENARIO`` (a file, or a packaged scenario's name)."""
+    kw = {} if nargs is None else {"nargs": nargs}
+    p.add_argument("scenario", type=Path, metavar="SCENARIO", help=help, **kw)

@@ -13,8 +13,17 @@ from ..charts import deployment_chart, write_chart_csv
 from ..errors import InputError
 from ..progress import progress_bar
 from ..results import write_netcdf
+from ..scenario import find_scenario
 from ..system import table1
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    check_positive,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
@@ -33,10 +42,12 @@ def register(sub) -> None:
             "with a constant-volume helium sphere: altitude, blow-by, winch angle and "
             "tension, touchdown) and writes CASE_statics.nc / .png."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("case", metavar="1|2|SCENARIO.toml", help="case study number or file")
-    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
-                   metavar="DIR", help="folder for the files (default tetherdyn-out)")
+    p.add_argument("case", metavar="1|2|SCENARIO",
+                   help="case study number, scenario file or packaged scenario name")
+    add_output_option(p, "CASE.nc/.png and CASE_statics.nc/.png (CASE: case_study_1, "
+                         "case_study_2 or the scenario's name)", default="CASE")
     add_mesh_option(p)
     p.add_argument("--eigen-points", type=int, default=120, metavar="N",
                    help="instants of the eigenvalue history (default 120)")
@@ -53,13 +64,14 @@ def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):
     check_positive("--eigen-points", eigen_points)
     if str(case) in ("1", "2"):
         which = str(case)
-    elif Path(str(case)).suffix == ".toml":
-        which = Path(str(case))
+    elif Path(str(case)).suffix == ".toml" or find_scenario(str(case)).exists():
+        which = find_scenario(str(case))
     else:
-        raise InputError(f"no case study {case!r}; choose 1, 2 or a scenario .toml file")
+        raise InputError(f"no case study {case!r}; choose 1, 2, a scenario .toml file or a "
+                         "packaged scenario's name (tetherdyn scenarios list)")
     with progress_bar(description=f"case study {case}", quiet=quiet) as cb:
         cs = run_case_study(which, mesh=mesh, eigen_points=eigen_points, callback=cb)
-    stem = f"case_study_{case}" if str(case) in ("1", "2") else Path(case).stem
+    stem = case_name(case)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     nc = write_netcdf(cs.to_dataset(), out / f"{stem}.nc")
@@ -72,22 +84,28 @@ def run_statics(cs, case, out_dir: Path):
     ``.png`` beside the case study's files; returns the result and the paths."""
     from ..plots import nonlinear_ascent_figure, save_figure  # noqa: PLC0415 - matplotlib
     na = nonlinear_ascent(cs)
-    stem = f"case_study_{case}" if str(case) in ("1", "2") else Path(case).stem
+    stem = case_name(case)
     out = Path(out_dir)
     nc = write_netcdf(na.to_dataset(), out / f"{stem}_statics.nc")
     png = save_figure(nonlinear_ascent_figure(na), out / f"{stem}_statics.png")
     return na, nc, png
 
 
+def case_name(case) -> str:
+    """``case_study_1``, ``case_study_2`` or the scenario's name."""
+    return f"case_study_{case}" if str(case) in ("1", "2") else scenario_name(case)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; the exit status is 0 whatever the verdict."""
     start = time.perf_counter()
-    cs, nc, png = run_case(args.case, args.output_dir, mesh=args.mesh,
+    out = output_folder(args.out, case_name(args.case))
+    cs, nc, png = run_case(args.case, out, mesh=args.mesh,
                            eigen_points=args.eigen_points, quiet=args.quiet)
     files = [nc, png]
     statics = None
     if not args.no_statics:
-        statics, *more = run_statics(cs, args.case, args.output_dir)
+        statics, *more = run_statics(cs, args.case, out)
         files += more
     if not args.quiet:
         print(cs.summary())

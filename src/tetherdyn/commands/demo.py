@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..scenario import load_scenario
-from ._common import add_quiet_option
+from ._common import OUTPUT_RULE, add_output_option, add_quiet_option, output_folder
 from .case_study import case_study_and_chart  # case study II and the deployment chart
 from .simulate import Outputs, run_scenario_to_files
 
@@ -25,23 +25,25 @@ def register(sub) -> None:
             "The paper's Table 1 aerostat paid out at 1.2 m/s with a smooth 60 s start and "
             "stop from 1 m to 9 km (50 elements, first mode with 0.01 m tip deflection). "
             "Writes demo.nc, demo.png and summary.txt to the output folder and prints the "
-            f"summary. Scenario: {DEMO_SCENARIO.name} in the package. Then runs case study "
+            f"summary. Scenario: the packaged {DEMO_SCENARIO.stem}. Then runs case study "
             "II (ascent toward 12 km in wind: verdict and action, and its nonlinear "
             "statics), the Table 1 deployment chart (case_study_2*.* and "
             "deployment_chart.*), and the Table 1 aerostat's nonlinear equilibrium at 9 km "
             "in a uniform 10 m/s wind with a small operating envelope "
             "(demo_equilibrium.nc, demo_envelope.nc/.png)."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("--out", type=Path, default=Path("tetherdyn-out"), metavar="DIR",
-                   help="output folder (default: %(default)s)")
+    add_output_option(p, "demo.nc, demo.png, summary.txt, case_study_2*.*, "
+                         "deployment_chart.*, demo_equilibrium.nc, demo_envelope.*",
+                      default="demo")
     add_quiet_option(p, "no progress bar and no summary on stdout")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo; exit status 1 when the integration failed."""
-    out = args.out
+    out = output_folder(args.out, "demo")
     outputs = Outputs(netcdf=out / "demo.nc", plot=out / "demo.png",
                       summary=out / "summary.txt")
     ds, text = run_scenario_to_files(load_scenario(DEMO_SCENARIO), outputs, quiet=args.quiet,

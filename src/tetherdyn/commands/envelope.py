@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -14,11 +13,16 @@ from ..operating import LIMITS, operating_envelope, write_envelope
 from ..progress import progress_bar
 from ..scenario import envelope_lengths, load_scenario
 from ._common import (
+    OUTPUT_RULE,
     add_mesh_option,
+    add_output_option,
     add_quiet_option,
+    add_scenario_argument,
     check_positive,
     one_line_warnings,
+    output_folder,
     parse_quantities,
+    scenario_name,
 )
 
 
@@ -36,16 +40,16 @@ def register(sub) -> None:
             "exhausted), and write the table (CSV and NetCDF) and its figure to the "
             "output folder."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    add_scenario_argument(p)
     p.add_argument("--wind-speeds", nargs="+", metavar="U",
                    help="wind speeds [m/s, km/h]: values or START:STOP:STEP (0:25:5); "
                         "default [envelope] wind_speeds_m_s")
     p.add_argument("--lengths", nargs="+", metavar="L",
                    help="increasing tether lengths (m, km): values or START:STOP:STEP "
                         "(1km:9km:500m); default [envelope] lengths_m")
-    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
-                   metavar="DIR", help="output folder (default tetherdyn-out)")
+    add_output_option(p, "SCENARIO_envelope.csv/.nc/.png")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
     p.set_defaults(func=run)
@@ -106,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{sc.source}: envelope.wind = \"profile\" needs a [wind] "
                              "profile (profile = \"none\")")
     elements = args.mesh if args.mesh is not None else env["elements"]
-    stem = Path(args.scenario).stem
+    stem = scenario_name(args.scenario)
     start = time.perf_counter()
     with one_line_warnings(), progress_bar(description="envelope", quiet=args.quiet) as cb:
         ds = operating_envelope(problem, speeds, lengths, profile=profile,
@@ -115,8 +119,7 @@ def run(args: argparse.Namespace) -> int:
                                 min_elevation_deg=env["min_elevation_deg"], callback=cb)
     wall = time.perf_counter() - start
     ds.attrs.update(scenario=str(args.scenario), wall_time_s=wall)
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out, stem)
     files = [write_envelope(ds, out / f"{stem}_envelope.csv"),
              write_envelope(ds, out / f"{stem}_envelope.nc"),
              save_figure(plot_envelope(ds, title=f"{stem}: operating envelope"),

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from pathlib import Path
 
 from ..errors import InputError
 from ..fem import Mesh, uniform_mesh
@@ -15,11 +14,16 @@ from ..scenario import load_scenario
 from ..statics import Equilibrium, StaticsProblem, solve_equilibrium
 from ..tethermodel import HorizontalWind
 from ._common import (
+    OUTPUT_RULE,
     add_mesh_option,
+    add_output_option,
     add_quiet_option,
+    add_scenario_argument,
     check_positive,
     one_line_warnings,
+    output_folder,
     parse_quantity,
+    scenario_name,
 )
 from .plan import add_system_options, system_from_args
 
@@ -44,17 +48,18 @@ def register(sub) -> None:
             "options change it). Beyond touchdown the grounded state is reported (the "
             "airborne part at the touchdown length, the rest on the ground)."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", type=Path, nargs="?", metavar="SCENARIO.toml",
-                   help="scenario file (default: the Table 1 aerostat)")
+    add_scenario_argument(p, nargs="?", help="scenario file or packaged scenario name "
+                          "(default: the Table 1 aerostat)")
     p.add_argument("--length", metavar="L",
                    help="unstretched tether length (m, or with km: 9km); default: the "
                         "scenario's final deployment length")
     p.add_argument("--wind-speed", metavar="U",
                    help="uniform wind speed [m/s, km/h] from [wind] direction_deg (default "
                         "270, a westerly), instead of the scenario's wind profile")
-    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
-                   metavar="DIR", help="output folder (default tetherdyn-out)")
+    add_output_option(p, "SCENARIO_equilibrium.nc/.png (table1_equilibrium.* without "
+                         "a scenario, whose default folder is ./tetherdyn-out/equilibrium/)")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
     add_system_options(p)
@@ -80,7 +85,7 @@ def problem_from_args(args: argparse.Namespace) -> tuple[StaticsProblem, str, fl
                          "without a scenario only (change [system] instead)")
     sc = load_scenario(args.scenario)
     problem = sc.build_statics(wind_speed_m_s=speed)
-    return (problem, Path(args.scenario).stem, sc.final_length_m(),
+    return (problem, scenario_name(args.scenario), sc.final_length_m(),
             sc.build_discretization().mesh)
 
 
@@ -172,8 +177,7 @@ def run(args: argparse.Namespace) -> int:
                 cb(0.0, 0.5)
             touchdown_at = find_touchdown(problem, eq, mesh)
         wall = time.perf_counter() - start
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out, stem if args.scenario is not None else "equilibrium")
     attrs = {"scenario": str(args.scenario) if args.scenario else "table1 (no scenario)",
              "wind": problem.wind.describe() if problem.wind is not None else "none",
              "lift": problem.aerostat.lift.describe(),

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    add_scenario_argument,
+    check_positive,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
@@ -19,10 +28,10 @@ def register(sub) -> None:
             "eigenvalue history, the tip response and the warnings. Figures are embedded; "
             "the page needs no other file."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
-    p.add_argument("-o", "--output", default="report.html", metavar="FILE",
-                   help="HTML file to write (default: %(default)s)")
+    add_scenario_argument(p)
+    add_output_option(p, "SCENARIO_report.html")
     add_mesh_option(p)
     p.add_argument("--eigen-points", type=int, default=120, metavar="K",
                    help="instants at which eigenvalues are computed (default: %(default)s)")
@@ -36,7 +45,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_positive("--mesh", args.mesh)
     check_positive("--eigen-points", args.eigen_points)
-    path = write_report(args.scenario, args.output, mesh=args.mesh,
+    name = scenario_name(args.scenario)
+    page = output_folder(args.out, name) / f"{name}_report.html"
+    path = write_report(args.scenario, page, mesh=args.mesh,
                         eigen_points=args.eigen_points, progress=not args.quiet)
     print(f"wrote {path}", file=sys.stderr)
     return 0

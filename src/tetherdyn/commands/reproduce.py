@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    check_positive,
+    output_folder,
+)
 
 
 def register(sub) -> None:
@@ -16,13 +23,14 @@ def register(sub) -> None:
         description=(
             "Regenerate every figure of the paper from the scenario files, in parallel "
             "over figures. Writes figN.png (or figNa.png, figNb.png, ... per panel), "
-            "figN.nc with the plotted data, and manifest.json into the output directory."
+            "figN.nc with the plotted data, and manifest.json into the output folder."
         ),
+        epilog=OUTPUT_RULE,
     )
     p.add_argument("--figure", "-f", type=int, nargs="+", metavar="N", dest="figures",
                    help="paper figure number(s) to make (default: all, 2-17)")
-    p.add_argument("--out", "-o", default="tetherdyn-out/reproduce", metavar="DIR",
-                   help="output directory (default: %(default)s)")
+    add_output_option(p, "figN.png (figNa.png, ... per panel), figN.nc, manifest.json",
+                      default="reproduce")
     p.add_argument("--jobs", "-j", type=int, default=None, metavar="J",
                    help="worker processes (default: number of CPUs)")
     add_mesh_option(p)
@@ -43,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
         for n, spec in FIGURES.items():
             print(f"Fig. {n:2d}  {spec.title}")
         return 0
-    records = reproduce(args.figures, out_dir=args.out, jobs=args.jobs, mesh=args.mesh,
+    out = output_folder(args.out, "reproduce")
+    records = reproduce(args.figures, out_dir=out, jobs=args.jobs, mesh=args.mesh,
                         reduced=args.reduced, progress=not args.quiet)
     bad = 0
     for r in records:
@@ -53,5 +62,5 @@ def run(args: argparse.Namespace) -> int:
             line += f"  ({r.message})"
         print(line)
         bad += r.status != "ok"
-    print(f"output in {args.out}", file=sys.stderr)
+    print(f"output in {out}", file=sys.stderr)
     return 1 if bad else 0

@@ -10,7 +10,15 @@ from ..progress import progress_bar
 from ..results import atomic_path
 from ..rom import DISCREPANCIES, discrepancy_table
 from ..scenario import comparison_from_scenario, load_scenario
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    check_positive,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
@@ -26,12 +34,14 @@ def register(sub) -> None:
             "Writes four PNG figures and a CSV table of the discrepancies, and prints the "
             "table."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO.toml",
-                   help="scenario file(s); one set of figures and one table row each")
-    p.add_argument("-o", "--output-dir", type=Path, default=None, metavar="DIR",
-                   help="folder for the figures and the table (default: the scenario's "
-                        "[output] directory)")
+    p.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO",
+                   help="scenario file(s) or packaged scenario names; one set of figures "
+                        "and one table row each")
+    add_output_option(p, "SCENARIO_{envelope,frequency,mode_shape,energy}.png and "
+                         "SCENARIO_discrepancies.csv (rom_discrepancies.csv for several "
+                         "scenarios, whose default folder is ./tetherdyn-out/rom/)")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar, no table")
     p.set_defaults(func=run)
@@ -43,20 +53,18 @@ def run(args: argparse.Namespace) -> int:
     check_positive("--mesh", args.mesh)
     rows: dict[str, dict[str, float]] = {}
     written: list[Path] = []
-    folder = None
-    for path in args.scenarios:
-        scenario = load_scenario(path)
-        folder = args.output_dir if args.output_dir is not None else \
-            Path(scenario["output"]["directory"])
-        folder.mkdir(parents=True, exist_ok=True)
-        with progress_bar(description=f"rom {path.stem}", quiet=args.quiet) as cb:
+    names = [scenario_name(path) for path in args.scenarios]
+    scenarios = [load_scenario(path) for path in args.scenarios]
+    folder = output_folder(args.out, names[0] if len(names) == 1 else "rom")
+    for name, scenario in zip(names, scenarios, strict=True):
+        with progress_bar(description=f"rom {name}", quiet=args.quiet) as cb:
             c = comparison_from_scenario(scenario, mesh=args.mesh, callback=cb)
-        rows[path.stem] = c.discrepancies
-        for key, fig in comparison_figures(c, title=f"{path.stem}: "
+        rows[name] = c.discrepancies
+        for key, fig in comparison_figures(c, title=f"{name}: "
                                            f"{c.deployment.description}").items():
-            written.append(save_figure(fig, folder / f"{path.stem}_{key}.png"))
+            written.append(save_figure(fig, folder / f"{name}_{key}.png"))
     table = folder / ("rom_discrepancies.csv" if len(rows) > 1
-                      else f"{args.scenarios[0].stem}_discrepancies.csv")
+                      else f"{names[0]}_discrepancies.csv")
     with atomic_path(table) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["case", *DISCREPANCIES])

@@ -1,4 +1,4 @@
-"""``tetherdyn simulate``: run one scenario file, write NetCDF (and CSV, PNG)."""
+"""``tetherdyn simulate``: run one scenario, write NetCDF (and CSV, PNG)."""
 
 from __future__ import annotations
 
@@ -13,27 +13,39 @@ from ..errors import InputError, ScenarioError
 from ..progress import progress_bar
 from ..results import atomic_path, summary, to_dataset, write_csv, write_netcdf
 from ..scenario import load_scenario, run_scenario, sections
-from ._common import add_quiet_option
+from ._common import (
+    OUTPUT_RULE,
+    add_output_option,
+    add_quiet_option,
+    add_scenario_argument,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
     """Add the ``simulate`` subcommand."""
     p = sub.add_parser(
         "simulate",
-        help="integrate the tether dynamics of a scenario file",
+        help="integrate the tether dynamics of a scenario",
         description=(
             "Integrate the scenario's deployment from its initial state and write the "
-            "labelled results (NetCDF; optionally a CSV of the time series and a PNG of "
-            "tip deflection and energies). With any of -o, --csv, --plot only the files "
-            "named on the command line are written; otherwise those of the scenario's "
-            "[output] section."
+            "labelled results into the output folder: the NetCDF file named by the "
+            "scenario's [output] section (netcdf, default results.nc; its csv and plots "
+            "files too when set), and with --csv / --plot also the CSV of the time "
+            "series and the figure of tip deflection and energies."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    p.add_argument("-o", "--output", type=Path, metavar="OUT.nc", help="NetCDF results file")
-    p.add_argument("--csv", type=Path, metavar="OUT.csv", help="CSV file of the time series")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure of tip deflection and energies (.png, .pdf, .svg)")
+    add_scenario_argument(p)
+    add_output_option(p, "the [output] files (results.nc unless the scenario names "
+                         "them), in its [output] directory when given")
+    p.add_argument("--csv", nargs="?", const=True, default=None, metavar="NAME",
+                   help="also write the CSV of the time series (default name: [output] csv, "
+                        "else the NetCDF name with .csv)")
+    p.add_argument("--plot", nargs="?", const=True, default=None, metavar="NAME",
+                   help="also draw tip deflection and energies (.png, .pdf, .svg; default "
+                        "name: [output] plots, else the NetCDF name with .png)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    dest="overrides",
                    help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
@@ -72,18 +84,26 @@ class Outputs:
     summary: Path | None = None
 
 
-def scenario_outputs(scenario, *, netcdf: Path | None = None, csv: Path | None = None,
-                     plot: Path | None = None) -> Outputs:
-    """Output paths: the ones given if any, else those of the scenario's ``[output]``."""
-    if netcdf is not None or csv is not None or plot is not None:
-        return Outputs(netcdf, csv, plot)
+def scenario_outputs(scenario, folder: Path, *, csv: bool | str | None = None,
+                     plot: bool | str | None = None) -> Outputs:
+    """Output paths inside ``folder`` (and the scenario's ``[output] directory`` within
+    it when the file gives one): the ``[output]`` files, plus the CSV / the figure when
+    ``csv`` / ``plot`` is true (the default name) or a file name."""
     out = scenario["output"]
-    folder = Path(out["directory"])
+    given = scenario.raw.get("output", {}).get("directory")
+    if given:
+        folder = Path(folder) / Path(str(given)).expanduser()
+    stem = Path(out["netcdf"]).stem if out["netcdf"] else "results"
 
-    def pick(name) -> Path | None:
-        return folder / name if name is not False else None
+    def pick(name, flag, suffix) -> Path | None:
+        if isinstance(flag, str):
+            return folder / flag
+        if flag:
+            return folder / (name if name else stem + suffix)
+        return folder / name if name else None
 
-    return Outputs(pick(out["netcdf"]), pick(out["csv"]), pick(out["plots"]))
+    return Outputs(folder / out["netcdf"] if out["netcdf"] else None,
+                   pick(out["csv"], csv, ".csv"), pick(out["plots"], plot, ".png"))
 
 
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
@@ -91,8 +111,8 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
     from ..plots import figure_format, plot_simulation, save_figure  # noqa: PLC0415 - imports matplotlib
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
-        raise InputError(f"{scenario.source}: nothing to write: give -o OUT.nc or set "
-                         "[output] netcdf")
+        raise InputError(f"{scenario.source}: nothing to write: [output] netcdf is false; "
+                         "give --csv or --plot, or set [output] netcdf")
     if outputs.plot is not None:
         figure_format(outputs.plot)  # refuse an unknown image format before the run
     start = time.perf_counter()
@@ -124,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.overrides:
         scenario = scenario.updated(parse_overrides(args.overrides))
-    outputs = scenario_outputs(scenario, netcdf=args.output, csv=args.csv, plot=args.plot)
+    outputs = scenario_outputs(scenario, output_folder(args.out, scenario_name(args.scenario)),
+                               csv=args.csv, plot=args.plot)
     ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
     if not args.quiet:
         print(text)

@@ -5,13 +5,23 @@ from __future__ import annotations
 import argparse
 import csv
 import time
-from pathlib import Path
+
+import numpy as np
 
 from ..charts import run_with_critical_times, stability_analysis
 from ..progress import progress_bar
 from ..results import atomic_path, write_netcdf
 from ..scenario import load_scenario
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    add_scenario_argument,
+    check_positive,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
@@ -27,15 +37,44 @@ def register(sub) -> None:
             "(or [stability] simulate = true) also integrate the scenario in time and draw "
             "the node deflection, energies and q_end / l (paper Figs. 7, 8, 12)."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
-                   metavar="DIR", help="output folder (default tetherdyn-out)")
+    add_scenario_argument(p)
+    add_output_option(p, "SCENARIO_eigenvalues.nc/.csv/.png (with --simulate also "
+                         "SCENARIO_deflection.png and SCENARIO_energies.png, or "
+                         "SCENARIO_scaled.png for a descent)")
     add_mesh_option(p)
     p.add_argument("--instants", type=int, metavar="N", help="instants of the history")
     p.add_argument("--simulate", action="store_true", help="also run the time simulation")
     add_quiet_option(p)
     p.set_defaults(func=run)
+
+
+def eigen_title(stem: str, hist, crit) -> str:
+    """``stem: divergence at t* = 3010 s (L = 6.02 km)`` or ``stem: stable to the end
+    (t = 3560 s, L = 7 km)``."""
+    if crit.found:
+        return (f"{stem}: {crit.kind} at t* = {crit.time_s:.6g} s "
+                f"(L = {crit.length_m / 1e3:.4g} km)")
+    return (f"{stem}: stable to the end (t = {hist.time_s[-1]:.6g} s, "
+            f"L = {hist.length_m[-1] / 1e3:.4g} km)")
+
+
+def growth_line(hist) -> str:
+    """The largest growth rate, counting only real parts above the classification's
+    tolerance (``Re lam > rtol |lam|``): round-off of a neutral mode is no growth."""
+    lam = hist.lam_nondim
+    grow = lam.real > hist.rtol * np.abs(lam)
+    if not np.any(grow):
+        g = hist.growth_rate_1_s
+        i = int(np.unravel_index(np.argmax(g), g.shape)[0])
+        return (f"no mode grows: the largest Re lambda, {g.max():.3g} 1/s at t = "
+                f"{hist.time_s[i]:.6g} s, is within the classification's tolerance "
+                f"(|Re lambda| <= {hist.rtol:g} |lambda|)")
+    g = np.where(grow, hist.growth_rate_1_s, -np.inf).max(axis=1)
+    i = int(g.argmax())
+    return (f"largest growth rate {g[i]:.4g} 1/s at t = {hist.time_s[i]:.6g} s "
+            f"(L = {hist.length_m[i]:.6g} m); e-folding time {1 / g[i]:.4g} s")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -46,9 +85,8 @@ def run(args: argparse.Namespace) -> int:
     if args.instants is not None:
         check_positive("--instants", args.instants)
         sc = sc.updated({"stability": {"instants": args.instants}})
-    stem = Path(args.scenario).stem
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    stem = scenario_name(args.scenario)
+    out = output_folder(args.out, stem)
     start = time.perf_counter()
     with progress_bar(description="eigenvalues", quiet=args.quiet) as cb:
         hist, crit, cont = stability_analysis(sc, mesh=args.mesh, callback=cb)
@@ -77,24 +115,23 @@ def run(args: argparse.Namespace) -> int:
                         repr(float(ef[i, j]))]
             w.writerow(row)
     files.append(csv_path)
-    fig = eigenvalue_figure(hist, title=f"{stem}: {crit.kind} at tbar* = {crit.t_nondim:.6g}")
+    fig = eigenvalue_figure(hist, title=eigen_title(stem, hist, crit), si=True,
+                            length_axis=True)
     files.append(save_figure(fig, out / f"{stem}_eigenvalues.png"))
     if args.simulate or sc["stability"]["simulate"]:
-        rate = float(hist.rate_nondim[0])
+        rates = hist.rate_nondim
+        rate = float(rates[np.argmax(np.abs(rates))])  # the cruise, not the start at rest
         kinds = ["deflection", "energies"] if rate > 0 else ["scaled"]
         run_ = run_with_critical_times(sc, mesh=args.mesh)  # one integration, all figures
         for what in kinds:
-            files.append(save_figure(_time_figure(*run_, what), out / f"{stem}_{what}.png"))
+            files.append(save_figure(_time_figure(*run_, what, si=True),
+                                     out / f"{stem}_{what}.png"))
     if not args.quiet:
         print(f"{stem}: {hist.k} modes at {hist.t_nondim.size} instants, "
               f"{hist.options['n_elements']} elements ({hist.method} solver) in {wall:.3g} s")
         print(f"  FE:        {crit.message}")
         print(f"  continuum: {cont.message}")
-        g = hist.growth_rate_1_s.max(axis=1)
-        i = int(g.argmax())
-        print(f"  largest growth rate {g[i]:.4g} 1/s at t = {hist.time_s[i]:.6g} s "
-              f"(L = {hist.length_m[i]:.6g} m); e-folding time "
-              f"{(1 / g[i]) if g[i] > 0 else float('inf'):.4g} s")
+        print("  " + growth_line(hist))
         for f in files:
             print(f"wrote {f}")
     return 0

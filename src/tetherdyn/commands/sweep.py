@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -12,7 +11,16 @@ from ..progress import progress_bar
 from ..results import write_netcdf
 from ..scenario import load_scenario
 from ..sweep import sweep_from_scenario
-from ._common import add_mesh_option, add_quiet_option, check_positive
+from ._common import (
+    OUTPUT_RULE,
+    add_mesh_option,
+    add_output_option,
+    add_quiet_option,
+    add_scenario_argument,
+    check_positive,
+    output_folder,
+    scenario_name,
+)
 
 
 def register(sub) -> None:
@@ -26,11 +34,10 @@ def register(sub) -> None:
             "tip-response envelope surface (time x frequency), the natural frequencies and "
             "the resonance times to NetCDF, with the four-panel figure."
         ),
+        epilog=OUTPUT_RULE,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    p.add_argument("-o", "--output-dir", type=Path, default=Path("tetherdyn-out"),
-                   metavar="DIR", help="folder for sweep.nc and sweep.png "
-                   "(default tetherdyn-out)")
+    add_scenario_argument(p)
+    add_output_option(p, "SCENARIO_sweep.nc and SCENARIO_sweep.png")
     add_mesh_option(p)
     p.add_argument("--one-by-one", action="store_true",
                    help="integrate the frequencies one after another (for comparison)")
@@ -48,14 +55,13 @@ def run(args: argparse.Namespace) -> int:
         res = sweep_from_scenario(sc, mesh=args.mesh, batched=not args.one_by_one,
                                   callback=cb)
     wall = time.perf_counter() - start
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    name = scenario_name(args.scenario)
+    out = output_folder(args.out, name)
     ds = res.to_dataset()
     ds.attrs["wall_time_s"] = wall
-    nc = write_netcdf(ds, out / f"{Path(args.scenario).stem}_sweep.nc")
+    nc = write_netcdf(ds, out / f"{name}_sweep.nc")
     png = save_figure(sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"],
-                                   title=Path(args.scenario).stem), out /
-                      f"{Path(args.scenario).stem}_sweep.png")
+                                   title=name), out / f"{name}_sweep.png")
     if not args.quiet:
         s = res.deployment.system
         peak = ds["peak_envelope_m"].values

@@ -1,0 +1,238 @@
+"""Limits of the numerics: the cost of a run against a budget, and the bounds of inputs.
+
+Every analysis that allocates in proportion to its inputs asks :func:`check_budget`
+*before* it allocates: :func:`~tetherdyn.integrate.simulate` (output rows x nodes x
+columns, steps from the time span and the step bound), :func:`~tetherdyn.stability.
+eigenvalues` (instants x elements x modes), :func:`~tetherdyn.charts.deployment_chart`
+(buoyancies x rates x elements) and the mesh builders (elements). A run over budget is
+refused with an :class:`~tetherdyn.errors.InputError` of one line giving the estimate,
+the budget and the option to change.
+
+The budget
+----------
+``memory``
+    Bytes one analysis may hold: the ``TETHERDYN_MAX_MEMORY`` environment variable
+    (``"8G"``, ``"512M"``, bytes) or :func:`set_budget`, else half the memory available
+    now (``os.sysconf("SC_AVPHYS_PAGES")`` pages), at least 256 MiB.
+``work``
+    Elementary operations (about 1e9 a second): ``TETHERDYN_MAX_WORK`` or
+    :func:`set_budget`, default :data:`DEFAULT_WORK` (about an hour).
+
+Bounds of the numerics (each derived in its docstring): :data:`MAX_ELEMENTS`,
+:data:`MIN_ELEMENT`, :func:`check_step`, and the physical ranges of
+:data:`SYSTEM_RANGES`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["DEFAULT_WORK", "MAX_ELEMENTS", "MIN_ELEMENT", "SYSTEM_RANGES", "memory_budget",
+           "work_budget", "set_budget", "budget", "check_budget", "check_elements",
+           "check_graded", "check_step", "format_bytes", "GROWTH_LIMIT"]
+
+DEFAULT_WORK = 4e12
+"""Default work budget: elementary operations (about an hour at 1e9 a second)."""
+
+MIN_ELEMENT = 1e-6
+"""Smallest element of the mapped domain ``z`` in [0, 1]. The stiffness's condition number
+grows as ``1 / h_min**2``; at ``h_min = 1e-6`` it is 1e12, leaving four of the sixteen
+digits of double precision to the solution."""
+
+MAX_ELEMENTS = int(round(1 / MIN_ELEMENT))
+"""Most elements of a uniform mesh (``1 / MIN_ELEMENT``)."""
+
+GROWTH_LIMIT = 1e6
+"""A deflection beyond this many tether lengths is an explosion, not a motion of the
+linear model: the run is a failure (``status = -1``, ``event = "exploded"``). The linear
+model legitimately reaches deflections of several lengths in the paper's own forced cases
+(Fig. 14 at the shortest lengths, which the inclination monitor flags), so the bound is
+set far above any such amplitude and far below overflow."""
+
+# Ranges of the [system] inputs: a few orders of magnitude beyond the lightest party
+# balloon and the heaviest airship or tether ever flown (lower, upper, unit).
+SYSTEM_RANGES: dict[str, tuple[float, float, str]] = {
+    "tether_mass_per_length": (1e-7, 1e4, "kg/m"),
+    "aerostat_mass": (1e-6, 1e9, "kg"),
+    "buoyancy": (1e-5, 1e11, "N"),
+    "radius": (1e-4, 1e5, "m"),
+    "gravity": (1e-3, 1e3, "m/s^2"),
+    "air_density": (1e-9, 1e4, "kg/m^3"),
+    "reference_length": (1e-6, 1e8, "m"),
+}
+
+_SCENARIO_KEYS = {"tether_mass_per_length": "tether_mass_per_length_kg_m",
+                  "aerostat_mass": "aerostat_mass_kg", "buoyancy": "buoyancy_n",
+                  "radius": "radius_m", "gravity": "gravity_m_s2",
+                  "air_density": "air_density_kg_m3", "reference_length": "reference_length_m"}
+
+_override: dict[str, float | None] = {"memory": None, "work": None}
+
+
+def _parse_bytes(text: str) -> float:
+    t = text.strip().upper().removesuffix("B").removesuffix("I")
+    mult = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+    try:
+        if t and t[-1] in mult:
+            return float(t[:-1]) * mult[t[-1]]
+        return float(t)
+    except ValueError:
+        raise InputError(f"TETHERDYN_MAX_MEMORY={text!r}: give bytes, e.g. 8G or 512M") from None
+
+
+def memory_budget() -> tuple[float, str]:
+    """``(bytes, where it comes from)`` one analysis may hold."""
+    if _override["memory"] is not None:
+        return float(_override["memory"]), "max_memory"
+    env = os.environ.get("TETHERDYN_MAX_MEMORY")
+    if env:
+        return _parse_bytes(env), "TETHERDYN_MAX_MEMORY"
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        avail = 8 * 2**30
+    return max(0.5 * avail, 256 * 2**20), "half of free memory"
+
+
+def work_budget() -> tuple[float, str]:
+    """``(operations, where it comes from)`` one analysis may do."""
+    if _override["work"] is not None:
+        return float(_override["work"]), "max_work"
+    env = os.environ.get("TETHERDYN_MAX_WORK")
+    if env:
+        try:
+            return float(env), "TETHERDYN_MAX_WORK"
+        except ValueError:
+            raise InputError(f"TETHERDYN_MAX_WORK={env!r}: give a number of operations") \
+                from None
+    return DEFAULT_WORK, "the default work budget"
+
+
+def set_budget(*, max_memory: float | None = None, max_work: float | None = None) -> None:
+    """Set the budgets of this process (bytes, operations); None restores the default."""
+    for name, x in (("max_memory", max_memory), ("max_work", max_work)):
+        if x is not None and not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
+            raise InputError(f"{name} must be a positive number, got {x!r}")
+    _override["memory"], _override["work"] = max_memory, max_work
+
+
+@contextmanager
+def budget(*, max_memory: float | None = None, max_work: float | None = None) -> Iterator[None]:
+    """:func:`set_budget` inside a ``with`` block only."""
+    old = dict(_override)
+    set_budget(max_memory=max_memory, max_work=max_work)
+    try:
+        yield
+    finally:
+        _override.update(old)
+
+
+def format_bytes(x: float) -> str:
+    """``x`` bytes in words (``"56.3 GiB"``)."""
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if x >= size:
+            return f"{x / size:.3g} {unit}"
+    return f"{x:.0f} B"
+
+
+def check_budget(what: str, *, memory: float = 0.0, work: float = 0.0, detail: str = "",
+                 option: str = "") -> None:
+    """Refuse an analysis whose estimated ``memory`` [bytes] or ``work`` [operations]
+    exceeds the budget, naming the estimate (``detail``) and the ``option`` to change."""
+    mem_b, mem_src = memory_budget()
+    work_b, work_src = work_budget()
+    fix = (option if option.startswith(("raise ", "lower ", "shorten ")) else
+           f"lower {option}" if option else "reduce the problem")
+    if not memory <= mem_b:  # also NaN
+        raise InputError(f"{what}: needs about {format_bytes(memory)} ({detail}) over the "
+                         f"budget {format_bytes(mem_b)} ({mem_src}); {fix} or set "
+                         "TETHERDYN_MAX_MEMORY")
+    if not work <= work_b:
+        raise InputError(f"{what}: about {work:.2g} operations ({detail}) over the budget "
+                         f"{work_b:.2g}; {fix} or set TETHERDYN_MAX_WORK")
+
+
+def check_elements(n, what: str = "mesh", option: str = "mesh.elements") -> int:
+    """``n`` as an int, refused beyond :data:`MAX_ELEMENTS` or the memory budget (a
+    discretization holds about 60 numbers an element)."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer):
+        raise InputError(f"{what}: the number of elements must be an integer, got {n!r}")
+    n = int(n)
+    if n > MAX_ELEMENTS:
+        raise InputError(f"{what}: {n} elements is beyond the {MAX_ELEMENTS} at which the "
+                         f"stiffness's condition number reaches 1e12; lower {option}")
+    check_budget(what, memory=60 * 8.0 * n, work=0.0, detail=f"{n} elements x 480 bytes",
+                 option=option)
+    return n
+
+
+def check_graded(n: int, ratio: float, option: str = "mesh.grading") -> None:
+    """Refuse a graded mesh whose smallest element is below :data:`MIN_ELEMENT`."""
+    if not (math.isfinite(ratio) and ratio > 0):
+        raise InputError(f"mesh: grading must be positive and finite, got {ratio!r}")
+    if n < 2 or ratio == 1.0:
+        return
+    # element sizes q**k / sum_j q**j (k = 0..n-1); the smallest is q**(n-1) times
+    # smaller than the largest: h_min = 1 / sum_j exp(j a), a = |log q|, in logs
+    a = abs(math.log(ratio)) / (n - 1)
+    log_sum = (n - 1) * a + math.log(-math.expm1(-n * a)) - math.log(-math.expm1(-a))
+    h_min = math.exp(-log_sum)
+    if h_min < MIN_ELEMENT:
+        raise InputError(f"mesh: grading {ratio:g} over {n} elements makes the smallest "
+                         f"element {h_min:.3g} of the length, below {MIN_ELEMENT:g} (stiffness "
+                         f"condition 1e12); lower {option}")
+
+
+def check_step(step_nondim: float, t0: float, t1: float, *, to_si, option: str) -> None:
+    """Refuse a step that the clock cannot add to the time (below 64 ulp of the larger
+    end of the span: ``t + h`` would round to ``t`` or lose most of its digits)."""
+    floor = 64 * np.finfo(float).eps * max(abs(t0), abs(t1))
+    if not step_nondim > floor:
+        raise InputError(f"{option} = {to_si(step_nondim):.3g} s is below the round-off of "
+                         f"the time span ({to_si(floor):.3g} s at t = {to_si(t1):.6g} s); "
+                         f"raise {option}")
+
+
+def check_system_ranges(values: dict[str, float]) -> None:
+    """Refuse [system] inputs outside :data:`SYSTEM_RANGES` (arguments of
+    :class:`~tetherdyn.system.System` by name)."""
+    for name, x in values.items():
+        lo, hi, unit = SYSTEM_RANGES[name]
+        if not lo <= x <= hi:
+            raise InputError(f"{_SCENARIO_KEYS[name]} = {x:g} {unit} is beyond any aerostat "
+                             f"(accepted: {lo:g} to {hi:g} {unit})")
+
+
+def first_explosion(q_nondim: np.ndarray, length_nondim: np.ndarray) -> int | None:
+    """First output row whose largest deflection exceeds :data:`GROWTH_LIMIT` lengths
+    (deflections ``(nt, n, k)`` and lengths ``(nt,)`` in one unit), None if none."""
+    q = np.asarray(q_nondim)
+    if q.size == 0:
+        return None
+    with np.errstate(invalid="ignore"):
+        peak = np.max(np.abs(q).reshape(q.shape[0], -1), axis=1)
+        bad = peak > GROWTH_LIMIT * np.asarray(length_nondim, dtype=float)
+    return int(np.argmax(bad)) if bad.any() else None
+
+
+def check_simulation(*, n: int, columns: int, rows: int | None, span_nondim: float,
+                     steps: float, to_si, rows_option: str, steps_option: str,
+                     steps_detail: str) -> None:
+    """The budget of a time integration: ``rows`` output rows (None: the default output,
+    at most about 40000 rows) x ``n`` nodes x ``columns`` x 8 bytes x 4 (deflection,
+    velocity and their SI copies), and ``steps`` (estimated from the time span and the
+    step bound) x ``n`` x ``columns`` x 60 operations."""
+    nrows = min(steps + 1, 40000) if rows is None else rows
+    check_budget("simulate", memory=32.0 * nrows * n * columns,
+                 detail=f"{nrows:.3g} rows x {n} nodes x {columns} x 32 bytes",
+                 option=rows_option)
+    check_budget("simulate", work=60.0 * steps * n * columns,
+                 detail=f"{steps:.3g} steps ({steps_detail}) x {n} nodes x {columns}",
+                 option=steps_option)

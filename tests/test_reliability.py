@@ -1,0 +1,366 @@
+"""Hostile inputs: each is refused with one short line of a tetherdyn error type, before
+any allocation, or gives a failure that says so (never a foreign exception, a hang or a
+silent wrong answer)."""
+
+from __future__ import annotations
+
+import copy
+import os
+import threading
+import time
+import tomllib
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tetherdyn as td
+from tetherdyn import deployment as dp
+from tetherdyn import limits
+from tetherdyn.charts import deployment_chart, stability_analysis
+from tetherdyn.errors import InputError, ScenarioError, TetherdynError, TetherdynWarning
+from tetherdyn.integrate import Solution, simulate
+from tetherdyn.limits import GROWTH_LIMIT
+from tetherdyn.model import Tether
+from tetherdyn.scenario import load_scenario, scenario_from_dict
+from tetherdyn.stability import eigenvalues
+from tetherdyn.tables import read_columns
+from tetherdyn.wind import TableProfile
+
+SCENARIOS = Path(td.__file__).parent / "scenarios"
+DEMO = tomllib.loads((SCENARIOS / "demo.toml").read_text())
+S = td.table1()
+
+
+def one_line(exc: BaseException) -> str:
+    msg = str(exc)
+    assert isinstance(exc, TetherdynError)
+    assert "\n" not in msg and len(msg) < 200, msg
+    return msg
+
+
+def changed(**sections) -> dict:
+    """The demo scenario with keys replaced (None deletes a key)."""
+    d = copy.deepcopy(DEMO)
+    for name, keys in sections.items():
+        sec = d.setdefault(name, {})
+        for k, v in keys.items():
+            if v is None:
+                sec.pop(k, None)
+            else:
+                sec[k] = v
+    return d
+
+
+def refused(data: dict, *, run: bool = False) -> str:
+    """The one-line message refusing ``data`` (built, and its options formed)."""
+    with pytest.raises(TetherdynError) as info:
+        sc = scenario_from_dict(data, folder=SCENARIOS)
+        tether = sc.build()
+        opts = sc.integrator_options(tether.deployment)
+        if run:
+            simulate(tether, **opts)
+    return one_line(info.value)
+
+
+# ------------------------------------------------------ 1. bounds from the numerics
+def test_mesh_minimum_is_two_elements_and_two_or_three_work():
+    assert "at least 2 elements" in refused(changed(mesh={"elements": 1}))
+    dep = dp.hold(S, 2.0, length_m=100.0)
+    for n in (2, 3):
+        q0 = np.linspace(0.0, 0.01, n + 1)[1:]
+        sol = simulate(Tether(dep, n), q0)
+        assert sol.status == 0 and np.all(np.isfinite(sol.deflection_m))
+    with pytest.raises(InputError, match="at least 2"):
+        Tether(dep, 1)
+
+
+@pytest.mark.parametrize("changes, words", [
+    ({"deployment": {"rate_m_s": 1e308}}, "wave speed"),
+    ({"deployment": {"rate_m_s": 400.0}}, "wave speed"),
+    ({"mesh": {"grading": 1e300}}, "smallest element"),
+    ({"mesh": {"grading": 1e-300}}, "smallest element"),
+    ({"deployment": {"target_length_m": 1e200}}, "100 times"),
+    ({"deployment": {"initial_length_m": 1e7}}, "100 times"),
+    ({"deployment": {"ramp_time_s": 5e-324}}, "round-off"),
+    ({"system": {"aerostat_mass_kg": 1e-300}}, "beyond any aerostat"),
+    ({"system": {"buoyancy_n": 1e300}}, "beyond any aerostat"),
+    ({"system": {"tether_mass_per_length_kg_m": 1e-300}}, "beyond any aerostat"),
+])
+def test_extreme_values_refused_with_bounds_of_the_model(changes, words):
+    assert words in refused(changed(**changes))
+
+
+def test_net_lift_within_round_off_of_the_buoyancy_is_refused():
+    with pytest.raises(InputError, match="round-off") as info:
+        td.System(3.75, 15000.0, 15000.0 * 9.81 * (1 + 1e-12), 30.0)
+    one_line(info.value)
+
+
+def test_step_below_round_off_of_the_span_is_refused():
+    msg = refused(changed(integrator={"step_s": 1e-300, "output_interval_s": None}), run=True)
+    assert "integrator.step_s" in msg and "round-off" in msg
+
+
+def test_acceleration_beyond_the_wave_speed_is_refused():
+    with pytest.raises(InputError, match="wave speed") as info:
+        dp.constant_acceleration(S, 50.0, 100.0)
+    one_line(info.value)
+
+
+@pytest.mark.parametrize("changes, option", [
+    ({"mesh": {"elements": 9999999999}}, "mesh.elements"),
+    ({"integrator": {"output_points": 10**8, "output_interval_s": None}},
+     "integrator.output_points"),
+    ({"integrator": {"output_interval_s": 1e-6}}, "integrator.output_interval_s"),
+])
+def test_huge_counts_refused_before_allocation(changes, option):
+    t = time.perf_counter()
+    msg = refused(changed(**changes))
+    assert time.perf_counter() - t < 2.0
+    assert option in msg
+
+
+def test_huge_output_is_refused_with_memory_estimate_and_budget():
+    msg = refused(changed(integrator={"output_points": 10**8, "output_interval_s": None}))
+    assert "GiB" in msg and "budget" in msg and "TETHERDYN_MAX_MEMORY" in msg
+
+
+def test_long_hold_refused_by_step_estimate():
+    dep = dp.hold(S, 1e12, length_m=100.0)
+    tether = Tether(dep, 10)
+    t = time.perf_counter()
+    with pytest.raises(InputError, match="steps") as info:
+        simulate(tether, np.linspace(0.0, 0.01, 11)[1:])
+    assert time.perf_counter() - t < 2.0
+    assert "per period of mode 1" in one_line(info.value)
+
+
+def test_many_fixed_steps_refused():
+    dep = dp.hold(S, 1e6, length_m=100.0)
+    with pytest.raises(InputError, match="integrator.step_s") as info:
+        simulate(Tether(dep, 10), step_s=1e-6)
+    one_line(info.value)
+
+
+def test_many_instants_refused_in_stability_and_eigenvalues():
+    sc = scenario_from_dict(changed(stability={"instants": 10**8}), folder=SCENARIOS)
+    t = time.perf_counter()
+    with pytest.raises(InputError, match=r"\[stability\] instants") as info:
+        stability_analysis(sc)
+    assert time.perf_counter() - t < 5.0
+    one_line(info.value)
+    tether = Tether(dp.hold(S, 10.0, length_m=100.0), 2000)
+    with pytest.raises(InputError, match="eigenvalues"):
+        eigenvalues(tether, np.linspace(0.0, 10.0, 10**6), 3)
+
+
+def test_max_memory_option_sets_the_budget():
+    with limits.budget(max_memory=1000.0):
+        with pytest.raises(InputError, match="max_memory") as info:
+            simulate(Tether(dp.hold(S, 1.0, length_m=100.0), 10),
+                     t_eval_s=np.linspace(0.0, 1.0, 100))
+        one_line(info.value)
+    with pytest.raises(InputError, match="positive"):
+        limits.set_budget(max_memory=-1.0)
+    assert limits.memory_budget()[1] != "max_memory"
+
+
+def test_memory_budget_from_environment(monkeypatch):
+    monkeypatch.setenv("TETHERDYN_MAX_MEMORY", "2K")
+    assert limits.memory_budget() == (2048.0, "TETHERDYN_MAX_MEMORY")
+    with pytest.raises(InputError, match="budget"):
+        deployment_chart(S, np.linspace(1.0, 100.0, 100), elements=50)
+    monkeypatch.setenv("TETHERDYN_MAX_MEMORY", "lots")
+    with pytest.raises(InputError, match="TETHERDYN_MAX_MEMORY"):
+        limits.memory_budget()
+
+
+def test_huge_deployment_chart_refused():
+    with pytest.raises(InputError, match="deployment_chart") as info:
+        deployment_chart(S, np.linspace(1.0, 100.0, 10**6), np.linspace(4e5, 7e5, 1000),
+                         elements=1000)
+    one_line(info.value)
+
+
+# ------------------------------------------------------------------------ 2. readers
+def test_deeply_nested_toml_is_refused(tmp_path):
+    p = tmp_path / "deep.toml"
+    p.write_text("[mesh]\nelements = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ScenarioError, match="nested") as info:
+        load_scenario(p)
+    one_line(info.value)
+
+
+def test_nested_value_in_a_dict_gives_a_short_message():
+    v: list = [1.0]
+    for _ in range(10_000):
+        v = [v]
+    with pytest.raises(ScenarioError, match="mesh.elements") as info:
+        scenario_from_dict(changed(mesh={"elements": v}))
+    one_line(info.value)
+
+
+def test_bom_prefixed_toml_and_csv_are_read(tmp_path):
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + (SCENARIOS / "demo.toml").read_bytes())
+    assert load_scenario(p)["mesh"]["elements"] == 50
+    c = tmp_path / "bom.csv"
+    c.write_bytes(b"\xef\xbb\xbftime_s,length_m\n0,10\n10,20\n")
+    t, L = read_columns(c, ("time_s", "length_m"))
+    assert list(t) == [0.0, 10.0]
+
+
+@pytest.mark.parametrize("data", [b"\x00\x01\x02binary\xff", b"[mesh]\nelements = 5 \xff\xfe\n"])
+def test_binary_files_are_refused(tmp_path, data):
+    for name, read in (("x.toml", load_scenario),
+                       ("x.csv", lambda p: read_columns(p, ("time_s", "length_m")))):
+        p = tmp_path / name
+        p.write_bytes(data)
+        with pytest.raises(InputError, match="UTF-8") as info:
+            read(p)
+        one_line(info.value)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_fifo_scenario_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    out: dict = {}
+
+    def read():
+        try:
+            load_scenario(fifo)
+        except TetherdynError as exc:
+            out["exc"] = exc
+
+    th = threading.Thread(target=read, daemon=True)
+    th.start()
+    th.join(5.0)
+    if th.is_alive():  # unblock the reader before failing
+        with open(fifo, "wb"):
+            pass
+        pytest.fail("load_scenario blocked on a FIFO")
+    assert "FIFO" in one_line(out["exc"])
+    with pytest.raises(InputError, match="folder"):
+        read_columns(tmp_path, ("a",))
+
+
+# ------------------------------------------------------- 3. no silent wrong answers
+def test_exploding_state_is_a_failure():
+    c, lz = S.wave_speed, S.zero_base_tension_length
+    dep = dp.constant_rate(S, 0.5 * c, 600.0, initial_length_m=0.8 * lz)
+    tether = Tether(dep, 4)
+    sol = simulate(tether, np.linspace(0.0, 20.0, 5)[1:], slope_limit_rad=None)
+    assert sol.status == -1 and sol.event == "exploded" and not sol.success
+    assert f"{GROWTH_LIMIT:g} tether lengths" in sol.message
+    peak = np.max(np.abs(sol.deflection_m[-1]))
+    assert peak > GROWTH_LIMIT * sol.length_m[-1]
+    assert np.all(np.max(np.abs(sol.deflection_m[:-1]), axis=(1, 2))
+                  <= GROWTH_LIMIT * sol.length_m[:-1])
+
+
+def test_explosion_check_cuts_a_solution_at_the_first_bad_row():
+    tether = Tether(dp.hold(S, 10.0, length_m=10.0), 2)
+    t = np.linspace(0.0, 1.0, 5)
+    q = np.zeros((5, 2, 1))
+    q[3:, -1, 0] = 10 * GROWTH_LIMIT * 10.0   # nondimensional, at a length of 10 L0
+    z = np.zeros((5, 1))
+    sol = Solution(tether=tether, t_nondim=t, q_nondim=q, v_nondim=q.copy(),
+                   kinetic_nondim=z, potential_nondim=z, status=0, message="ok")
+    assert sol.status == -1 and sol.t_nondim.size == 4 and sol.event == "exploded"
+
+
+def test_buoyancy_that_cannot_lift_the_initial_tether_is_diagnosed():
+    lz = S.zero_base_tension_length
+    with pytest.raises(InputError, match="cannot lift") as info:
+        simulate(Tether(dp.hold(S, 10.0, length_m=1.1 * lz), 5))
+    one_line(info.value)
+    msg = refused(changed(deployment={"initial_length_m": 1.2 * lz, "target_length_m": 2 * lz}),
+                  run=True)
+    assert "cannot lift" in msg and "buoyancy_n" in msg
+
+
+def test_deployment_table_not_starting_at_zero_is_shifted_with_a_warning():
+    with pytest.warns(TetherdynWarning, match="starts at 100 s"):
+        dep = dp.from_table(S, time_s=np.array([100.0, 150.0, 200.0]),
+                            length_m=np.array([10.0, 20.0, 30.0]))
+    assert "shifted by -100 s" in dep.description
+
+
+def test_wind_table_checks():
+    with pytest.raises(InputError, match="add a row at 0 m") as info:
+        TableProfile([100.0, 200.0], [1.0, 2.0])
+    one_line(info.value)
+    TableProfile([100.0, 200.0], [1.0, 2.0], extrapolate=True)
+    with pytest.raises(InputError, match="strictly increasing"):
+        TableProfile([0.0, 200.0, 100.0], [1.0, 2.0, 3.0])
+    with pytest.warns(TetherdynWarning, match="apart"):
+        TableProfile([0.0, 5000.0], [1.0, 2.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        TableProfile(np.arange(0.0, 5001.0, 250.0), np.ones(21))
+
+
+def test_rtol_of_one_or_more_is_refused():
+    assert "integrator.rtol" in refused(changed(integrator={"rtol": 1.0}))
+    with pytest.raises(InputError, match="rtol") as info:
+        simulate(Tether(dp.hold(S, 1.0, length_m=10.0), 4), rtol=2.0)
+    one_line(info.value)
+
+
+def test_length_floor_above_the_start_is_refused():
+    msg = refused(changed(events={"length_floor_m": 500.0}))
+    assert "events.length_floor_m" in msg and "false" in msg
+    with pytest.raises(InputError, match="length_floor_m") as info:
+        simulate(Tether(dp.hold(S, 1.0, length_m=10.0), 4), length_floor_m=20.0)
+    one_line(info.value)
+
+
+def test_unused_sections_are_listed():
+    sc = scenario_from_dict(changed(rom={"model": "paper"}, sweep={"frequencies_nondim": [1.0]}),
+                            folder=SCENARIOS)
+    used = ("system", "deployment", "mesh", "initial", "integrator", "output")
+    assert sc.unused_sections(used) == ["rom", "sweep"]
+    assert sc.unused_sections([*used, "[rom]", "sweep"]) == []
+
+
+# ------------------------------------------------------------------------ 4. messages
+def test_key_in_wrong_section_names_its_section():
+    msg = refused(changed(deployment={"tether_mass_per_length_kg_m": 3.0}))
+    assert "tether_mass_per_length_kg_m belongs to [system]" in msg
+    msg = refused(changed(mesh={"RTOL": 1e-3}))
+    assert "rtol belongs to [integrator]" in msg
+
+
+@pytest.mark.parametrize("changes, hint", [
+    ({"MESH": {"elements": 5}}, "did you mean 'mesh'"),
+    ({"mesh": {"ELEMENTS": 5}}, "did you mean 'elements'"),
+    ({"mesh": {"Elemnts": 5}}, "did you mean 'elements'"),
+    ({"initial": {"kind": "MODE"}}, "did you mean 'mode'"),
+])
+def test_suggestions_ignore_case(changes, hint):
+    assert hint in refused(changed(**changes))
+
+
+def test_slope_limit_message_spells_the_scenario_fix():
+    tether = Tether(dp.hold(S, 1.0, length_m=10.0), 4)
+    with pytest.raises(InputError) as info:
+        simulate(tether, np.array([0.0, 0.0, 0.0, 5.0]))
+    msg = one_line(info.value)
+    assert "events.slope_limit_rad" in msg and "false" in msg and "None" not in msg
+
+
+@pytest.mark.parametrize("changes", [
+    {"deployment": {"kind": "x" * 500}},
+    {"mesh": {"elements": "x" * 500}},
+    {"mesh": {"elements": list(range(1000))}},
+    {"mesh": {"elements": {"a": {"b": {"c": 1}}}}},
+    {"system": {"preset": "table1" * 100}},
+    {"x" * 300: {}},
+    {"mesh": {"y" * 300: 1}},
+    {"mesh": [1, 2, 3] * 100},
+])
+def test_error_lines_stay_short(changes):
+    refused({**changed(), **changes})

@@ -1,0 +1,65 @@
+"""Start-up stays light: ``import tetherdyn`` loads no heavy dependency (SPEC 1 lazy loading),
+yet every public name still resolves, and the CLI loads only the command it runs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import tetherdyn
+
+HEAVY = ("matplotlib", "xarray", "numba", "scipy.signal", "netCDF4")
+
+
+def _loaded_after(code: str) -> list[str]:
+    """The HEAVY modules in ``sys.modules`` after running ``code`` in a fresh interpreter."""
+    probe = (f"import sys\n{code}\nimport json\n"
+             f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, env={"PATH": "", "EAGER_IMPORT": ""})
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_import_loads_no_heavy_dependency():
+    assert _loaded_after("import tetherdyn") == []
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["plan", "--target-elevation", "12km",
+                                                  "--rate", "1.2"]])
+def test_cli_commands_load_no_heavy_dependency(argv):
+    code = ("import contextlib, io\nfrom tetherdyn.cli import main\n"
+            "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    main({argv!r})")
+    assert _loaded_after(code) == []
+
+
+def test_every_public_name_resolves():
+    missing = [name for name in tetherdyn.__all__ if getattr(tetherdyn, name, None) is None]
+    assert missing == []
+    assert set(tetherdyn.__all__) <= set(dir(tetherdyn))
+    assert tetherdyn.simulate is tetherdyn.integrate.simulate
+    assert tetherdyn.table1 is __import__("tetherdyn.system").system.table1
+
+
+def test_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError):
+        tetherdyn.definitely_not_a_name  # noqa: B018
+
+
+def test_named_command_loads_only_itself():
+    from tetherdyn.cli import COMMANDS, build_parser  # noqa: PLC0415 - the module under test
+
+    def commands(argv):
+        sub = next(a for a in build_parser(argv)._actions if a.dest == "command")
+        return sorted(sub.choices)
+
+    every = sorted(name.replace("_", "-") for name in COMMANDS)
+    assert commands(None) == every                       # docs and --help: all of them
+    assert commands(["--help"]) == every
+    assert commands(["not-a-command"]) == every          # argparse lists the choices
+    assert commands(["--version"]) == []
+    assert commands(["plan", "--rate", "1.2"]) == ["plan"]
+    assert commands(["case-study", "--help"]) == ["case-study"]
