@@ -67,12 +67,10 @@ from scipy.optimize import brentq
 
 from . import banded
 from . import limits as _limits
-from .deployment import Deployment
 from .errors import InputError, require_positive
-from .fem import Discretization, energies
-from .model import Tether
+from .fem import energies
+from .model import AlongDeployment, Tether
 from .qep import lowest_frequencies
-from .system import System
 
 __all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS",
            "KERNELS", "DEFAULT_KERNELS"]
@@ -116,7 +114,7 @@ _MAX_OUTPUT = 20000  # default output keeps at most about this many rows (every 
 
 # ------------------------------------------------------------------------ result
 @dataclass(frozen=True, eq=False)
-class Solution:
+class Solution(AlongDeployment):
     """Result of :func:`simulate`; SI properties over the nondimensional arrays.
 
     SI: ``time_s`` (nt,), ``deflection_m`` and ``velocity_m_s`` (nt, n, k) at the free
@@ -170,32 +168,12 @@ class Solution:
             f"the deflection exceeded {_limits.GROWTH_LIMIT:g} tether lengths at t = {ts:.6g} s: "
             "the motion is unstable (the small-slope model stopped holding long before)"))
 
-    # ------------------------------------------------------------- the model
-    @property
-    def system(self) -> System:
-        """The system of the run."""
-        return self.tether.system
-
-    @property
-    def deployment(self) -> Deployment:
-        """The length history of the run."""
-        return self.tether.deployment
-
-    @property
-    def disc(self) -> Discretization:
-        """The discretization of the run."""
-        return self.tether.disc
-
     @property
     def success(self) -> bool:
         """True unless the integration failed."""
         return self.status >= 0
 
     # ------------------------------------------------------------------- SI
-    @property
-    def time_s(self) -> np.ndarray:
-        """Output times [s] (nt,)."""
-        return self.system.time_to_si(self.t_nondim)
 
     @property
     def deflection_m(self) -> np.ndarray:
@@ -211,21 +189,6 @@ class Solution:
     def tip_deflection_m(self) -> np.ndarray:
         """Aerostat (tip) deflection [m] (nt, k)."""
         return self.system.length_to_si(self.q_nondim[:, -1, :])
-
-    @property
-    def length_m(self) -> np.ndarray:
-        """Tether length = aerostat elevation [m] (nt,)."""
-        return self.system.length_to_si(self.length_nondim)
-
-    @property
-    def rate_m_s(self) -> np.ndarray:
-        """Deployment rate [m/s] (nt,)."""
-        return self.system.rate_to_si(self.rate_nondim)
-
-    @property
-    def acceleration_m_s2(self) -> np.ndarray:
-        """Deployment acceleration [m/s^2] (nt,)."""
-        return self.system.acceleration_to_si(self.acceleration_nondim)
 
     @property
     def kinetic_j(self) -> np.ndarray:
@@ -244,21 +207,6 @@ class Solution:
         return self.kinetic_j + self.potential_j
 
     # -------------------------------------------------------- nondimensional
-    @property
-    def length_nondim(self) -> np.ndarray:
-        """``l`` at the output times (nt,)."""
-        return np.asarray(self.deployment.length_nondim(self.t_nondim))
-
-    @property
-    def rate_nondim(self) -> np.ndarray:
-        """``ldot`` at the output times (nt,)."""
-        return np.asarray(self.deployment.rate_nondim(self.t_nondim))
-
-    @property
-    def acceleration_nondim(self) -> np.ndarray:
-        """``lddot`` at the output times (nt,)."""
-        return np.asarray(self.deployment.acceleration_nondim(self.t_nondim))
-
     @property
     def tip_nondim(self) -> np.ndarray:
         """Aerostat deflection ``eta_n`` (nt, k)."""

@@ -68,7 +68,7 @@ from .errors import InputError, require_finite
 from .fem import Discretization, Matrices, Mesh, discretize, matrices, stiffness_coefficients
 from .system import System
 
-__all__ = ["TipLoad", "Tether"]
+__all__ = ["TipLoad", "Tether", "AlongDeployment"]
 
 
 @dataclass(frozen=True)
@@ -397,3 +397,61 @@ class Tether:
         if not np.all(np.isfinite(t)):
             raise InputError("times must be finite numbers of seconds")
         return self.deployment.check_times_nondim(self.system.time_to_nondim(t))
+
+
+class AlongDeployment:
+    """Mixin of results sampled along a deployment: given ``tether`` and ``t_nondim``
+    (the instants), the deployment's state there in SI and nondimensional."""
+
+    tether: Tether
+    t_nondim: np.ndarray
+
+    @property
+    def system(self) -> System:
+        """The system of the result."""
+        return self.tether.system
+
+    @property
+    def deployment(self) -> Deployment:
+        """The length history of the result."""
+        return self.tether.deployment
+
+    @property
+    def disc(self) -> Discretization:
+        """The discretization of the result."""
+        return self.tether.disc
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """The instants [s] (nt,)."""
+        return self.system.time_to_si(self.t_nondim)
+
+    @property
+    def length_nondim(self) -> np.ndarray:
+        """``l`` at the instants (nt,)."""
+        return np.asarray(self.deployment.length_nondim(self.t_nondim))
+
+    @property
+    def rate_nondim(self) -> np.ndarray:
+        """``ldot`` at the instants (nt,)."""
+        return np.asarray(self.deployment.rate_nondim(self.t_nondim))
+
+    @property
+    def acceleration_nondim(self) -> np.ndarray:
+        """``lddot`` at the instants (nt,)."""
+        return np.asarray(self.deployment.acceleration_nondim(self.t_nondim))
+
+    @property
+    def length_m(self) -> np.ndarray:
+        """Tether length = aerostat elevation [m] (nt,)."""
+        return self.system.length_to_si(self.length_nondim)
+
+    @property
+    def rate_m_s(self) -> np.ndarray:
+        """Deployment rate [m/s] (nt,)."""
+        return self.system.rate_to_si(self.rate_nondim)
+
+    @property
+    def acceleration_m_s2(self) -> np.ndarray:
+        """Deployment acceleration [m/s^2] (nt,)."""
+        return self.system.acceleration_to_si(self.acceleration_nondim)

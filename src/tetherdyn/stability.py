@@ -77,7 +77,7 @@ from .deployment import Deployment
 from .errors import InputError
 from .fem import Discretization, discretize
 from .limits import check_budget
-from .model import Tether
+from .model import AlongDeployment, Tether
 from .qep import (
     DENSE_MAX_N,
     RTOL,
@@ -89,7 +89,6 @@ from .qep import (
     residual_error,
     shift_invert_eigenpairs,
 )
-from .system import System
 
 __all__ = [
     "RTOL",
@@ -143,7 +142,7 @@ def _margin(lam: np.ndarray, rtol: float = RTOL) -> float:
 
 # ===================================================================== eigen history
 @dataclass(frozen=True, eq=False)
-class EigenHistory:
+class EigenHistory(AlongDeployment):
     """Eigenvalues of the first ``k`` modes along a deployment (result of :func:`eigenvalues`).
 
     SI: ``time_s`` (nt,), ``length_m``, ``rate_m_s``, ``eigenvalue_1_s`` (nt, k) [1/s]
@@ -168,44 +167,9 @@ class EigenHistory:
     options: dict = field(default_factory=dict)
 
     @property
-    def system(self) -> System:
-        """The system analysed."""
-        return self.tether.system
-
-    @property
     def k(self) -> int:
         """Number of tracked modes."""
         return self.lam_nondim.shape[1]
-
-    @property
-    def time_s(self) -> np.ndarray:
-        """Instants [s]."""
-        return self.system.time_to_si(self.t_nondim)
-
-    @property
-    def length_nondim(self) -> np.ndarray:
-        """Frozen ``l`` (nt,)."""
-        return np.asarray(self.tether.deployment.length_nondim(self.t_nondim))
-
-    @property
-    def rate_nondim(self) -> np.ndarray:
-        """Frozen ``ldot`` (nt,)."""
-        return np.asarray(self.tether.deployment.rate_nondim(self.t_nondim))
-
-    @property
-    def acceleration_nondim(self) -> np.ndarray:
-        """Frozen ``lddot`` (nt,)."""
-        return np.asarray(self.tether.deployment.acceleration_nondim(self.t_nondim))
-
-    @property
-    def length_m(self) -> np.ndarray:
-        """Tether length = aerostat elevation [m]."""
-        return self.system.length_to_si(self.length_nondim)
-
-    @property
-    def rate_m_s(self) -> np.ndarray:
-        """Deployment rate [m/s] at each instant."""
-        return self.system.rate_to_si(self.rate_nondim)
 
     @property
     def eigenvalue_1_s(self) -> np.ndarray:
