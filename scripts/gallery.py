@@ -222,7 +222,7 @@ CAPTIONS[6] = dict(
         "**Critical time.** The paper's `tbar = 9.7e5` is impossible for its own Table 1: "
         "the base tension of the static tether vanishes at `l = Ft = 9592`, reached at "
         "`tbar = 5.48e5` at this rate; divergence cannot come later than that (plus the "
-        "first element's `h / 2` correction, DESIGN section 8). We follow the physics: "
+        "first element's `h / 2` correction, docs/theory.md section 7). We follow the physics: "
         "`t* = {t_fe}` on 50 elements, `{t_c}` in the continuum limit.",
         "Mesh: 50 uniform elements (the paper does not state its mesh); the FE `t*` "
         "moves to the continuum value at first order in the element size "
@@ -251,7 +251,7 @@ CAPTIONS[16] = dict(
         "the package ships a documented representative profile "
         "(`src/tetherdyn/data/wind_profile.csv`), so deflection magnitudes differ.",
         "The aerodynamic model is the paper's eq. 29 (`Du/Dt = u_t + u u_z`), as in the "
-        "paper; its `u u_z` term produces the steady drift (DESIGN section 6).",
+        "paper; its `u u_z` term produces the steady drift (docs/theory.md section 6).",
         "The paper's ramp durations are not stated; we use 500 s smooth ramps.",
     ],
     verdict="qualitative: stable throughout, as in the paper ({verdict})",
@@ -296,7 +296,7 @@ CAPTIONS[13] = dict(
         "we start from rest at `L0 = 1 m` and run to 3 km.",
         "The paper's eq. 29 takes `Du/Dt = u_t + u u_z`; for a horizontal wind that varies "
         "with altitude the consistent fluid acceleration is `u_t` (model \"inviscid\"), "
-        "which changes the steady offset (DESIGN section 6). We plot the paper's model.",
+        "which changes the steady offset (docs/theory.md section 6). We plot the paper's model.",
     ],
     verdict="qualitative: downwind drift with oscillation, peak inclination "
             "{inclination_peak_deg} deg against the paper's about 1.5 deg "
@@ -407,7 +407,7 @@ def _numbers_11(src):
     out = {}
     s = _table1()
     for p, vt in (("a", 1e-4), ("b", 1e-3)):
-        # first-mode growth rate estimate (DESIGN section 5), mu = 1/3, at l = 1
+        # first-mode growth rate estimate (docs/theory.md section 4), mu = 1/3, at l = 1
         out[f"est_{p}"] = _fmt(vt * (1 / 3) / (2 * (1 / 3 + s.mt)), ".2g")
         re1 = curve(src, 11, "mode 1", p, axes=0)
         re2 = curve(src, 11, "mode 2", p, axes=0)
@@ -495,11 +495,11 @@ CAPTIONS[11] = dict(
          "`{re1_b}`, `{re2_b}` (b) and grow as `l -> 0` (to `{re2end_a}` and "
          "`{re2end_b}` for mode 2); the frequencies grow too. The first mode's growth rate "
          "is the one the tether's own mass feeds, `|vt| mu / (2 (mu l + mt))` with "
-         "`mu ~ 1/3` (DESIGN section 5): {est_a} and {est_b} at the start.",
+         "`mu ~ 1/3` (docs/theory.md section 4): {est_a} and {est_b} at the start.",
     differences=[
         "The paper does not state `L0` for the descents; we take `L0 = 1 m` and descend "
         "from `l = 1`. The growth rate of the first mode scales with `|vt| mu / (2 (mu l "
-        "+ mt))` (DESIGN section 5), tiny with `mt = 4000`; modes 2-3 carry little "
+        "+ mt))` (docs/theory.md section 4), tiny with `mt = 4000`; modes 2-3 carry little "
         "aerostat motion and grow much faster, as in the paper.",
     ],
     verdict="qualitative (flutter from the start, growth rates and frequencies "

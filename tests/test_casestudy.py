@@ -45,7 +45,7 @@ def test_case_study_2_diverges_during_the_cruise_at_the_predicted_time():
     cs = run_case_study(sc, eigen_points=40)
     s = cs.forced.system
     assert not cs.stable and "UNSTABLE" in cs.verdict
-    # closed forms for the constant-rate cruise (DESIGN section 5)
+    # closed forms for the constant-rate cruise (docs/theory.md section 4)
     t_cont = _cruise_time(s, exact.divergence_length(s, 1.2))
     t_fe = _cruise_time(s, exact.fe_divergence_length(s, 1.2, n))
     t_fe20 = _cruise_time(s, exact.fe_divergence_length(s, 1.2, 20))
@@ -177,7 +177,7 @@ def test_scenario_without_wind_runs_the_bare_tether_from_its_initial_state():
 
 
 def test_descent_in_wind_flutters_from_the_start_and_runs_the_whole_deployment():
-    """A descent is flutter-unstable from t0 (DESIGN section 5): the verdict says so and,
+    """A descent is flutter-unstable from t0 (docs/theory.md section 4): the verdict says so and,
     unlike divergence, the run is not cut short at t* (that would leave no run at all)."""
     path = case_study_path("1").parent / "fig15_gust_descent.toml"
     cs = run_case_study(load_scenario(path).updated({"mesh": {"elements": 8}}), eigen_points=10)

@@ -100,7 +100,8 @@ def test_simulate_outputs_from_scenario_and_summary(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["s.toml"]
     assert "final length 100 m" in out and "status:              ok" in out
     # --plot adds the figure (the NetCDF name with .png) to the [output] files
-    code, out, err = run(["simulate", scen, "-o", tmp_path / "out", "--plot", "-q"], capsys)
+    code, out, err = run(["simulate", scen, "-o", tmp_path / "out", "--plot", "-q",
+                          "--overwrite"], capsys)
     assert code == 0
     assert sorted(p.name for p in (tmp_path / "out" / "res").iterdir()) == [
         "a.csv", "a.nc", "a.png"]

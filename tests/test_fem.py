@@ -33,7 +33,7 @@ def _hat(nodes, i, z):
 
 
 def _dense_reference(nodes, l, ldot, lddot, Ft, mt):
-    """M, G, K of DESIGN section 3 by an element loop with 8-point Gauss quadrature."""
+    """M, G, K of docs/theory.md section 2 by an element loop with 8-point Gauss quadrature."""
     n = nodes.size - 1
     xg, wg = np.polynomial.legendre.leggauss(8)
     M = np.zeros((n + 1, n + 1))

@@ -541,3 +541,20 @@ def test_tether_needs_two_elements(mesh):
     with pytest.raises(InputError) as err:
         Tether(d, mesh)
     assert "\n" not in str(err.value)
+
+
+def test_tip_recording_equals_the_full_states():
+    """record="tip" keeps only the aerostat's row; tip, velocity and energies equal the
+    full-state run's (the same steps), and the observer sees every kept row once."""
+    d = constant_rate(S100, 0.5, S100.time_to_si(60.0))
+    tether = Tether(d, 12)
+    y0, v0 = mode(tether, tip_amplitude_m=0.5)
+    te = np.linspace(0.0, S100.time_to_si(60.0), 301)
+    full = simulate(tether, y0, v0, t_eval_s=te)
+    seen = []
+    tip = simulate(tether, y0, v0, t_eval_s=te, record="tip",
+                   observer=lambda t, q, v: seen.append(np.asarray(t).size))
+    assert tip.q_nondim.shape == (te.size, 1, 1) and sum(seen) == te.size
+    np.testing.assert_array_equal(tip.tip_nondim, full.tip_nondim)
+    np.testing.assert_array_equal(tip.v_nondim[:, -1], full.v_nondim[:, -1])
+    np.testing.assert_allclose(tip.total_nondim, full.total_nondim, rtol=1e-14, atol=0)

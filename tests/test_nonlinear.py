@@ -83,7 +83,7 @@ def test_jacobian_matches_finite_differences_of_the_residual():
 # -------------------------------------------------- tangent = the linear model
 @pytest.mark.parametrize("lumped, accel", [(False, 0.002), (True, 0.0)])
 def test_tangent_lateral_block_is_the_linear_model(lumped, accel):
-    """NONLINEAR section 5: in zero wind the lateral block of the tangent about the
+    """docs/statics.md: in zero wind the lateral block of the tangent about the
     vertical quasi-static state is the linear model's M, G, K, except that the geometric
     term is P / (L (1 + P/EA)). That stretch factor is applied to the linear K from the
     closed-form P; the rest must agree to 1e-9.

@@ -13,7 +13,7 @@ S = td.table1()
 
 
 def _divergence_length_formula(s, v, a=0.0):
-    """``L* = (F - m a - rhoA v^2) / (rhoA (g + a))`` written out (DESIGN section 5)."""
+    """``L* = (F - m a - rhoA v^2) / (rhoA (g + a))`` written out (docs/theory.md section 4)."""
     return ((s.net_lift - s.aerostat_mass * a - s.tether_mass_per_length * v**2)
             / (s.tether_mass_per_length * (s.gravity + a)))
 

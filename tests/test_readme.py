@@ -1,10 +1,11 @@
-"""The README's Python examples run as shown.
+"""The Python examples of the README and of the hand-written docs pages run as shown.
 
-Every ```python block of README.md is executed in a fresh folder (after the scenario file
-the README defines is written there); where the block is followed by a ```text block that
-is not a shell transcript, what the block prints must equal it line by line. Numbers are
-compared as printed (the examples print rounded values), so a change in the numerics that
-moves a printed digit fails here.
+Every ```python block of README.md, docs/guide.md, docs/models.md and docs/statics.md is
+executed in a fresh folder (after the scenario file these pages define, the first
+```toml block, is written there as ``ascent.toml``); where the block is followed by a
+```text block that is not a shell transcript, what the block prints must equal it line by
+line. Numbers are compared as printed (the examples print rounded values), so a change in
+the numerics that moves a printed digit fails here.
 """
 
 from __future__ import annotations
@@ -16,16 +17,19 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+PAGES = [README, ROOT / "docs" / "guide.md", ROOT / "docs" / "models.md",
+         ROOT / "docs" / "statics.md"]
 _BLOCK = re.compile(r"```(\w+)\n(.*?)```", re.S)
 
 
-def _blocks() -> list[tuple[str, str]]:
-    return [(m.group(1), m.group(2)) for m in _BLOCK.finditer(README.read_text())]
+def _blocks(page: Path) -> list[tuple[str, str]]:
+    return [(m.group(1), m.group(2)) for m in _BLOCK.finditer(page.read_text())]
 
 
-def _examples() -> list[tuple[int, str, str | None]]:
-    blocks = _blocks()
+def _examples(page: Path) -> list[tuple[int, str, str | None]]:
+    blocks = _blocks(page)
     out = []
     for i, (lang, code) in enumerate(blocks):
         if lang != "python":
@@ -40,24 +44,31 @@ def _examples() -> list[tuple[int, str, str | None]]:
 
 
 def _scenario_file() -> str:
-    return next(code for lang, code in _blocks() if lang == "toml")
+    return next(code for page in PAGES for lang, code in _blocks(page) if lang == "toml")
 
 
-EXAMPLES = _examples()
+EXAMPLES = [(page, i, code, expected) for page in PAGES
+            for i, code, expected in _examples(page)]
 
 
-def test_the_readme_has_examples_with_output():
+def test_the_readme_has_an_example_with_output():
+    readme = [e for p, *_, e in EXAMPLES if p == README]
+    assert readme and all(e is not None for e in readme)
+
+
+def test_the_pages_have_examples_with_output():
     assert len(EXAMPLES) >= 4
-    assert sum(e is not None for _, _, e in EXAMPLES) >= 2
+    assert sum(e is not None for *_, e in EXAMPLES) >= 3
 
 
-@pytest.mark.parametrize(("index", "code", "expected"), EXAMPLES,
-                         ids=[f"block{i}" for i, _, _ in EXAMPLES])
-def test_readme_example_runs_as_shown(index, code, expected, tmp_path, monkeypatch):
+@pytest.mark.parametrize(("page", "index", "code", "expected"), EXAMPLES,
+                         ids=[f"{p.name}-block{i}" for p, i, _, _ in EXAMPLES])
+def test_example_runs_as_shown(page, index, code, expected, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "ascent.toml").write_text(_scenario_file())
     buf = io.StringIO()
+    where = f"{page.relative_to(ROOT)} block {index}"
     with contextlib.redirect_stdout(buf):
-        exec(compile(code, f"README.md block {index}", "exec"), {"__name__": "__readme__"})
+        exec(compile(code, where, "exec"), {"__name__": "__readme__"})
     if expected is not None:
-        assert buf.getvalue().strip().splitlines() == expected.strip().splitlines()
+        assert buf.getvalue().strip().splitlines() == expected.strip().splitlines(), where

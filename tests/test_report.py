@@ -145,7 +145,7 @@ def test_page_is_self_contained(tmp_path):
 
 def test_scenario_report_in_browser(chromium, tmp_path):
     """`tetherdyn report` on a divergent ascent: the rendered page says UNSTABLE at the
-    finite-element critical time, which lies past the continuum limit (DESIGN 5)."""
+    finite-element critical time, which lies past the continuum limit (docs/theory.md section 4)."""
     s = table1()
     v = 50.0                                   # m/s: fast, so divergence comes early
     n = 16
@@ -179,7 +179,7 @@ def test_scenario_report_in_browser(chromium, tmp_path):
 def test_wind_scenario_verdict_and_planning_numbers():
     """Case study I (wind, 1.2 m/s to 5 km) is stable; the page's ceiling and lift are
     the continuum closed forms L* = (F - rhoA v^2) / (rhoA g) and
-    F_b = m g + rhoA (g L + v^2) (DESIGN section 5)."""
+    F_b = m g + rhoA (g L + v^2) (docs/theory.md section 4)."""
     rep = build_report(SCENARIOS / "case_study_1.toml", mesh=10, eigen_points=20)
     v = rep.verdict
     s = __import__("tetherdyn").table1()

@@ -126,7 +126,7 @@ def _matches(curves, rate_of, value_of, scales=(1.0,)):
 def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     """Fig. 10 on a reduced mesh: the plotted stability boundary and safe elevation are
     the continuum closed form ``l* = Ft (1 - vt^2)`` and, on the n-element mesh, the FE
-    form ``l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)`` (DESIGN section 5)."""
+    form ``l*_FE = Ft (1 - vt^2 (1 - h + h^2/3)) / (1 - h/2)`` (docs/theory.md section 4)."""
     n = 8
     _, ds = _reproduce_one(tmp_path, 10, n)
     s = table1()

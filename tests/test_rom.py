@@ -37,7 +37,7 @@ def test_galerkin_alpha_beta_gamma_equal_printed_values():
 def test_galerkin_chi_kappa_differ_from_printed_exactly_as_design_says():
     g = rom.coefficients(S.Ft, S.mt, model="galerkin")
     p = rom.coefficients(S.Ft, S.mt, model="paper")
-    # DESIGN section 7: chi = -pi^2/8 (paper 1/2 - pi^2/8), no 4 ldot^2/l^2 term
+    # docs/theory.md section 5: chi = -pi^2/8 (paper 1/2 - pi^2/8), no 4 ldot^2/l^2 term
     assert g.chi == pytest.approx(-PI2 / 8, rel=1e-14)
     assert p.chi == pytest.approx(0.5 - PI2 / 8, rel=1e-15)
     assert p.chi - g.chi == pytest.approx(0.5, rel=1e-13)

@@ -90,7 +90,7 @@ class CaseStudy:
         """First output time [s] at which the run's potential energy is negative.
 
         ``E_P = q^T K q / 2 < 0`` needs an indefinite ``K``: the divergence signature in
-        the simulation itself (DESIGN section 5), independent of the eigenvalue analysis.
+        the simulation itself (docs/theory.md section 4), independent of the eigenvalue analysis.
         None if it never happens.
         """
         sol = self.forced.solution

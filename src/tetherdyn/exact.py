@@ -34,7 +34,7 @@ Static deflection under a steady lateral tip force ``H`` (fixed length): horizon
 balance ``P y' = H`` with ``P(x) = F - rhoA g (L - x)`` gives
 ``y(x) = H / (rhoA g) ln(P(x) / P(0))``.
 
-Divergence lengths (DESIGN section 5): the continuum loses positive definiteness when the
+Divergence lengths (docs/theory.md section 4): the continuum loses positive definiteness when the
 effective base tension ``P(0) - rhoA v^2`` vanishes,
 ``L* = (F - m a - rhoA v^2) / (rhoA (g + a))``; a linear finite-element model when the
 average effective tension over its first element vanishes, for constant rate

@@ -94,7 +94,7 @@ def uniform_mesh(elements: int) -> Mesh:
 def graded_mesh(elements: int, ratio: float) -> Mesh:
     """``elements`` elements growing geometrically from the base, last/first size = ``ratio``.
 
-    Useful because divergence starts at the base (DESIGN section 5): a finer first
+    Useful because divergence starts at the base (docs/theory.md section 4): a finer first
     element moves the finite-element critical time toward the continuum value.
     """
     n = elements

@@ -130,6 +130,8 @@ class Solution(AlongDeployment):
     (``"slope_limit"``, ``"length_floor"``, ``"non_finite"``, ``"step_underflow"``).
     ``nsteps`` counts accepted steps, ``nrejected`` rejected ones, ``nsolves`` the
     banded linear solves (the unit of work: a ``gauss4`` adaptive step costs three).
+    A run with ``record="tip"`` (``options["record"]``) keeps only the aerostat's row:
+    ``q_nondim`` and ``v_nondim`` are (nt, 1, k); the energies are of the full state.
     """
 
     tether: Tether
@@ -147,6 +149,9 @@ class Solution(AlongDeployment):
     method: str = ""
     options: dict = field(default_factory=dict)
     nsolves: int = 0
+    explosion_row: int | None = field(default=None, repr=False)
+    """First output row found to explode while recording (:func:`simulate` with
+    ``record="tip"``, where the full states are not kept to be checked here)."""
 
     def __post_init__(self) -> None:
         # a finite but exploding state is a failure, not a result: cut at the first row
@@ -155,6 +160,8 @@ class Solution(AlongDeployment):
             return
         j = _limits.first_explosion(self.q_nondim,
                                     self.tether.deployment.length_nondim(self.t_nondim))
+        if self.explosion_row is not None:
+            j = self.explosion_row if j is None else min(j, self.explosion_row)
         if j is None:
             return
         s = self.tether.system
@@ -728,6 +735,8 @@ def simulate(
     cfl: float = 0.9,
     rho_infinity: float = 0.8,
     kernels: str | None = None,
+    record: str = "states",
+    observer: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
 ) -> Solution:
     """Integrate ``tether`` from an initial state over ``t_span_s``.
 
@@ -780,6 +789,18 @@ def simulate(
     kernels:
         ``"numba"`` (compiled kernels) or ``"numpy"``; default :data:`DEFAULT_KERNELS`
         (the environment variable ``TETHERDYN_KERNELS``). Same results to round-off.
+    record:
+        ``"states"`` (default): keep the deflection and velocity of every node at every
+        output time; ``"tip"``: keep only the aerostat's (``q_nondim``, ``v_nondim`` of
+        shape (nt, 1, k)), the full states living only in blocks of output rows (the
+        energies, the explosion check and ``observer`` see them): the memory of a long
+        many-column run stays bounded. The results are the same. Needs ``t_eval_s``.
+    observer:
+        ``observer(t_nondim, q_nondim, v_nondim)`` with each block of output rows the
+        Solution keeps, in order (nondimensional; (b,), (b, n, k), (b, n, k); the
+        arrays are reused after the call; with ``record="states"`` one block, all
+        rows): reductions over the full states (e.g. peak inclinations) without
+        keeping them.
 
     Returns
     -------
@@ -792,6 +813,10 @@ def simulate(
                          "(tetherdyn.Tether(deployment, mesh=...))")
     if method not in STEPPERS:
         raise InputError(f"unknown method {method!r}; choose from {', '.join(STEPPERS)}")
+    if record not in ("states", "tip"):
+        raise InputError(f"record must be 'states' or 'tip', got {record!r}")
+    if record == "tip" and t_eval_s is None:
+        raise InputError("record='tip' needs the output times t_eval_s")
     cls = STEPPERS[method]
     kn = _kernel_module(kernels)
     hermite, slope, state_sum = _hermite, _slope, _state_sum
@@ -862,7 +887,8 @@ def simulate(
                    slope_limit_rad=slope_limit, length_floor_m=length_floor_m,
                    max_step_s=max_step_s, first_step_s=first_step_s,
                    resolve_modes=resolve_modes, steps_per_period=steps_per_period,
-                   n_elements=n, columns=k, kernels="numpy" if kn is None else "numba")
+                   n_elements=n, columns=k, kernels="numpy" if kn is None else "numba",
+                   record=record)
     options.update({k: v for k, v in dict(rho_infinity=rho_infinity, cfl=cfl).items()
                     if k in cls.options})
     dz = 1.0 / disc.mesh.h[:, None]                  # 1 / element size
@@ -897,14 +923,67 @@ def simulate(
     out_q: list[np.ndarray] = []
     out_v: list[np.ndarray] = []
     stride = [1, 0]                                      # record every stride-th step
+    kparts = getattr(model, "kernel_parts_nondim", None) if kn is not None else None
+    kparts = kparts() if kparts is not None else None
+
+    def block_energies(tt, Q, V):
+        """Energies (paper eq. 25) of the states ``Q, V`` at the output times ``tt``."""
+        if kparts is not None:                           # compiled, no (nt, 3, n) stacks
+            return kn.energies(*kparts, tt, Q, V)
+        kin = np.zeros((tt.size, k))
+        pot = np.zeros((tt.size, k))
+        for i0 in range(0, tt.size, 2000):              # chunks bound the (nt, 3, n) stacks
+            sl_ = slice(i0, i0 + 2000)
+            Mt, _, Kt = model.matrices_nondim(tt[sl_])
+            with np.errstate(over="ignore", invalid="ignore"):
+                kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
+        return kin, pot
 
     # with t_eval the number of rows is known: written in place (no list of copies)
     buf_q = buf_v = None
-    if t_eval is not None:
+    tip_only = record == "tip"
+    blk = {}
+    if tip_only:                      # full states only in a block of rows, then reduced
+        blk = dict(size=max(1, min(t_eval.size, 2**18 // max(1, n * k))), fill=0, start=0,
+                   tips_q=[], tips_v=[], kin=[], pot=[], explosion=None)
+        buf_q = np.empty((blk["size"], n, k))
+        buf_v = np.empty((blk["size"], n, k))
+    elif t_eval is not None:
         buf_q = np.empty((t_eval.size, n, k))
         buf_v = np.empty((t_eval.size, n, k))
 
+    def flush():
+        m = blk["fill"]
+        if m == 0:
+            return
+        tt = np.array(out_t[blk["start"]:blk["start"] + m])
+        Qb, Vb = buf_q[:m], buf_v[:m]
+        kin_b, pot_b = block_energies(tt, Qb, Vb)
+        blk["kin"].append(kin_b)
+        blk["pot"].append(pot_b)
+        blk["tips_q"].append(Qb[:, -1:, :].copy())
+        blk["tips_v"].append(Vb[:, -1:, :].copy())
+        seen = m if blk["explosion"] is None else 0    # rows the Solution will keep
+        if blk["explosion"] is None:
+            j = _limits.first_explosion(Qb, deployment.length_nondim(tt))
+            if j is not None:
+                blk["explosion"] = blk["start"] + j
+                seen = j + 1
+        if observer is not None and seen:
+            observer(tt[:seen], Qb[:seen], Vb[:seen])
+        blk["start"] += m
+        blk["fill"] = 0
+
     def record(t, qq, vv):
+        if tip_only:
+            i = blk["fill"]
+            buf_q[i] = qq
+            buf_v[i] = vv
+            out_t.append(t)
+            blk["fill"] = i + 1
+            if blk["fill"] == blk["size"]:
+                flush()
+            return
         if buf_q is not None:
             i = len(out_t)
             buf_q[i] = qq
@@ -1114,30 +1193,33 @@ def simulate(
         else:
             message = f"reached the end of the time span at t = {s.time_to_si(t_end):.6g} s"
     tt = np.array(out_t)
-    if buf_q is not None:
-        m_out = len(out_t)
-        Q, V = (buf_q, buf_v) if m_out == t_eval.size else (buf_q[:m_out].copy(),
-                                                            buf_v[:m_out].copy())
+    explosion = None
+    if tip_only:
+        flush()
+        explosion = blk["explosion"]
+        Q = np.concatenate(blk["tips_q"]) if blk["tips_q"] else np.empty((0, 1, k))
+        V = np.concatenate(blk["tips_v"]) if blk["tips_v"] else np.empty((0, 1, k))
+        kin = np.concatenate(blk["kin"]) if blk["kin"] else np.zeros((0, k))
+        pot = np.concatenate(blk["pot"]) if blk["pot"] else np.zeros((0, k))
+        buf_q = buf_v = None
+        blk.clear()
     else:
-        Q = np.array(out_q).reshape(-1, n, k)
-        V = np.array(out_v).reshape(-1, n, k)
-    out_q.clear()
-    out_v.clear()
-    # energies at the output times (paper eq. 25)
-    kparts = getattr(model, "kernel_parts_nondim", None) if kn is not None else None
-    kparts = kparts() if kparts is not None else None
-    if kparts is not None:                               # compiled, no (nt, 3, n) stacks
-        kin, pot = kn.energies(*kparts, tt, Q, V)
-    else:
-        kin = np.zeros((tt.size, k))
-        pot = np.zeros((tt.size, k))
-        for i0 in range(0, tt.size, 2000):              # chunks bound the (nt, 3, n) stacks
-            sl_ = slice(i0, i0 + 2000)
-            Mt, _, Kt = model.matrices_nondim(tt[sl_])
-            with np.errstate(over="ignore", invalid="ignore"):
-                kin[sl_], pot[sl_] = energies(Mt, Kt, Q[sl_], V[sl_])
-    return Solution(tether=tether, t_nondim=tt, q_nondim=Q, v_nondim=V, kinetic_nondim=kin,
-                    potential_nondim=pot, status=status, message=message, event=event,
-                    event_time_s=None if t_event is None else float(s.time_to_si(t_event)),
-                    nsteps=nsteps, nrejected=nrej, method=method, options=options,
-                    nsolves=nsolves)
+        if buf_q is not None:
+            m_out = len(out_t)
+            Q, V = (buf_q, buf_v) if m_out == t_eval.size else (buf_q[:m_out].copy(),
+                                                                buf_v[:m_out].copy())
+        else:
+            Q = np.array(out_q).reshape(-1, n, k)
+            V = np.array(out_v).reshape(-1, n, k)
+        out_q.clear()
+        out_v.clear()
+        # energies at the output times (paper eq. 25)
+        kin, pot = block_energies(tt, Q, V)
+    sol = Solution(tether=tether, t_nondim=tt, q_nondim=Q, v_nondim=V, kinetic_nondim=kin,
+                   potential_nondim=pot, status=status, message=message, event=event,
+                   event_time_s=None if t_event is None else float(s.time_to_si(t_event)),
+                   nsteps=nsteps, nrejected=nrej, method=method, options=options,
+                   nsolves=nsolves, explosion_row=explosion)
+    if observer is not None and not tip_only:            # the rows the Solution keeps
+        observer(sol.t_nondim, sol.q_nondim, sol.v_nondim)
+    return sol

@@ -1,6 +1,6 @@
 """Stability of the deflected (quasi-static) state and the limits of a deployment in wind.
 
-NONLINEAR sections 4-5. At an instant ``t`` the deployment is frozen at
+docs/statics.md. At an instant ``t`` the deployment is frozen at
 ``(L, Ldot, Lddot)``; the base state is the *quasi-static state of the deployment*, the
 equilibrium family followed along ``L(t)``: positions ``q0`` solving the nonlinear
 residual of :class:`~tetherdyn.nonlinear.NonlinearTether` with the family's velocity

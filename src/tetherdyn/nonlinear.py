@@ -1,4 +1,4 @@
-"""The nonlinear tether in wind: semi-discrete equations of motion (NONLINEAR sections 1-2).
+"""The nonlinear tether in wind: semi-discrete equations of motion (docs/statics.md).
 
 :class:`NonlinearTether` is the dynamic counterpart of :mod:`tetherdyn.statics`: the same
 mesh on the mapped coordinate ``zeta = 1 - sigma / L(t)``, the same unknowns (3D positions

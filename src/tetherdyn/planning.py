@@ -1,5 +1,5 @@
 """Lift planning: how high can this aerostat go at this rate, and what lift does a
-target elevation need (paper Fig. 10b read backwards, DESIGN section 1).
+target elevation need (paper Fig. 10b read backwards, docs/theory.md).
 
 The elevation of the aerostat is the tether length (vertical tether, roller at ground
 level). The safe ceiling at rate ``v`` and acceleration ``a`` is the length at which the

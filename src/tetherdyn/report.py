@@ -32,7 +32,7 @@ from .casestudy import OVERRUN, run_case_study
 from .errors import InputError
 from .plots import new_figure
 from .progress import progress_bar
-from .results import atomic_path
+from .results import atomic_path, check_target, warn_extension
 from .scenario import Scenario, load_scenario
 
 __all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
@@ -467,8 +467,10 @@ def render_html(report: Report) -> str:
 def write_report(scenario, path: str | Path, *, mesh: int | None = None,
                  eigen_points: int = 120, progress: bool = False) -> Path:
     """Build the report of ``scenario`` and write it to ``path`` (HTML); return the path."""
-    rep = build_report(scenario, mesh=mesh, eigen_points=eigen_points, progress=progress)
     p = Path(path)
+    check_target(p, claim=False)  # refuse before the work, not after it
+    warn_extension(p, "HTML", (".html", ".htm"))
+    rep = build_report(scenario, mesh=mesh, eigen_points=eigen_points, progress=progress)
     with atomic_path(p) as tmp:
         tmp.write_text(render_html(rep), encoding="utf-8")
     return p

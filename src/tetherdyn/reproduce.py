@@ -34,6 +34,7 @@ import json
 import multiprocessing
 import os
 import re
+import signal
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -52,6 +53,7 @@ from .errors import InputError
 from .paper import figures
 from .plots import save_figure
 from .progress import progress_bar
+from .results import atomic_path, write_netcdf
 from .threads import limit_worker_threads
 
 __all__ = [
@@ -63,6 +65,7 @@ __all__ = [
     "scenario_files",
     "plotted_data",
     "run_figure",
+    "run_figures",
     "reproduce",
 ]
 
@@ -175,6 +178,40 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
           {"a": "tip deflection", "b": "first three eigenvalues"},
           figures.figure_17, time_domain=True, scenarios=("case_study_2.toml",)),
 ]}
+
+
+# Scheduling: figures drawn from the same runs go to one worker, which computes the runs
+# once (figures.shared_runs); tasks start longest first, by these measured seconds
+# (one core, 50-element scenarios; a figure not listed counts by its kind).
+_SHARED_RUNS: tuple[tuple[int, ...], ...] = ((2, 3, 4, 5),)
+_ESTIMATED_SECONDS = {2: 8.0, 3: 0.7, 4: 0.3, 5: 0.7, 6: 2.0, 7: 3.0, 8: 1.0, 9: 17.0,
+                      10: 2.5, 11: 18.0, 12: 2.0, 13: 3.5, 14: 6.0, 15: 6.0, 16: 3.0,
+                      17: 3.5}
+
+
+def _tasks(numbers: Sequence[int]) -> list[tuple[int, ...]]:
+    """Groups of figures to run in one worker, longest first."""
+    tasks, placed = [], set()
+    for n in numbers:
+        if n in placed:
+            continue
+        group = next((g for g in _SHARED_RUNS if n in g), (n,))
+        task = tuple(m for m in group if m in numbers and m not in placed)
+        placed.update(task)
+        tasks.append(task)
+
+    def cost(task):
+        return sum(_ESTIMATED_SECONDS.get(m, 5.0 if FIGURES[m].time_domain else 2.0)
+                   for m in task)
+
+    return sorted(tasks, key=cost, reverse=True)
+
+
+def run_figures(numbers: Sequence[int], out_dir: Path | str, **options) -> list[FigureRecord]:
+    """:func:`run_figure` for each of ``numbers`` in turn, sharing the runs they have in
+    common (:func:`tetherdyn.paper.figures.shared_runs`)."""
+    with figures.shared_runs():
+        return [run_figure(n, out_dir, **options) for n in numbers]
 
 
 def figure_numbers() -> list[int]:
@@ -358,10 +395,10 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         ds.attrs.update(figure=spec.stem, title=spec.title, target=rec.target,
                         scenarios=", ".join(rec.scenarios), mesh=-1 if mesh is None else mesh,
                         reduced=int(reduced))
-        ds.to_netcdf(out / f"{spec.stem}.nc")
+        write_netcdf(ds, out / f"{spec.stem}.nc")
         rec.data.append(f"{spec.stem}.nc")
         if dataset is not None:
-            dataset.to_netcdf(out / f"{spec.stem}_results.nc")
+            write_netcdf(dataset, out / f"{spec.stem}_results.nc")
             rec.data.append(f"{spec.stem}_results.nc")
         rec.status = "ok"
     except InputError as exc:
@@ -394,6 +431,37 @@ def _progress(total: int, enabled: bool):
         yield advance
 
 
+def _worker_init() -> None:
+    """Start a worker: single-threaded BLAS; SIGINT ignored (the parent decides);
+    SIGTERM/SIGHUP end it at once, or after the file being written is cleaned up
+    (:func:`tetherdyn.results.atomic_path` defers them), so none is left half-written."""
+    limit_worker_threads()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _worker_exit)
+
+
+def _worker_exit(signum, frame) -> None:
+    os._exit(128 + signum)
+
+
+def _stop_workers(ex: ProcessPoolExecutor, timeout: float = 5.0) -> None:
+    """Terminate the pool's worker processes (SIGTERM, then SIGKILL after ``timeout``)
+    and cancel what has not started: no orphan keeps writing figures."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    ex.shutdown(wait=False, cancel_futures=True)
+    deadline = time.monotonic() + timeout
+    for proc in procs:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+            proc.join(1.0)
+
+
 def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "reproduce-out",
               jobs: int | None = None, mesh: int | None = None, reduced: bool = False,
               progress: bool = True, scenario_dir: Path | None = None) -> list[FigureRecord]:
@@ -422,30 +490,35 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
     t_start = time.perf_counter()
     records: dict[int, FigureRecord] = {}
     opts = dict(mesh=mesh, reduced=reduced, scenario_dir=scenario_dir)
-    # Longest first (time-domain figures) so the pool finishes together.
-    order = sorted(numbers, key=lambda n: not FIGURES[n].time_domain)
-    with _progress(len(order), progress) as advance:
-        if jobs == 1 or len(order) == 1:
-            for n in order:
-                records[n] = run_figure(n, out, **opts)
+    # Longest first (measured costs) so the pool finishes together; figures drawn from
+    # the same runs in one task.
+    tasks = _tasks(numbers)
+    with _progress(len(numbers), progress) as advance:
+        if jobs == 1 or len(tasks) == 1:
+            for task in tasks:
+                for rec in run_figures(task, out, **opts):
+                    records[rec.number] = rec
                 advance(len(records))
         else:
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx,
+            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx,
                                      initializer=limit_worker_threads) as ex:
-                pending = {ex.submit(run_figure, n, out, **opts): n for n in order}
+                pending = {ex.submit(run_figures, task, out, **opts): task for task in tasks}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for fut in done:
-                        n = pending.pop(fut)
+                        task = pending.pop(fut)
                         try:
-                            records[n] = fut.result()
+                            for rec in fut.result():
+                                records[rec.number] = rec
                         except Exception as exc:  # the worker itself died
-                            records[n] = FigureRecord(number=n, status="failed",
-                                                      message=f"worker failed: {exc!r}")
+                            for n in task:
+                                records[n] = FigureRecord(number=n, status="failed",
+                                                          message=f"worker failed: {exc!r}")
                         advance(len(records))
     result = [records[n] for n in numbers]
     manifest = {"wall_seconds": time.perf_counter() - t_start, "jobs": jobs, "mesh": mesh,
                 "reduced": reduced, "figures": [asdict(r) for r in result]}
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    with atomic_path(out / "manifest.json") as tmp:
+        tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     return result

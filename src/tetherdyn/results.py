@@ -13,7 +13,10 @@ scenario's text.
 :func:`write_netcdf` and :func:`write_csv` write atomically: to a temporary file in the
 destination folder, renamed into place only when complete, so an interrupted run never
 leaves a partial file. :func:`atomic_path` is the one helper for that; every writer in
-the package uses it.
+the package uses it. It also refuses unsafe targets (:func:`check_target`: devices,
+FIFOs, symbolic links, inputs of the run, a path written twice, an existing file unless
+:func:`write_policy` allows replacing it) and defers SIGINT/SIGTERM/SIGHUP until the
+temporary file is renamed or removed (:func:`deferred_signals`).
 """
 
 from __future__ import annotations
@@ -23,15 +26,20 @@ import csv
 import datetime
 import math
 import os
+import signal
+import stat
 import tempfile
-from collections.abc import Iterator, Mapping
+import threading
+import warnings
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._version import __version__
-from .errors import InputError
+from .errors import InputError, TetherdynError, TetherdynWarning
 from .system import System
 
 if TYPE_CHECKING:
@@ -47,6 +55,13 @@ __all__ = [
     "write_csv",
     "read_netcdf",
     "atomic_path",
+    "check_target",
+    "deferred_signals",
+    "write_policy",
+    "WritePolicy",
+    "warn_extension",
+    "OutputError",
+    "Interrupted",
     "summary",
 ]
 
@@ -244,28 +259,215 @@ def to_dataset(
 
 
 # ------------------------------------------------------------------------ writers
+class OutputError(TetherdynError, OSError):
+    """An output file cannot or must not be written (one line, naming the path given)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP received (raised by the command line's handlers)."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(signal.Signals(self.signum).name)
+
+
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                 if hasattr(signal, name))
+
+
+@dataclass
+class WritePolicy:
+    """What the writers may do: replace existing files (``overwrite``), which files are
+    inputs of the run (never written), the files written so far (each once), and how to
+    say a warning (``warn``; default: :class:`~tetherdyn.errors.TetherdynWarning`)."""
+
+    overwrite: bool = True
+    inputs: frozenset = frozenset()
+    written: set = field(default_factory=set)
+    warn: Callable[[str], None] | None = None
+    track: bool = False
+
+
+_POLICY = [WritePolicy()]  # the library's: replace files, no inputs known
+
+
+@contextlib.contextmanager
+def write_policy(*, overwrite: bool = False, inputs: Iterable[str | Path] = (),
+                 warn: Callable[[str], None] | None = None) -> Iterator[WritePolicy]:
+    """Within the body every writer follows this policy: an existing file is replaced
+    only when ``overwrite``; none of ``inputs`` is written; no path is written twice.
+    (The command line runs each command inside one.)"""
+    inp = set()
+    for p in inputs:
+        with contextlib.suppress(OSError):
+            inp.add(os.path.realpath(p))
+    policy = WritePolicy(overwrite=overwrite, inputs=frozenset(inp), warn=warn, track=True)
+    _POLICY.append(policy)
+    try:
+        yield policy
+    finally:
+        _POLICY.remove(policy)
+
+
+def _warn(message: str) -> None:
+    hook = _POLICY[-1].warn
+    if hook is not None:
+        hook(message)
+    else:
+        warnings.warn(message, TetherdynWarning, stacklevel=3)
+
+
+def warn_extension(path: str | Path, what: str, suffixes: Iterable[str]) -> None:
+    """Warn (one line) when ``path`` does not end with one of ``suffixes``."""
+    sfx = tuple(suffixes)
+    if Path(path).suffix.lower() not in sfx:
+        _warn(f"{path}: writing {what} to a file whose extension is not {' or '.join(sfx)}")
+
+
+def check_target(path: str | Path, *, claim: bool = True) -> Path:
+    """Refuse to write ``path`` unless it is, or will be, a regular file the current
+    :func:`write_policy` allows: not a device, FIFO, folder or socket; not a symbolic
+    link (never followed); not an input of the run; not written before in the run; an
+    existing file only with ``overwrite``. Raises :class:`OutputError`. With ``claim``
+    false (a check before a run) the path is not yet counted as written."""
+    dest = Path(path)
+    policy = _POLICY[-1]
+    try:
+        st = os.lstat(dest)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {dest}: {exc.strerror or exc}") from None
+    if st is not None:
+        if stat.S_ISLNK(st.st_mode):
+            try:
+                target_regular = stat.S_ISREG(os.stat(dest).st_mode)
+            except OSError:
+                target_regular = True  # a dangling link: still a link
+            if not target_regular:
+                raise OutputError(f"cannot write {dest}: not a regular file (a device, FIFO, "
+                                  "socket or folder); tetherdyn writes regular files only")
+            raise OutputError(f"cannot write {dest}: is a symbolic link; links are not "
+                              "followed: remove it or choose another output folder")
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(f"cannot write {dest}: not a regular file (a device, FIFO, "
+                              "socket or folder); tetherdyn writes regular files only")
+    real = os.path.realpath(dest)
+    same_input = real in policy.inputs or (st is not None and any(
+        _same_file(st, p) for p in policy.inputs))
+    if same_input:
+        raise OutputError(f"cannot write {dest}: it is an input of this run; choose "
+                          "another output name or folder")
+    if policy.track and real in policy.written:
+        raise OutputError(f"cannot write {dest}: two outputs of this run would both be "
+                          "written to it; give them different names")
+    if st is not None and not policy.overwrite:
+        raise OutputError(f"{dest} exists; give --overwrite to replace it")
+    if policy.track and claim:
+        policy.written.add(real)
+    return dest
+
+
+def _same_file(st: os.stat_result, other: str) -> bool:
+    try:
+        o = os.stat(other)
+    except OSError:
+        return False
+    return (o.st_dev, o.st_ino) == (st.st_dev, st.st_ino)
+
+
+def _deliver(signum: int, handler) -> None:
+    """Act on a deferred signal as its handler would have."""
+    if handler is signal.default_int_handler or (handler == signal.SIG_DFL
+                                                 and signum == signal.SIGINT):
+        raise KeyboardInterrupt
+    if callable(handler):
+        handler(signum, None)
+    elif handler == signal.SIG_DFL:
+        signal.raise_signal(signum)
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[list[int]]:
+    """Record SIGINT, SIGTERM and SIGHUP during the body instead of acting on them;
+    yield the list of those received. On leaving, the handlers are restored and the
+    first signal received is acted on (after the caller's cleanup inside the body).
+
+    A ``KeyboardInterrupt`` raised inside netCDF4/HDF5's close can deadlock on the
+    library's lock; recording the signal and acting on it afterwards avoids that.
+    Outside the main thread (no signal handlers there) it does nothing."""
+    got: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield got
+        return
+    old = {}
+
+    def record(signum, frame):
+        got.append(signum)
+
+    for s in _SIGNALS:
+        h = signal.getsignal(s)
+        if h in (signal.SIG_IGN, None):
+            continue
+        old[s] = h
+        signal.signal(s, record)
+    try:
+        yield got
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        if got and got[0] in old:
+            _deliver(got[0], old[got[0]])
+
+
+def _named(exc: BaseException, tmp: Path, dest: Path) -> BaseException:
+    """``exc`` reworded to name ``dest`` (the path the user gave), never the temp file."""
+    if not isinstance(exc, Exception) or isinstance(exc, TetherdynError):
+        return exc
+    text = str(exc)
+    if isinstance(exc, OSError):
+        text = exc.strerror or text
+    elif str(tmp) not in text and tmp.name not in text:
+        return exc  # it does not name the temporary file: unchanged
+    text = text.replace(str(tmp), str(dest)).replace(tmp.name, dest.name)
+    return OutputError(f"cannot write {dest}: {text}")
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` on success.
 
-    If the body raises, the temporary file is removed and ``path`` is untouched.
+    ``path`` is first checked (:func:`check_target`). If the body raises, or a signal
+    (SIGINT, SIGTERM, SIGHUP) arrives before the rename, the temporary file is removed
+    and ``path`` is untouched; the signal is then acted on (:func:`deferred_signals`).
+    Errors name ``path``, never the temporary file.
     """
-    dest = Path(path)
+    dest = check_target(path)
     folder = dest.parent if str(dest.parent) else Path(".")
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        yield tmp_path
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)
-        os.replace(tmp_path, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp_path.unlink()
-        raise
+    with deferred_signals() as got:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
+        except OSError as exc:
+            raise OutputError(f"cannot write {dest}: {exc.strerror or exc}") from None
+        os.close(fd)
+        tmp_path = Path(tmp)
+        try:
+            yield tmp_path
+            if got:  # interrupted: keep the earlier file
+                tmp_path.unlink()
+                return
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp_path, 0o666 & ~umask)
+            os.replace(tmp_path, dest)
+        except BaseException as exc:
+            with contextlib.suppress(OSError):
+                tmp_path.unlink()
+            new = _named(exc, tmp_path, dest)
+            if new is exc:
+                raise
+            raise new from None
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
@@ -273,6 +475,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     dest = Path(path)
     encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars
                 if ds[name].dtype.kind == "f"}
+    warn_extension(dest, "NetCDF", (".nc", ".nc4", ".cdf", ".netcdf"))
     with atomic_path(dest) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
     return dest
@@ -311,6 +514,7 @@ def write_csv(ds: xr.Dataset, path: str | Path) -> Path:
     dest = Path(path)
     cols = _series_columns(ds)
     units = {str(k): v.attrs.get("units", "") for k, v in ds.variables.items()}
+    warn_extension(dest, "CSV", (".csv", ".txt"))
     with atomic_path(dest) as tmp, tmp.open("w", newline="") as fh:
         for key, value in ds.attrs.items():
             text = np.array2string(value, separator=" ") if isinstance(value, np.ndarray) \

@@ -11,7 +11,7 @@ One-mode model (paper eq. 14)
 The deflection is approximated by one assumed mode, ``eta(z, t) = W(z) q(t)`` with
 ``W = sin(pi z / 2)`` (paper eq. 13, ``W(0) = 0``, ``W(1) = 1``, so ``q`` is the
 aerostat's deflection). Putting ``W`` for both the test and the trial function into
-the finite-element weak form (DESIGN section 3; the integrands :data:`tetherdyn.fem.FORMS`)
+the finite-element weak form (docs/theory.md section 2; the integrands :data:`tetherdyn.fem.FORMS`)
 gives the projected mass, damping and stiffness::
 
     m1 = l P_mass + mt W(1)^2
@@ -71,7 +71,7 @@ them up in numbers. :func:`tetherdyn.scenario.comparison_from_scenario` does the
 from a scenario file (section ``[rom]``); :func:`tetherdyn.plots.comparison_figures`
 draws them and :mod:`tetherdyn.paper.figures` makes the paper's Figs. 2-5 of them.
 
-Everything here is nondimensional (DESIGN section 2): times ``tbar``, frequencies per
+Everything here is nondimensional (docs/theory.md section 1): times ``tbar``, frequencies per
 unit ``tbar``, deflections ``/L0``, energies ``/(F L0)``.
 """
 

@@ -1,4 +1,4 @@
-"""Quasi-static stability of the deploying tether (paper sections IV-V, DESIGN section 5).
+"""Quasi-static stability of the deploying tether (paper sections IV-V, docs/theory.md section 4).
 
 At an instant ``that`` the coefficients ``l, ldot, lddot`` are frozen and the quadratic
 eigenvalue problem (QEP) of the finite-element model (paper eq. 26)::

@@ -1,6 +1,6 @@
 """Nonlinear static equilibrium of the elastic tether in wind, and the steady pay-out state.
 
-Geometry (physics notes, NONLINEAR section 1): winch at the origin, ``z`` up; material
+Geometry (physics notes, docs/statics.md): winch at the origin, ``z`` up; material
 label ``sigma`` = unstretched arclength from the aerostat; mapped coordinate
 ``zeta = 1 - sigma / L`` (0 at the winch, 1 at the aerostat), the mesh of
 :class:`~tetherdyn.fem.Mesh`. Unknown: positions ``r_j`` in R^3 of nodes ``1..n`` (node 0

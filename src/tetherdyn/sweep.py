@@ -212,17 +212,31 @@ class SweepResult:
 
 def _peak_inclination(sol: Solution) -> np.ndarray:
     """Largest element inclination [deg] over the run, per column (k,)."""
-    q, nodes, ell = sol.q_nondim, sol.disc.mesh.nodes, sol.length_nondim
-    if q.shape[0] == 0:
-        th = np.abs(inclination(q, nodes, ell))
-        return np.degrees(th.max(axis=(0, 1)))
-    # by blocks of output times: the same maxima without (nt, n, k) temporaries
-    step = max(1, 2**20 // max(1, q[0].size))
-    peak = None
-    for i in range(0, q.shape[0], step):
-        m = np.abs(inclination(q[i:i + step], nodes, ell[i:i + step])).max(axis=(0, 1))
-        peak = m if peak is None else np.maximum(peak, m)
-    return np.degrees(peak)
+    peak = _PeakInclination(sol.disc.mesh.nodes, sol.tether.deployment)
+    peak(sol.t_nondim, sol.q_nondim, None)
+    return peak.degrees()
+
+
+class _PeakInclination:
+    """Running maximum of the element inclinations over blocks of output rows (an
+    ``observer`` of :func:`tetherdyn.integrate.simulate`): the sweep's peak inclinations
+    without keeping the states."""
+
+    def __init__(self, nodes: np.ndarray, deployment: Deployment):
+        self.nodes, self.deployment, self.peak = nodes, deployment, None
+
+    def __call__(self, t, q, v) -> None:
+        if q.shape[0] == 0:
+            return
+        ell = self.deployment.length_nondim(t)
+        # by blocks of output times: the same maxima without (nt, n, k) temporaries
+        step = max(1, 2**20 // max(1, q[0].size))
+        for i in range(0, q.shape[0], step):
+            m = np.abs(inclination(q[i:i + step], self.nodes, ell[i:i + step])).max(axis=(0, 1))
+            self.peak = m if self.peak is None else np.maximum(self.peak, m)
+
+    def degrees(self) -> np.ndarray:
+        return np.degrees(self.peak)
 
 
 def _nanmax0(a: np.ndarray) -> np.ndarray:
@@ -300,6 +314,7 @@ def frequency_sweep(
     adaptive: bool = False,
     steps_per_period: float = 32.0,
     inclination_limit_deg: float = 5.0,
+    keep_solution: bool = True,
     callback=None,
 ) -> SweepResult:
     """Tip response to uniform gusts ``amplitude sin(w t)`` for each ``w`` in ``frequencies``.
@@ -345,6 +360,12 @@ def frequency_sweep(
         Passed to :func:`tetherdyn.integrate.simulate` (SI).
     inclination_limit_deg:
         Small-angle limit [deg] of the warning (:attr:`SweepResult.warning`).
+    keep_solution:
+        Keep the batched integration (every node of every column at every output time)
+        as :attr:`SweepResult.solution`. ``False`` records only the tip and the energies
+        (:func:`tetherdyn.integrate.simulate` with ``record="tip"``; the peak
+        inclinations are reduced block by block): the same results in a fraction of
+        the memory, ``solution`` None.
     """
     if not isinstance(tether, Tether):
         raise InputError("frequency_sweep: the first argument must be a Tether")
@@ -398,19 +419,23 @@ def frequency_sweep(
         w_fast = max(float(wn.max()), float(np.max(nat[:, 0])))
         opts["step_s"] = float(s.time_to_si(2.0 * np.pi / (steps_per_period * w_fast)))
 
-    def run(a, w, cb):
+    def run(a, w, cb, keep):
         gust = UniformGust(a, w)
         wind = gust if steady_wind is None else steady_wind + gust
         kk = a.size
-        return simulate(tether.with_load(tip_load(model, wind, deployment)),
-                        np.repeat(q0[:, None], kk, axis=1), np.repeat(v0[:, None], kk, axis=1),
-                        callback=cb, **opts)
+        peak = _PeakInclination(disc.mesh.nodes, deployment)
+        sol = simulate(tether.with_load(tip_load(model, wind, deployment)),
+                       np.repeat(q0[:, None], kk, axis=1), np.repeat(v0[:, None], kk, axis=1),
+                       callback=cb, record="states" if keep else "tip",
+                       observer=peak, **opts)
+        return sol, peak.degrees() if peak.peak is not None else np.full(kk, np.nan)
 
     if batched:
-        sol = run(amps, ws, callback)
+        sol, peak = run(amps, ws, callback, keep_solution)
         tip_all, energy_all = sol.tip_nondim, sol.total_nondim
         t_out = sol.t_nondim
-        peak = _peak_inclination(sol)
+        if not keep_solution:
+            sol = None
     else:
         tips, ens, peaks, sol = [], [], [], None
         for j in range(amps.size):
@@ -418,11 +443,10 @@ def frequency_sweep(
             if callback is not None:
                 def cb(t, f, j=j):
                     callback(t, (j + f) / amps.size)
-            sj = run(amps[j:j + 1], ws[j:j + 1], cb)
+            sj, pj = run(amps[j:j + 1], ws[j:j + 1], cb, False)
             tips.append(sj.tip_nondim[:, 0])
             ens.append(sj.total_nondim[:, 0])
-            peaks.append(_peak_inclination(sj)[0])
-            sol = sj if sol is None else sol
+            peaks.append(pj[0])
             t_out = sj.t_nondim
         tip_all, energy_all = np.column_stack(tips), np.column_stack(ens)
         peak = np.array(peaks)
@@ -443,13 +467,17 @@ def frequency_sweep(
                        t_nondim=t_out, length_nondim=deployment.length_nondim(t_out),
                        tip_nondim=tip, envelope_nondim=env, energy_nondim=energy_all[:, :k],
                        eigen_times_nondim=te, natural_nondim=nat, resonance_times_nondim=rt,
-                       solution=sol if batched else None, info=info,
+                       solution=sol if batched and keep_solution else None, info=info,
                        peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit_deg)
 
 
 def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
-                        batched: bool | None = None, callback=None) -> SweepResult:
+                        batched: bool | None = None, keep_solution: bool = False,
+                        callback=None) -> SweepResult:
     """Run the sweep a scenario describes (``[wind]`` gives amplitude, model, steady wind).
+
+    The integration's states are not kept (``keep_solution``, see
+    :func:`frequency_sweep`): ``solution`` is None unless asked for.
 
     ``mesh`` overrides the number of elements; ``reduced`` takes a cheap run (at most 20
     elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
@@ -497,5 +525,5 @@ def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = Fa
         inclination_limit_deg=wv["inclination_limit_deg"],
         batched=sv["batched"] if batched is None else batched,
         t_span_s=opts["t_span_s"], method=opts.get("method"), step_s=opts.get("step_s"),
-        rtol=opts["rtol"], atol=opts["atol"], callback=callback,
+        rtol=opts["rtol"], atol=opts["atol"], keep_solution=keep_solution, callback=callback,
     )

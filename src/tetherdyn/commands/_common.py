@@ -106,7 +106,11 @@ OUTPUT_RULE = (
     "./tetherdyn-out/<scenario name>/ (./tetherdyn-out/<command>/ for a command run "
     "without a scenario), with files named by what they hold; nothing is written beside "
     "the scenario file or into the installed package. SCENARIO is a scenario file or the "
-    "name of a packaged scenario (tetherdyn scenarios list)."
+    "name of a packaged scenario (tetherdyn scenarios list). An existing file is replaced "
+    "only with --overwrite (each file is written to a temporary file in the same folder "
+    "and renamed when complete, so a failed or interrupted run keeps the earlier file); "
+    "an input of the run (the scenario, its tables) is never written, nor one path twice; "
+    "devices, FIFOs and symbolic links are refused (links are not followed)."
 )
 """The output rule, said in ``tetherdyn --help`` and by each command's ``-o`` help."""
 
@@ -121,6 +125,84 @@ def add_output_option(p: argparse.ArgumentParser, files: str, *,
     p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR", dest="out",
                    help=f"output folder (default: ./{OUTPUT_ROOT}/{default}/); writes "
                         f"{files}")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace files of an earlier run (without it an existing file is "
+                        "an error)")
+
+
+def run_inputs(args: argparse.Namespace) -> list[Path]:
+    """The files a command run reads: its scenario file(s) and the tables they name
+    (``path`` keys outside ``[output]``); unreadable scenarios are left to the command."""
+    from ..scenario import find_scenario, load_scenario  # noqa: PLC0415 - on demand
+    given = getattr(args, "scenario", None)
+    names = list(getattr(args, "scenarios", None) or [])
+    if given is not None:
+        names += list(given) if isinstance(given, list | tuple) else [given]
+    out: list[Path] = []
+    for name in names:
+        p = find_scenario(name)
+        if not p.is_file():
+            continue
+        out.append(p)
+        try:
+            sc = load_scenario(p)
+        except Exception:  # the command reports it
+            continue
+        for sec, values in sc.values.items():
+            if sec == "output":
+                continue
+            out.extend(v for v in values.values() if isinstance(v, Path))
+    return out
+
+
+def _say_warning(message: str) -> None:
+    print(f"tetherdyn: warning: {message}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _terminate_on_signals():
+    """SIGTERM and SIGHUP raise :class:`~tetherdyn.results.Interrupted` (a
+    ``KeyboardInterrupt``) so the writers and worker pools clean up on the way out."""
+    import signal  # noqa: PLC0415
+    import threading  # noqa: PLC0415
+
+    from ..results import Interrupted  # noqa: PLC0415
+
+    def handler(signum, frame):
+        raise Interrupted(signum)
+
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        for name in ("SIGTERM", "SIGHUP"):
+            s = getattr(signal, name, None)
+            if s is not None and signal.getsignal(s) not in (signal.SIG_IGN, None):
+                old[s] = signal.signal(s, handler)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def writes_files(run):
+    """Wrap a command's ``run(args)`` in the output rule: the write policy of
+    :func:`tetherdyn.results.write_policy` (``--overwrite``, the run's inputs, each path
+    once, one-line warnings) and SIGTERM/SIGHUP handling (exit status 128 + signal)."""
+    import functools  # noqa: PLC0415
+
+    @functools.wraps(run)
+    def wrapper(args: argparse.Namespace) -> int:
+        from ..results import Interrupted, write_policy  # noqa: PLC0415
+        try:
+            with _terminate_on_signals(), write_policy(
+                    overwrite=bool(getattr(args, "overwrite", False)),
+                    inputs=run_inputs(args), warn=_say_warning):
+                return run(args)
+        except Interrupted as exc:
+            print(f"tetherdyn: interrupted ({exc})", file=sys.stderr)
+            return 128 + exc.signum
+
+    return wrapper
 
 
 def scenario_name(scenario) -> str:

@@ -23,6 +23,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -54,7 +55,7 @@ def register(sub) -> None:
     p.add_argument("--no-statics", action="store_true",
                    help="skip the nonlinear statics along the ascent (about 3 s)")
     add_quiet_option(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def run_case(case, out_dir: Path, *, mesh=None, eigen_points=120, quiet=False):

@@ -18,6 +18,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 from .plan import add_system_options, fmt_quantity, parse_quantity, system_and_sources
 
@@ -54,7 +55,7 @@ def register(sub) -> None:
                         "[mesh] elements)")
     add_output_option(p, "chart.csv, chart.nc, chart.png", default="chart")
     add_quiet_option(p, "no summary")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 DEFAULTS = {"buoyancy": (400e3, 500e3, 600e3, 700e3), "rate_min": 0.1, "rate_max": 60.0,

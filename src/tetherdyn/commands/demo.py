@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..scenario import load_scenario
-from ._common import OUTPUT_RULE, add_output_option, add_quiet_option, output_folder
+from ._common import OUTPUT_RULE, add_output_option, add_quiet_option, output_folder, writes_files
 from .case_study import case_study_and_chart  # case study II and the deployment chart
 from .simulate import Outputs, run_scenario_to_files
 
@@ -38,7 +38,7 @@ def register(sub) -> None:
                          "deployment_chart.*, demo_equilibrium.nc, demo_envelope.*",
                       default="demo")
     add_quiet_option(p, "no progress bar and no summary on stdout")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def run(args: argparse.Namespace) -> int:

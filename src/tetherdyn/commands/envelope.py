@@ -23,6 +23,7 @@ from ._common import (
     output_folder,
     parse_quantities,
     scenario_name,
+    writes_files,
 )
 
 
@@ -52,7 +53,7 @@ def register(sub) -> None:
     add_output_option(p, "SCENARIO_envelope.csv/.nc/.png")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def limit_runs(ds, i: int) -> str:

@@ -24,6 +24,7 @@ from ._common import (
     output_folder,
     parse_quantity,
     scenario_name,
+    writes_files,
 )
 from .plan import add_system_options, system_from_args
 
@@ -63,7 +64,7 @@ def register(sub) -> None:
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
     add_system_options(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def problem_from_args(args: argparse.Namespace) -> tuple[StaticsProblem, str, float | None,

@@ -14,6 +14,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -36,7 +37,7 @@ def register(sub) -> None:
     p.add_argument("--eigen-points", type=int, default=120, metavar="K",
                    help="instants at which eigenvalues are computed (default: %(default)s)")
     add_quiet_option(p, "no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def run(args: argparse.Namespace) -> int:

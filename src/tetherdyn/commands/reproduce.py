@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
+from ..errors import InputError
 from ._common import (
     OUTPUT_RULE,
     add_mesh_option,
@@ -12,6 +14,7 @@ from ._common import (
     add_quiet_option,
     check_positive,
     output_folder,
+    writes_files,
 )
 
 
@@ -38,7 +41,22 @@ def register(sub) -> None:
                    help="cheaper runs for a quick look: coarse mesh, fewer sweep points")
     p.add_argument("--list", action="store_true", help="list the figures and exit")
     add_quiet_option(p, "no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
+
+
+def _refuse_earlier_files(out: Path, stems: list[str]) -> None:
+    """Without --overwrite, refuse before any work when the folder holds files a run
+    would replace (the workers write them; the check is made once, here)."""
+    if not out.is_dir():
+        return
+    found = sorted({p.name for stem in stems for pattern in (f"{stem}.*", f"{stem}[a-z].png",
+                                                              f"{stem}_results.nc")
+                    for p in out.glob(pattern)} | ({"manifest.json"} if
+                                                   (out / "manifest.json").exists() else set()))
+    if found:
+        more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+        raise InputError(f"{out / found[0]} exists{more}; give --overwrite to replace "
+                         "files of an earlier run")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,6 +70,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"Fig. {n:2d}  {spec.title}")
         return 0
     out = output_folder(args.out, "reproduce")
+    if not args.overwrite:
+        _refuse_earlier_files(out, [FIGURES[n].stem for n in (args.figures or FIGURES)
+                                    if n in FIGURES])
     records = reproduce(args.figures, out_dir=out, jobs=args.jobs, mesh=args.mesh,
                         reduced=args.reduced, progress=not args.quiet)
     bad = 0

@@ -18,6 +18,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -44,7 +45,7 @@ def register(sub) -> None:
                          "scenarios, whose default folder is ./tetherdyn-out/rom/)")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar, no table")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import tomllib
@@ -11,7 +12,15 @@ from pathlib import Path
 
 from ..errors import InputError, ScenarioError
 from ..progress import progress_bar
-from ..results import atomic_path, summary, to_dataset, write_csv, write_netcdf
+from ..results import (
+    OutputError,
+    atomic_path,
+    check_target,
+    summary,
+    to_dataset,
+    write_csv,
+    write_netcdf,
+)
 from ..scenario import load_scenario, run_scenario, sections
 from ._common import (
     OUTPUT_RULE,
@@ -20,6 +29,7 @@ from ._common import (
     add_scenario_argument,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -51,7 +61,7 @@ def register(sub) -> None:
                    help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
                         "bare word is a string; SECTION.KEY= removes the key); repeatable")
     add_quiet_option(p, "no progress bar and no summary on stdout")
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -115,6 +125,17 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                          "give --csv or --plot, or set [output] netcdf")
     if outputs.plot is not None:
         figure_format(outputs.plot)  # refuse an unknown image format before the run
+    seen: dict[str, Path] = {}
+    for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.summary):
+        if p is None:
+            continue
+        real = os.path.realpath(p)
+        if real in seen:
+            raise OutputError(f"cannot write {p}: two outputs of this run would both be "
+                              f"written to it ({seen[real]} and {p}); give them different "
+                              "names")
+        seen[real] = p
+        check_target(p, claim=False)  # refuse before the run, not after it
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
         runners = [sec.run_by for sec in sections()

@@ -21,6 +21,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -47,7 +48,7 @@ def register(sub) -> None:
     p.add_argument("--instants", type=int, metavar="N", help="instants of the history")
     p.add_argument("--simulate", action="store_true", help="also run the time simulation")
     add_quiet_option(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def eigen_title(stem: str, hist, crit) -> str:

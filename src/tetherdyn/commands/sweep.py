@@ -20,6 +20,7 @@ from ._common import (
     check_positive,
     output_folder,
     scenario_name,
+    writes_files,
 )
 
 
@@ -42,7 +43,7 @@ def register(sub) -> None:
     p.add_argument("--one-by-one", action="store_true",
                    help="integrate the frequencies one after another (for comparison)")
     add_quiet_option(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=writes_files(run))
 
 
 def run(args: argparse.Namespace) -> int:

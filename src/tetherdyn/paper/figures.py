@@ -9,6 +9,9 @@ and scenario files.
 
 from __future__ import annotations
 
+import contextlib
+from pathlib import Path
+
 import numpy as np
 
 from ..casestudy import run_case_study
@@ -33,6 +36,7 @@ from ..scenario import (
 from ..sweep import sweep_from_scenario
 
 __all__ = [
+    "shared_runs",
     "figure_2", "figure_3", "figure_4", "figure_5", "figure_6", "figure_7", "figure_8",
     "figure_9", "figure_10", "figure_11", "figure_12", "figure_13", "figure_14",
     "figure_15", "figure_16", "figure_17",
@@ -40,11 +44,43 @@ __all__ = [
 
 
 # ------------------------------------------ one-mode model against finite elements (2-5)
+_RUNS: dict | None = None
+"""The comparisons computed inside :func:`shared_runs` (None outside)."""
+
+
+@contextlib.contextmanager
+def shared_runs():
+    """Inside this block each one-mode comparison (the runs of Figs. 2-5, which draw
+    four figures from the same four scenario files) is computed once per scenario file
+    and options and reused: the same numbers, a quarter of the work. The runs are
+    dropped when the outermost block ends (a changed file is read again next time)."""
+    global _RUNS
+    outer = _RUNS is not None
+    if not outer:
+        _RUNS = {}
+    try:
+        yield
+    finally:
+        if not outer:
+            _RUNS = None
+
+
+def _comparison(path, mesh: int | None, reduced: bool):
+    key = (str(Path(path).resolve()), mesh, bool(reduced)) \
+        if isinstance(path, str | Path) else None
+    if _RUNS is not None and key in _RUNS:
+        return _RUNS[key]
+    c = comparison_from_scenario(load_scenario(path), mesh=mesh, reduced=reduced)
+    if _RUNS is not None and key is not None:
+        _RUNS[key] = c
+    return c
+
+
 def _paper_figure(key: str, scenarios, mesh: int | None, reduced: bool):
     paths = [scenarios] if not isinstance(scenarios, list | tuple) else list(scenarios)
     figs = []
     for p in paths:
-        c = comparison_from_scenario(load_scenario(p), mesh=mesh, reduced=reduced)
+        c = _comparison(p, mesh, reduced)
         figs.append(comparison_figures(c, title=c.deployment.description)[key])
     return figs if len(figs) > 1 else figs[0]
 
