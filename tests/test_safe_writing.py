@@ -266,7 +266,7 @@ def test_reproduce_stops_its_workers(tmp_path, name):
     sig = getattr(signal, name)
     exe = Path(sys.executable).parent / "tetherdyn"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "tetherdyn.cli"]
-    proc = subprocess.Popen(cmd + ["reproduce", "--jobs", "2", "-f", "5", "6", "-q",
+    proc = subprocess.Popen(cmd + ["reproduce", "--jobs", "2", "-f", "9", "11", "-q",
                                    "-o", str(tmp_path / "figs")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)

@@ -501,8 +501,9 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                 advance(len(records))
         else:
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx,
-                                     initializer=limit_worker_threads) as ex:
+            ex = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx,
+                                     initializer=_worker_init)
+            try:
                 pending = {ex.submit(run_figures, task, out, **opts): task for task in tasks}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -516,6 +517,10 @@ def reproduce(figures: Iterable[int] | None = None, *, out_dir: Path | str = "re
                                 records[n] = FigureRecord(number=n, status="failed",
                                                           message=f"worker failed: {exc!r}")
                         advance(len(records))
+            except BaseException:        # an interrupt: no worker goes on writing figures
+                _stop_workers(ex)
+                raise
+            ex.shutdown(wait=True)
     result = [records[n] for n in numbers]
     manifest = {"wall_seconds": time.perf_counter() - t_start, "jobs": jobs, "mesh": mesh,
                 "reduced": reduced, "figures": [asdict(r) for r in result]}
