@@ -535,3 +535,29 @@ def nonlinear_ascent_figure(na: NonlinearAscent, *, title: str = ""):
     fig.suptitle(title or f"{na.name}: nonlinear quasi-static ascent ({na.method})",
                  fontsize=7)
     return fig
+
+
+def tether_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
+    """Tether shapes of a nonlinear run (:meth:`~tetherdyn.nlintegrate.NonlinearSolution.
+    to_dataset`): altitude against horizontal distance from the winch at ``instants``
+    equally spaced output times (the first and last included), winch at the origin."""
+    if "position_m" not in ds or "time" not in ds.coords:
+        raise InputError("tether_shapes_figure: expects a nonlinear run's dataset "
+                         "(position_m on time, node, component)")
+    pos = np.asarray(ds["position_m"].values, dtype=float)
+    t = np.asarray(ds["time"].values, dtype=float)
+    picks = np.unique(np.linspace(0, t.size - 1, max(1, int(instants))).round().astype(int))
+    fig, ax = new_figure(width=5.6, height=4.4)
+    for i in picks:
+        r = np.vstack([np.zeros(3), pos[i]])
+        x = np.hypot(r[:, 0], r[:, 1])
+        line, = ax.plot(x, r[:, 2], marker=".", ms=3, lw=1.0,
+                        label=f"t = {t[i]:.4g} s, L = {float(ds['length_m'][i]):.4g} m")
+        ax.plot([x[-1]], [r[-1, 2]], "o", color=line.get_color(), ms=5)
+    ax.set_xlabel("horizontal distance from the winch [m]")
+    ax.set_ylabel("altitude [m]")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(title or "tether shapes (nonlinear model)", fontsize=9)
+    return fig

@@ -115,6 +115,7 @@ __all__ = [
     "LIFT",
     "ENVELOPE",
     "envelope_lengths",
+    "MODEL",
 ]
 
 FIELD_TYPES = ("float", "int", "bool", "str", "path", "list[float]", "false")
@@ -659,6 +660,33 @@ class Scenario:
             aerostat = Aerostat(s.aerostat_mass, s.radius, lift, drag,
                                 w["added_mass_coefficient"])
             return StaticsProblem(tether, aerostat, wind, atm, s.gravity)
+        except InputError as exc:
+            raise ScenarioError(f"{self.source}: {exc}") from None
+
+    def build_nonlinear(self):
+        """The :class:`~tetherdyn.nonlinear.NonlinearTether` the scenario describes: the
+        statics problem (:meth:`build_statics`), the deployment, the ``[mesh]`` (its
+        mass lumping, :attr:`lumped_mass`) and ``[model] internal_damping_n_s``.
+
+        The wind is ``[wind]``'s steady profile; a gust is refused (the statics wind
+        has none).
+        """
+        from .nonlinear import NonlinearTether  # noqa: PLC0415 - only the nonlinear runs
+
+        w = self["wind"]
+        gusts = [k for k in ("gust_amplitude_m_s", "gust_amplitude_nondim")
+                 if w[k] is not None]
+        if gusts:
+            raise ScenarioError(f"{self.source}: wind.{gusts[0]}: the nonlinear model "
+                                "([model] kind = \"nonlinear\") takes the steady [wind] "
+                                "profile only; remove the gust")
+        problem = self.build_statics()
+        system = self.build_system()
+        dep = self.build_deployment(system)
+        disc = self.build_discretization()
+        try:
+            return NonlinearTether(problem, dep, disc, lumped_mass=self.lumped_mass,
+                                   internal_damping_n_s=self["model"]["internal_damping_n_s"])
         except InputError as exc:
             raise ScenarioError(f"{self.source}: {exc}") from None
 
@@ -1729,3 +1757,49 @@ def envelope_lengths(scenario: Scenario) -> np.ndarray:
         return np.asarray(given, dtype=float)
     return np.linspace(0.0, scenario.final_length_m(), 21)[1:]
 
+
+# ------------------------------------------------------------------ the model
+_NL = ("nonlinear",)
+
+MODEL = register_section(Section(
+    "model",
+    "Which model `tetherdyn simulate` and `tetherdyn stability` run: the paper's linear "
+    "string (the default) or the nonlinear elastic tether in wind "
+    "(Scenario.build_nonlinear: [system], [atmosphere], [lift], [tether], the steady "
+    "[wind] profile, [deployment] and [mesh]).",
+    fields=(
+        Field("kind", "str", "", "linear",
+              "linear: the small-deflection string model; nonlinear: the 3D elastic tether "
+              "(generalized-alpha in time from the quasi-static state at the start; "
+              "deployment limits of the deflected state for `tetherdyn stability`).",
+              choices=("linear", "nonlinear")),
+        Field("rho_infinity", "float", "1", 0.9,
+              "Spectral radius at infinite frequency of the generalized-alpha scheme, in "
+              "[0, 1] (1: no numerical damping of the fast axial modes).", kinds=_NL),
+        Field("internal_damping_n_s", "float", "N s", 0.0,
+              "Kelvin-Voigt coefficient c_KV of the tension T = EA eps + c_KV Deps/Dt.",
+              kinds=_NL),
+        Field("rtol", "float", "1", 1e-4,
+              "Relative local error tolerance of the nonlinear integrator (instead of "
+              "[integrator] rtol).", kinds=_NL, positive=True),
+        Field("atol_m", "float", "m", 1e-4,
+              "Absolute local error tolerance on the node positions.", kinds=_NL,
+              positive=True),
+        Field("limit_samples", "int", "1", 24,
+              "Instants bracketing the first crossing of each deployment limit "
+              "(`tetherdyn stability`; [stability] modes gives the tracked modes).",
+              kinds=_NL, positive=True),
+    ),
+    discriminator="kind",
+    check=lambda v: _check_model(v),
+))
+
+
+def _check_model(v: dict) -> None:
+    if not 0.0 <= v["rho_infinity"] <= 1.0:
+        raise ScenarioError(f"model.rho_infinity must be in [0, 1], got {v['rho_infinity']:g}")
+    if v["internal_damping_n_s"] < 0:
+        raise ScenarioError("model.internal_damping_n_s must be non-negative, got "
+                            f"{v['internal_damping_n_s']:g} N s")
+    if v["limit_samples"] < 2:
+        raise ScenarioError("model.limit_samples must be at least 2")

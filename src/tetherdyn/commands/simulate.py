@@ -7,8 +7,10 @@ import os
 import sys
 import time
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import InputError, ScenarioError
 from ..progress import progress_bar
@@ -16,6 +18,7 @@ from ..results import (
     OutputError,
     atomic_path,
     check_target,
+    netcdf_attrs,
     summary,
     to_dataset,
     write_csv,
@@ -43,7 +46,10 @@ def register(sub) -> None:
             "labelled results into the output folder: the NetCDF file named by the "
             "scenario's [output] section (netcdf, default results.nc; its csv and plots "
             "files too when set), and with --csv / --plot also the CSV of the time "
-            "series and the figure of tip deflection and energies."
+            "series and the figure of tip deflection and energies. With [model] kind = "
+            "\"nonlinear\" it integrates the nonlinear elastic tether in wind instead, "
+            "prints the final altitude, blow-by, winch angle and tension, and writes the "
+            "NetCDF and the figure of the tether shapes (NAME_shapes.png; no CSV)."
         ),
         epilog=OUTPUT_RULE,
     )
@@ -116,6 +122,25 @@ def scenario_outputs(scenario, folder: Path, *, csv: bool | str | None = None,
                    pick(out["csv"], csv, ".csv"), pick(out["plots"], plot, ".png"))
 
 
+def model_outputs(scenario, outputs: Outputs) -> Outputs:
+    """``outputs`` as the scenario's model writes them: unchanged for the linear model;
+    for ``[model] kind = "nonlinear"`` the NetCDF and always the tether-shape figure
+    (default name: the NetCDF name with ``_shapes.png``), no CSV."""
+    if scenario["model"]["kind"] != "nonlinear":
+        return outputs
+    if outputs.csv is not None:
+        raise InputError(f"{scenario.source}: the nonlinear model ([model] kind = "
+                         "\"nonlinear\") writes NetCDF and the shape figure, no CSV; "
+                         "drop --csv / [output] csv")
+    if outputs.netcdf is None:
+        raise InputError(f"{scenario.source}: nothing to write: [output] netcdf is false "
+                         "(the nonlinear model writes its NetCDF)")
+    if outputs.plot is None:
+        outputs = replace(outputs, plot=outputs.netcdf.with_name(
+            outputs.netcdf.stem + "_shapes.png"))
+    return outputs
+
+
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                           description: str = "simulate"):
     """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
@@ -123,6 +148,7 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: [output] netcdf is false; "
                          "give --csv or --plot, or set [output] netcdf")
+    outputs = model_outputs(scenario, outputs)
     if outputs.plot is not None:
         figure_format(outputs.plot)  # refuse an unknown image format before the run
     seen: dict[str, Path] = {}
@@ -136,6 +162,8 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                               "names")
         seen[real] = p
         check_target(p, claim=False)  # refuse before the run, not after it
+    if scenario["model"]["kind"] == "nonlinear":
+        return _run_nonlinear(scenario, outputs, quiet=quiet, description=description)
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
         runners = [sec.run_by for sec in sections()
@@ -160,6 +188,69 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     return ds, text
 
 
+def nonlinear_options(scenario, model) -> dict:
+    """Keyword arguments of :func:`~tetherdyn.nlintegrate.simulate_nonlinear` from
+    ``[model]``, ``[integrator]`` (span, output times, step limits) and ``[events]``
+    (``length_floor_m``; the slope limit is the linear model's)."""
+    m, v = scenario["model"], scenario["integrator"]
+    lin = scenario.integrator_options(model.deployment)
+    opts = {"t_span_s": lin["t_span_s"], "t_eval_s": lin["t_eval_s"],
+            "rtol": m["rtol"], "atol": m["atol_m"], "rho_infinity": m["rho_infinity"],
+            "length_floor_m": lin["length_floor_m"]}
+    if v["step_s"] is not None:
+        opts["step_s"] = v["step_s"]
+    if v["max_step_s"] is not None:
+        opts["max_step_s"] = v["max_step_s"]
+    return opts
+
+
+def nonlinear_summary(ds, *, wall_time: float) -> str:
+    """A few lines describing a nonlinear run: the final state, events, steps."""
+    r = ds["aerostat_position_m"].values[-1]
+    t_end = float(ds["time"].values[-1])
+    event = ds.attrs.get("event", "none")
+    lines = [
+        f"model:               nonlinear, {ds.attrs.get('n_elements')} elements, wind "
+        f"{ds.attrs.get('wind', 'none')}",
+        f"deployment:          {ds.attrs.get('deployment', '')}",
+        f"simulated:           {t_end:.6g} s, final length {float(ds['length_m'][-1]):.6g} m",
+        f"aerostat altitude:   {float(r[2]):.6g} m",
+        f"blow-by:             {float(np.hypot(r[0], r[1])):.6g} m",
+        f"winch angle:         {float(ds['winch_angle_deg'][-1]):.4f} deg from vertical",
+        f"winch tension:       {float(ds['winch_tension_n'][-1]) / 1e3:.6g} kN",
+        f"events:              {'none' if event == 'none' else ds.attrs.get('message')}",
+        f"steps:               {ds.attrs.get('nsteps', 0)} accepted, "
+        f"{ds.attrs.get('nrejected', 0)} rejected, {ds.attrs.get('nnewton', 0)} Newton "
+        "iterations (generalized-alpha)",
+        f"status:              {ds.attrs.get('message', '')}",
+        f"wall time:           {wall_time:.3g} s",
+    ]
+    return "\n".join(lines)
+
+
+def _run_nonlinear(scenario, outputs: Outputs, *, quiet: bool, description: str):
+    """:func:`run_scenario_to_files` for ``[model] kind = "nonlinear"``."""
+    from ..nlintegrate import simulate_nonlinear  # noqa: PLC0415
+    from ..plots import save_figure, tether_shapes_figure  # noqa: PLC0415 - imports matplotlib
+    model = scenario.build_nonlinear()
+    opts = nonlinear_options(scenario, model)
+    start = time.perf_counter()
+    with progress_bar(description=description, quiet=quiet) as callback:
+        sol = simulate_nonlinear(model, callback=callback, **opts)
+    wall = time.perf_counter() - start
+    ds = sol.to_dataset()
+    ds.attrs.update(netcdf_attrs(scenario.as_attrs()))
+    ds.attrs["wall_time_s"] = wall
+    text = nonlinear_summary(ds, wall_time=wall)
+    write_netcdf(ds, outputs.netcdf)
+    title = f"{Path(scenario.source).stem}: nonlinear tether shapes"
+    save_figure(tether_shapes_figure(ds, title=title), outputs.plot)
+    if outputs.summary is not None:
+        with atomic_path(outputs.summary) as tmp:
+            tmp.write_text(text + "\n")
+    return ds, text
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; exit status 1 when the integration failed."""
     scenario = load_scenario(args.scenario)
@@ -167,6 +258,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.updated(parse_overrides(args.overrides))
     outputs = scenario_outputs(scenario, output_folder(args.out, scenario_name(args.scenario)),
                                csv=args.csv, plot=args.plot)
+    outputs = model_outputs(scenario, outputs)
     ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
     if not args.quiet:
         print(text)

@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from ..charts import run_with_critical_times, stability_analysis
+from ..errors import InputError
 from ..progress import progress_bar
 from ..results import atomic_path, write_netcdf
 from ..scenario import load_scenario
@@ -36,7 +37,11 @@ def register(sub) -> None:
             "critical time t* (finite elements and continuum), and write the history to "
             "NetCDF and CSV with the eigenvalue figure (paper Figs. 9, 11). With --simulate "
             "(or [stability] simulate = true) also integrate the scenario in time and draw "
-            "the node deflection, energies and q_end / l (paper Figs. 7, 8, 12)."
+            "the node deflection, energies and q_end / l (paper Figs. 7, 8, 12). With "
+            "[model] kind = \"nonlinear\": the limits of the deflected state along the "
+            "deployment (touchdown, effective winch tension, eigenvalue crossing, working "
+            "load, loss of the state), the first met printed and all written to "
+            "SCENARIO_limits.nc."
         ),
         epilog=OUTPUT_RULE,
     )
@@ -78,6 +83,47 @@ def growth_line(hist) -> str:
             f"(L = {hist.length_m[i]:.6g} m); e-folding time {1 / g[i]:.4g} s")
 
 
+def nonlinear_limits(sc, *, mesh: int | None = None):
+    """:func:`~tetherdyn.nlstability.deployment_limits` of a scenario with ``[model]
+    kind = "nonlinear"``: ``[stability] modes`` tracked modes, ``[model]
+    limit_samples`` instants, the ``[tether]`` working load; ``mesh`` elements."""
+    from ..nlstability import deployment_limits  # noqa: PLC0415
+    if mesh is not None:
+        sc = sc.updated({"mesh": {"elements": int(mesh)}})
+    model = sc.build_nonlinear()
+    return model, deployment_limits(model, k=sc["stability"]["modes"],
+                                    samples=sc["model"]["limit_samples"])
+
+
+def run_nonlinear(sc, args: argparse.Namespace, stem: str, out) -> int:
+    """The deployment limits of the deflected state: the first met, then the dataset."""
+    if args.simulate or sc["stability"]["simulate"]:
+        raise InputError(f"{sc.source}: --simulate / [stability] simulate: with [model] "
+                         "kind = \"nonlinear\" run `tetherdyn simulate` for the time "
+                         "integration")
+    if args.instants is not None:
+        raise InputError("--instants: the nonlinear model brackets its limits at [model] "
+                         "limit_samples instants (--set is not available here; edit the "
+                         "scenario)")
+    start = time.perf_counter()
+    with progress_bar(description="deployment limits", quiet=args.quiet):
+        model, verdict = nonlinear_limits(sc, mesh=args.mesh)
+    wall = time.perf_counter() - start
+    ds = verdict.to_dataset()
+    ds.attrs.update(wall_time_s=wall, scenario=str(args.scenario))
+    nc = write_netcdf(ds, out / f"{stem}_limits.nc")
+    if not args.quiet:
+        print(f"{stem}: nonlinear model, {model.n} elements, {sc['stability']['modes']} "
+              f"modes, {sc['model']['limit_samples']} instants in {wall:.3g} s")
+        print(f"  first limit: {verdict.message}")
+        for name, hit in verdict.limits.items():
+            where = (f"t = {hit.time_s:.6g} s, L = {hit.length_m:.6g} m"
+                     + (" (at the start)" if hit.at_start else "")) if hit.met else "not met"
+            print(f"  {name + ':':<25}{where}")
+        print(f"wrote {nc}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the analysis and write its files."""
     from ..plots import _time_figure, eigenvalue_figure, save_figure  # noqa: PLC0415 - imports matplotlib
@@ -88,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
         sc = sc.updated({"stability": {"instants": args.instants}})
     stem = scenario_name(args.scenario)
     out = output_folder(args.out, stem)
+    if sc["model"]["kind"] == "nonlinear":
+        return run_nonlinear(sc, args, stem, out)
     start = time.perf_counter()
     with progress_bar(description="eigenvalues", quiet=args.quiet) as cb:
         hist, crit, cont = stability_analysis(sc, mesh=args.mesh, callback=cb)
