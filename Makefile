@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/tetherdyn demo
+	$(VENV)/bin/tetherdyn demo --overwrite
 
 test: $(STAMP)
 	$(PY) -m pytest -n 2 tests
@@ -40,7 +40,7 @@ docs: $(STAMP)
 	$(PY) scripts/docs_api.py
 
 reproduce: $(STAMP)
-	$(VENV)/bin/tetherdyn reproduce --out tetherdyn-out/reproduce
+	$(VENV)/bin/tetherdyn reproduce --out tetherdyn-out/reproduce --overwrite
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks scripts
