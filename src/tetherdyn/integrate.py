@@ -309,6 +309,31 @@ class Stepper:
         rhs[-1] += self.m.tip_force_nondim(t, self.k)
         return banded.solve(M, rhs)
 
+    def _alpha_step(self, ta, rows, h, q, v, a, beta, gamma, am, af):
+        """One step of the generalized-alpha family (Newmark and the central scheme are
+        ``am = af = 0``) with ``rows`` ``(S, G, K[, M])`` at ``ta`` in the order of
+        :func:`tetherdyn.kernels.alpha_step`, by the kernel or by NumPy/LAPACK; returns
+        ``(q1, v1, a1)`` and keeps the formed rows in ``_last``."""
+        if self.kn is not None:
+            coef, basis = self._parts([ta], rows)
+            q1, v1, a1, info = self.kn.alpha_step(coef, basis, self._forces([ta])[0], q, v, a,
+                                                  h, beta, gamma, am, af)
+            if info != 0:
+                raise np.linalg.LinAlgError("singular matrix")
+            self._last = (coef, basis)
+            return q1, v1, a1
+        out = self.m.combine_nondim([ta], rows)
+        qp = q + h * v + ((0.5 - beta) * h * h) * a
+        vp = v + ((1.0 - gamma) * h) * a
+        qa, va = ((1.0 - af) * qp + af * q, (1.0 - af) * vp + af * v) if af else (qp, vp)
+        rhs = -banded.matvec(out[1], va) - banded.matvec(out[2], qa)
+        if am:
+            rhs -= am * banded.matvec(out[3], a)
+        rhs[-1] += self.m.tip_force_nondim(ta, self.k)
+        a1 = banded.solve(out[0], rhs)
+        self._last = out
+        return qp + (beta * h * h) * a1, vp + (gamma * h) * a1, a1
+
     def attempt(self, t: float, h: float, q, v, a, adaptive: bool) -> Attempt:
         raise NotImplementedError
 
@@ -456,31 +481,9 @@ class Newmark(Stepper):
         bh2 = self.beta * h * h
         return [((0, 1.0, 0.5 * h, bh2),), ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)]
 
-    def _matrices(self, t1: float, h: float):
-        return self.m.combine_nondim([t1], self._rows(h))
-
     def attempt(self, t, h, q, v, a, adaptive):
-        m = self.m
         t1 = t + h
-        bh2 = self.beta * h * h
-        if self.kn is not None:
-            coef, basis = self._parts([t1], self._rows(h))
-            q1, v1, a1, info = self.kn.alpha_step(coef, basis, self._forces([t1])[0], q, v, a,
-                                                  h, self.beta, 0.5, 0.0, 0.0)
-            if info != 0:
-                raise np.linalg.LinAlgError("singular matrix")
-            self._last = (coef, basis)
-            err = (abs(self.beta - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
-            return Attempt(q1, v1, a1, [(t, q, v, a, t1, q1, v1, a1)], 1, err)
-        out = self._matrices(t1, h)
-        qp = q + h * v + ((0.5 - self.beta) * h * h) * a
-        vp = v + (0.5 * h) * a
-        rhs = -banded.matvec(out[1], vp) - banded.matvec(out[2], qp)
-        rhs[-1] += m.tip_force_nondim(t1, self.k)
-        a1 = banded.solve(out[0], rhs)
-        q1 = qp + bh2 * a1
-        v1 = vp + (0.5 * h) * a1
-        self._last = out
+        q1, v1, a1 = self._alpha_step(t1, self._rows(h), h, q, v, a, self.beta, 0.5, 0.0, 0.0)
         err = (abs(self.beta - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
         return Attempt(q1, v1, a1, [(t, q, v, a, t1, q1, v1, a1)], 1, err)
 
@@ -544,28 +547,13 @@ class GeneralizedAlpha(Stepper):
         self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
 
     def attempt(self, t, h, q, v, a, adaptive):
-        m, am, af, gm, bt = self.m, self.am, self.af, self.gamma, self.beta
+        am, af, gm, bt = self.am, self.af, self.gamma, self.beta
         ta = t + (1.0 - af) * h
         cg = (1.0 - af) * gm * h
         ck = (1.0 - af) * bt * h * h
-        if self.kn is not None:
-            coef, basis = self._parts([ta], [((0, 1.0 - am, cg, ck),), ((0, 0.0, 1.0, 0.0),),
-                                             ((0, 0.0, 0.0, 1.0),), ((0, 1.0, 0.0, 0.0),)])
-            q1, v1, a1, info = self.kn.alpha_step(coef, basis, self._forces([ta])[0], q, v, a,
-                                                  h, bt, gm, am, af)
-            if info != 0:
-                raise np.linalg.LinAlgError("singular matrix")
-            err = (abs(bt - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
-            return Attempt(q1, v1, a1, [(t, q, v, None, t + h, q1, v1, None)], 1, err)
-        out = m.combine_nondim([ta], [((0, 1.0 - am, cg, ck),), ((0, 1.0, 0.0, 0.0),),
-                                      ((0, 0.0, 1.0, 0.0),), ((0, 0.0, 0.0, 1.0),)])
-        qp = q + h * v + ((0.5 - bt) * h * h) * a
-        vp = v + ((1.0 - gm) * h) * a
-        rhs = (-am * banded.matvec(out[1], a) - banded.matvec(out[2], (1.0 - af) * vp + af * v)
-               - banded.matvec(out[3], (1.0 - af) * qp + af * q))
-        rhs[-1] += m.tip_force_nondim(ta, self.k)
-        a1 = banded.solve(out[0], rhs)
-        q1, v1 = qp + (bt * h * h) * a1, vp + (gm * h) * a1
+        q1, v1, a1 = self._alpha_step(ta, [((0, 1.0 - am, cg, ck),), ((0, 0.0, 1.0, 0.0),),
+                                           ((0, 0.0, 0.0, 1.0),), ((0, 1.0, 0.0, 0.0),)],
+                                      h, q, v, a, bt, gm, am, af)
         err = (abs(bt - 1.0 / 6.0) * h * h) * (a1 - a) if adaptive else None
         return Attempt(q1, v1, a1, [(t, q, v, None, t + h, q1, v1, None)], 1, err)
 
@@ -1117,7 +1105,8 @@ def simulate(
             for ta, qa, va, aa, tb, qb, vb, ab_ in segs:
                 sb = float(state_sum(qb, vb))
                 if not math.isfinite(sb):
-                    j = fail_node(qb) if fail_node(qb) >= 0 else fail_node(vb)
+                    j = fail_node(qb)
+                    j = j if j >= 0 else fail_node(vb)
                     z = disc.mesh.free_nodes[j]
                     cause = ("the motion became unstable (or the step is far too large)"
                              if by_error else "the step is above the explicit stability "
