@@ -30,10 +30,10 @@ import xarray as xr
 
 from . import fem
 from .errors import InputError
-from .operating import LIMITS, _limit
+from .operating import LIMITS, _limit, length_sweep
 from .profiles import WindProfile, WindProfileSet
 from .results import cf_attrs, netcdf_attrs
-from .statics import Equilibrium, StaticsProblem, _grounded, solve_equilibrium
+from .statics import StaticsProblem
 from .threads import single_blas
 from .wind import MAX_TABLE_SPACING_M
 
@@ -76,35 +76,24 @@ def _profile_cases(task: _Task, prof: WindProfile, invalid: str | None):
         code[:] = _ERROR
         reason[:] = [f"profile {prof.name!r}: {err}"] * n
         return out, code, reason
-    prev: Equilibrium | None = None
-    td: Equilibrium | None = None
-    for j, L in enumerate(task.lengths_m):
-        try:
-            if td is not None:
-                e = _grounded(prob, td, float(L))
-            else:
-                e = solve_equilibrium(prob, float(L), mesh=task.mesh, initial=prev)
-        except InputError as err:
-            code[j:] = _LIFT
-            reason[j:] = [f"profile {prof.name!r}, L = {L:g} m: {err}"] * (n - j)
-            break
-        except Exception as err:
-            code[j:] = _ERROR
-            reason[j:] = [f"profile {prof.name!r}, L = {L:g} m: "
-                          f"{type(err).__name__}: {err}"] * (n - j)
-            break
-        if e.touchdown and td is None:
-            td = e.touchdown_state
-        out["altitude_m"][j] = e.altitude_m
-        out["blow_by_m"][j] = e.blow_by_m
-        out["winch_tension_n"][j] = e.winch_tension_n
-        out["winch_elevation_deg"][j] = e.winch_elevation_deg
-        out["max_tension_n"][j] = e.max_tension_n
-        code[j] = _limit(prob, e, task.min_elevation_deg)
-        if code[j]:
-            reason[j] = CAUSES[code[j]]
-        if not e.touchdown:
-            prev = e
+    j = 0
+    try:
+        for e in length_sweep(prob, task.lengths_m, mesh=task.mesh):
+            for k in out:
+                out[k][j] = getattr(e, k)
+            code[j] = _limit(prob, e, task.min_elevation_deg)
+            if code[j]:
+                reason[j] = CAUSES[code[j]]
+            j += 1
+    except InputError as err:
+        L = task.lengths_m[j]
+        code[j:] = _LIFT
+        reason[j:] = [f"profile {prof.name!r}, L = {L:g} m: {err}"] * (n - j)
+    except Exception as err:
+        L = task.lengths_m[j]
+        code[j:] = _ERROR
+        reason[j:] = [f"profile {prof.name!r}, L = {L:g} m: "
+                      f"{type(err).__name__}: {err}"] * (n - j)
     return out, code, reason
 
 

@@ -27,7 +27,7 @@ from . import fem
 from .errors import InputError
 from .plots import new_figure
 from .results import atomic_path, netcdf_attrs, write_netcdf
-from .statics import Equilibrium, StaticsProblem, _grounded, solve_equilibrium
+from .statics import Equilibrium, StaticsProblem, grounded_state, solve_equilibrium
 from .tethermodel import HorizontalWind
 
 __all__ = ["LIMITS", "operating_envelope", "plot_envelope", "plot_equilibrium",
@@ -57,6 +57,27 @@ def _limit(problem: StaticsProblem, e: Equilibrium, min_elevation_deg: float) ->
     if e.winch_elevation_deg < min_elevation_deg:
         return 3
     return 0
+
+
+def length_sweep(problem: StaticsProblem, lengths_m, *, mesh: fem.Mesh | int,
+                 initial: Equilibrium | None = None):
+    """Equilibria along increasing ``lengths_m`` [m], one per length (a generator).
+
+    Each solve starts from the last airborne state (``initial`` first); beyond a
+    touchdown the grounded state is built from the touchdown state (no new solve).
+    A solve's error propagates out of the generator at the failing length.
+    """
+    prev, td = initial, None
+    for L in lengths_m:
+        if td is not None:
+            yield grounded_state(problem, td, float(L))
+            continue
+        e = solve_equilibrium(problem, float(L), mesh=mesh, initial=prev)
+        if e.touchdown:
+            td = e.touchdown_state
+        else:
+            prev = e
+        yield e
 
 
 def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
@@ -89,29 +110,17 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
     for i, u in enumerate(U):
         prob = problem.with_wind(_wind_at(float(u), profile, reference_altitude_m,
                                           direction_deg))
-        prev = first_prev
-        td: Equilibrium | None = None
-        for j, L in enumerate(Ls):
-            try:
-                if td is not None:
-                    e = _grounded(prob, td, float(L))
-                else:
-                    e = solve_equilibrium(prob, float(L), mesh=mesh, initial=prev)
-            except InputError:
-                limit[i, j:] = 4
-                break
-            if e.touchdown and td is None:
-                td = e.touchdown_state
-            out["altitude_m"][i, j] = e.altitude_m
-            out["blow_by_m"][i, j] = e.blow_by_m
-            out["winch_tension_n"][i, j] = e.winch_tension_n
-            out["winch_angle_deg"][i, j] = e.winch_angle_deg
-            out["max_tension_n"][i, j] = e.max_tension_n
-            limit[i, j] = _limit(prob, e, min_elevation_deg)
-            if not e.touchdown:
-                prev = e
-                if j == 0:
+        j = 0
+        try:
+            for e in length_sweep(prob, Ls, mesh=mesh, initial=first_prev):
+                for k in out:
+                    out[k][i, j] = getattr(e, k)
+                limit[i, j] = _limit(prob, e, min_elevation_deg)
+                if j == 0 and not e.touchdown:
                     first_prev = e
+                j += 1
+        except InputError:
+            limit[i, j:] = 4
         if callback is not None:
             callback(float(u), (i + 1) / U.size)
     ok = limit == 0

@@ -80,6 +80,7 @@ __all__ = [
     "solve_continuum",
     "payout_state",
     "touchdown_length",
+    "grounded_state",
     "INEXTENSIBLE_STIFFNESS_FACTOR",
 ]
 
@@ -274,11 +275,14 @@ def _aerostat_load(problem: StaticsProblem, r_top, scale, payout, fam_top):
     u = problem.wind_velocity(z, scale)
     if payout is not None:
         u = u - payout.rate * fam_top
-    if np.any(u != 0.0):
-        atm = problem.atmosphere
-        f = f + sphere_drag(atm.density(z), atm.viscosity(z), ae.radius_m, u, ae.drag)
-    if payout is not None and payout.accel != 0.0:
-        m_added = ae.added_mass_coefficient * problem.atmosphere.density(z) * ae.volume_m3
+    drag = bool(np.any(u != 0.0))
+    inertia = payout is not None and payout.accel != 0.0
+    atm = problem.atmosphere
+    rho = atm.density(z) if drag or inertia else None      # one evaluation per call
+    if drag:
+        f = f + sphere_drag(rho, atm.viscosity(z), ae.radius_m, u, ae.drag)
+    if inertia:
+        m_added = ae.added_mass_coefficient * rho * ae.volume_m3
         f = f - ((ae.mass_kg + m_gas + m_added) * payout.accel)[..., None] * fam_top
     return f
 
@@ -783,7 +787,7 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
         return res
     L_td, below = touchdown_length(problem, L, mesh=mesh, initial=res, payout=payout,
                                    xtol=xtol, max_iter=max_iter)
-    return _grounded(problem, below, L)
+    return grounded_state(problem, below, L)
 
 
 def _initial_positions(initial, mesh: fem.Mesh, length_m: float):
@@ -858,8 +862,12 @@ def _global_vertical(sys: _FESystem, r: np.ndarray) -> float:
     return float(np.sum(fext_plus_inertia[:, 2]))
 
 
-def _grounded(problem: StaticsProblem, air: Equilibrium, length_m: float) -> Equilibrium:
-    """The state beyond touchdown: airborne part of ``air``, surplus on the ground."""
+def grounded_state(problem: StaticsProblem, air: Equilibrium, length_m: float) -> Equilibrium:
+    """The state beyond touchdown: airborne part of ``air``, surplus on the ground.
+
+    ``air`` is the airborne equilibrium at the touchdown length (an
+    :attr:`Equilibrium.touchdown_state`); no new solve.
+    """
     L_td = air.touchdown_length_m
     H = air.reaction_n.copy()
     H[2] = 0.0
@@ -892,6 +900,8 @@ def _grounded(problem: StaticsProblem, air: Equilibrium, length_m: float) -> Equ
                    touchdown=True, position_m=pos, tension_n=tension, sigma_m=sigma,
                    reaction_n=Hn * e, method=air.method + " (grounded beyond touchdown)",
                    touchdown_state=air)
+
+
 
 
 # ======================================================================= pay-out
