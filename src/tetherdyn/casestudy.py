@@ -36,7 +36,7 @@ from .lift import ConstantVolumeLift, FixedLift, sphere_volume
 from .model import TipLoad
 from .results import netcdf_attrs
 from .scenario import ForcedResponse, Scenario, _prepare, _run_forced, load_scenario
-from .statics import StaticsProblem, _grounded, solve_equilibrium
+from .statics import StaticsProblem, grounded_state, solve_equilibrium
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
 from .wind import TableProfile
 
@@ -197,6 +197,15 @@ class CaseStudy:
         return ds
 
 
+def _load_case(which) -> tuple[Scenario, str]:
+    """The scenario and name of case study ``1``/``2``, a Scenario or a scenario file."""
+    if isinstance(which, Scenario):
+        return which, Path(which.source).stem
+    if str(which) in ("1", "2"):
+        return load_scenario(case_study_path(which)), f"case study {'I' * int(which)}"
+    return load_scenario(which), Path(str(which)).stem
+
+
 def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
                    callback=None) -> CaseStudy:
     """Run case study ``1`` or ``2`` (or any wind scenario given as a path/Scenario).
@@ -205,12 +214,7 @@ def run_case_study(which, *, mesh: int | None = None, eigen_points: int = 120,
     the first three modes at ``eigen_points`` instants, the finite-element and
     continuum critical times and the verdict.
     """
-    if isinstance(which, Scenario):
-        sc, name = which, Path(which.source).stem
-    elif str(which) in ("1", "2"):
-        sc, name = load_scenario(case_study_path(which)), f"case study {'I' * int(which)}"
-    else:
-        sc, name = load_scenario(which), Path(str(which)).stem
+    sc, name = _load_case(which)
     if not isinstance(eigen_points, int) or eigen_points < 2:
         raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
     sc2, tether, wind, model = _prepare(sc, mesh)
@@ -494,12 +498,7 @@ def _ascent_inputs(which):
     if isinstance(which, CaseStudy):
         f = which.forced
         return f.system, f.deployment, f.wind, f.model, which.name, which, f.tether.n
-    if isinstance(which, Scenario):
-        sc, name = which, Path(which.source).stem
-    elif str(which) in ("1", "2"):
-        sc, name = load_scenario(case_study_path(which)), f"case study {'I' * int(which)}"
-    else:
-        sc, name = load_scenario(which), Path(str(which)).stem
+    sc, name = _load_case(which)
     sc2, tether, wind, model = _prepare(sc, None)
     return tether.system, tether.deployment, wind, model, name, None, tether.n
 
@@ -566,7 +565,7 @@ def _sweep(problem, lengths, times, rates, accels, mesh, payout, refine):
 
     for j, L in enumerate(lengths):
         if td is not None:
-            e = _grounded(problem, td, float(L))
+            e = grounded_state(problem, td, float(L))
         else:
             try:
                 e = _quasi_static(problem, float(L), float(rates[j]), float(accels[j]), mesh,
@@ -591,7 +590,7 @@ def _sweep(problem, lengths, times, rates, accels, mesh, payout, refine):
                                         payout, refine)
                 td = replace(air, touchdown_length_m=float(L_td))
                 t_td = float(np.interp(L_td, lengths, times))
-                e = _grounded(problem, td, float(L))
+                e = grounded_state(problem, td, float(L))
         states[j] = e
         if e.touchdown:
             limit[j] = 1

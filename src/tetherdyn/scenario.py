@@ -53,7 +53,7 @@ from .aerodynamics import ConstantDrag, MorrisonDrag
 from .atmosphere import AtmosphereModel, ConstantAtmosphere, StandardAtmosphere
 from .errors import InputError, ScenarioError
 from .fem import Discretization, discretize, graded_mesh, uniform_mesh
-from .integrate import METHODS, Solution, simulate
+from .integrate import STEPPERS, Solution, simulate
 from .lift import (
     GASES,
     ConstantVolumeLift,
@@ -632,7 +632,8 @@ class Scenario:
         except InputError as exc:
             raise ScenarioError(f"{self.source}: [wind]: {exc}") from None
 
-    def build_statics(self, *, wind_speed_m_s: float | None = None) -> StaticsProblem:
+    def build_statics(self, *, wind_speed_m_s: float | None = None,
+                      system: System | None = None) -> StaticsProblem:
         """The :class:`~tetherdyn.statics.StaticsProblem` the scenario describes.
 
         ``[system]`` gives the tether's mass per length, the aerostat's mass (hull and
@@ -640,9 +641,10 @@ class Scenario:
         ``[atmosphere]``, ``[lift]`` and ``[tether]`` the rest; ``[wind]`` the steady
         profile and direction, the sphere's drag (``drag_coefficient`` or
         ``drag_correlation = "morrison"``) and ``added_mass_coefficient``.
-        ``wind_speed_m_s`` replaces the profile by a uniform wind of that speed.
+        ``wind_speed_m_s`` replaces the profile by a uniform wind of that speed;
+        ``system`` is ``[system]``'s, if already built.
         """
-        s = self.build_system()
+        s = system if system is not None else self.build_system()
         atm = self.build_atmosphere(s)
         lift = self.build_lift(s, atm)
         wind = self.build_statics_wind(wind_speed_m_s)
@@ -680,8 +682,8 @@ class Scenario:
             raise ScenarioError(f"{self.source}: wind.{gusts[0]}: the nonlinear model "
                                 "([model] kind = \"nonlinear\") takes the steady [wind] "
                                 "profile only; remove the gust")
-        problem = self.build_statics()
         system = self.build_system()
+        problem = self.build_statics(system=system)
         dep = self.build_deployment(system)
         disc = self.build_discretization()
         try:
@@ -768,11 +770,11 @@ class Scenario:
                                if ev["length_floor_m"] not in (None, False) else None),
         }
         if v["method"] is not None:
-            if v["method"] not in METHODS:
+            if v["method"] not in STEPPERS:
                 raise ScenarioError(
                     f"{self.source}: integrator.method = {v['method']!r} is not allowed; "
-                    f"choose from {', '.join(METHODS)}"
-                    + _suggest(v["method"], list(METHODS), valid=False)
+                    f"choose from {', '.join(STEPPERS)}"
+                    + _suggest(v["method"], list(STEPPERS), valid=False)
                 )
             opts["method"] = v["method"]
         if v["step_s"] is not None:
