@@ -231,6 +231,12 @@ def output_folder(out: Path | None, name: str) -> Path:
     return folder
 
 
+def print_written(*paths) -> None:
+    """One ``wrote PATH`` line per file written (on stdout)."""
+    for path in paths:
+        print(f"wrote {path}")
+
+
 def add_scenario_argument(p: argparse.ArgumentParser, *, nargs: str | None = None,
                           help: str = "scenario file or packaged scenario name") -> None:
     """The positional ``SCENARIO`` (a file, or a packaged scenario's name)."""

@@ -22,6 +22,7 @@ from ._common import (
     add_quiet_option,
     check_positive,
     output_folder,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -113,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         if statics is not None:
             print(statics.summary())
         print(f"  ({time.perf_counter() - start:.2f} s)")
-        print("\n".join(f"wrote {p}" for p in files))
+        print_written(*files)
     return 0
 
 

@@ -17,6 +17,7 @@ from ._common import (
     add_scenario_argument,
     check_positive,
     output_folder,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -137,6 +138,5 @@ def run(args: argparse.Namespace) -> int:
             h = ds["continuum_elevation"].values[i]
             print(f"  F_b = {fb / 1e3:g} kN: safe elevation {h[0]:.6g} m at {vmin:g} m/s, "
                   f"{h[-1]:.6g} m at {vmax:g} m/s (continuum)")
-        for f in files:
-            print(f"wrote {f}")
+        print_written(*files)
     return 0

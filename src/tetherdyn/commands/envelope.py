@@ -22,6 +22,7 @@ from ._common import (
     one_line_warnings,
     output_folder,
     parse_quantities,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -135,6 +136,5 @@ def run(args: argparse.Namespace) -> int:
               + ("not given" if wl is None else f"{wl / 1e3:g} kN")
               + f"; min elevation {env['min_elevation_deg']:g} deg")
         print("\n".join(summary_lines(ds)))
-        for f in files:
-            print(f"wrote {f}")
+        print_written(*files)
     return 0

@@ -23,6 +23,7 @@ from ._common import (
     one_line_warnings,
     output_folder,
     parse_quantity,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -195,5 +196,5 @@ def run(args: argparse.Namespace) -> int:
     png = save_figure(plot_equilibrium(eq, title=title), out / f"{stem}_equilibrium.png")
     if not args.quiet:
         print(describe(eq, problem, stem=stem, touchdown_at=touchdown_at, wall_s=wall))
-        print(f"wrote {nc}\nwrote {png}")
+        print_written(nc, png)
     return 0

@@ -17,6 +17,7 @@ from ._common import (
     add_quiet_option,
     check_positive,
     output_folder,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -74,6 +75,5 @@ def run(args: argparse.Namespace) -> int:
     written.append(table)
     if not args.quiet:
         print(discrepancy_table(rows))
-        for p in written:
-            print(f"wrote {p}")
+        print_written(*written)
     return 0

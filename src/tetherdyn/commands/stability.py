@@ -21,6 +21,7 @@ from ._common import (
     add_scenario_argument,
     check_positive,
     output_folder,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -120,7 +121,7 @@ def run_nonlinear(sc, args: argparse.Namespace, stem: str, out) -> int:
             where = (f"t = {hit.time_s:.6g} s, L = {hit.length_m:.6g} m"
                      + (" (at the start)" if hit.at_start else "")) if hit.met else "not met"
             print(f"  {name + ':':<25}{where}")
-        print(f"wrote {nc}")
+        print_written(nc)
     return 0
 
 
@@ -181,6 +182,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"  FE:        {crit.message}")
         print(f"  continuum: {cont.message}")
         print("  " + growth_line(hist))
-        for f in files:
-            print(f"wrote {f}")
+        print_written(*files)
     return 0

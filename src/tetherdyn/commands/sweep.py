@@ -19,6 +19,7 @@ from ._common import (
     add_scenario_argument,
     check_positive,
     output_folder,
+    print_written,
     scenario_name,
     writes_files,
 )
@@ -75,5 +76,5 @@ def run(args: argparse.Namespace) -> int:
               f"(first resonance t* = {ds['resonance_time_s'].values[j, 0]:.4g} s)")
         if res.warning:
             print(res.warning)
-        print(f"wrote {nc}\nwrote {png}")
+        print_written(nc, png)
     return 0
