@@ -10,6 +10,7 @@ of platform or library in the last digits does not fail, while a changed result 
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -96,3 +97,45 @@ def test_notebook(tmp_path):
     figures = sum(1 for c in nb.cells if c.cell_type == "code" for o in c.outputs
                   if o.output_type == "display_data" and "image/png" in o.get("data", {}))
     assert figures >= 4
+
+
+def _numbers(line: str) -> list[float]:
+    return [float(x) for x in NUMBER.findall(line)]
+
+
+def test_closed_form_numbers_of_the_expected_blocks():
+    """The expected numbers that have a closed form, from Table 1's stated values
+    (rhoA 3.75 kg/m, m 15 t, F_b 500 kN, g 9.81 m/s^2), not from a run: the net lift
+    F_b - m g; the calm winch tension of 2 km of tether, F - rhoA g L, and its elastic
+    altitude L + (V_b L + rhoA g L^2 / 2) / EA; the continuum critical length at 1.2 m/s,
+    where P(0) - rhoA v^2 = F - rhoA g L - rhoA v^2 vanishes, reached at (L - 1 m) / v.
+    The other numbers are the program's own (regression) values."""
+    rhoa, m, fb, g = 3.75, 15000.0, 500e3, 9.81
+    F, w = fb - m * g, rhoa * g
+    ok = lambda got, want, text: abs(got - want) <= _tolerance(text)  # noqa: E731
+
+    cells = json.loads((EXAMPLES / "tour.ipynb").read_text())["cells"]
+    tour = [line for c in cells if c["cell_type"] == "code"
+            for line in expected_lines("".join(c["source"]))]
+    net = next(line for line in tour if line.startswith("net lift"))
+    assert ok(_numbers(net)[0], F, NUMBER.findall(net)[0]), net
+
+    static = expected_lines((EXAMPLES / "static_equilibrium.py").read_text())
+    calm = next(line for line in static if line.startswith("calm:"))
+    L, ea = 2000.0, 5e7
+    vb = F - w * L
+    texts = NUMBER.findall(calm)
+    alt, blow, angle, tension = (float(x) for x in texts)
+    assert ok(alt, L + (vb * L + w * L**2 / 2) / ea, texts[0]), calm
+    assert blow == 0.0 and angle == 0.0
+    assert ok(tension, vb / 1e3, texts[3]), calm
+
+    v, L0 = 1.2, 1.0
+    Lc = (F - rhoa * v * v) / w
+    tc = (Lc - L0) / v
+    for source, prefix in ((expected_lines((EXAMPLES / "ascent_stability.py").read_text()),
+                            "continuum"), (tour, "t* =")):
+        line = next(x for x in source if x.startswith(prefix))
+        texts = NUMBER.findall(line.split("continuum")[-1])
+        assert ok(float(texts[0]), tc, texts[0]), line
+        assert ok(float(texts[1]), Lc, texts[1]), line

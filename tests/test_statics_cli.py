@@ -61,7 +61,10 @@ def test_packaged_scenario_builds_the_statics_it_states():
     lift = p.aerostat.lift
     assert isinstance(lift, ConstantVolumeLift)
     assert lift.volume_m3 == pytest.approx(4 / 3 * math.pi * 30.0**3)
-    assert lift.gas_mass_kg == pytest.approx(19145, rel=1e-4)      # docs/statics.md: 19.1 t
+    # filled at sea level (fill_altitude_m = 0): helium at the ISA's 101325 Pa and
+    # 288.15 K, p M / (R T) = 0.1693 kg/m^3, fills the 30 m sphere: 19.1 t
+    helium = 101325.0 * 4.002602e-3 / (8.314462618 * 288.15)
+    assert lift.gas_mass_kg == pytest.approx(helium * 4 / 3 * math.pi * 30.0**3, rel=1e-9)
     t = p.tether
     assert (t.axial_stiffness_n, t.diameter_m, t.working_load_n) == (4.1e7, 0.03, 456e3)
     assert p.tether.mass_per_length_kg_m == 3.75 and p.aerostat.mass_kg == 15000.0
