@@ -23,11 +23,16 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -n 2 tests
 
-# Property-based fuzzing of the scenario reader, many more examples than `make test`
-# (FUZZ_EXAMPLES=20000 make fuzz for a longer run).
-FUZZ_EXAMPLES ?= 2000
+# Property-based fuzzing of the scenario reader and model build: FUZZ_EXAMPLES mutated
+# scenarios (default 10^5, about 3 minutes on 2 idle cores) in chunks of 5000, each with
+# its own seed (FUZZ_SEED + chunk: reproducible; change FUZZ_SEED for new ground), over
+# FUZZ_JOBS processes at low priority; each chunk prints how its examples ended.
+FUZZ_EXAMPLES ?= 100000
+FUZZ_SEED     ?= 0
+FUZZ_JOBS     ?= 2
 fuzz: $(STAMP)
-	TETHERDYN_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q tests/test_fuzz.py
+	TETHERDYN_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) TETHERDYN_FUZZ_SEED=$(FUZZ_SEED) \
+	  nice -n 10 $(PY) -m pytest -q -rP -n $(FUZZ_JOBS) -p no:cacheprovider tests/test_fuzz.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

@@ -1,8 +1,12 @@
 """Property-based fuzzing of the scenario reader: mutated packaged scenarios either load
 and build, or raise a :class:`~tetherdyn.errors.TetherdynError` of one short line.
 
-The normal suite runs a few dozen examples (a few seconds); ``make fuzz`` runs many more
-(``TETHERDYN_FUZZ_EXAMPLES``, default there 2000).
+The normal suite runs a few dozen examples, derandomized (a fraction of a second).
+``make fuzz`` runs ``TETHERDYN_FUZZ_EXAMPLES`` (default there 100000) in chunks of
+``TETHERDYN_FUZZ_CHUNK`` (5000) examples, each a test of its own with its own seed
+(``TETHERDYN_FUZZ_SEED`` + chunk number, so a run is reproducible and a new seed covers
+new ground), spread over the cores by pytest-xdist; ``--hypothesis-show-statistics``
+tells how many examples loaded and how many were refused, by error type.
 """
 
 from __future__ import annotations
@@ -11,12 +15,13 @@ import copy
 import os
 import tomllib
 import warnings
+from collections import Counter
 from pathlib import Path
 
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, event, given, seed, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import tetherdyn as td  # noqa: E402
@@ -27,6 +32,9 @@ from tetherdyn.scenario import scenario_from_dict  # noqa: E402
 FOLDER = Path(td.__file__).parent / "scenarios"
 SCENARIOS = {p.name: tomllib.loads(p.read_text()) for p in sorted(FOLDER.glob("*.toml"))}
 EXAMPLES = int(os.environ.get("TETHERDYN_FUZZ_EXAMPLES", "40"))
+CHUNK = int(os.environ.get("TETHERDYN_FUZZ_CHUNK", "5000"))
+SEED = int(os.environ.get("TETHERDYN_FUZZ_SEED", "0"))
+CHUNKS = max(1, -(-EXAMPLES // CHUNK))
 
 ODD_VALUES = st.one_of(
     st.none(), st.booleans(), st.integers(-10**12, 10**12), st.floats(allow_nan=True),
@@ -34,6 +42,15 @@ ODD_VALUES = st.one_of(
     st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
     st.sampled_from(["table1", "mode", "hold", "gauss4", "central", "paper", "uniform"]),
 )
+
+EDGE_VALUES = st.sampled_from([
+    0, 1, -1, 2, 3, 0.0, -0.0, 1e-308, 5e-324, -5e-324, 1e308, -1e308, float("inf"),
+    float("-inf"), float("nan"), 2**31, 2**53 + 1, 2**63 - 1, -(2**63), 10**30, 0.5, 1e-9,
+    "", " ", "0", "1e3", "nan", "none", "NONE", "../x.csv", "/dev/null", "/", ".", "x.csv",
+    [], [0.0], [1.0, 1.0], [-1.0, 0.0, 1.0], [[1.0]], [float("nan")], {}, {"a": 1},
+    True, False,
+])
+"""Values at the edges of what the numerics and the readers take."""
 
 
 @st.composite
@@ -46,8 +63,8 @@ def mutated(draw):
             break
         sec = draw(st.sampled_from(sections))
         keys = sorted(data[sec])
-        op = draw(st.sampled_from(["scale", "sign", "type", "delete", "duplicate", "rename",
-                                   "move", "section"]))
+        op = draw(st.sampled_from(["scale", "sign", "type", "edge", "edge", "swap", "delete",
+                                   "duplicate", "rename", "move", "section"]))
         if not keys and op not in ("section",):
             continue
         key = draw(st.sampled_from(keys)) if keys else None
@@ -61,6 +78,11 @@ def mutated(draw):
             data[sec][key] = -data[sec][key]
         elif op == "type":
             data[sec][key] = draw(ODD_VALUES)
+        elif op == "edge":
+            data[sec][key] = draw(EDGE_VALUES)
+        elif op == "swap":
+            other = draw(st.sampled_from(keys))
+            data[sec][key], data[sec][other] = data[sec][other], data[sec][key]
         elif op == "delete":
             del data[sec][key]
         elif op == "duplicate":
@@ -81,10 +103,19 @@ def mutated(draw):
     return name, data
 
 
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=EXAMPLES <= 100,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(mutated())
-def test_mutated_scenarios_load_and_build_or_raise_tetherdyn_errors(case):
+OUTCOMES: Counter = Counter()
+"""How the examples of this process ended (printed by each chunk: ``pytest -rP``)."""
+
+
+STATICS_SECTIONS = ("wind", "tether", "lift", "atmosphere", "envelope")
+"""Sections of the statics: a scenario giving one also builds its statics problem."""
+
+
+def load_and_build(case) -> None:
+    """Load ``case`` and build its model (the linear tether and its run options; the
+    nonlinear model for ``[model] kind = "nonlinear"``; the statics problem and its wind
+    when a section of the statics is given): either it works or one short line of a
+    tetherdyn error type says why (any other exception fails the test)."""
     name, data = case
     with limits.budget(max_memory=32 * 2**20, max_work=1e9), warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -92,6 +123,30 @@ def test_mutated_scenarios_load_and_build_or_raise_tetherdyn_errors(case):
             sc = scenario_from_dict(data, folder=FOLDER, source=name)
             tether = sc.build()
             sc.integrator_options(tether.deployment)
+            if sc["model"]["kind"] == "nonlinear":
+                sc.build_nonlinear()
+            if any(sec in sc for sec in STATICS_SECTIONS):
+                sc.build_statics()
+                sc.build_statics_wind()
         except TetherdynError as exc:
             msg = str(exc)
             assert "\n" not in msg and len(msg) < 300, msg
+            outcome = f"refused: {type(exc).__name__}"
+        else:
+            outcome = "loaded and built"
+    event(outcome)
+    OUTCOMES[outcome] += 1
+
+
+@pytest.mark.parametrize("chunk", range(CHUNKS))
+def test_mutated_scenarios_load_and_build_or_raise_tetherdyn_errors(chunk):
+    count = min(CHUNK, EXAMPLES - chunk * CHUNK) if EXAMPLES > CHUNK else EXAMPLES
+    short = EXAMPLES <= 100                  # the normal suite: the same examples each run
+    test = settings(max_examples=count, deadline=None, derandomize=short, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                           HealthCheck.differing_executors])(
+        given(mutated())(load_and_build))
+    OUTCOMES.clear()
+    (test if short else seed(SEED + chunk)(test))()
+    print(f"chunk {chunk} (seed {SEED + chunk}): {sum(OUTCOMES.values())} examples, "
+          + ", ".join(f"{k} {v}" for k, v in sorted(OUTCOMES.items())))

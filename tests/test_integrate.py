@@ -420,7 +420,8 @@ def test_non_finite_state_is_reported():
                                      eigvals_only=True)))
     dt = _si_t(3.0 * 2.0 / wmax)
     sol = simulate(tether, _si_q(phi), method="central", step_s=dt, slope_limit_rad=None)
-    assert sol.status == -1 and not sol.success and sol.event == "non_finite"
+    # the blow-up is stopped while still finite, beyond limits.GROWTH_LIMIT lengths
+    assert sol.status == -1 and not sol.success and sol.event == "exploded"
     assert "node" in sol.message and " s" in sol.message and "stability limit" in sol.message
     assert np.all(np.isfinite(sol.q_nondim))
     # with the slope check on, the same blow-up stops cleanly at the small-slope limit

@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.linalg import eigh
 
 import tetherdyn as td
+from tetherdyn import banded, limits
 from tetherdyn import deployment as dp
-from tetherdyn import limits
 from tetherdyn.charts import deployment_chart, stability_analysis
 from tetherdyn.errors import InputError, ScenarioError, TetherdynError, TetherdynWarning
-from tetherdyn.integrate import Solution, simulate
+from tetherdyn.integrate import simulate
 from tetherdyn.limits import GROWTH_LIMIT
 from tetherdyn.model import Tether
 from tetherdyn.scenario import load_scenario, scenario_from_dict
@@ -261,15 +262,47 @@ def test_exploding_state_is_a_failure():
                   <= GROWTH_LIMIT * sol.length_m[:-1])
 
 
-def test_explosion_check_cuts_a_solution_at_the_first_bad_row():
-    tether = Tether(dp.hold(S, 10.0, length_m=10.0), 2)
-    t = np.linspace(0.0, 1.0, 5)
-    q = np.zeros((5, 2, 1))
-    q[3:, -1, 0] = 10 * GROWTH_LIMIT * 10.0   # nondimensional, at a length of 10 L0
-    z = np.zeros((5, 1))
-    sol = Solution(tether=tether, t_nondim=t, q_nondim=q, v_nondim=q.copy(),
-                   kinetic_nondim=z, potential_nondim=z, status=0, message="ok")
-    assert sol.status == -1 and sol.t_nondim.size == 4 and sol.event == "exploded"
+@pytest.mark.parametrize("record", ["states", "tip"])
+def test_explicit_step_above_its_stability_bound_explodes_and_stops_there(record):
+    # central differences are stable for h omega_max <= 2 and grow by |lambda| with
+    # lambda + 1/lambda = 2 - (h omega_max)^2 beyond; at h omega_max = 6, |lambda| ~ 34 a
+    # step, so 0.01 m reaches GROWTH_LIMIT lengths within a few dozen of the 2000 steps
+    tether = Tether(dp.hold(S, 600.0, length_m=100.0), 8, lumped_mass=True)
+    M, _, K = tether.matrices_nondim(0.0)
+    w_max = float(np.sqrt(np.max(eigh(banded.to_dense(K), banded.to_dense(M),
+                                      eigvals_only=True))))
+    h_s = float(S.time_to_si(6.0 / w_max))
+    q0 = np.linspace(0.0, 0.01, 9)[1:]
+    t_eval = None if record == "states" else np.linspace(0.0, 2000 * h_s, 2001)
+    sol = simulate(tether, q0, method="central", step_s=h_s, slope_limit_rad=None,
+                   t_span_s=(0.0, 2000 * h_s), t_eval_s=t_eval, record=record)
+    assert sol.status == -1 and sol.event == "exploded" and not sol.success
+    assert f"{GROWTH_LIMIT:g} tether lengths" in sol.message
+    assert sol.nsteps < 100 and sol.event_time_s < 100 * h_s    # stopped there
+    # every row kept is finite and within the bound but the last; the run stopped at the
+    # step that crossed it (the default output keeps every step: the last row is that
+    # step's state; with output times, the last time at or before it)
+    peak = np.max(np.abs(sol.deflection_m), axis=(1, 2)) / sol.length_m
+    assert np.all(np.isfinite(sol.q_nondim)) and np.all(np.isfinite(sol.total_j))
+    assert np.all(peak[:-1] <= GROWTH_LIMIT)
+    if record == "states":
+        assert peak[-1] > GROWTH_LIMIT
+        assert sol.time_s[-1] == pytest.approx(sol.event_time_s, rel=1e-12)
+    else:
+        assert sol.event_time_s - 1.001 * h_s <= sol.time_s[-1] <= sol.event_time_s
+    # below the bound the same scheme is stable and runs to the end
+    calm = simulate(tether, q0, method="central", step_s=float(S.time_to_si(1.9 / w_max)),
+                    slope_limit_rad=None, t_span_s=(0.0, 2000 * h_s))
+    assert calm.status == 0 and np.max(np.abs(calm.tip_deflection_m)) < 0.1
+
+
+def test_initial_state_beyond_the_growth_bound_is_refused():
+    tether = Tether(dp.hold(S, 10.0, length_m=100.0), 4)
+    q0 = np.array([0.0, 0.0, 0.0, 2 * GROWTH_LIMIT * 100.0])       # 2e6 lengths of 100 m
+    with pytest.raises(InputError, match="exceeds 1e\\+06 tether lengths") as info:
+        simulate(tether, q0, slope_limit_rad=None)
+    one_line(info.value)
+    simulate(tether, 0.5 * q0 / 2, slope_limit_rad=None, t_span_s=(0.0, 1e-3))  # within
 
 
 def test_buoyancy_that_cannot_lift_the_initial_tether_is_diagnosed():

@@ -4,6 +4,7 @@ non-zero, no traceback, the earlier file intact and no temporary file left."""
 from __future__ import annotations
 
 import errno
+import importlib
 import os
 import signal
 import subprocess
@@ -15,7 +16,11 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+from tetherdyn import limits
 from tetherdyn.cli import main
+from tetherdyn.commands import stability
+from tetherdyn.commands._common import _budget_of
+from tetherdyn.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -296,3 +301,186 @@ def test_reproduce_stops_its_workers(tmp_path, name):
              and "Z" not in Path(f"/proc/{p}/stat").read_text().split()[2]]
     assert alive == [], "orphan workers"
     no_temp_files(tmp_path)
+
+
+SLOW_WRITER = textwrap.dedent("""
+    import sys
+    import time
+    import numpy as np
+    import xarray as xr
+    from tetherdyn.commands._common import _terminate_on_signals
+    from tetherdyn.results import Interrupted, write_netcdf, write_policy
+
+    out, library = sys.argv[1], sys.argv[2] == "library"
+    ds = xr.Dataset({"a": (("x",), np.arange(1000.0))})
+    write_netcdf(ds, out)                       # the earlier file
+    real = xr.Dataset.to_netcdf
+
+    def stuck(self, path, *args, **kwargs):     # a write that never completes
+        real(self, path, *args, **kwargs)
+        print("writing", flush=True)
+        time.sleep(60)
+
+    xr.Dataset.to_netcdf = stuck
+    try:
+        with _terminate_on_signals(), write_policy(overwrite=True,
+                                                   exit_on_second_signal=not library):
+            write_netcdf(ds * 2, out)
+    except Interrupted as exc:
+        print(f"tetherdyn: interrupted ({exc})", file=sys.stderr)
+        sys.exit(128 + exc.signum)
+    except KeyboardInterrupt:
+        print("tetherdyn: interrupted", file=sys.stderr)
+        sys.exit(130)
+""")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("mode", ["cli", "library"])
+@pytest.mark.parametrize("first, second", [("SIGINT", "SIGINT"), ("SIGTERM", "SIGINT"),
+                                           ("SIGINT", "SIGTERM")])
+def test_second_signal_during_a_write_aborts_at_once(tmp_path, mode, first, second):
+    """The first signal waits for the write (which here never ends); the second ends the
+    run at once with no temporary file and the earlier file intact."""
+    out = tmp_path / "kept.nc"
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_WRITER, str(out), mode], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "writing"
+        proc.send_signal(getattr(signal, first))
+        time.sleep(0.5)
+        assert proc.poll() is None, "the first signal did not wait for the write"
+        sent = time.monotonic()
+        proc.send_signal(getattr(signal, second))
+        code = proc.wait(timeout=10)
+        elapsed = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    err = proc.stderr.read()
+    assert elapsed < 5.0 and code != 0, (code, err)
+    if mode == "cli":
+        assert code == 128 + getattr(signal, second)
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err
+    assert [p.name for p in tmp_path.iterdir()] == ["kept.nc"]  # no temp file
+    with xr.open_dataset(out, engine="netcdf4") as ds:  # the earlier file, whole
+        assert float(ds["a"][-1]) == 999.0
+
+
+# ------------------------------------------- every command checks its outputs first
+ROM = HOLD.replace("[integrator]", "[rom]\nmodel = \"paper\"\n\n[integrator]")
+
+
+@pytest.mark.parametrize("command, module, work, name", [
+    ("stability", "stability", "stability_analysis", "hold_eigenvalues.csv"),
+    ("sweep", "sweep", "sweep_from_scenario", "hold_sweep.png"),
+    ("rom", "rom", "comparison_from_scenario", "hold_energy.png"),
+    ("equilibrium", "equilibrium", "solve_equilibrium", "hold_equilibrium.nc"),
+    ("envelope", "envelope", "operating_envelope", "hold_envelope.png"),
+])
+def test_existing_output_refused_before_any_computation(tmp_path, capsys, monkeypatch,
+                                                         command, module, work, name):
+    scen = tmp_path / "hold.toml"
+    scen.write_text(ROM)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / name).write_text("an earlier result")
+
+    def never(*args, **kwargs):
+        raise AssertionError(f"{work} ran although {name} exists")
+
+    monkeypatch.setattr(importlib.import_module(f"tetherdyn.commands.{module}"), work, never)
+    code, _, err = run([command, scen, "-o", out, "-q"], capsys)
+    line = one_line_error(code, "\n".join(ln for ln in err.splitlines()
+                                          if ": warning: " not in ln))
+    assert str(out / name) in line and "--overwrite" in line
+    assert (out / name).read_text() == "an earlier result"
+    assert sorted(p.name for p in out.iterdir()) == [name]  # nothing else written
+
+
+def test_stability_plans_the_figures_of_its_simulation(tmp_path, capsys, monkeypatch):
+    scen = tmp_path / "up.toml"
+    scen.write_text(HOLD.replace('kind = "hold"\nduration_s = 2.0',
+                                 'kind = "constant_rate"\nrate_m_s = 1.0\nduration_s = 2.0'))
+    def computing(*args, **kwargs):
+        raise InputError("computing")
+
+    monkeypatch.setattr(stability, "stability_analysis", computing)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "up_energies.png").write_text("earlier")
+    code, _, err = run(["stability", scen, "-o", out, "-q", "--simulate"], capsys)
+    assert "up_energies.png exists" in one_line_error(code, err)
+    code, _, err = run(["stability", scen, "-o", out, "-q"], capsys)  # no figure planned
+    assert one_line_error(code, err) == "tetherdyn: error: computing"
+
+
+# ----------------------------------------------------------------- the budget options
+ALLOCATING = ("simulate", "report", "sweep", "stability", "reproduce", "chart", "demo",
+              "case-study", "equilibrium", "envelope", "rom", "plan")
+
+
+def test_budget_options_in_every_allocating_command(capsys):
+    for cmd in ALLOCATING:
+        with pytest.raises(SystemExit):
+            main([cmd, "--help"])
+        out = " ".join(capsys.readouterr().out.split())
+        assert "--max-memory SIZE" in out and "--max-work OPS" in out, cmd
+        assert "2GB, 500MiB" in out, cmd
+
+
+@pytest.mark.parametrize("option, value, words", [
+    ("--max-memory", "1KB", ["needs about", "KiB", "budget 1000 B", "--max-memory"]),
+    ("--max-memory", "1kib", ["needs about", "budget 1 KiB", "--max-memory"]),
+    ("--max-work", "10", ["operations", "over the budget 10 (--max-work)", "--max-work"]),
+])
+def test_run_over_the_budget_refused_with_estimate_and_option(tmp_path, scen, capsys,
+                                                              option, value, words):
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "o", "-q", option, value], capsys)
+    line = one_line_error(code, err)
+    for w in words:
+        assert w in line, line
+    assert not (tmp_path / "o").exists()
+    code, _, err = run(["simulate", scen, "-o", tmp_path / "o", "-q", option, "1GB"
+                        if option == "--max-memory" else "1e12"], capsys)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("value", ["lots", "-2GB", "0", "3 parsecs"])
+def test_bad_budget_is_one_line(tmp_path, scen, capsys, value):
+    code, _, err = run(["simulate", scen, "-o", tmp_path, "-q", f"--max-memory={value}"],
+                       capsys)
+    assert "--max-memory" in one_line_error(code, err)
+
+
+def test_budget_reaches_worker_processes(monkeypatch):
+    monkeypatch.delenv("TETHERDYN_MAX_MEMORY", raising=False)
+    args = type("Args", (), {"max_memory": "3MiB", "max_work": None})()
+    with _budget_of(args):
+        assert limits.memory_budget() == (3 * 2**20, "--max-memory")
+        assert float(os.environ["TETHERDYN_MAX_MEMORY"]) == 3 * 2**20
+    assert "TETHERDYN_MAX_MEMORY" not in os.environ
+    assert limits.memory_budget()[1] != "--max-memory"
+
+
+# ----------------------------------------------------- sections the command ignores
+@pytest.mark.parametrize("command, extra, unused", [
+    ("simulate", '[sweep]\nfrequencies_nondim = [1.0, 2.0]\n', "[sweep]"),
+    ("simulate", '[rom]\nmodel = "paper"\n\n[stability]\nmodes = 3\n', "[rom], [stability]"),
+    ("stability", '[rom]\nmodel = "paper"\n', "[rom]"),
+])
+def test_unused_sections_reported_in_one_line(tmp_path, capsys, command, extra, unused):
+    scen = tmp_path / "x.toml"
+    scen.write_text(HOLD + "\n" + extra)
+    code, _, err = run([command, scen, "-o", tmp_path / "o", "-q"], capsys)
+    assert code == 0, err
+    warn = [ln for ln in err.splitlines() if "not used" in ln]
+    assert len(warn) == 1 and warn[0].startswith("tetherdyn: warning: "), err
+    assert f"{unused} are not used" in warn[0] or f"{unused} is not used" in warn[0]
+    assert f"tetherdyn {command}" in warn[0] and str(scen) in warn[0]
+
+
+def test_no_warning_when_every_section_is_used(tmp_path, scen, capsys):
+    code, _, err = run(["simulate", scen, "-o", tmp_path, "-q"], capsys)
+    assert code == 0 and "not used" not in err, err

@@ -127,7 +127,8 @@ class Solution(AlongDeployment):
     ``*_nondim`` properties.
     ``status`` is 0 when the horizon was reached, 1 when an event stopped the run,
     -1 on failure; ``message`` says why in words; ``event`` names the event
-    (``"slope_limit"``, ``"length_floor"``, ``"non_finite"``, ``"step_underflow"``).
+    (``"slope_limit"``, ``"length_floor"``, ``"non_finite"``, ``"exploded"``,
+    ``"step_underflow"``).
     ``nsteps`` counts accepted steps, ``nrejected`` rejected ones, ``nsolves`` the
     banded linear solves (the unit of work: a ``gauss4`` adaptive step costs three).
     A run with ``record="tip"`` (``options["record"]``) keeps only the aerostat's row:
@@ -149,32 +150,6 @@ class Solution(AlongDeployment):
     method: str = ""
     options: dict = field(default_factory=dict)
     nsolves: int = 0
-    explosion_row: int | None = field(default=None, repr=False)
-    """First output row found to explode while recording (:func:`simulate` with
-    ``record="tip"``, where the full states are not kept to be checked here)."""
-
-    def __post_init__(self) -> None:
-        # a finite but exploding state is a failure, not a result: cut at the first row
-        # beyond GROWTH_LIMIT lengths (reachable with events.slope_limit_rad = false)
-        if self.status < 0 or self.q_nondim.ndim != 3:   # failures already say so
-            return
-        j = _limits.first_explosion(self.q_nondim,
-                                    self.tether.deployment.length_nondim(self.t_nondim))
-        if self.explosion_row is not None:
-            j = self.explosion_row if j is None else min(j, self.explosion_row)
-        if j is None:
-            return
-        s = self.tether.system
-        ts = float(s.time_to_si(self.t_nondim[j]))
-        for name in ("t_nondim", "q_nondim", "v_nondim", "kinetic_nondim", "potential_nondim"):
-            object.__setattr__(self, name, getattr(self, name)[:j + 1])
-        object.__setattr__(self, "status", -1)
-        object.__setattr__(self, "event", "exploded")
-        object.__setattr__(self, "event_time_s", ts)
-        object.__setattr__(self, "message", (
-            f"the deflection exceeded {_limits.GROWTH_LIMIT:g} tether lengths at t = {ts:.6g} s: "
-            "the motion is unstable (the small-slope model stopped holding long before)"))
-
     @property
     def success(self) -> bool:
         """True unless the integration failed."""
@@ -371,7 +346,7 @@ class Gauss4(Stepper):
             parts = (model.combine_parts_nondim([0.0], [((0, 0.0, 0.0, 0.0),)])[1],
                      np.zeros(0), np.zeros((3, 1, 1)),
                      np.array([0.0, 0.0, model.tip_mass_nondim, 0.0]))
-        self._kparts = parts            # None: the kernel gets formed rows (gauss4_step)
+        self._kparts = parts            # None: the NumPy route (single) steps
         self._no_inst = np.zeros((0, 7))
 
     def _weights(self, h: float):
@@ -386,16 +361,9 @@ class Gauss4(Stepper):
                 ((1, 0.0, 0.0, 1.0),), ((1, 0.0, 1.0, h * _GCL[1]),)]
 
     def single(self, t: float, h: float, q: np.ndarray, v: np.ndarray):
-        """One collocation step of size ``h`` (one banded solve)."""
+        """One collocation step of size ``h`` (one banded solve, NumPy and LAPACK)."""
         m, n = self.m, self.n
         ts = [t + _GCL[0] * h, t + _GCL[1] * h]
-        if self.kn is not None:
-            coef, basis = self._parts(ts, self._weights(h))
-            q1, v1, info = self.kn.gauss4_step(coef, basis, self._forces(ts), q, v, h,
-                                               self.bA[0], self.bA[1])
-            if info != 0:
-                raise np.linalg.LinAlgError("singular step matrix")
-            return q1, v1
         out = m.combine_nondim(ts, self._weights(h)).reshape(8, 3 * n)
         f = [m.tip_force_nondim(ts[0], self.k), m.tip_force_nondim(ts[1], self.k)]
         ab = np.zeros((2 * n, 10))
@@ -661,7 +629,8 @@ def _optional_positive(name: str, value, unit: str) -> float | None:
 def _check_run(tether: Tether, q, v, t0: float, t1: float, t_eval, dt, max_step, rtol: float,
                length_floor) -> None:
     """Refuse, before any allocation, a run the numerics cannot take: ``rtol >= 1``, a
-    tether its net lift cannot hold at the start, a length floor not below the start,
+    tether its net lift cannot hold at the start, an initial deflection beyond
+    :data:`~tetherdyn.limits.GROWTH_LIMIT` lengths, a length floor not below the start,
     a step below the round-off of the span, or a run over budget
     (:func:`tetherdyn.limits.check_simulation`)."""
     s = tether.system
@@ -675,6 +644,11 @@ def _check_run(tether: Tether, q, v, t0: float, t1: float, t_eval, dt, max_step,
         raise InputError(f"the net lift {s.net_lift:.4g} N cannot lift the initial tether: "
                          f"{L0:.4g} m weighs {weight:.4g} N (zero base tension at "
                          f"{s.zero_base_tension_length:.4g} m); raise buoyancy_n or shorten it")
+    peak = float(np.max(np.abs(q))) if np.size(q) else 0.0
+    if peak > _limits.GROWTH_LIMIT * ell0:
+        raise InputError(f"the initial deflection {s.length_to_si(peak):.3g} m exceeds "
+                         f"{_limits.GROWTH_LIMIT:g} tether lengths ({L0:.4g} m): not a "
+                         "state of the tether; lower the amplitude")
     if length_floor is not None and length_floor > ell0 * (1 + 1e-12):
         raise InputError(f"length_floor_m = {s.length_to_si(length_floor):.6g} m is above "
                          f"the length at the start, {L0:.6g} m (events.length_floor_m)")
@@ -781,7 +755,7 @@ def simulate(
         ``"states"`` (default): keep the deflection and velocity of every node at every
         output time; ``"tip"``: keep only the aerostat's (``q_nondim``, ``v_nondim`` of
         shape (nt, 1, k)), the full states living only in blocks of output rows (the
-        energies, the explosion check and ``observer`` see them): the memory of a long
+        energies and ``observer`` see them): the memory of a long
         many-column run stays bounded. The results are the same. Needs ``t_eval_s``.
     observer:
         ``observer(t_nondim, q_nondim, v_nondim)`` with each block of output rows the
@@ -793,8 +767,11 @@ def simulate(
     Returns
     -------
     Solution
-        ``status`` 0 (end reached), 1 (event) or -1 (failure: non-finite state or
-        step-size underflow; the arrays hold the run up to the failure).
+        ``status`` 0 (end reached), 1 (event) or -1 (failure: non-finite state, a
+        finite state exploding beyond :data:`~tetherdyn.limits.GROWTH_LIMIT` tether
+        lengths, or step-size underflow; the arrays hold the run up to the failure: after
+        an explosion the last row is the state of the step that crossed the bound, or
+        with ``t_eval_s`` the last output time up to that step).
     """
     if not isinstance(tether, Tether):
         raise InputError("simulate: the first argument must be a Tether "
@@ -933,7 +910,7 @@ def simulate(
     blk = {}
     if tip_only:                      # full states only in a block of rows, then reduced
         blk = dict(size=max(1, min(t_eval.size, 2**18 // max(1, n * k))), fill=0, start=0,
-                   tips_q=[], tips_v=[], kin=[], pot=[], explosion=None)
+                   tips_q=[], tips_v=[], kin=[], pot=[])
         buf_q = np.empty((blk["size"], n, k))
         buf_v = np.empty((blk["size"], n, k))
     elif t_eval is not None:
@@ -951,14 +928,8 @@ def simulate(
         blk["pot"].append(pot_b)
         blk["tips_q"].append(Qb[:, -1:, :].copy())
         blk["tips_v"].append(Vb[:, -1:, :].copy())
-        seen = m if blk["explosion"] is None else 0    # rows the Solution will keep
-        if blk["explosion"] is None:
-            j = _limits.first_explosion(Qb, deployment.length_nondim(tt))
-            if j is not None:
-                blk["explosion"] = blk["start"] + j
-                seen = j + 1
-        if observer is not None and seen:
-            observer(tt[:seen], Qb[:seen], Vb[:seen])
+        if observer is not None:
+            observer(tt, Qb, Vb)
         blk["start"] += m
         blk["fill"] = 0
 
@@ -1048,6 +1019,25 @@ def simulate(
         bad = ~np.isfinite(x)
         return int(np.argmax(np.any(bad, axis=1))) if bad.any() else -1
 
+    growth = _limits.GROWTH_LIMIT
+    # |q_j| <= sum_i |dq_i| <= l * (largest slope): a state within the slope limit is
+    # within slope_limit lengths, so the explosion check is needed only without it
+    check_growth = slope_limit is None or slope_limit > growth
+    explicit_cause = ("the step is above the explicit stability limit or the motion became "
+                      "unstable")
+    ell_min = max(float(deployment.minimum_length_nondim()[0]), 0.0)
+
+    def explosion(qb, tb) -> float | None:
+        """The largest deflection [lengths] of a finite state beyond ``GROWTH_LIMIT``
+        tether lengths, else None (its sum of squares bounds it from above against the
+        shortest length of the run: one dot product a step, the length looked up only
+        past that bound)."""
+        flat = qb.reshape(-1)
+        if not float(flat @ flat) > (growth * ell_min) ** 2:
+            return None
+        peak = float(np.max(np.abs(flat))) / model.state_nondim(tb)[0]
+        return peak if peak > growth else None
+
     with np.errstate(over="ignore", invalid="ignore"):  # blow-ups are detected
         while t < t_end and status == 0 and event is None:
             last = False
@@ -1109,8 +1099,7 @@ def simulate(
                     j = j if j >= 0 else fail_node(vb)
                     z = disc.mesh.free_nodes[j]
                     cause = ("the motion became unstable (or the step is far too large)"
-                             if by_error else "the step is above the explicit stability "
-                             "limit or the motion became unstable")
+                             if by_error else explicit_cause)
                     status, event = -1, "non_finite"
                     message = (f"non-finite state at t = {s.time_to_si(tb):.6g} s, node {j + 1} of "
                                f"{n} (z = {z:.3g}, step {s.time_to_si(tb - ta):.3g} s): {cause}")
@@ -1136,6 +1125,17 @@ def simulate(
                                    f"element {e + 1}, z = {zz[e]:.3g}-{zz[e + 1]:.3g}"
                                    + (f", column {c}" if k > 1 else "") + ")")
                         tb, qb, vb = te, qe, ve
+                if event is None and check_growth:
+                    peak = explosion(qb, tb)
+                    if peak is not None:
+                        j = int(np.argmax(np.max(np.abs(qb), axis=1)))
+                        cause = ("the motion is unstable (the small-slope model stopped "
+                                 "holding long before)" if by_error else explicit_cause)
+                        status, event, t_event = -1, "exploded", tb
+                        message = (f"the deflection exceeded {growth:g} tether lengths "
+                                   f"({peak:.3g}) at t = {s.time_to_si(tb):.6g} s, node "
+                                   f"{j + 1} of {n} (z = {disc.mesh.free_nodes[j]:.3g}, "
+                                   f"step {s.time_to_si(hseg):.3g} s): {cause}")
                 # outputs in (ta, tb]
                 if t_eval is None:
                     if event is not None:
@@ -1182,10 +1182,8 @@ def simulate(
         else:
             message = f"reached the end of the time span at t = {s.time_to_si(t_end):.6g} s"
     tt = np.array(out_t)
-    explosion = None
     if tip_only:
         flush()
-        explosion = blk["explosion"]
         Q = np.concatenate(blk["tips_q"]) if blk["tips_q"] else np.empty((0, 1, k))
         V = np.concatenate(blk["tips_v"]) if blk["tips_v"] else np.empty((0, 1, k))
         kin = np.concatenate(blk["kin"]) if blk["kin"] else np.zeros((0, k))
@@ -1208,7 +1206,7 @@ def simulate(
                    potential_nondim=pot, status=status, message=message, event=event,
                    event_time_s=None if t_event is None else float(s.time_to_si(t_event)),
                    nsteps=nsteps, nrejected=nrej, method=method, options=options,
-                   nsolves=nsolves, explosion_row=explosion)
+                   nsolves=nsolves)
     if observer is not None and not tip_only:            # the rows the Solution keeps
         observer(sol.t_nondim, sol.q_nondim, sol.v_nondim)
     return sol

@@ -11,12 +11,13 @@ the budget and the option to change.
 The budget
 ----------
 ``memory``
-    Bytes one analysis may hold: the ``TETHERDYN_MAX_MEMORY`` environment variable
-    (``"8G"``, ``"512M"``, bytes) or :func:`set_budget`, else half the memory available
-    now (``os.sysconf("SC_AVPHYS_PAGES")`` pages), at least 256 MiB.
+    Bytes one analysis may hold: :func:`set_budget` (the command line's
+    ``--max-memory``), else the ``TETHERDYN_MAX_MEMORY`` environment variable (read by
+    :func:`parse_bytes`: ``"8G"``, ``"512MiB"``, ``"2GB"``, bytes), else half the memory
+    available now (``os.sysconf("SC_AVPHYS_PAGES")`` pages), at least 256 MiB.
 ``work``
-    Elementary operations (about 1e9 a second): ``TETHERDYN_MAX_WORK`` or
-    :func:`set_budget`, default :data:`DEFAULT_WORK` (about an hour).
+    Elementary operations (about 1e9 a second): :func:`set_budget` (``--max-work``),
+    else ``TETHERDYN_MAX_WORK``, else :data:`DEFAULT_WORK` (about an hour).
 
 Bounds of the numerics (each derived in its docstring): :data:`MAX_ELEMENTS`,
 :data:`MIN_ELEMENT`, :func:`check_step`, and the physical ranges of
@@ -27,8 +28,10 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +39,7 @@ from .errors import InputError
 
 __all__ = ["DEFAULT_WORK", "MAX_ELEMENTS", "MIN_ELEMENT", "SYSTEM_RANGES", "memory_budget",
            "work_budget", "set_budget", "budget", "check_budget", "check_elements",
-           "check_graded", "check_step", "format_bytes", "GROWTH_LIMIT"]
+           "check_graded", "check_step", "format_bytes", "parse_bytes", "GROWTH_LIMIT"]
 
 DEFAULT_WORK = 4e12
 """Default work budget: elementary operations (about an hour at 1e9 a second)."""
@@ -73,27 +76,38 @@ _SCENARIO_KEYS = {"tether_mass_per_length": "tether_mass_per_length_kg_m",
                   "radius": "radius_m", "gravity": "gravity_m_s2",
                   "air_density": "air_density_kg_m3", "reference_length": "reference_length_m"}
 
-_override: dict[str, float | None] = {"memory": None, "work": None}
+_override: dict[str, Any] = {"memory": None, "work": None, "names": None}
+
+_BYTE_UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40,
+               "KIB": 2**10, "MIB": 2**20, "GIB": 2**30, "TIB": 2**40,
+               "KB": 1e3, "MB": 1e6, "GB": 1e9, "TB": 1e12}
 
 
-def _parse_bytes(text: str) -> float:
-    t = text.strip().upper().removesuffix("B").removesuffix("I")
-    mult = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+def parse_bytes(text: str, option: str = "TETHERDYN_MAX_MEMORY") -> float:
+    """A memory size in bytes: ``"2GB"`` (2e9), ``"500MiB"`` (500 * 2**20), ``"8G"``
+    (binary, as ``8GiB``), ``"1e9"`` (bytes); case and a space before the unit do not
+    matter. Raises a one-line :class:`InputError` naming ``option``."""
+    m = re.fullmatch(r"\s*([0-9.]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z]*)\s*", str(text))
+    unit = m.group(2).upper() if m else None
+    if m is None or unit not in _BYTE_UNITS:
+        raise InputError(f"{option} {text!r}: give a memory size, e.g. 2GB, 500MiB or 8G")
     try:
-        if t and t[-1] in mult:
-            return float(t[:-1]) * mult[t[-1]]
-        return float(t)
+        x = float(m.group(1)) * _BYTE_UNITS[unit]
     except ValueError:
-        raise InputError(f"TETHERDYN_MAX_MEMORY={text!r}: give bytes, e.g. 8G or 512M") from None
+        raise InputError(f"{option} {text!r}: give a memory size, e.g. 2GB, 500MiB or 8G") \
+            from None
+    if not (math.isfinite(x) and x > 0):
+        raise InputError(f"{option} {text!r}: the memory size must be positive")
+    return x
 
 
 def memory_budget() -> tuple[float, str]:
     """``(bytes, where it comes from)`` one analysis may hold."""
     if _override["memory"] is not None:
-        return float(_override["memory"]), "max_memory"
+        return float(_override["memory"]), _names()[0] if _override["names"] else "max_memory"
     env = os.environ.get("TETHERDYN_MAX_MEMORY")
     if env:
-        return _parse_bytes(env), "TETHERDYN_MAX_MEMORY"
+        return parse_bytes(env), "TETHERDYN_MAX_MEMORY"
     try:
         avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
@@ -104,7 +118,7 @@ def memory_budget() -> tuple[float, str]:
 def work_budget() -> tuple[float, str]:
     """``(operations, where it comes from)`` one analysis may do."""
     if _override["work"] is not None:
-        return float(_override["work"]), "max_work"
+        return float(_override["work"]), _names()[1] if _override["names"] else "max_work"
     env = os.environ.get("TETHERDYN_MAX_WORK")
     if env:
         try:
@@ -112,26 +126,40 @@ def work_budget() -> tuple[float, str]:
         except ValueError:
             raise InputError(f"TETHERDYN_MAX_WORK={env!r}: give a number of operations") \
                 from None
-    return DEFAULT_WORK, "the default work budget"
+    return DEFAULT_WORK, "default"
 
 
-def set_budget(*, max_memory: float | None = None, max_work: float | None = None) -> None:
-    """Set the budgets of this process (bytes, operations); None restores the default."""
+def set_budget(*, max_memory: float | None = None, max_work: float | None = None,
+               names: tuple[str, str] | None = None) -> None:
+    """Set the budgets of this process (bytes, operations); None restores the default.
+    ``names`` are the settings a refusal tells to raise (default the environment
+    variables ``TETHERDYN_MAX_MEMORY``, ``TETHERDYN_MAX_WORK``; the command line passes
+    its options ``("--max-memory", "--max-work")``, with or without values)."""
     for name, x in (("max_memory", max_memory), ("max_work", max_work)):
-        if x is not None and not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
+        if x is not None and (isinstance(x, bool) or not (
+                isinstance(x, int | float) and math.isfinite(x) and x > 0)):
             raise InputError(f"{name} must be a positive number, got {x!r}")
     _override["memory"], _override["work"] = max_memory, max_work
+    if names is not None and not (isinstance(names, tuple) and len(names) == 2
+                                  and all(isinstance(x, str) for x in names)):
+        raise InputError(f"names must be two strings (memory, work), got {names!r}")
+    _override["names"] = names
 
 
 @contextmanager
-def budget(*, max_memory: float | None = None, max_work: float | None = None) -> Iterator[None]:
+def budget(*, max_memory: float | None = None, max_work: float | None = None,
+           names: tuple[str, str] | None = None) -> Iterator[None]:
     """:func:`set_budget` inside a ``with`` block only."""
     old = dict(_override)
-    set_budget(max_memory=max_memory, max_work=max_work)
+    set_budget(max_memory=max_memory, max_work=max_work, names=names)
     try:
         yield
     finally:
         _override.update(old)
+
+
+def _names() -> tuple[str, str]:
+    return _override["names"] or ("TETHERDYN_MAX_MEMORY", "TETHERDYN_MAX_WORK")
 
 
 def format_bytes(x: float) -> str:
@@ -150,13 +178,14 @@ def check_budget(what: str, *, memory: float = 0.0, work: float = 0.0, detail: s
     work_b, work_src = work_budget()
     fix = (option if option.startswith(("raise ", "lower ", "shorten ")) else
            f"lower {option}" if option else "reduce the problem")
+    mem_name, work_name = _names()
     if not memory <= mem_b:  # also NaN
         raise InputError(f"{what}: needs about {format_bytes(memory)} ({detail}) over the "
-                         f"budget {format_bytes(mem_b)} ({mem_src}); {fix} or set "
-                         "TETHERDYN_MAX_MEMORY")
+                         f"budget {format_bytes(mem_b)} ({mem_src}); {fix} or raise "
+                         f"{mem_name}")
     if not work <= work_b:
         raise InputError(f"{what}: about {work:.2g} operations ({detail}) over the budget "
-                         f"{work_b:.2g}; {fix} or set TETHERDYN_MAX_WORK")
+                         f"{work_b:.2g} ({work_src}); {fix} or raise {work_name}")
 
 
 def check_elements(n, what: str = "mesh", option: str = "mesh.elements") -> int:
@@ -208,18 +237,6 @@ def check_system_ranges(values: dict[str, float]) -> None:
         if not lo <= x <= hi:
             raise InputError(f"{_SCENARIO_KEYS[name]} = {x:g} {unit} is beyond any aerostat "
                              f"(accepted: {lo:g} to {hi:g} {unit})")
-
-
-def first_explosion(q_nondim: np.ndarray, length_nondim: np.ndarray) -> int | None:
-    """First output row whose largest deflection exceeds :data:`GROWTH_LIMIT` lengths
-    (deflections ``(nt, n, k)`` and lengths ``(nt,)`` in one unit), None if none."""
-    q = np.asarray(q_nondim)
-    if q.size == 0:
-        return None
-    with np.errstate(invalid="ignore"):
-        peak = np.max(np.abs(q).reshape(q.shape[0], -1), axis=1)
-        bad = peak > GROWTH_LIMIT * np.asarray(length_nondim, dtype=float)
-    return int(np.argmax(bad)) if bad.any() else None
 
 
 def check_simulation(*, n: int, columns: int, rows: int | None, span_nondim: float,

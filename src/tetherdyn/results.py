@@ -286,6 +286,7 @@ class WritePolicy:
     written: set = field(default_factory=set)
     warn: Callable[[str], None] | None = None
     track: bool = False
+    exit_on_second_signal: bool = False
 
 
 _POLICY = [WritePolicy()]  # the library's: replace files, no inputs known
@@ -293,15 +294,18 @@ _POLICY = [WritePolicy()]  # the library's: replace files, no inputs known
 
 @contextlib.contextmanager
 def write_policy(*, overwrite: bool = False, inputs: Iterable[str | Path] = (),
-                 warn: Callable[[str], None] | None = None) -> Iterator[WritePolicy]:
+                 warn: Callable[[str], None] | None = None,
+                 exit_on_second_signal: bool = False) -> Iterator[WritePolicy]:
     """Within the body every writer follows this policy: an existing file is replaced
     only when ``overwrite``; none of ``inputs`` is written; no path is written twice.
-    (The command line runs each command inside one.)"""
+    With ``exit_on_second_signal`` a second signal during a write ends the process at
+    once (:func:`deferred_signals`). (The command line runs each command inside one.)"""
     inp = set()
     for p in inputs:
         with contextlib.suppress(OSError):
             inp.add(os.path.realpath(p))
-    policy = WritePolicy(overwrite=overwrite, inputs=frozenset(inp), warn=warn, track=True)
+    policy = WritePolicy(overwrite=overwrite, inputs=frozenset(inp), warn=warn, track=True,
+                         exit_on_second_signal=exit_on_second_signal)
     _POLICY.append(policy)
     try:
         yield policy
@@ -387,6 +391,30 @@ def _deliver(signum: int, handler) -> None:
         signal.raise_signal(signum)
 
 
+_PENDING: list[Path] = []
+"""Temporary files of the writes in progress (removed on a second signal)."""
+
+
+def _abandon_writes(signum: int, old: dict) -> None:
+    """A second signal during a deferred write: remove the temporary files now (the
+    earlier files are untouched: nothing was renamed), then end the run. Under the
+    command line's policy the process exits at once (``128 + signal``; nothing can
+    hang in a library's lock); otherwise the original handlers are restored and the
+    signal acted on (``KeyboardInterrupt`` for SIGINT)."""
+    for p in list(_PENDING):
+        with contextlib.suppress(OSError):
+            os.unlink(p)
+    name = signal.Signals(signum).name
+    if _POLICY[-1].exit_on_second_signal:
+        with contextlib.suppress(OSError):
+            os.write(2, f"tetherdyn: interrupted ({name} again during a write: the files "
+                        "being written were abandoned, earlier files kept)\n".encode())
+        os._exit(128 + signum)
+    for s, h in old.items():
+        signal.signal(s, h)
+    _deliver(signum, old.get(signum, signal.SIG_DFL))
+
+
 @contextlib.contextmanager
 def deferred_signals() -> Iterator[list[int]]:
     """Record SIGINT, SIGTERM and SIGHUP during the body instead of acting on them;
@@ -394,7 +422,10 @@ def deferred_signals() -> Iterator[list[int]]:
     first signal received is acted on (after the caller's cleanup inside the body).
 
     A ``KeyboardInterrupt`` raised inside netCDF4/HDF5's close can deadlock on the
-    library's lock; recording the signal and acting on it afterwards avoids that.
+    library's lock; recording the signal and acting on it afterwards avoids that. A
+    second signal (the user insisting: the write hangs, or is too slow) is not deferred:
+    the temporary files of the writes in progress are removed and the run ends at once
+    (:func:`_abandon_writes`), the earlier files intact.
     Outside the main thread (no signal handlers there) it does nothing."""
     got: list[int] = []
     if threading.current_thread() is not threading.main_thread():
@@ -404,6 +435,8 @@ def deferred_signals() -> Iterator[list[int]]:
 
     def record(signum, frame):
         got.append(signum)
+        if len(got) > 1:
+            _abandon_writes(signum, old)
 
     for s in _SIGNALS:
         h = signal.getsignal(s)
@@ -416,7 +449,7 @@ def deferred_signals() -> Iterator[list[int]]:
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-        if got and got[0] in old:
+        if len(got) == 1 and got[0] in old:  # a second one was acted on at once
             _deliver(got[0], old[got[0]])
 
 
@@ -452,6 +485,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             raise OutputError(f"cannot write {dest}: {exc.strerror or exc}") from None
         os.close(fd)
         tmp_path = Path(tmp)
+        _PENDING.append(tmp_path)
         try:
             yield tmp_path
             if got:  # interrupted: keep the earlier file
@@ -468,6 +502,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             if new is exc:
                 raise
             raise new from None
+        finally:
+            with contextlib.suppress(ValueError):
+                _PENDING.remove(tmp_path)
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:

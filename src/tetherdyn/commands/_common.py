@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import re
 import sys
 import warnings
@@ -107,10 +108,11 @@ OUTPUT_RULE = (
     "without a scenario), with files named by what they hold; nothing is written beside "
     "the scenario file or into the installed package. SCENARIO is a scenario file or the "
     "name of a packaged scenario (tetherdyn scenarios list). An existing file is replaced "
-    "only with --overwrite (each file is written to a temporary file in the same folder "
-    "and renamed when complete, so a failed or interrupted run keeps the earlier file); "
-    "an input of the run (the scenario, its tables) is never written, nor one path twice; "
-    "devices, FIFOs and symbolic links are refused (links are not followed)."
+    "only with --overwrite, and is found before any computation (each file is written to "
+    "a temporary file in the same folder and renamed when complete, so a failed or "
+    "interrupted run keeps the earlier file); an input of the run (the scenario, its "
+    "tables) is never written, nor one path twice; devices, FIFOs and symbolic links are "
+    "refused (links are not followed)."
 )
 """The output rule, said in ``tetherdyn --help`` and by each command's ``-o`` help."""
 
@@ -121,38 +123,171 @@ _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 def add_output_option(p: argparse.ArgumentParser, files: str, *,
                       default: str = "<scenario name>") -> None:
     """``-o/--out DIR``: the output folder (default ``./tetherdyn-out/<default>/``);
-    ``files`` names what is written there."""
+    ``files`` names what is written there. Also ``--overwrite`` and the budget options
+    (:func:`add_budget_options`): every command that writes files computes them."""
     p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR", dest="out",
                    help=f"output folder (default: ./{OUTPUT_ROOT}/{default}/); writes "
                         f"{files}")
     p.add_argument("--overwrite", action="store_true",
                    help="replace files of an earlier run (without it an existing file is "
-                        "an error)")
+                        "an error, found before any computation)")
+    add_budget_options(p)
 
 
-def run_inputs(args: argparse.Namespace) -> list[Path]:
-    """The files a command run reads: its scenario file(s) and the tables they name
-    (``path`` keys outside ``[output]``); unreadable scenarios are left to the command."""
-    from ..scenario import find_scenario, load_scenario  # noqa: PLC0415 - on demand
+def add_budget_options(p: argparse.ArgumentParser) -> None:
+    """``--max-memory SIZE`` and ``--max-work OPS``: the budget of one analysis
+    (:mod:`tetherdyn.limits`); a run estimated beyond it is refused before it starts,
+    with the estimate and the setting to change."""
+    g = p.add_argument_group("limits (a run estimated beyond them is refused before it "
+                             "starts, with the estimate)")
+    g.add_argument("--max-memory", metavar="SIZE", default=None,
+                   help="memory one analysis may hold: 2GB, 500MiB, 8G (binary), bytes "
+                        "(default: $TETHERDYN_MAX_MEMORY, else half the free memory)")
+    g.add_argument("--max-work", metavar="OPS", default=None,
+                   help="elementary operations one analysis may do, about 1e9 a second "
+                        "(default: $TETHERDYN_MAX_WORK, else 4e12, about an hour)")
+
+
+def _parse_work(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = math.nan
+    if not (math.isfinite(x) and x > 0):
+        raise InputError(f"--max-work {text!r}: give a positive number of operations, "
+                         "e.g. 1e12")
+    return x
+
+
+@contextlib.contextmanager
+def _budget_of(args: argparse.Namespace):
+    """The budget of ``--max-memory`` / ``--max-work`` for the body (and, through the
+    environment, for worker processes it starts); refusals name the options."""
+    from .. import limits  # noqa: PLC0415
+    text_m, text_w = getattr(args, "max_memory", None), getattr(args, "max_work", None)
+    mem = None if text_m is None else limits.parse_bytes(text_m, "--max-memory")
+    work = None if text_w is None else _parse_work(text_w)
+    env = {"TETHERDYN_MAX_MEMORY": None if mem is None else repr(mem),
+           "TETHERDYN_MAX_WORK": None if work is None else repr(work)}
+    old = {k: os.environ.get(k) for k in env}
+    try:
+        for k, v in env.items():
+            if v is not None:
+                os.environ[k] = v
+        with limits.budget(max_memory=mem, max_work=work,
+                           names=("--max-memory", "--max-work")):
+            yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def scenario_text(scenario) -> str | None:
+    """The text of the file a scenario (or a scenario path or packaged name) was read
+    from, kept in the datasets a command writes (``scenario_text``); None without one."""
+    if scenario is None:
+        return None
+    from ..scenario import find_scenario  # noqa: PLC0415 - on demand
+    source = getattr(scenario, "source", scenario)
+    p = find_scenario(str(source))
+    return p.read_text(encoding="utf-8") if p.is_file() else None
+
+
+def check_outputs(*paths: Path | None) -> None:
+    """Refuse, before any computation, the files a run will write when one exists
+    (without ``--overwrite``), is an input of the run, is not a regular file, is a
+    symbolic link or is named twice (:func:`tetherdyn.results.check_target`); None
+    entries are skipped. Inside :func:`writes_files`, which calls it with the paths
+    the command's ``outputs`` function plans."""
+    from ..results import OutputError, check_target  # noqa: PLC0415
+    seen: dict[str, Path] = {}
+    for p in paths:
+        if p is None:
+            continue
+        real = os.path.realpath(p)
+        if real in seen:
+            raise OutputError(f"cannot write {p}: two outputs of this run would both be "
+                              f"written to it ({seen[real]} and {p}); give them different "
+                              "names")
+        seen[real] = Path(p)
+        check_target(p, claim=False)
+
+
+def _run_scenarios(args: argparse.Namespace) -> list[tuple[Path, object]]:
+    """``(file, scenario or None)`` of each scenario file the command line names
+    (``None``: unreadable, left to the command to report)."""
     given = getattr(args, "scenario", None)
     names = list(getattr(args, "scenarios", None) or [])
     if given is not None:
         names += list(given) if isinstance(given, list | tuple) else [given]
-    out: list[Path] = []
+    if not names:
+        return []
+    from ..scenario import find_scenario, load_scenario  # noqa: PLC0415 - on demand
+    out: list[tuple[Path, object]] = []
     for name in names:
         p = find_scenario(name)
         if not p.is_file():
             continue
-        out.append(p)
         try:
             sc = load_scenario(p)
         except Exception:  # the command reports it
+            sc = None
+        out.append((p, sc))
+    return out
+
+
+def run_inputs(args: argparse.Namespace,
+               scenarios: list[tuple[Path, object]] | None = None) -> list[Path]:
+    """The files a command run reads: its scenario file(s) and the tables they name
+    (``path`` keys outside ``[output]``); unreadable scenarios are left to the command."""
+    out: list[Path] = []
+    for p, sc in _run_scenarios(args) if scenarios is None else scenarios:
+        out.append(p)
+        if sc is None:
             continue
         for sec, values in sc.values.items():
             if sec == "output":
                 continue
             out.extend(v for v in values.values() if isinstance(v, Path))
     return out
+
+
+MODEL_SECTIONS = ("system", "deployment", "mesh", "model", "atmosphere", "lift", "tether")
+"""The sections describing the tether system and its deployment (every scenario command
+reads them)."""
+
+RUN_SECTIONS = ("integrator", "initial", "events")
+"""The sections of a time integration."""
+
+
+def unused_lines(args: argparse.Namespace, uses: tuple[str, ...],
+                 scenarios: list[tuple[Path, object]] | None = None) -> list[str]:
+    """One warning per scenario naming the sections it gives that the command (which
+    reads the sections ``uses``) ignores
+    (:meth:`~tetherdyn.scenario.Scenario.unused_sections`)."""
+    out = []
+    for p, sc in _run_scenarios(args) if scenarios is None else scenarios:
+        unused = sc.unused_sections(uses) if sc is not None else []
+        if unused:
+            names = ", ".join(f"[{name}]" for name in unused)
+            verb = "is" if len(unused) == 1 else "are"
+            out.append(f"{p}: {names} {verb} not used by `tetherdyn "
+                       f"{getattr(args, 'command', None) or 'this command'}` (ignored)")
+    return out
+
+
+@contextlib.contextmanager
+def _reporting_unused(args: argparse.Namespace, uses: tuple[str, ...] | None,
+                      scenarios: list[tuple[Path, object]] | None = None):
+    """Say the sections the command ignores (:func:`unused_lines`) once the body has
+    run, in warning lines; not when it raises (a refused run keeps its one line)."""
+    lines = [] if uses is None else unused_lines(args, uses, scenarios)
+    yield
+    for line in lines:
+        _say_warning(line)
 
 
 def _say_warning(message: str) -> None:
@@ -184,23 +319,48 @@ def _terminate_on_signals():
             signal.signal(s, h)
 
 
-def writes_files(run):
+def writes_files(run, *, outputs=None, uses: tuple[str, ...] | None = None):
     """Wrap a command's ``run(args)`` in the output rule: the write policy of
     :func:`tetherdyn.results.write_policy` (``--overwrite``, the run's inputs, each path
-    once, one-line warnings) and SIGTERM/SIGHUP handling (exit status 128 + signal)."""
+    once, one-line warnings), SIGTERM/SIGHUP handling (exit status 128 + signal) and
+    the budget of ``--max-memory`` / ``--max-work``.
+
+    ``outputs(args)``, if given, returns the paths the run will write: they are checked
+    (:func:`check_outputs`) before ``run`` starts, so an existing file is refused before
+    any computation. ``uses``, if given, are the scenario sections the command reads:
+    the others a scenario gives are reported in one warning line after the run
+    (:func:`unused_lines`; a failed run says only its error)."""
     import functools  # noqa: PLC0415
 
     @functools.wraps(run)
     def wrapper(args: argparse.Namespace) -> int:
         from ..results import Interrupted, write_policy  # noqa: PLC0415
+        scenarios = _run_scenarios(args)
         try:
-            with _terminate_on_signals(), write_policy(
+            with _terminate_on_signals(), _budget_of(args), write_policy(
                     overwrite=bool(getattr(args, "overwrite", False)),
-                    inputs=run_inputs(args), warn=_say_warning):
+                    inputs=run_inputs(args, scenarios), warn=_say_warning,
+                    exit_on_second_signal=True), _reporting_unused(args, uses, scenarios):
+                if outputs is not None:
+                    check_outputs(*outputs(args))
                 return run(args)
         except Interrupted as exc:
             print(f"tetherdyn: interrupted ({exc})", file=sys.stderr)
             return 128 + exc.signum
+
+    return wrapper
+
+
+def within_budget(run, *, uses: tuple[str, ...] | None = None):
+    """Wrap the ``run(args)`` of a command that writes no file: the budget of
+    ``--max-memory`` / ``--max-work`` (:func:`add_budget_options`) and, with ``uses``,
+    the report of the scenario sections it ignores (as :func:`writes_files`)."""
+    import functools  # noqa: PLC0415
+
+    @functools.wraps(run)
+    def wrapper(args: argparse.Namespace) -> int:
+        with _budget_of(args), _reporting_unused(args, uses):
+            return run(args)
 
     return wrapper
 

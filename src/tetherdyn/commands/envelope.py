@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from ..operating import LIMITS, operating_envelope, write_envelope
 from ..progress import progress_bar
 from ..scenario import envelope_lengths, load_scenario
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
     add_mesh_option,
     add_output_option,
@@ -24,6 +26,7 @@ from ._common import (
     parse_quantities,
     print_written,
     scenario_name,
+    scenario_text,
     writes_files,
 )
 
@@ -54,7 +57,15 @@ def register(sub) -> None:
     add_output_option(p, "SCENARIO_envelope.csv/.nc/.png")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, outputs=planned_outputs,
+                                     uses=(*MODEL_SECTIONS, "wind", "envelope")))
+
+
+def planned_outputs(args: argparse.Namespace) -> list[Path]:
+    """The files the run writes: ``SCENARIO_envelope.csv/.nc/.png``."""
+    stem = scenario_name(args.scenario)
+    out = output_folder(args.out, stem)
+    return [out / f"{stem}_envelope{suffix}" for suffix in (".csv", ".nc", ".png")]
 
 
 def limit_runs(ds, i: int) -> str:
@@ -91,8 +102,8 @@ def summary_lines(ds) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Compute the envelope and write its files."""
-    from ..operating import plot_envelope  # noqa: PLC0415 - imports matplotlib
     from ..plots import save_figure  # noqa: PLC0415 - imports matplotlib
+    from ..windplots import envelope_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", args.mesh)
     sc = load_scenario(args.scenario)
     env = sc["envelope"]
@@ -118,14 +129,13 @@ def run(args: argparse.Namespace) -> int:
         ds = operating_envelope(problem, speeds, lengths, profile=profile,
                                 reference_altitude_m=env["reference_altitude_m"],
                                 direction_deg=sc["wind"]["direction_deg"], mesh=elements,
-                                min_elevation_deg=env["min_elevation_deg"], callback=cb)
+                                min_elevation_deg=env["min_elevation_deg"], callback=cb,
+                                scenario_text=scenario_text(sc))
     wall = time.perf_counter() - start
     ds.attrs.update(scenario=str(args.scenario), wall_time_s=wall)
-    out = output_folder(args.out, stem)
-    files = [write_envelope(ds, out / f"{stem}_envelope.csv"),
-             write_envelope(ds, out / f"{stem}_envelope.nc"),
-             save_figure(plot_envelope(ds, title=f"{stem}: operating envelope"),
-                         out / f"{stem}_envelope.png")]
+    csv_path, nc_path, png_path = planned_outputs(args)
+    files = [write_envelope(ds, csv_path), write_envelope(ds, nc_path),
+             save_figure(envelope_figure(ds, title=f"{stem}: operating envelope"), png_path)]
     if not args.quiet:
         wl = problem.tether.working_load_n
         print(f"{stem}: envelope of {speeds.size} wind speeds x {lengths.size} lengths "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 from ..errors import InputError
 from ..fem import Mesh, uniform_mesh
@@ -14,6 +15,7 @@ from ..scenario import load_scenario
 from ..statics import Equilibrium, StaticsProblem, solve_equilibrium
 from ..tethermodel import HorizontalWind
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
     add_mesh_option,
     add_output_option,
@@ -25,6 +27,7 @@ from ._common import (
     parse_quantity,
     print_written,
     scenario_name,
+    scenario_text,
     writes_files,
 )
 from .plan import add_system_options, system_from_args
@@ -65,7 +68,17 @@ def register(sub) -> None:
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
     add_system_options(p)
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, outputs=planned_outputs,
+                                     uses=(*MODEL_SECTIONS, "wind")))
+
+
+def planned_outputs(args: argparse.Namespace) -> list[Path]:
+    """The files the run writes: ``SCENARIO_equilibrium.nc/.png`` (``table1_*`` in
+    ``./tetherdyn-out/equilibrium/`` without a scenario)."""
+    given = args.scenario is not None
+    stem = scenario_name(args.scenario) if given else "table1"
+    out = output_folder(args.out, stem if given else "equilibrium")
+    return [out / f"{stem}_equilibrium.nc", out / f"{stem}_equilibrium.png"]
 
 
 def problem_from_args(args: argparse.Namespace) -> tuple[StaticsProblem, str, float | None,
@@ -156,8 +169,8 @@ def describe(eq: Equilibrium, problem: StaticsProblem, *, stem: str,
 
 def run(args: argparse.Namespace) -> int:
     """Solve, print and write."""
-    from ..operating import plot_equilibrium  # noqa: PLC0415 - imports matplotlib
     from ..plots import save_figure  # noqa: PLC0415 - imports matplotlib
+    from ..windplots import equilibrium_figure  # noqa: PLC0415 - imports matplotlib
     check_positive("--mesh", args.mesh)
     with one_line_warnings():
         problem, stem, default_length, mesh = problem_from_args(args)
@@ -179,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
                 cb(0.0, 0.5)
             touchdown_at = find_touchdown(problem, eq, mesh)
         wall = time.perf_counter() - start
-    out = output_folder(args.out, stem if args.scenario is not None else "equilibrium")
+    nc_path, png_path = planned_outputs(args)
     attrs = {"scenario": str(args.scenario) if args.scenario else "table1 (no scenario)",
              "wind": problem.wind.describe() if problem.wind is not None else "none",
              "lift": problem.aerostat.lift.describe(),
@@ -191,9 +204,10 @@ def run(args: argparse.Namespace) -> int:
              "touchdown_length_searched_m": touchdown_at, "wall_time_s": wall}
     if math.isinf(attrs["axial_stiffness_n"]):
         attrs["axial_stiffness_n"] = "inextensible"
-    nc = write_netcdf(eq.to_dataset(attrs), out / f"{stem}_equilibrium.nc")
+    nc = write_netcdf(eq.to_dataset(attrs, scenario_text=scenario_text(args.scenario)),
+                      nc_path)
     title = (f"{stem}: L = {eq.length_m:.6g} m" + (", touchdown" if eq.touchdown else ""))
-    png = save_figure(plot_equilibrium(eq, title=title), out / f"{stem}_equilibrium.png")
+    png = save_figure(equilibrium_figure(eq, title=title), png_path)
     if not args.quiet:
         print(describe(eq, problem, stem=stem, touchdown_at=touchdown_at, wall_s=wall))
         print_written(nc, png)

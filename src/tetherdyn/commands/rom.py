@@ -11,7 +11,9 @@ from ..results import atomic_path
 from ..rom import DISCREPANCIES, discrepancy_table
 from ..scenario import comparison_from_scenario, load_scenario
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
+    RUN_SECTIONS,
     add_mesh_option,
     add_output_option,
     add_quiet_option,
@@ -46,7 +48,26 @@ def register(sub) -> None:
                          "scenarios, whose default folder is ./tetherdyn-out/rom/)")
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar, no table")
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, outputs=planned_outputs,
+                                     uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "rom")))
+
+
+FIGURES = ("envelope", "frequency", "mode_shape", "energy")
+"""The figures of each scenario (``SCENARIO_<figure>.png``; paper Figs. 2-5)."""
+
+
+def _folder_and_table(args: argparse.Namespace) -> tuple[list[str], Path, Path]:
+    names = [scenario_name(path) for path in args.scenarios]
+    folder = output_folder(args.out, names[0] if len(names) == 1 else "rom")
+    table = folder / ("rom_discrepancies.csv" if len(names) > 1
+                      else f"{names[0]}_discrepancies.csv")
+    return names, folder, table
+
+
+def planned_outputs(args: argparse.Namespace) -> list[Path]:
+    """The files the run writes: four figures per scenario and the table."""
+    names, folder, table = _folder_and_table(args)
+    return [*(folder / f"{name}_{key}.png" for name in names for key in FIGURES), table]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,18 +76,15 @@ def run(args: argparse.Namespace) -> int:
     check_positive("--mesh", args.mesh)
     rows: dict[str, dict[str, float]] = {}
     written: list[Path] = []
-    names = [scenario_name(path) for path in args.scenarios]
+    names, folder, table = _folder_and_table(args)
     scenarios = [load_scenario(path) for path in args.scenarios]
-    folder = output_folder(args.out, names[0] if len(names) == 1 else "rom")
     for name, scenario in zip(names, scenarios, strict=True):
         with progress_bar(description=f"rom {name}", quiet=args.quiet) as cb:
             c = comparison_from_scenario(scenario, mesh=args.mesh, callback=cb)
         rows[name] = c.discrepancies
-        for key, fig in comparison_figures(c, title=f"{name}: "
-                                           f"{c.deployment.description}").items():
-            written.append(save_figure(fig, folder / f"{name}_{key}.png"))
-    table = folder / ("rom_discrepancies.csv" if len(rows) > 1
-                      else f"{names[0]}_discrepancies.csv")
+        figs = comparison_figures(c, title=f"{name}: {c.deployment.description}")
+        for key in FIGURES:
+            written.append(save_figure(figs[key], folder / f"{name}_{key}.png"))
     with atomic_path(table) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["case", *DISCREPANCIES])

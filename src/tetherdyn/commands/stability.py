@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -14,7 +15,9 @@ from ..progress import progress_bar
 from ..results import atomic_path, write_netcdf
 from ..scenario import load_scenario
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
+    RUN_SECTIONS,
     add_mesh_option,
     add_output_option,
     add_quiet_option,
@@ -54,7 +57,33 @@ def register(sub) -> None:
     p.add_argument("--instants", type=int, metavar="N", help="instants of the history")
     p.add_argument("--simulate", action="store_true", help="also run the time simulation")
     add_quiet_option(p)
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, outputs=planned_outputs,
+                                     uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "stability",
+                                           "wind")))
+
+
+def time_figures(sc) -> list[str]:
+    """The figures of ``--simulate``: ``deflection`` and ``energies`` for a deployment
+    whose fastest rate pays out, ``scaled`` (q_end / l) for one that reels in."""
+    dep = sc.build_deployment()
+    t0, t1 = dep.horizon_nondim
+    rates = np.asarray(dep.rate_nondim(np.linspace(t0, t1, 4001)))
+    rate = float(rates[np.argmax(np.abs(rates))])  # the cruise, not the start at rest
+    return ["deflection", "energies"] if rate > 0 else ["scaled"]
+
+
+def planned_outputs(args: argparse.Namespace) -> list[Path]:
+    """The files the run writes (SCENARIO_eigenvalues.nc/.csv/.png, the figures of
+    ``--simulate``; SCENARIO_limits.nc for the nonlinear model)."""
+    sc = load_scenario(args.scenario)
+    stem = scenario_name(args.scenario)
+    out = output_folder(args.out, stem)
+    if sc["model"]["kind"] == "nonlinear":
+        return [out / f"{stem}_limits.nc"]
+    files = [out / f"{stem}_eigenvalues{suffix}" for suffix in (".nc", ".csv", ".png")]
+    if args.simulate or sc["stability"]["simulate"]:
+        files += [out / f"{stem}_{what}.png" for what in time_figures(sc)]
+    return files
 
 
 def eigen_title(stem: str, hist, crit) -> str:
@@ -169,11 +198,8 @@ def run(args: argparse.Namespace) -> int:
                             length_axis=True)
     files.append(save_figure(fig, out / f"{stem}_eigenvalues.png"))
     if args.simulate or sc["stability"]["simulate"]:
-        rates = hist.rate_nondim
-        rate = float(rates[np.argmax(np.abs(rates))])  # the cruise, not the start at rest
-        kinds = ["deflection", "energies"] if rate > 0 else ["scaled"]
         run_ = run_with_critical_times(sc, mesh=args.mesh)  # one integration, all figures
-        for what in kinds:
+        for what in time_figures(sc):
             files.append(save_figure(_time_figure(*run_, what, si=True),
                                      out / f"{stem}_{what}.png"))
     if not args.quiet:
