@@ -1,5 +1,7 @@
-"""Benchmark: eigenvalue histories (tracked sparse shift-invert vs the dense companion form)
-and the deployment chart (vectorised Sturm pencil vs per-point root finding).
+"""Benchmark: eigenvalue histories (modes continued by Newton between sparse shift-invert
+full solves, vs the dense companion form at every instant; and the paper's histories
+with and without the continuation) and the deployment chart (vectorised Sturm pencil vs
+per-point root finding).
 
 Eigenvalues: the first 3 modes of the Table 1 aerostat ascending at vt = 0.2 from L0 = 1 m
 to 1.2 t*, at 500 instants, n = 50, 200, 800 elements. The baseline is
@@ -8,6 +10,14 @@ a full dense history would take minutes to an hour, so the baseline is timed on 
 evenly spaced subset of the instants and its time per instant scaled to 500 (stated in
 the table); the accuracy column is the largest relative distance from each tracked
 sparse eigenvalue to the nearest dense one at the subset's instants.
+
+Continuation: the eigenvalue histories of the paper's Figs. 9 (four ascents through
+divergence) and 11 (two descents), as ``tetherdyn reproduce`` computes them
+(:func:`tetherdyn.charts.stability_analysis`), with a full solve at every instant
+(``continuation=False``, the method before) and with Newton continuation between full
+solves (the default): CPU time (less sensitive than wall time to a shared machine),
+full eigen-solves (a count, deterministic) and the largest relative difference of the
+eigenvalues (the full solves' own tolerance: ARPACK's error estimates reach 1e-7).
 
 Chart: 4 buoyancies x 100 rates, 50 elements. Baseline: for each point, Brent's method
 in the length on the smallest eigenvalue of the symmetric stiffness
@@ -90,7 +100,54 @@ def _chart_rows():
     return t_chart, err_chart, t_base, err_base
 
 
+FIGURE_HISTORIES = ("fig09a_ascent_vt02", "fig09b_ascent_vt03", "fig09c_ascent_vt04",
+                    "fig09d_ascent_vt05", "fig11a_descent_vt1e-4", "fig11b_descent_vt1e-3")
+
+
+def _continuation_rows():
+    from tetherdyn.charts import stability_analysis  # noqa: PLC0415 - as reproduce runs it
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    real = st.eigenvalues
+    rows = []
+    try:
+        for name in FIGURE_HISTORIES:
+            sc = load_scenario(name)
+            got = {}
+            for cont in (False, True, False, True):          # paired A B A B
+                def patched(*a, cont=cont, **kw):
+                    return real(*a, continuation=cont, **kw)
+
+                st.eigenvalues = patched
+                c0 = time.process_time()
+                hist, _, _ = stability_analysis(sc)
+                cpu = time.process_time() - c0
+                prev = got.get(cont)
+                got[cont] = (min(cpu, prev[0]) if prev else cpu, hist)
+            full, cont = got[False], got[True]
+            rel = np.abs(cont[1].lam_nondim - full[1].lam_nondim) / np.abs(full[1].lam_nondim)
+            rows.append((name, full[0], cont[0], full[1].options["full_solves"],
+                         cont[1].options["full_solves"], float(rel.max()),
+                         bool(np.array_equal(full[1].classification, cont[1].classification))))
+    finally:
+        st.eigenvalues = real
+    return rows
+
+
 def main() -> None:
+    print("Eigenvalue histories of Figs. 9 and 11 (500 instants, 3 modes, 50 elements): "
+          "full solve at every instant vs Newton continuation; CPU [s], best of 2 paired")
+    hdr = (f"{'scenario':24s} {'full CPU':>9s} {'cont. CPU':>9s} {'ratio':>6s} "
+           f"{'full solves':>12s} {'max rel diff':>12s} {'same class.':>11s}")
+    print(hdr)
+    print("-" * len(hdr))
+    tot = [0.0, 0.0]
+    for name, a, b, na, nb, e, same in _continuation_rows():
+        tot[0] += a
+        tot[1] += b
+        print(f"{name:24s} {a:9.2f} {b:9.2f} {a / b:6.1f} {na:5d} -> {nb:4d} {e:12.1e} "
+              f"{str(same):>11s}")
+    print(f"{'total':24s} {tot[0]:9.2f} {tot[1]:9.2f} {tot[0] / tot[1]:6.1f}\n")
     print("Eigenvalue history, first 3 modes, 500 instants, Table 1 ascent at vt = 0.2 "
           "through divergence")
     print(f"{'n':>5} {'sparse [s]':>11} {'dense [s]':>11} {'dense timed on':>15} "

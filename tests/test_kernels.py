@@ -13,6 +13,8 @@ on a common output grid to the tolerance the run was asked for.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -25,8 +27,14 @@ from tetherdyn.system import table1
 pytest.importorskip("numba")
 
 from tetherdyn import kernels
+from tetherdyn.atmosphere import StandardAtmosphere
+from tetherdyn.deployment import constant_acceleration
 from tetherdyn.fem import energies
-from tetherdyn.wind import AeroModel, UniformGust, default_table, tip_load
+from tetherdyn.nlintegrate import simulate_nonlinear
+from tetherdyn.nonlinear import NonlinearTether
+from tetherdyn.statics import StaticsProblem
+from tetherdyn.tethermodel import HorizontalWind
+from tetherdyn.wind import AeroModel, RepresentativeProfile, UniformGust, default_table, tip_load
 
 RTOL_FIXED = 1e-10      # fixed steps: round-off times the condition of the steps
 METHODS = ("gauss4", "newmark", "galpha", "central")
@@ -138,23 +146,54 @@ def test_instants_evaluate_the_model_coefficients():
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=0.0)
 
 
+def _stage_condition(stepper, t, h):
+    """2-norm condition number of the 2n x 2n Gauss stage matrix at ``(t, h)``, formed by
+    the NumPy route (its LAPACK gbsv storage, entry ``(r, c)`` at ``ab[c, 6 + r - c]``)."""
+    n = stepper.n
+    c = 0.5 + np.array([-1.0, 1.0]) * np.sqrt(3.0) / 6.0
+    out = stepper.m.combine_nondim(list(t + c * h), stepper._weights(h)).reshape(8, 3 * n)
+    ab = np.zeros((2 * n, 10))
+    ab.ravel()[stepper.scatter] = out[:4].ravel()
+    dense = np.zeros((2 * n, 2 * n))
+    for col in range(2 * n):
+        for row in range(max(0, col - 3), min(2 * n, col + 4)):
+            dense[row, col] = ab[col, 6 + row - col]
+    return float(np.linalg.cond(dense))
+
+
 @pytest.mark.parametrize("adaptive", [False, True])
-def test_fused_attempt_equals_the_formed_rows(adaptive):
+def test_fused_attempt_equals_the_numpy_attempt(adaptive):
+    """One compiled gauss4 attempt (one call: coefficients, stage matrices, banded
+    elimination) against the NumPy route (formed rows, LAPACK gbsv) from the same state.
+
+    Both solve the same stage systems, formed in another order, by backward-stable
+    elimination with partial pivoting: the solutions differ by at most about
+    ``eps cond(A)`` relative (forward error of a perturbation of ``O(eps |A|)``), with
+    ``cond`` the stage matrix's condition number (about 6e4 here, so ~1e-11; the
+    velocity measured on the discrete system's velocity scale). A factor 8 covers the
+    growth constants of the elimination. Step doubling's error estimate is a difference
+    of two such solutions: the same bound, relative to the state."""
     tether, q0, v0 = _tether()
-    st = STEPPERS["gauss4"](tether, 2, kernels=_kernel_module("numba"))
-    assert st._kparts is not None
+    fused_st = STEPPERS["gauss4"](tether, 2, kernels=_kernel_module("numba"))
+    numpy_st = STEPPERS["gauss4"](tether, 2, kernels=None)
+    assert fused_st._kparts is not None
     t, h = 3.0, 0.2
-    fused = st.attempt(t, h, q0, v0, None, adaptive)
-    st._kparts = None                                   # the per-solve kernel path
-    rows = st.attempt(t, h, q0, v0, None, adaptive)
+    fused = fused_st.attempt(t, h, q0, v0, None, adaptive)
+    rows = numpy_st.attempt(t, h, q0, v0, None, adaptive)
+    conds = [_stage_condition(numpy_st, t, h)]
+    if adaptive:
+        conds += [_stage_condition(numpy_st, t, 0.5 * h),
+                  _stage_condition(numpy_st, t + 0.5 * h, 0.5 * h)]
+    tol = 8 * np.finfo(float).eps * max(conds)
+    assert 1e-13 < tol < 1e-9          # the bound is informative at this conditioning
     assert fused.nsolves == rows.nsolves
-    assert _close(fused.q, rows.q, 1e-13)
-    assert _close(fused.v, rows.v, 1e-13, _velocity_scale(tether, t, q0, v0))
+    assert _close(fused.q, rows.q, tol)
+    assert _close(fused.v, rows.v, tol, _velocity_scale(tether, t, q0, v0))
     for a, b in zip(fused.segments, rows.segments, strict=True):
         assert a[0] == b[0] and a[4] == b[4]
-        assert _close(a[5], b[5], 1e-13)
+        assert _close(a[5], b[5], tol)
     if adaptive:
-        assert np.max(np.abs(fused.error_q - rows.error_q)) <= 1e-13 * np.max(np.abs(rows.q))
+        assert np.max(np.abs(fused.error_q - rows.error_q)) <= tol * np.max(np.abs(rows.q))
 
 
 def test_time_dependent_damping_takes_the_given_coefficients():
@@ -197,3 +236,50 @@ def test_vectorised_wind_force_equals_the_instants():
         want = np.array([np.broadcast_to(tether.tip_force_nondim(t, 3), (3,)) for t in ts])
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
     assert Tether(d, mesh=8).tip_forces_nondim(ts, 3) is None
+
+
+# ------------------------------------------------ the nonlinear tether's kernels
+def _nonlinear_pair(ground: bool = False):
+    s = table1(reference_length=800.0)
+    p = StaticsProblem.from_system(s, axial_stiffness_n=5e7, diameter_m=0.03,
+                                   wind=HorizontalWind(RepresentativeProfile(), 250.0),
+                                   atmosphere=StandardAtmosphere())
+    dep = constant_acceleration(s, 0.05, 60.0, 3000.0, 1.2)
+    extra = {"ground_stiffness_n_m2": 4e3, "ground_damping_n_s_m2": 200.0} if ground else {}
+    m = NonlinearTether(p, dep, mesh=9, internal_damping_n_s=2e5, kernels="numpy", **extra)
+    return m, replace(m, kernels="numba")
+
+
+@pytest.mark.parametrize("bilateral", [False, True])
+def test_nonlinear_residual_and_jacobian_agree_to_round_off(bilateral):
+    """Same sums in another order: the residual to a few ulps of its largest entry (the
+    axial forces), the Jacobian to round-off amplified by its central differences
+    (``|R| eps / step`` relative, step 1e-6: about 1e-10 of the largest entry)."""
+    mn, mb = _nonlinear_pair(ground=True)
+    assert (mn.kernels, mb.kernels) == ("numpy", "numba")
+    q, v = mn.quasi_static_state(10.0)
+    rng = np.random.default_rng(3)
+    q = q + 0.3 * rng.normal(size=q.shape)
+    q[0, 2] = -0.2                                  # one node in the ground
+    v = v + 0.5 * rng.normal(size=q.shape)
+    a = 0.1 * rng.normal(size=q.shape)
+    rn, jn, tn = mn.residual_and_jacobian(10.0, q, v, a, 0.7, 0.3, 0.05, bilateral)
+    rb, jb, tb = mb.residual_and_jacobian(10.0, q, v, a, 0.7, 0.3, 0.05, bilateral)
+    assert _close(rn, rb, 1e-13)
+    assert _close(tn, tb, 1e-13)
+    assert _close(jn, jb, 1e-9)
+    Mn, Mb = mn.tangent(10.0, q, v, a), mb.tangent(10.0, q, v, a)
+    for x, y in zip(Mn, Mb, strict=True):
+        assert _close(x, y, 1e-9)
+
+
+def test_nonlinear_fixed_step_runs_agree_to_round_off():
+    mn, _ = _nonlinear_pair()
+    r = [simulate_nonlinear(mn, t_span_s=(0.0, 20.0), step_s=0.5, kernels=k)
+         for k in ("numpy", "numba")]
+    assert [x.options["kernels"] for x in r] == ["numpy", "numba"]
+    assert r[0].status == r[1].status == 0 and r[0].nsteps == r[1].nsteps
+    # the Newton iterates differ by the Jacobians' round-off times the last increment,
+    # far below the Newton tolerance; the states to round-off of their size
+    assert _close(r[0].position_m, r[1].position_m, RTOL_FIXED)
+    assert _close(r[0].velocity_m_s, r[1].velocity_m_s, 1e-8)

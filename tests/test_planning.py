@@ -22,12 +22,14 @@ def _divergence_length_formula(s, v, a=0.0):
 @pytest.mark.parametrize("rate", [0.5, 1.2, 40.0])
 def test_max_safe_elevation_against_the_closed_forms(rate, elements):
     """Continuum ceiling: the zero-effective-base-tension formula; FE ceiling at zero
-    acceleration on a uniform mesh: exact.fe_divergence_length (Sylvester's law on the
-    first element), independent of the Sturm bisection planning runs."""
+    acceleration (planning's closed form, Sylvester's law on the first element): the
+    length where the Sturm bisection of the stiffness pencil finds K singular."""
     h = planning.max_safe_elevation(S, rate, elements=elements)
     assert h.elements == elements and h.rate_m_s == rate and h.acceleration_m_s2 == 0.0
     assert abs(h.continuum_m - _divergence_length_formula(S, rate)) < 1e-9
-    assert abs(h.fe_m - exact.fe_divergence_length(S, rate, elements)) < 1e-8 * h.fe_m
+    sturm = S.length_to_si(float(td.stability.critical_length_nondim(
+        elements, S.Ft, S.rate_to_nondim(rate))))
+    assert abs(h.fe_m - sturm) < 1e-8 * h.fe_m
     assert h.fe_m > h.continuum_m
     a = 0.02
     ha = planning.max_safe_elevation(S, rate, a, elements=elements)

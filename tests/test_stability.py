@@ -8,7 +8,7 @@ import scipy.linalg as sla
 from scipy.integrate import cumulative_trapezoid
 
 import tetherdyn as td
-from tetherdyn import banded, exact, integrate, qep
+from tetherdyn import banded, exact, integrate, planning, qep
 from tetherdyn import stability as st
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError
@@ -94,6 +94,83 @@ def test_sparse_and_dense_agree_on_a_descent():
     assert np.all(hd.classification == "flutter")
 
 
+@pytest.mark.parametrize("case", ["ascent", "descent", "damped"])
+def test_continued_modes_are_the_full_solves(case):
+    """Newton continuation between full solves returns, instant by instant, the
+    eigenvalues of a full dense solve at every instant: both are converged to round-off
+    (dense: backward stable, measured error estimate below 1e-11 relative; Newton: its
+    last step below 1e-12 relative, quadratic convergence), so 1e-10 relative bounds the
+    difference. The ascent runs through divergence (the collapse fully solved), the
+    descent is flutter, the damped case has a tip added mass and damping (G not skew)."""
+    load = td.TipLoad()
+    if case == "ascent":
+        vt = 0.2
+        lstar = exact.fe_divergence_length(S, S.rate_to_si(vt), 30) / S.reference_length
+        dep, n, nt = _ascent(S, vt, 1.15 * lstar / vt), 30, 120
+    elif case == "descent":
+        dep, n, nt = td.constant_rate(S, S.rate_to_si(-1e-3), S.time_to_si(900.0)), 24, 60
+    else:
+        dep, n, nt = _ascent(S, 0.01, 400.0), 50, 80
+        load = td.TipLoad(added_mass_kg=4.5 * S.aerostat_mass, damping_n_s_m=300.0)
+    tether = td.Tether(dep, n, load=load)
+    times = _seconds(S, np.linspace(*dep.horizon_nondim, nt))
+    full = st.eigenvalues(tether, times, 3, method="dense", continuation=False)
+    cont = st.eigenvalues(tether, times, 3, method="dense")
+    assert full.options["full_solves"] >= nt            # one or more at every instant
+    assert cont.options["full_solves"] < nt // 3        # the continuation did the work
+    rel = np.abs(cont.lam_nondim - full.lam_nondim) / np.abs(full.lam_nondim)
+    assert rel.max() < 1e-10
+    assert np.array_equal(cont.classification, full.classification)
+    overlap = np.abs(np.sum(np.conj(cont.vectors) * full.vectors, axis=1))
+    assert overlap.min() > 1 - 1e-8                     # the same unit eigenvectors
+    assert np.max(cont.error_nondim / np.abs(cont.lam_nondim)) < 1e-10
+
+
+def test_no_two_modes_share_a_root_past_divergence():
+    """Past divergence each tracked mode keeps its own real root (the sparse solver's
+    extra solves near a diverging root find roots the main solve found too: one
+    candidate each), and the continued history is the fully solved one. Fig. 9b's
+    ascent (vt = 0.3), whose modes 1 and 2 once shared a root."""
+    from tetherdyn.charts import stability_analysis  # noqa: PLC0415 - the figure's analysis
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    sc = load_scenario("fig09b_ascent_vt03")
+    tether = sc.build()
+    times = np.linspace(*tether.horizon_s, 500)[400:]     # from just before t* on
+    full = st.eigenvalues(tether, times, 3, method="sparse", continuation=False)
+    cont = st.eigenvalues(tether, times, 3, method="sparse")
+    assert "divergence" in full.classification
+    for h in (full, cont):
+        lam = h.lam_nondim
+        gap = np.where(np.eye(3, dtype=bool), np.inf,
+                       np.abs(lam[:, :, None] - lam[:, None, :]))
+        assert np.all(gap.min(axis=(1, 2)) > 1e-6 * np.abs(lam).max(axis=1))
+    assert np.max(np.abs(cont.lam_nondim - full.lam_nondim) / np.abs(full.lam_nondim)) < 1e-7
+    assert stability_analysis(sc)[0].options["full_solves"] < 50
+
+
+def test_newton_eigenpair_converges_quadratically_to_the_dense_eigenvalue():
+    """From a start 1 % off in the eigenvalue and perturbed in the shape, Newton's
+    method on Q(lam) x = 0 reaches the dense companion eigenvalue to round-off; the
+    errors of successive iterates shrink quadratically (each at most a constant times
+    the square of the previous, relative)."""
+    tether = td.Tether(_ascent(S, 0.01, 400.0), 40,
+                       load=td.TipLoad(added_mass_kg=2 * S.aerostat_mass, damping_n_s_m=100.0))
+    mats = tether.matrices_nondim(200.0)
+    lam, X = qep.mode_representatives(*qep.dense_eigenpairs(*mats))
+    rng = np.random.default_rng(1)
+    for j in range(3):
+        x0 = X[:, j] + 0.01 * rng.standard_normal(X.shape[0])
+        errs = [abs(qep.newton_eigenpair(*mats, lam[j] * 1.01, x0, maxit=i)[0] - lam[j])
+                / abs(lam[j]) for i in range(1, 5)]
+        got, x, ok = qep.newton_eigenpair(*mats, lam[j] * 1.01, x0)
+        assert ok and abs(got - lam[j]) < 1e-11 * abs(lam[j])
+        assert abs(abs(np.vdot(x, X[:, j])) - 1) < 1e-9
+        big = [e for e in errs if e > 1e-10]
+        for a, b in zip(big, big[1:], strict=False):
+            assert b < 10 * a * a + 1e-12
+
+
 def test_eigenvalues_are_the_qep_of_the_tethers_matrices():
     """Lumped mass, tip added mass [kg] and damping [N s/m] reach the eigen-analysis:
     the tracked eigenvalues are the lowest of a dense generalized eigen-solve of the
@@ -161,6 +238,29 @@ def test_constant_rate_critical_length_is_the_closed_form():
             w = np.linalg.eigvalsh(K)
             assert abs(w[0]) < 1e-10 * np.abs(w).max()
 
+
+
+@pytest.mark.parametrize("mesh", [7, 50, td.graded_mesh(30, 0.2)])
+@pytest.mark.parametrize("target, rate", [(12000.0, 1.2), (5000.0, 30.0)])
+def test_planned_fe_buoyancy_is_where_the_sturm_pencil_gives_the_target(mesh, target, rate):
+    """The closed-form FE buoyancy of a plan at zero acceleration is the root, found here
+    by Brent's method, of ``L*_FE(F_b) = target`` with ``L*_FE`` from the Sturm bisection
+    of the stiffness pencil: the root's tolerance (1e-12 relative) bounds the difference."""
+    from scipy.optimize import brentq  # noqa: PLC0415 - the reference root finder
+
+    d = td.discretize(mesh)
+    r = planning.required_buoyancy(S, target, rate, elements=d)
+
+    def excess(b):
+        s = S.with_buoyancy(b)
+        return s.length_to_si(float(st.critical_length_nondim(
+            d, s.Ft, s.rate_to_nondim(rate)))) - target
+
+    lo = S.aerostat_mass * S.gravity * (1 + 1e-9)
+    ref = brentq(excess, lo, 4 * r.buoyancy_n, xtol=1e-12 * r.buoyancy_n, rtol=1e-14)
+    assert abs(r.fe_buoyancy_n / ref - 1) < 1e-11
+    h = planning.max_safe_elevation(S.with_buoyancy(ref), rate, elements=d)
+    assert abs(h.fe_m / target - 1) < 1e-10
 
 @pytest.mark.parametrize("vt", [0.2, 0.0175, 0.004])
 def test_fast_and_general_critical_time_agree(vt):

@@ -12,12 +12,17 @@ import pytest
 import tetherdyn
 
 HEAVY = ("matplotlib", "xarray", "numba", "scipy.signal", "netCDF4")
+SCIPY = ("scipy", "scipy.linalg", "scipy.optimize", "scipy.sparse", "scipy.special",
+         "scipy.interpolate", "scipy.integrate", "threadpoolctl")
+"""Each of these costs 0.1 s or more to import (scipy's array-API layer alone): the
+quasi-static plan at zero acceleration is closed forms and needs none of them."""
 
 
-def _loaded_after(code: str) -> list[str]:
-    """The HEAVY modules in ``sys.modules`` after running ``code`` in a fresh interpreter."""
+def _loaded_after(code: str, heavy: tuple[str, ...] = HEAVY) -> list[str]:
+    """The ``heavy`` modules in ``sys.modules`` after running ``code`` in a fresh
+    interpreter."""
     probe = (f"import sys\n{code}\nimport json\n"
-             f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))")
+             f"print(json.dumps([m for m in {heavy!r} if m in sys.modules]))")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True, env={"PATH": "", "EAGER_IMPORT": ""})
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -34,6 +39,32 @@ def test_cli_commands_load_no_heavy_dependency(argv):
             "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
             f"    main({argv!r})")
     assert _loaded_after(code) == []
+
+
+def _cli(argv: list[str]) -> str:
+    return ("import contextlib, io\nfrom tetherdyn.cli import main\n"
+            "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    main({argv!r})")
+
+
+@pytest.mark.parametrize("argv", [["--version"],
+                                  ["plan", "--target-elevation", "12km", "--rate", "1.2"],
+                                  ["plan", "--target-elevation", "3km", "--rate", "30",
+                                   "--elements", "7", "--tether-mass", "2"]])
+def test_version_and_plan_load_no_scipy(argv):
+    """``plan`` at zero acceleration (closed forms) loads neither scipy nor threadpoolctl,
+    nor the scenario reader and the model behind it."""
+    heavy = (*HEAVY, *SCIPY, "tetherdyn.scenario", "tetherdyn.stability", "tetherdyn.model")
+    assert _loaded_after(_cli(argv), heavy) == []
+
+
+def test_plan_with_an_acceleration_loads_the_eigen_solver_when_used():
+    """The nonsymmetric stiffness (an acceleration) needs the generalized eigen-solver
+    and Brent's root: both load then, and the plan is printed."""
+    code = _cli(["plan", "--target-elevation", "8km", "--rate", "1.2", "--acceleration",
+                 "0.05"])
+    assert _loaded_after(code, ("scipy.linalg", "scipy.optimize")) == ["scipy.linalg",
+                                                                       "scipy.optimize"]
 
 
 def test_every_public_name_resolves():

@@ -9,7 +9,7 @@ import pytest
 
 from tetherdyn import banded, exact, initial, stability
 from tetherdyn import deployment as dep
-from tetherdyn.errors import InputError
+from tetherdyn.errors import InputError, IntegrationError
 from tetherdyn.fem import discretize, matrices
 from tetherdyn.integrate import simulate
 from tetherdyn.model import Tether, TipLoad
@@ -186,3 +186,44 @@ def test_crossing_times_and_bad_input():
         frequency_sweep(tether, [1.0], amplitude_m_s=1.0, model=aero_model("drag"))
     with pytest.raises(TypeError):
         frequency_sweep(tether, [1.0], amplitude_m_s=1.0, frequency=2)
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_a_failing_integration_is_a_project_error_naming_the_frequency(batched):
+    """A gust of 1e200 m/s makes the state explode: the sweep raises IntegrationError
+    naming the column's gust frequency (batched: the column of largest deflection; one
+    by one: the first run, which fails first) instead of returning truncated arrays."""
+    disc, model, ma, c_nd, w1 = _setup(n=6)
+    d = dep.hold(S, S.time_to_si(50.0), length_m=L)
+    ws = S.frequency_to_si(w1 * np.array([0.7, 1.4]))
+    named = f"{ws[1]:.6g}" if batched else f"{ws[0]:.6g}"
+    with pytest.raises(IntegrationError, match=rf"gust frequency {named} rad/s failed: the "
+                       r"deflection exceeded"):
+        frequency_sweep(Tether(d, disc), ws, amplitude_m_s=1e200, model=model, modes=1,
+                        eigen_points=2, step_s=S.time_to_si(0.25), batched=batched)
+
+
+def test_a_foreign_error_in_a_column_is_an_integration_error(monkeypatch):
+    """An exception of the numerics (here a singular solve at one frequency) leaves the
+    sweep as one IntegrationError line naming that frequency, the cause chained."""
+    import tetherdyn.sweep as sw  # noqa: PLC0415 - the module whose simulate is replaced
+
+    disc, model, ma, c_nd, w1 = _setup(n=6)
+    d = dep.hold(S, S.time_to_si(50.0), length_m=L)
+    ws = S.frequency_to_si(w1 * np.array([0.7, 1.4, 2.1]))
+    real = sw.simulate
+
+    def failing(tether, *args, **kwargs):          # the second run (one by one) fails
+        failing.calls += 1
+        if failing.calls == 2:
+            raise np.linalg.LinAlgError("singular step matrix")
+        return real(tether, *args, **kwargs)
+
+    failing.calls = 0
+    monkeypatch.setattr(sw, "simulate", failing)
+    with pytest.raises(IntegrationError, match=rf"gust frequency {ws[1]:.6g} rad/s failed: "
+                       "LinAlgError: singular step matrix") as info:
+        frequency_sweep(Tether(d, disc), ws, amplitude_m_s=1.0, model=model, modes=1,
+                        eigen_points=2, step_s=S.time_to_si(0.25), batched=False)
+    assert isinstance(info.value.__cause__, np.linalg.LinAlgError)
+    assert "\n" not in str(info.value)

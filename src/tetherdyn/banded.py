@@ -15,9 +15,13 @@ ones the time integrator calls every step, so they avoid per-call overhead.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import scipy.sparse as sp
-from scipy.linalg import LinAlgError, get_lapack_funcs
+from numpy.linalg import LinAlgError
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = ["matvec", "to_dense", "to_sparse", "from_dense", "solve", "transpose", "quadratic"]
 
@@ -79,11 +83,23 @@ def from_dense(a: np.ndarray) -> np.ndarray:
 
 def to_sparse(ab: np.ndarray) -> sp.csc_matrix:
     """Sparse (CSC) copy of one banded matrix."""
+    import scipy.sparse as sp  # noqa: PLC0415 - heavy, loaded when used
+
     n = ab.shape[-1]
     return sp.diags([ab[2, :-1], ab[1], ab[0, 1:]], [-1, 0, 1], shape=(n, n), format="csc")
 
 
-_GTSV = get_lapack_funcs("gtsv", (np.zeros(1),))
+_GTSV: list = []  # LAPACK dgtsv, looked up on the first solve (scipy loads only then)
+
+
+def _gtsv(ab: np.ndarray, b: np.ndarray):
+    from scipy.linalg import get_lapack_funcs  # noqa: PLC0415 - heavy, loaded when used
+
+    if ab.dtype == b.dtype == np.float64:
+        if not _GTSV:
+            _GTSV.append(get_lapack_funcs("gtsv", (np.zeros(1),)))
+        return _GTSV[0]
+    return get_lapack_funcs("gtsv", (ab, b))
 
 
 def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -96,7 +112,7 @@ def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
     singular.
     """
     b = np.asarray(b)
-    gtsv = _GTSV if ab.dtype == b.dtype == np.float64 else get_lapack_funcs("gtsv", (ab, b))
+    gtsv = _GTSV[0] if _GTSV and ab.dtype == b.dtype == np.float64 else _gtsv(ab, b)
     *_, x, info = gtsv(ab[2, :-1], ab[1], ab[0, 1:], b, overwrite_dl=False,
                        overwrite_d=False, overwrite_du=False, overwrite_b=False)
     if info != 0:

@@ -46,8 +46,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import special
-from scipy.optimize import brentq
 
 from .errors import InputError, require_finite, require_positive
 from .fem import Mesh, uniform_mesh
@@ -103,6 +101,8 @@ def _modulus_phase(nu: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         red[big] = -(0.5 * nu + 0.25) * np.pi + np.arctan2(q, p)
     small = ~big
     if np.any(small):
+        from scipy import special  # noqa: PLC0415 - heavy, loaded when used (plan starts light)
+
         us = u[small]
         j = special.jv(nu, us)
         y = special.yv(nu, us)
@@ -186,6 +186,8 @@ def continuum_frequencies(l: float, Ft: float, mt: float, n_modes: int = 3, *,
     _check_fixed_length(l, Ft, mt, tip_added_mass)
     if not isinstance(n_modes, int | np.integer) or n_modes < 1:
         raise InputError(f"n_modes must be a positive integer, got {n_modes!r}")
+
+    from scipy.optimize import brentq  # noqa: PLC0415 - heavy, loaded when used
 
     def g(w):
         return float(characteristic_function(w, l, Ft, mt, tip_added_mass=tip_added_mass))

@@ -14,16 +14,14 @@ formed rows as ``basis`` with ``coef`` the identity).
 
 Kernels
 -------
-:func:`gauss4_step`
-    One 2-stage Gauss collocation step: forms the 2n x 2n stage system (unknowns
-    interleaved by node, half bandwidth 3) and its right-hand side, solves it by banded
-    Gaussian elimination with partial pivoting (the algorithm of LAPACK ``gbtf2`` /
-    ``gbtrs``) and updates ``(q, v)``.
 :func:`gauss4_attempt`
     A whole ``gauss4`` attempt in one call: the per-instant coefficients at the stage
     times (from the deployment polynomial, :func:`instants`, or given), the stage
     matrices from the constant basis, one step or step doubling (three solves) and the
-    error estimate ``(q1 - qc) / 15``.
+    error estimate ``(q1 - qc) / 15``. Each step forms the 2n x 2n stage system
+    (unknowns interleaved by node, half bandwidth 3) and its right-hand side, solves it
+    by banded Gaussian elimination with partial pivoting (the algorithm of LAPACK
+    ``gbtf2`` / ``gbtrs``) and updates ``(q, v)``.
 :func:`instants`
     ``(l, 2 ldot, k0..k3, tip damping)`` at instants from the deployment polynomial (the
     arithmetic of :meth:`tetherdyn.model.Tether.state_nondim` and ``_weights``).
@@ -46,7 +44,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["gauss4_step", "gauss4_attempt", "instants", "alpha_step", "hermite",
+__all__ = ["gauss4_attempt", "instants", "alpha_step", "hermite",
            "error_norm", "finite_sum", "slope", "energies"]
 
 
@@ -63,19 +61,6 @@ def _combine(coef, basis):
                 for i in range(m):
                     out[r, i] += c * basis[b, i]
     return out
-
-
-@njit(cache=True, nogil=True)
-def gauss4_step(coef, basis, f, q, v, h, b0, b1):
-    """One Gauss collocation step of size ``h``; returns ``(q1, v1, info)``.
-
-    ``coef`` (8, nb): rows 0-3 the blocks ``(i, j)`` of the stage matrix
-    ``delta_ij M_i + h a_ij G_i + h^2 (A^2)_ij K_i`` (row ``2 i + j``), rows 4-7 ``K_0,
-    G_0 + h c_0 K_0, K_1, G_1 + h c_1 K_1`` of the right-hand side ``-(K_i q + P_i v)``;
-    ``f`` (2, k) the tip forces at the two stages; ``q, v`` (n, k); ``b0, b1`` the
-    weights ``(b A)_j`` of the displacement update.
-    """
-    return _g4_solve(_combine(coef, basis), f, 0, q, v, h, b0, b1)
 
 
 @njit(cache=True, nogil=True)
@@ -116,7 +101,7 @@ def instants(ts, breaks, poly, par):
 
 @njit(cache=True, nogil=True)
 def _g4_rows(inst, j0, h, gw, tm):
-    """``coef`` (8, 6) of :func:`gauss4_step` from the instants ``j0, j0 + 1`` of
+    """``coef`` (8, 6) of the stage rows (:func:`_g4_solve`) from the instants ``j0, j0 + 1`` of
     ``inst`` (the rows of ``Gauss4._weights`` through ``Tether.combine_parts_nondim``);
     ``gw`` the Gauss constants ``(A00, A01, A10, A11, A2_00, A2_01, A2_10, A2_11, c0,
     c1)``."""
@@ -152,8 +137,8 @@ def gauss4_attempt(basis, breaks, poly, par, inst, ts, f, q, v, h, gw, b0, b1, a
     (:func:`instants`; ``breaks, poly, par`` of
     :meth:`tetherdyn.model.Tether.kernel_parts_nondim`) or, when ``breaks`` is empty,
     are ``inst`` (len(ts), 7) with ``par[2]`` the tip mass. Without ``adaptive`` ``qm,
-    vm, eq, ev`` are the new state again. ``info`` as :func:`gauss4_step` (of the first
-    failing solve).
+    vm, eq, ev`` are the new state again. ``info``: 0, or ``> 0`` at the first exactly
+    zero pivot (as LAPACK; of the first failing solve).
     """
     if breaks.shape[0] > 0:
         inst = instants(ts, breaks, poly, par)
@@ -185,8 +170,15 @@ def gauss4_attempt(basis, breaks, poly, par, inst, ts, f, q, v, h, gw, b0, b1, a
 
 @njit(cache=True, nogil=True)
 def _g4_solve(bands, f, j0, q, v, h, b0, b1):
-    """The step of :func:`gauss4_step` from formed ``bands`` (8, 3 n), forces
-    ``f[j0], f[j0 + 1]``."""
+    """One Gauss collocation step of size ``h`` from formed ``bands`` (8, 3 n); returns
+    ``(q1, v1, info)``.
+
+    ``bands`` rows 0-3 the blocks ``(i, j)`` of the stage matrix ``delta_ij M_i + h a_ij
+    G_i + h^2 (A^2)_ij K_i`` (row ``2 i + j``), rows 4-7 ``K_0, G_0 + h c_0 K_0, K_1, G_1
+    + h c_1 K_1`` of the right-hand side ``-(K_i q + P_i v)``; tip forces ``f[j0], f[j0 +
+    1]`` at the two stages; ``q, v`` (n, k); ``b0, b1`` the weights ``(b A)_j`` of the
+    displacement update.
+    """
     n, k = q.shape
     N = 2 * n
     # LAPACK gbsv storage, transposed: entry (r, c) at ab[c, 6 + r - c] (kl = ku = 3,

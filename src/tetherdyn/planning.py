@@ -5,22 +5,27 @@ The elevation of the aerostat is the tether length (vertical tether, roller at g
 level). The safe ceiling at rate ``v`` and acceleration ``a`` is the length at which the
 frozen system diverges: in the continuum, where the effective base tension
 ``F - m a - rhoA (g + a) L - rhoA v^2`` vanishes (:func:`tetherdyn.exact.divergence_length`);
-in a finite-element model of ``n`` elements where its stiffness becomes singular
-(:func:`tetherdyn.stability.critical_length_nondim`), which is higher by about half an element.
-The continuum value is the physical ceiling and the one used for margins; the FE value
-is reported beside it.
+in a finite-element model of ``n`` elements where its stiffness becomes singular, which
+is higher by about half an element. The continuum value is the physical ceiling and the
+one used for margins; the FE value is reported beside it.
+
+At zero acceleration the FE values are closed forms too: ``K`` is singular exactly when
+the average effective tension over the first element vanishes (Sylvester's law of
+inertia, :func:`tetherdyn.exact.fe_divergence_length`), which is linear in the net lift,
+so the buoyancy a target needs is ``F_b = m g + rhoA (g L (1 - h/2) + v^2 (1 - h + h^2/3))``
+(``h`` the first element's size). With an acceleration the transport term makes ``K``
+nonsymmetric: the ceiling is then the generalized eigenvalue of
+:func:`tetherdyn.stability.critical_length_nondim` and the buoyancy its root in ``F_b``
+(Brent's method); those modules load only then, so ``tetherdyn plan`` starts light.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from . import exact
 from .errors import InputError, require_finite, require_positive
 from .fem import Discretization, discretize
-from .stability import critical_length_nondim
 from .system import System
 
 __all__ = [
@@ -78,12 +83,20 @@ def max_safe_elevation(system: System, rate_m_s: float, acceleration_m_s2: float
     v = _check_rate(rate_m_s)
     a = require_finite("acceleration_m_s2", acceleration_m_s2)
     disc = discretize(elements)
-    cont = exact.divergence_length(system, v, a)
+    cont = exact.divergence_length(system, v, a)  # refuses a rate with no tension left
+    return SafeElevation(cont, _fe_ceiling_m(system, disc, v, a), disc.n, v, a)
+
+
+def _fe_ceiling_m(system: System, disc: Discretization, v: float, a: float) -> float:
+    """Length [m] at which the FE stiffness of ``disc`` becomes singular (0 if never)."""
+    if a == 0.0:
+        return exact.fe_divergence_length(system, v, disc.mesh)
+    from .stability import critical_length_nondim  # noqa: PLC0415 - scipy, loaded when used
+
     lfe = float(critical_length_nondim(
         disc, system.Ft, system.rate_to_nondim(v),
         acceleration_nondim=system.acceleration_to_nondim(a), mt=system.mt))
-    fe = system.length_to_si(lfe) if lfe > 0 else 0.0
-    return SafeElevation(cont, fe, disc.n, v, a)
+    return system.length_to_si(lfe) if lfe > 0 else 0.0
 
 
 def required_buoyancy(system: System, target_elevation_m: float, rate_m_s: float,
@@ -92,8 +105,10 @@ def required_buoyancy(system: System, target_elevation_m: float, rate_m_s: float
     """Buoyancy [N] whose safe ceiling at ``rate`` [m/s] and ``acceleration`` [m/s^2] is
     ``target_elevation`` [m].
 
-    Continuum (closed form): ``F_b = m g + m a + rhoA ((g + a) L + v^2)``. FE: the root
-    in ``F_b`` of ``h*_FE(F_b) = L`` (Brent's method; ``h*`` grows with the lift).
+    Continuum (closed form): ``F_b = m g + m a + rhoA ((g + a) L + v^2)``. FE at zero
+    acceleration (closed form): ``F_b = m g + rhoA (g L (1 - h/2) + v^2 (1 - h + h^2/3))``,
+    ``h`` the first element's size; with an acceleration, the root in ``F_b`` of
+    ``h*_FE(F_b) = L`` (Brent's method; ``h*`` grows with the lift).
     """
     L = require_positive("target_elevation_m", target_elevation_m, "m")
     v = _check_rate(rate_m_s)
@@ -105,24 +120,33 @@ def required_buoyancy(system: System, target_elevation_m: float, rate_m_s: float
     weight = s.aerostat_mass * s.gravity
     fb = exact.divergence_buoyancy(s, L, v, a)
     fb = max(fb, weight * (1 + 1e-12))
+    if a == 0.0:
+        h = float(disc.mesh.h[0])
+        fe = weight + s.tether_mass_per_length * (
+            s.gravity * L * (1.0 - 0.5 * h) + v * v * (1.0 - h + h * h / 3.0))
+    else:
+        fe = _fe_buoyancy_root(s, disc, L, v, a, fb)
+    net = fb - weight
+    return RequiredLift(L, fb, fe, net, s.buoyancy, s.buoyancy - fb, disc.n)
+
+
+def _fe_buoyancy_root(s: System, disc: Discretization, L: float, v: float, a: float,
+                      fb: float) -> float:
+    """Buoyancy [N] whose FE ceiling at acceleration ``a`` is ``L`` (Brent's method)."""
+    from scipy.optimize import brentq  # noqa: PLC0415 - heavy, loaded when used
+
+    weight = s.aerostat_mass * s.gravity
 
     def excess(b):
-        ss = s.with_buoyancy(b)
-        lfe = float(critical_length_nondim(
-            disc, ss.Ft, ss.rate_to_nondim(v),
-            acceleration_nondim=ss.acceleration_to_nondim(a), mt=ss.mt))
-        return ss.length_to_si(lfe) - L
+        return _fe_ceiling_m(s.with_buoyancy(b), disc, v, a) - L
 
     lo = weight * (1 + 1e-9) + max(0.0, s.aerostat_mass * a)
     hi = max(2 * fb, lo * 1.01)
     if excess(lo) >= 0:
-        fe = lo
-    else:
-        while excess(hi) < 0:
-            hi *= 2
-        fe = brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=1e-13)
-    net = fb - weight
-    return RequiredLift(L, fb, fe, net, s.buoyancy, s.buoyancy - fb, disc.n)
+        return lo
+    while excess(hi) < 0:
+        hi *= 2
+    return brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=1e-13)
 
 
 def describe_plan(system: System, target_elevation_m: float, rate_m_s: float,

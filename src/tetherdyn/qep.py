@@ -15,6 +15,10 @@ Solvers
   ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gttrf`` once per instant, ``gttrs``
   per iteration): ``O(n)`` per Arnoldi step.
 * ``"auto"``: dense up to 40 unknowns, sparse above.
+* :func:`newton_eigenpair`: one eigenpair continued from a nearby one (the previous
+  instant's) by Newton's method on ``Q(lam) x = 0``, one complex tridiagonal solve per
+  iteration (``O(n)``); the tracking of :mod:`tetherdyn.stability` uses it between
+  full solves.
 
 Each mode is represented by its eigenvalue with ``Im lam >= 0``; an eigenvalue with
 ``|Im lam| <= RTOL |lam|`` is taken as real (see :mod:`tetherdyn.stability` for the
@@ -42,6 +46,7 @@ __all__ = [
     "qep_eigenvalues",
     "dense_eigenpairs",
     "shift_invert_eigenpairs",
+    "newton_eigenpair",
     "mode_representatives",
     "residual_error",
     "lowest_frequencies",
@@ -104,6 +109,69 @@ def shift_invert_eigenpairs(M, G, K, nev: int, sigma: float, v0: np.ndarray | No
             raise
     lam = sigma + 1.0 / nu
     return lam, Z[:n]
+
+
+NEWTON_MAXIT = 8
+"""Most Newton iterations :func:`newton_eigenpair` takes (from a good start it needs 2-4)."""
+
+NEWTON_STEP_RTOL = 1e-12
+"""Newton's step in ``lam`` below which :func:`newton_eigenpair` stops. Convergence is
+quadratic, so the error after a step of ``1e-12 |lam|`` is at the round-off floor of
+the solve (a few ``1e-13`` relative for the modes tracked here, the same floor as the
+dense solver's measured error); a stricter bound would stagnate on that floor."""
+
+
+def newton_eigenpair(M: np.ndarray, G: np.ndarray, K: np.ndarray, lam0: complex,
+                     x0: np.ndarray, *, maxit: int = NEWTON_MAXIT):
+    """The eigenpair of ``Q(lam) = lam^2 M + lam G + K`` (banded, real) next to
+    ``(lam0, x0)``, by Newton's method on ``Q(lam) x = 0`` with the normalisation
+    ``x0^H x = 1`` (nonlinear inverse iteration)::
+
+        y = Q(lam)^-1 Q'(lam) x,   lam <- lam - (x0^H x) / (x0^H y),   x <- y / (x0^H y)
+
+    ``Q' = 2 lam M + G``; each step is one complex tridiagonal solve (LAPACK ``zgtsv``,
+    partial pivoting: ``Q(lam)`` is nearly singular by design). Convergence is quadratic
+    for a simple eigenvalue. Returns ``(lam, x, ok)``: ``x`` a unit vector, ``ok`` True
+    when the step in ``lam`` fell below :data:`NEWTON_STEP_RTOL` ``|lam|`` (then the
+    pair is as accurate as a backward-stable full solve; ``x`` is the last solve's
+    direction). Nondimensional.
+    """
+    x0 = np.asarray(x0, dtype=complex)
+    v = x0 / np.vdot(x0, x0)
+    x = x0.copy()
+    lam = complex(lam0)
+    Mc, Gc, Kc = M.astype(complex), G.astype(complex), K.astype(complex)
+    gtsv = _ZGTSV[0] if _ZGTSV else _zgtsv()
+    tiny = np.finfo(float).tiny
+    for _ in range(maxit):
+        Q = (lam * lam) * Mc + lam * Gc + Kc
+        rhs = banded.matvec(2.0 * lam * Mc + Gc, x)
+        *_, y, info = gtsv(Q[2, :-1], Q[1], Q[0, 1:], rhs)
+        if info != 0:                      # exactly singular: lam is an eigenvalue
+            return lam, _unit(x), True
+        d = np.vdot(v, y)
+        if not (np.isfinite(d) and abs(d) > tiny):
+            return lam, _unit(x), False
+        step = np.vdot(v, x) / d
+        lam -= step
+        x = y / d
+        if not np.isfinite(lam):
+            return lam, _unit(x0), False
+        if abs(step) <= NEWTON_STEP_RTOL * abs(lam):
+            return lam, _unit(x), True
+    return lam, _unit(x), False
+
+
+_ZGTSV: list = []
+
+
+def _zgtsv():
+    _ZGTSV.append(lapack.get_lapack_funcs("gtsv", (np.zeros(1, dtype=complex),)))
+    return _ZGTSV[0]
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    return x / np.linalg.norm(x)
 
 
 def _normalise(X: np.ndarray) -> np.ndarray:

@@ -33,6 +33,23 @@ larger: a slow descent of the Table 1 system at ``vt = -1e-4`` has
 ``Re lam / |lam| ~ 3e-7``. Each eigenpair's residual-based error estimate
 ``||Q(lam) x|| / |x^H Q'(lam) x|`` is stored (``error``) so the margin can be checked.
 
+Continuation: between full solves each mode is continued by Newton's method on
+``Q(lam) x = 0`` (:func:`tetherdyn.qep.newton_eigenpair`) from the predicted eigenvalue
+(a complex mode: geometric extrapolation of the last two, ``lam (lam / lam_prev)^s``,
+since frequencies and damping change like powers of the length; a real one: linear)
+and the last eigenvector: a few ``O(n)`` tridiagonal solves per mode instead of an
+``O(n^3)`` dense or an ARPACK solve. It converges to the eigenvalue the full solve
+returns (its last step below :data:`tetherdyn.qep.NEWTON_STEP_RTOL` relative, at the
+round-off floor; the residual error estimates are about 1e-13 relative), and is
+accepted only for a mode that stays clearly complex (``|Im lam| > 1e-3 |lam|``) or
+stays real as the larger root of its collapsed pair, well apart from the other (the
+roots of the scalar quadratic ``x^H Q(mu) x``), moves less than a fifth of its modulus
+from the prediction, keeps an overlap of at least 0.95 with its last eigenvector, and
+is nearer its own prediction than any other mode's; otherwise that instant takes the
+full solve and the matching above (so the onset of divergence and a collapsing pair
+are always fully solved). ``eigenvalues(..., continuation=False)`` solves in full at
+every instant.
+
 Classification of an instant (from the k tracked modes): *divergence* if a real
 eigenvalue lies at or past zero (``lam >= -rtol |lam|``, i.e. ``K`` singular or
 indefinite), else *flutter* if a complex eigenvalue has ``Re lam > rtol |lam|``,
@@ -81,10 +98,12 @@ from .model import AlongDeployment, Tether
 from .qep import (
     DENSE_MAX_N,
     RTOL,
+    _normalise,
     check_method,
     check_modes,
     dense_eigenpairs,
     mode_representatives,
+    newton_eigenpair,
     qep_eigenvalues,
     residual_error,
     shift_invert_eigenpairs,
@@ -272,6 +291,7 @@ def eigenvalues(
     method: str = "auto",
     vectors: bool = True,
     rtol: float = RTOL,
+    continuation: bool = True,
     callback: Callable[[float, float], None] | None = None,
 ) -> EigenHistory:
     """Eigenvalues of the first ``k`` modes of ``tether`` frozen at ``times_s``, tracked.
@@ -290,6 +310,12 @@ def eigenvalues(
         Keep the eigenvectors (nt, n, k).
     rtol:
         Relative eigenvalue tolerance for the classification.
+    continuation:
+        Follow the modes from instant to instant by Newton's method
+        (:func:`tetherdyn.qep.newton_eigenpair`: a few tridiagonal solves per mode
+        instead of a full eigen-solve), the full solve of ``method`` at the first
+        instant and wherever a continued mode is not accepted (see "Continuation" in
+        the module docstring). ``False``: the full solve at every instant.
     callback:
         ``callback(time_s, fraction_done)`` after every instant (progress bars).
     """
@@ -307,7 +333,7 @@ def eigenvalues(
     err_out = np.empty((nt, k))
     vec_out = np.empty((nt, n, k), dtype=complex) if vectors else None
     used = method if method != "auto" else ("dense" if n <= DENSE_MAX_N else "sparse")
-    tracker = _Tracker(tether, k, used)
+    tracker = _Tracker(tether, k, used, continuation)
     ts = tether.system.time_scale
     for i in range(nt):
         sel_lam, sel_X, err = tracker.advance(float(t[i]))
@@ -320,12 +346,16 @@ def eigenvalues(
     return EigenHistory(
         tether=tether, t_nondim=t, lam_nondim=lam_out, vectors=vec_out, error_nondim=err_out,
         classification=classify(lam_out, rtol=rtol), method=used, rtol=rtol,
-        options={"k": k, "substeps": tracker.substeps, **tether.as_attrs()},
+        options={"k": k, "substeps": tracker.substeps, "full_solves": tracker.full_solves,
+                 **tether.as_attrs()},
     )
 
 
 _MIN_OVERLAP = 0.8
 _MAX_DEPTH = 12
+_CONTINUE_IMAG = 1e-3      # a mode this near the real axis (|Im| / |lam|) gets full solves
+_CONTINUE_MOVE = 0.2       # largest relative move from the prediction Newton may make
+_CONTINUE_OVERLAP = 0.95   # smallest overlap with the last eigenvector it may keep
 
 
 class _Tracker:
@@ -334,12 +364,55 @@ class _Tracker:
     overlap below ``_MIN_OVERLAP`` (fast shape changes, e.g. at the onset of divergence).
     """
 
-    def __init__(self, tether: Tether, k: int, method: str):
+    def __init__(self, tether: Tether, k: int, method: str, continuation: bool = False):
         self.tether, self.k, self.method = tether, k, method
+        self.continuation = continuation
         self.t = self.t2 = None
         self.lam = self.lam2 = None
         self.X = None
         self.substeps = 0
+        self.full_solves = 0
+
+    def _continued(self, t, pred):
+        """The k modes at ``t`` by Newton from the prediction and the last eigenvectors,
+        or None where one is not accepted (module docstring, "Continuation")."""
+        mats = self.tether.matrices_nondim(t)
+        lam = np.empty(self.k, dtype=complex)
+        X = np.empty_like(self.X)
+        pred = np.array(pred, dtype=complex)
+        if self.lam2 is not None and self.t2 != self.t:
+            # complex modes: geometric extrapolation (frequencies and damping change like
+            # powers of the length; a linear one overshoots on coarse instants)
+            s = (t - self.t) / (self.t - self.t2)
+            cplx = (self.lam.imag != 0.0) & (self.lam2.imag != 0.0) & (self.lam2 != 0.0)
+            with np.errstate(all="ignore"):
+                geo = self.lam * (self.lam / np.where(cplx, self.lam2, 1.0)) ** s
+            pred = np.where(cplx & np.isfinite(geo), geo, pred)
+        for j in range(self.k):
+            p, last = pred[j], self.lam[j]
+            real = last.imag == 0.0 and p.imag == 0.0
+            if not real and (abs(p.imag) <= _CONTINUE_IMAG * abs(p)
+                             or abs(last.imag) <= _CONTINUE_IMAG * abs(last)):
+                return None                      # near the real axis: full solve
+            lj, xj, ok = newton_eigenpair(*mats, p, self.X[:, j])
+            if not ok or abs(lj - p) > _CONTINUE_MOVE * abs(p):
+                return None
+            if real:
+                if abs(lj.imag) > RTOL * abs(lj) or not _larger_separated_root(mats, lj, xj):
+                    return None
+                lj = complex(lj.real, 0.0)
+            elif abs(lj.imag) <= _CONTINUE_IMAG * abs(lj):
+                return None
+            lam[j], X[:, j] = lj, xj
+        X = _normalise(X)
+        ov = np.abs(np.sum(np.conj(self.X) * X, axis=0))
+        if np.min(ov) < _CONTINUE_OVERLAP:
+            return None
+        # distinct modes, each nearer its own prediction than any other mode's
+        d = np.abs(lam[:, None] - pred[None, :])
+        if self.k > 1 and np.any(np.argmin(d, axis=1) != np.arange(self.k)):
+            return None
+        return mats, lam, X
 
     def _candidates(self, t, pred):
         M, G, K = self.tether.matrices_nondim(t)
@@ -365,13 +438,24 @@ class _Tracker:
             except (np.linalg.LinAlgError, ArpackNoConvergence):
                 continue
             lam2, X2 = mode_representatives(lam2, X2)
-            lam, X = np.concatenate([lam, lam2]), np.concatenate([X, X2], axis=1)
+            # an eigenvalue both solves found is one candidate (else two modes take it)
+            new = np.array([np.min(np.abs(lam - z)) > 1e-8 * abs(z) for z in lam2], bool)
+            lam = np.concatenate([lam, lam2[new]])
+            X = np.concatenate([X, X2[:, new]], axis=1)
         return (M, G, K), lam, X
 
     def _step(self, t, depth):
         pred = self.lam  # linear extrapolation from the last two instants, where there are two
         if self.lam2 is not None and self.t2 != self.t:
             pred = self.lam + (self.lam - self.lam2) * (t - self.t) / (self.t - self.t2)
+        if self.continuation and self.lam is not None and t != self.t:
+            got = self._continued(t, pred)
+            if got is not None:
+                mats, sel_lam, sel_X = got
+                self.t2, self.t = self.t, t
+                self.lam2, self.lam, self.X = self.lam, sel_lam, sel_X
+                return mats, sel_lam, sel_X
+        self.full_solves += 1
         mats, lam, X = self._candidates(t, pred if self.lam is not None else [])
         if self.lam is None:
             sel_lam, sel_X, q = lam[: self.k], X[:, : self.k], 1.0
@@ -391,6 +475,24 @@ class _Tracker:
         return lam, X, residual_error(*mats, lam, X)
 
 
+def _larger_separated_root(mats, lam: complex, x: np.ndarray) -> bool:
+    """Whether the real eigenvalue ``lam`` is the larger root of its collapsed pair, far
+    from the other: the roots of the scalar quadratic ``x^H Q(mu) x = 0`` (``x`` the
+    eigenvector; it has ``lam`` as a root, its other root approximates the pair's other
+    real eigenvalue) must be real and ``lam`` the larger by at least a tenth of
+    ``|lam|``. Near a collapse the two roots meet and the full solve decides."""
+    M, G, K = mats
+    a = np.vdot(x, banded.matvec(M, x)).real
+    b = np.vdot(x, banded.matvec(G, x)).real
+    c = np.vdot(x, banded.matvec(K, x)).real
+    disc = b * b - 4.0 * a * c
+    if not (a > 0 and disc > 0):
+        return False
+    r = np.sqrt(disc)
+    hi, lo = (-b + r) / (2 * a), (-b - r) / (2 * a)
+    return abs(hi - lam.real) <= 0.01 * (hi - lo) and hi - lo >= 0.1 * abs(lam)
+
+
 def _match(prev_X, pred, lam, X):
     """Assign candidates ``(lam, X)`` to the previously tracked modes."""
     k = prev_X.shape[1]
@@ -404,14 +506,18 @@ def _match(prev_X, pred, lam, X):
     quality = float(np.min(ov[rows, cols]))
     sel_lam, sel_X = lam[order].copy(), X[:, order].copy()
     # A collapsed pair: prefer the larger real root of the same shape (the one crossing 0).
-    free = np.setdiff1d(np.arange(lam.size), order)
+    # Each candidate serves one mode: a root taken here leaves the free ones.
+    free = list(np.setdiff1d(np.arange(lam.size), order))
     for j in range(k):
         if sel_lam[j].imag != 0.0:
             continue
+        took = None
         for c in free:
             if (lam[c].imag == 0.0 and lam[c].real > sel_lam[j].real
                     and np.abs(np.vdot(sel_X[:, j], X[:, c])) > 0.9):
-                sel_lam[j], sel_X[:, j] = lam[c], X[:, c]
+                sel_lam[j], sel_X[:, j], took = lam[c], X[:, c], c
+        if took is not None:
+            free.remove(took)
     return sel_lam, sel_X, quality
 
 

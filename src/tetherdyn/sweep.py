@@ -28,7 +28,7 @@ import xarray as xr
 from . import stability
 from .deployment import Deployment
 from .envelope import envelope as _envelope
-from .errors import InputError, ScenarioError, require_finite
+from .errors import InputError, IntegrationError, ScenarioError, TetherdynError, require_finite
 from .integrate import Solution, simulate
 from .model import Tether, TipLoad
 from .results import cf_attrs, netcdf_attrs, time_coords
@@ -239,6 +239,30 @@ class _PeakInclination:
         return np.degrees(self.peak)
 
 
+def _columns(w_si: np.ndarray, cols) -> str:
+    """The columns ``cols`` of a sweep in words: their gust frequencies [rad/s] (index
+    ``k``, past the gusts, is the steady-wind column)."""
+    cols = [int(c) for c in np.atleast_1d(cols)]
+    words = [f"{w_si[c]:.6g} rad/s" if c < w_si.size else "the steady wind alone"
+             for c in cols[:6]]
+    more = f" and {len(cols) - 6} more" if len(cols) > 6 else ""
+    what = "the gust frequency" if len(cols) == 1 else "the gust frequencies"
+    return f"{what} {', '.join(words)}{more}"
+
+
+def _failing(sol: Solution, cols: np.ndarray) -> np.ndarray:
+    """The columns of a failed run to name: those whose last recorded tip deflection is
+    not finite, else the one of largest deflection (an explosion or a step underflow)."""
+    tip = sol.tip_nondim
+    if tip.shape[0] == 0:
+        return cols
+    last = tip[-1]
+    bad = ~np.isfinite(last)
+    if bad.any():
+        return cols[bad]
+    return cols[[int(np.argmax(np.abs(last)))]] if last.size > 1 else cols
+
+
 def _nanmax0(a: np.ndarray) -> np.ndarray:
     fin = np.where(np.isfinite(a), a, -np.inf)
     m = fin.max(axis=0)
@@ -256,8 +280,10 @@ def frozen_frequencies_nondim(tether: Tether, t_nondim, *, modes: int = 3) -> np
     eigenvalues (:func:`tetherdyn.stability.eigenvalues`), increasing; ``(nt, modes)``.
     """
     t = np.asarray(t_nondim, dtype=float)
-    # dense companion solves up to DENSE_SWEEP_MAX unknowns: about 3x faster than
-    # shift-invert ARPACK at 50 elements, the same frequencies to its tolerance (5e-11)
+    # The modes are continued by Newton between full solves (stability.eigenvalues);
+    # those full solves (the first instant, any fallback) are dense up to
+    # DENSE_SWEEP_MAX unknowns: about 3x faster than shift-invert ARPACK at 50
+    # elements, the same frequencies to its tolerance (5e-11)
     method = "dense" if tether.n <= DENSE_SWEEP_MAX else "auto"
     hist = stability.eigenvalues(tether, tether.system.time_to_si(t), k=modes, vectors=False,
                                  method=method)
@@ -419,19 +445,31 @@ def frequency_sweep(
         w_fast = max(float(wn.max()), float(np.max(nat[:, 0])))
         opts["step_s"] = float(s.time_to_si(2.0 * np.pi / (steps_per_period * w_fast)))
 
-    def run(a, w, cb, keep):
+    def run(cols, cb, keep):
+        a, w = amps[cols], ws[cols]
         gust = UniformGust(a, w)
         wind = gust if steady_wind is None else steady_wind + gust
         kk = a.size
         peak = _PeakInclination(disc.mesh.nodes, deployment)
-        sol = simulate(tether.with_load(tip_load(model, wind, deployment)),
-                       np.repeat(q0[:, None], kk, axis=1), np.repeat(v0[:, None], kk, axis=1),
-                       callback=cb, record="states" if keep else "tip",
-                       observer=peak, **opts)
+        try:
+            sol = simulate(tether.with_load(tip_load(model, wind, deployment)),
+                           np.repeat(q0[:, None], kk, axis=1),
+                           np.repeat(v0[:, None], kk, axis=1),
+                           callback=cb, record="states" if keep else "tip",
+                           observer=peak, **opts)
+        except TetherdynError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            raise IntegrationError(f"sweep: the integration of {_columns(w_si, cols)} failed: "
+                                   f"{type(exc).__name__}: {exc}") from exc
+        if sol.status < 0:
+            raise IntegrationError(f"sweep: the integration of "
+                                   f"{_columns(w_si, _failing(sol, cols))} failed: "
+                                   f"{sol.message}")
         return sol, peak.degrees() if peak.peak is not None else np.full(kk, np.nan)
 
     if batched:
-        sol, peak = run(amps, ws, callback, keep_solution)
+        sol, peak = run(np.arange(amps.size), callback, keep_solution)
         tip_all, energy_all = sol.tip_nondim, sol.total_nondim
         t_out = sol.t_nondim
         if not keep_solution:
@@ -443,7 +481,7 @@ def frequency_sweep(
             if callback is not None:
                 def cb(t, f, j=j):
                     callback(t, (j + f) / amps.size)
-            sj, pj = run(amps[j:j + 1], ws[j:j + 1], cb, False)
+            sj, pj = run(np.array([j]), cb, False)
             tips.append(sj.tip_nondim[:, 0])
             ens.append(sj.total_nondim[:, 0])
             peaks.append(pj[0])

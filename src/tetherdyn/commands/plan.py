@@ -10,7 +10,14 @@ import numpy as np
 from ..errors import InputError
 from ..planning import describe_plan
 from ..system import table1
-from ._common import add_scenario_argument, check_positive, parse_quantity
+from ._common import (
+    MODEL_SECTIONS,
+    add_budget_options,
+    add_scenario_argument,
+    check_positive,
+    parse_quantity,
+    within_budget,
+)
 
 SYSTEM_OPTIONS = (
     # option, System field, unit of the option, scenario key
@@ -135,14 +142,17 @@ def register(sub) -> None:
                    help="elements of the FE model reported beside the continuum (default: "
                         "the scenario's [mesh] elements, else 50)")
     add_system_options(p)
-    p.set_defaults(func=run)
+    add_budget_options(p)
+    p.set_defaults(func=within_budget(run, uses=(*MODEL_SECTIONS, "wind")))
 
 
 def run(args: argparse.Namespace) -> int:
     """Print the plan."""
-    from ..scenario import load_scenario  # noqa: PLC0415
+    sc = None
+    if args.scenario is not None:  # the scenario reader loads the whole model
+        from ..scenario import load_scenario  # noqa: PLC0415 - heavy, loaded when used
 
-    sc = load_scenario(args.scenario) if args.scenario is not None else None
+        sc = load_scenario(args.scenario)
     system, lines = system_and_sources(args, sc)
     rate = length = None
     if sc is not None and (args.rate is None or args.target_elevation is None):

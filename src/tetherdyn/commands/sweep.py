@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -12,7 +14,9 @@ from ..results import write_netcdf
 from ..scenario import load_scenario
 from ..sweep import sweep_from_scenario
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
+    RUN_SECTIONS,
     add_mesh_option,
     add_output_option,
     add_quiet_option,
@@ -44,7 +48,15 @@ def register(sub) -> None:
     p.add_argument("--one-by-one", action="store_true",
                    help="integrate the frequencies one after another (for comparison)")
     add_quiet_option(p)
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, outputs=planned_outputs,
+                                     uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "sweep", "wind")))
+
+
+def planned_outputs(args: argparse.Namespace) -> list[Path]:
+    """The files the run writes: ``SCENARIO_sweep.nc`` and ``SCENARIO_sweep.png``."""
+    name = scenario_name(args.scenario)
+    out = output_folder(args.out, name)
+    return [out / f"{name}_sweep.nc", out / f"{name}_sweep.png"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,12 +70,15 @@ def run(args: argparse.Namespace) -> int:
                                   callback=cb)
     wall = time.perf_counter() - start
     name = scenario_name(args.scenario)
-    out = output_folder(args.out, name)
+    nc_path, png_path = planned_outputs(args)
+    # The figure first, freed before the NetCDF write loads its libraries: the peak
+    # memory is then the larger of the two, not their sum (docs/performance.md).
+    png = save_figure(sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"],
+                                   title=name), png_path)
+    gc.collect()
     ds = res.to_dataset()
     ds.attrs["wall_time_s"] = wall
-    nc = write_netcdf(ds, out / f"{name}_sweep.nc")
-    png = save_figure(sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"],
-                                   title=name), out / f"{name}_sweep.png")
+    nc = write_netcdf(ds, nc_path)
     if not args.quiet:
         s = res.deployment.system
         peak = ds["peak_envelope_m"].values

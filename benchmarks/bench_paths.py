@@ -1,0 +1,114 @@
+"""The compiled kernels against the pure-NumPy path, side by side in one run.
+
+Three workloads, each run in a fresh process with ``TETHERDYN_KERNELS=numba`` and with
+``TETHERDYN_KERNELS=numpy`` (the variable is read once per process), in the order
+A B A B, timing only the call inside the process (the imports are
+``benchmarks/bench_startup.py``'s business; the compiled path's first call includes
+loading its cached kernels):
+
+* the demo ascent: Table 1 from L0 = 1 m, start-cruise-stop at 1.2 m/s to 9000 m, 50
+  elements, gauss4 at rtol = 1e-6, 4001 output times;
+* case study II end to end (:func:`tetherdyn.casestudy.run_case_study`: the forced
+  response, the critical time and the eigenvalue history of 120 instants);
+* the 100-frequency sweep of ``fig14_gust_ascent`` (one batched integration of 100
+  columns and 200 eigenvalue instants).
+
+The eigenvalue histories in the last two are shared by both paths; the table also
+counts their full eigen-solves (the rest are Newton continuations,
+:func:`tetherdyn.qep.newton_eigenpair`). Timings on a shared machine: min and median of
+the repeats, ratios of the minima.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+WORKLOADS = ("demo ascent", "case study II", "sweep fig14 (100 freq.)")
+REPEATS = 2
+
+
+def _child(workload: str) -> dict:
+    import numpy as np  # noqa: PLC0415 - in the child process only
+
+    from tetherdyn import stability  # noqa: PLC0415
+
+    solves = []
+    real = stability.eigenvalues
+
+    def counted(*args, **kwargs):
+        h = real(*args, **kwargs)
+        solves.append(h.options["full_solves"])
+        return h
+
+    stability.eigenvalues = counted
+    t0 = time.perf_counter()
+    if workload == "demo ascent":
+        from tetherdyn import initial  # noqa: PLC0415
+        from tetherdyn.deployment import start_cruise_stop  # noqa: PLC0415
+        from tetherdyn.integrate import simulate  # noqa: PLC0415
+        from tetherdyn.model import Tether  # noqa: PLC0415
+        from tetherdyn.system import table1  # noqa: PLC0415
+
+        s = table1(reference_length=1.0)
+        d = start_cruise_stop(s, rate_m_s=1.2, ramp_time_s=60.0, target_length_m=9000.0)
+        tether = Tether(d, mesh=50)
+        q0, v0 = initial.mode(tether, mode=1, tip_amplitude_m=0.01)
+        t0 = time.perf_counter()
+        simulate(tether, q0, v0, rtol=1e-6,
+                 t_eval_s=s.time_to_si(np.linspace(*d.horizon_nondim, 4001)))
+    elif workload == "case study II":
+        from tetherdyn.casestudy import run_case_study  # noqa: PLC0415
+
+        t0 = time.perf_counter()
+        run_case_study(2)
+    else:
+        from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+        from tetherdyn.sweep import sweep_from_scenario  # noqa: PLC0415
+
+        sc = load_scenario("fig14_gust_ascent")
+        t0 = time.perf_counter()
+        sweep_from_scenario(sc)
+    return {"wall": time.perf_counter() - t0, "full_solves": sum(solves)}
+
+
+def _median(x: list[float]) -> float:
+    x = sorted(x)
+    m = len(x) // 2
+    return x[m] if len(x) % 2 else 0.5 * (x[m - 1] + x[m])
+
+
+def _run(workload: str, kernels: str) -> dict:
+    env = {**os.environ, "TETHERDYN_KERNELS": kernels}
+    out = subprocess.run([sys.executable, __file__, "--child", workload], env=env,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    print("Compiled (numba) vs NumPy path, per workload, fresh process each, A B A B; "
+          "wall of the call [s]")
+    hdr = (f"{'workload':26s} {'numba min':>9s} {'median':>7s} {'numpy min':>9s} "
+           f"{'median':>7s} {'numpy/numba':>11s} {'full eigen-solves':>17s}")
+    print(hdr)
+    print("-" * len(hdr))
+    for w in WORKLOADS:
+        runs = {"numba": [], "numpy": []}
+        for _ in range(REPEATS):
+            for k in ("numba", "numpy"):
+                runs[k].append(_run(w, k))
+        a = sorted(r["wall"] for r in runs["numba"])
+        b = sorted(r["wall"] for r in runs["numpy"])
+        print(f"{w:26s} {a[0]:9.2f} {_median(a):7.2f} {b[0]:9.2f} {_median(b):7.2f} "
+              f"{b[0] / a[0]:11.2f} {runs['numba'][0]['full_solves']:17d}")
+    print("(shared machine: timings noisy; the ratio is of the minima)")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--child":
+        print(json.dumps(_child(sys.argv[2])))
+    else:
+        main()
