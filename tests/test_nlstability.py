@@ -29,6 +29,7 @@ from tetherdyn.aerodynamics import ConstantDrag
 from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
 from tetherdyn.charts import deployment_chart
 from tetherdyn.deployment import constant_acceleration, constant_rate
+from tetherdyn.nlintegrate import simulate_nonlinear
 from tetherdyn.nlstability import (
     base_state,
     block_qep_eigenpairs,
@@ -42,7 +43,8 @@ from tetherdyn.statics import StaticsProblem
 from tetherdyn.system import table1
 from tetherdyn.tethermodel import Aerostat, HorizontalWind, TetherLine
 from tetherdyn.wind import RepresentativeProfile
-from tetherdyn.windcharts import paper_problem, wind_chart_figure, wind_deployment_chart
+from tetherdyn.windcharts import paper_problem, wind_deployment_chart
+from tetherdyn.windplots import wind_chart_figure
 
 S = table1(reference_length=1000.0)
 RHOA = S.tether_mass_per_length
@@ -226,3 +228,27 @@ def test_wind_chart_names_the_limit():
     assert ce[0] == pytest.approx((S.net_lift - drag - RHOA * 1.44) / W, rel=1e-6)
     assert ds["ceiling_altitude_m"].values[0, 1, 0] < ce[1]
     assert ds["ceiling_m"].attrs["units"] == "m"
+
+
+def test_a_run_started_on_the_family_follows_it():
+    """A pay-out in wind (Table 1 at 2000 m, 1.2 m/s, uniform 10 m/s, tether drag): the
+    self-similar start (``initial=None``) lacks the family derivative ``dR/dL Ldot`` and
+    starts 1.2 m off the quasi-static state of the deployment, then rings back towards
+    it; ``initial="family"`` starts on it and the run stays within a tenth of that
+    offset (the family is quasi-static, not an exact solution: its remaining
+    difference is the small dynamic response to the family's own acceleration)."""
+    p = StaticsProblem.from_system(S, axial_stiffness_n=5e7, diameter_m=0.03,
+                                   wind=HorizontalWind.uniform(10.0))
+    m = NonlinearTether(p, constant_rate(S, 1.2, 60.0, 2000.0), mesh=10)
+    te = np.linspace(0.0, 60.0, 7)
+    ref = [base_state(m, t).position_m for t in te]
+
+    def distance(initial):
+        sol = simulate_nonlinear(m, initial, t_eval_s=te, rtol=1e-6, atol=1e-6)
+        assert sol.status == 0
+        return np.array([np.abs(sol.position_m[i] - ref[i]).max() for i in range(te.size)])
+
+    plain, family = distance(None), distance("family")
+    assert plain[0] > 0.5                       # the self-similar start is off the family
+    assert family[0] < 1e-9 * 2000.0
+    assert family.max() < 0.1 * plain[0]

@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.linalg import eigh
+from scipy.linalg import eigh, solve_banded
 
 from tetherdyn import banded, exact
 from tetherdyn.aerodynamics import ConstantDrag
 from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
 from tetherdyn.deployment import constant_acceleration, constant_rate, hold
+from tetherdyn.errors import InputError
 from tetherdyn.integrate import simulate
 from tetherdyn.model import Tether
 from tetherdyn.nlintegrate import simulate_nonlinear
-from tetherdyn.nonlinear import NonlinearTether, banded_to_dense
+from tetherdyn.nonlinear import KL, KU, NonlinearTether, banded_to_dense
 from tetherdyn.statics import StaticsProblem, solve_equilibrium
 from tetherdyn.system import table1
 from tetherdyn.tethermodel import Aerostat, HorizontalWind, TetherLine
@@ -235,3 +236,161 @@ def test_small_lateral_motion_follows_the_linear_model():
     p_ea = S.net_lift / 1e9
     floor = difference(1e9, 4.0)
     assert 0.3 * p_ea < floor < 5.0 * p_ea
+
+
+# ------------------------------------------------------- energy during pay-out
+def _payout_energy(m: NonlinearTether, t: float, q, v, a) -> float:
+    e = m.energies(t, q, v)
+    return e["material_kinetic"] + e["gravity"] + e["buoyancy"] + e["elastic"] + e["ground"]
+
+
+def test_payout_energy_balance_residual_falls_with_the_element_size():
+    """The pay-out energy balance ``dE/dt = -T_b v (1 + eps_b) + v [1/2 rhoA v^2 (1 +
+    eps_b)^2 + 1/2 EA eps_b^2]`` with drag, damping and added mass off (the buoyancy is
+    a potential). The balance is checked on the semi-discrete equations at one instant
+    of a constant-rate pay-out, on a state with lateral velocity and an out-of-plane
+    bow: ``dE/dt`` as the directional derivative of the energy along ``(1, v, a)``
+    (``a`` from the residual), so no time-integration error enters. The FE energy
+    balance is not exact: its residual, normalised by the winch power, must fall at
+    least at first order in h (the requirement); for these Galerkin energies it falls
+    at second order (observed 5.6e-6, 1.5e-6, 3.8e-7, 9.5e-8 at n = 8 ... 64), which is
+    asserted. With the frame velocity ``r_t`` instead of the material velocity the
+    residual stays at 3 % for every n: the material kinetic energy is the one balanced.
+    """
+    dep = constant_rate(S, 1.2, 60.0, 500.0)
+    t, dt = 10.0, 1e-4
+    res = []
+    ns = (8, 16, 32, 64)
+    for n in ns:
+        m = NonlinearTether(_bare(5e7), dep, mesh=n)
+        q, v = m.quasi_static_state(t)
+        z = m.mesh.nodes[1:]
+        v = v.copy()
+        v[:, 0] += np.sin(np.pi * z / 2)
+        q = q.copy()
+        q[:, 1] += 5.0 * np.sin(np.pi * z)
+        R, Mb, _ = m.residual_and_jacobian(t, q, v, np.zeros_like(q), 1.0, 0.0, 0.0)
+        a = banded_solve(Mb, -R)
+        # central difference along the trajectory: error O(dt^2 E''') << the residual
+        dE = (_payout_energy(m, t + dt, q + dt * v + 0.5 * dt * dt * a, v + dt * a, a)
+              - _payout_energy(m, t - dt, q - dt * v + 0.5 * dt * dt * a, v - dt * a, a)
+              ) / (2 * dt)
+        P = m.payout_power_w(t, q, v, a)
+        assert P["winch"] < 0 < P["kinetic_inflow"] and P["elastic_inflow"] > 0
+        res.append(abs(dE - P["total"]) / abs(P["winch"]))
+    order = -np.polyfit(np.log(ns), np.log(res), 1)[0]
+    assert order > 1.8                               # at least first order: second here
+    assert res[-1] < 1e-6
+
+
+def banded_solve(ab, rhs):
+    return solve_banded((KL, KU), ab, rhs.ravel()).reshape(-1, 3)
+
+
+def test_payout_energy_balance_over_a_run():
+    """The same balance integrated over a short pay-out run (generalized-alpha with
+    rho_inf = 1, no numerical dissipation): ``E(T) - E(0) - int P dt`` over
+    ``int |P_winch| dt`` is of the spatial order of the instantaneous test (a few 1e-6
+    at n = 8) plus the time-integration error at rtol = 1e-7 (measured 1.2e-7 for the
+    undisturbed run), far below the 0.79 the frame-velocity energies of the linear model
+    leave at n = 40 (0.2 at n = 160)."""
+    dep = constant_rate(S, 1.2, 20.0, 500.0)
+    m = NonlinearTether(_bare(5e7), dep, mesh=8)
+    q, v = m.quasi_static_state()
+    v = v.copy()
+    v[:, 0] += 0.2 * m.mesh.nodes[1:]
+    sol = simulate_nonlinear(m, (q, v), rtol=1e-7, atol=1e-7, rho_infinity=1.0)
+    assert sol.status == 0
+    ts = sol.time_s
+    X = (sol.position_m, sol.velocity_m_s, sol.acceleration_m_s2)
+    E = np.array([_payout_energy(m, t, X[0][i], X[1][i], X[2][i]) for i, t in enumerate(ts)])
+    P = [m.payout_power_w(t, X[0][i], X[1][i], X[2][i]) for i, t in enumerate(ts)]
+    total = np.trapezoid([p["total"] for p in P], ts)
+    winch = np.trapezoid([abs(p["winch"]) for p in P], ts)
+    assert abs(E[-1] - E[0] - total) / winch < 1e-5
+
+
+# ----------------------------------------------------------- ground contact
+def test_ground_contact_carries_a_resting_length():
+    """Beyond touchdown (Table 1 at 12 km in a uniform 10 m/s wind, no tether drag) the
+    surplus rests on the penalty ground: each interior node on the ground sinks by
+    ``rhoA g / k`` exactly (its tributary weight on its tributary spring), the grounded
+    elements carry the horizontal force ``H`` that the aerostat's drag
+    ``1/2 rho C_D pi r^2 U^2`` puts into the whole line (no other horizontal load), as
+    statics.grounded_state says, and the aerostat sits where the FE statics put it
+    (the airborne parts differ by their meshes: O(h^2), below 1e-3 here)."""
+    p = StaticsProblem.from_system(S, axial_stiffness_n=5e7, wind=HorizontalWind.uniform(10.0))
+    L, n = 12000.0, 40
+    eq = solve_equilibrium(p, L, mesh=n)
+    assert eq.touchdown and eq.touchdown_length_m < L - 1000.0
+    w = p.weight_per_length_n_m
+    k = w / 0.01
+    m = NonlinearTether(p, hold(S, 10.0, L), mesh=n, ground_stiffness_n_m2=k,
+                        ground_damping_n_s_m2=2.0 * np.sqrt(k * RHOA))
+    q, v = m.quasi_static_state(guess=eq.position_m)
+    on = q[:, 2] < 0.0
+    assert on.sum() >= 5
+    interior = np.where(on)[0][1:-2]        # off the winch and the transition to the air
+    np.testing.assert_allclose(q[interior, 2], -w / k, rtol=1e-6)
+    ae = p.aerostat
+    H = 0.5 * S.air_density * ae.drag.coefficient(1e6) * np.pi * ae.radius_m ** 2 * 10.0 ** 2
+    d = m.diagnostics(0.0, q, v, np.zeros_like(q))
+    np.testing.assert_allclose(d.tension_n[interior], H, rtol=1e-9)
+    # the winch takes the horizontal pull H (its vertical reaction is the weight share
+    # of the winch node, half the first element's)
+    assert np.hypot(*d.reaction_n[:2]) == pytest.approx(eq.winch_tension_n, rel=1e-9)
+    assert eq.winch_tension_n == pytest.approx(H, rel=1e-9)
+    assert q[-1, 2] == pytest.approx(eq.position_m[-1, 2], rel=1e-3)
+    # vertical balance of the whole line: lift + ground + winch = weight
+    fg = m.ground_force_n(0.0, q, v)
+    V = ae.lift.state(q[-1, 2], p.atmosphere, p.gravity_m_s2)[0] - ae.mass_kg * p.gravity_m_s2
+    assert fg.sum() + V - d.reaction_n[2] == pytest.approx(w * L, rel=1e-9)
+    assert m.energies(0.0, q, v)["ground"] == pytest.approx(
+        0.5 * k * np.sum(m.tributary_length_m(L)[on] * q[on, 2] ** 2), rel=1e-12)
+
+
+def test_ground_contact_is_off_by_default_and_validated():
+    p = _bare(5e7)
+    m = NonlinearTether(p, hold(S, 10.0, 1000.0), mesh=4)
+    assert not m.has_ground_contact
+    q = np.zeros((4, 3))
+    q[:, 2] = -1.0
+    assert np.all(m.ground_force_n(0.0, q, q) == 0.0)
+    with pytest.raises(InputError, match="ground_stiffness_n_m2"):
+        NonlinearTether(p, hold(S, 10.0, 1000.0), mesh=4, ground_stiffness_n_m2=-1.0)
+    with pytest.raises(InputError, match="needs a ground_stiffness"):
+        NonlinearTether(p, hold(S, 10.0, 1000.0), mesh=4, ground_damping_n_s_m2=1.0)
+
+
+def test_dataset_carries_the_cf_attributes():
+    m = NonlinearTether(_bare(5e7), hold(S, 2.0, 1000.0), mesh=4)
+    ds = simulate_nonlinear(m).to_dataset(scenario_text="[model]\nkind = \"nonlinear\"\n")
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert "tetherdyn" in ds.attrs["history"] and ds.attrs["tetherdyn_version"]
+    assert ds.attrs["scenario_text"].startswith("[model]")
+    assert ds["time"].attrs["units"] == "s"
+    for name, var in ds.data_vars.items():
+        assert var.attrs.get("units") and var.attrs.get("long_name"), name
+
+
+def test_a_payout_run_passes_touchdown_with_ground_contact():
+    """Table 1 paying out 9400 -> 10360 m at 1.2 m/s in a uniform 10 m/s wind (touchdown
+    of the static state at 9592 m): without ground contact the run stops at the
+    touchdown event; with it the run reaches the end with the surplus on the ground,
+    the grounded node near its static sinking ``rhoA g / k`` (it slides along the ground
+    as material enters, so only to the order of that depth)."""
+    p = StaticsProblem.from_system(S, axial_stiffness_n=5e7, wind=HorizontalWind.uniform(10.0))
+    w = p.weight_per_length_n_m
+    k = w / 0.01
+    dep = constant_rate(S, 1.2, 800.0, 9400.0)
+    free = simulate_nonlinear(NonlinearTether(p, dep, mesh=20), rtol=1e-5, atol=1e-5)
+    assert free.status == 1 and free.event == "touchdown"
+    assert 9400.0 < free.length_m[-1] < 9592.0 + 50.0
+    m = NonlinearTether(p, dep, mesh=20, ground_stiffness_n_m2=k,
+                        ground_damping_n_s_m2=2.0 * np.sqrt(k * RHOA))
+    sol = simulate_nonlinear(m, rtol=1e-5, atol=1e-5)
+    assert sol.status == 0 and sol.length_m[-1] == pytest.approx(10360.0)
+    z = sol.position_m[-1, :, 2]
+    assert np.any(z < 0.0)
+    assert np.all(z > -2.0 * w / k)
+    assert np.all(sol.energies_j["ground"] >= 0.0) and sol.energies_j["ground"][-1] > 0.0

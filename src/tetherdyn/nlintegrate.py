@@ -12,13 +12,22 @@ with ``am = (2 rho - 1) / (rho + 1)``, ``af = rho / (rho + 1)``, ``gamma = 1/2 -
 ``sqrt(EA / rhoA)`` is 10-20 times the lateral one); ``rho_infinity = 1`` is the
 trapezoidal rule (no numerical damping). Each step solves for ``a1`` by Newton's method
 on the block-banded Jacobian ``(1 - am) dR/da + (1 - af) gamma h dR/dv + (1 - af) beta h^2
-dR/dq`` (``scipy.linalg.solve_banded``, ``O(n)`` per iteration). Adaptive steps hold the
+dR/dq`` (banded LU, LAPACK ``gbtrf``/``gbtrs``, ``O(n)`` per iteration). The tangent
+``dR/da, dR/dv, dR/dq`` is kept across iterations and steps (modified Newton; only the LU
+of the new combination is formed when the step changes) and re-evaluated at the current
+iterate when an increment shrinks by less than :data:`SLOW_CONTRACTION` or grows; the
+iteration stops when the increment, or its estimated remainder ``theta / (1 - theta)``
+times it, is below ``newton_tol`` on the error test's componentwise scales. On the
+ascent of ``benchmarks/bench_nonlinear.py`` this evaluates the tangent 119 times in 534
+accepted steps. Adaptive steps hold the
 classic local error estimate ``|beta - 1/6| h^2 (a1 - a0)`` of the positions to
 ``atol + rtol |q|`` (componentwise, RMS norm); a Newton failure shortens the step, and a
 step below ``min_step_s`` or a non-finite state stops the run with the time, node and cause.
 
 Events (checked after each accepted step, located by linear interpolation between
-steps): ``touchdown`` (vertical winch reaction ``<= 0``), ``slack`` (an element tension
+steps): ``touchdown`` (vertical winch reaction ``<= 0``; not with the penalty ground
+contact of :class:`~tetherdyn.nonlinear.NonlinearTether`, which carries the tether past
+it), ``slack`` (an element tension
 ``<= 0``), ``working_load`` (a tension above the tether's working load), ``length_floor``
 (``L <= length_floor_m``).
 """
@@ -27,15 +36,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import xarray as xr
 from scipy.linalg import solve_banded
 
 from .errors import InputError, require_positive
-from .nonlinear import KL, KU, NonlinearTether
-from .results import netcdf_attrs
+from .nonlinear import KL, KU, NonlinearTether, banded_lu_factor, banded_lu_solve
+from .results import cf_attrs, netcdf_attrs
 from .statics import Equilibrium
 
 __all__ = ["NonlinearSolution", "simulate_nonlinear", "EVENTS"]
@@ -52,7 +61,8 @@ class NonlinearSolution:
     at the free nodes (the last is the aerostat; velocity at fixed ``zeta``),
     ``tension_n`` (nt, n) element tensions, ``winch_tension_n``, ``vertical_winch_n``,
     ``winch_angle_deg`` (from vertical) (nt,), ``aerostat_position_m`` (nt, 3),
-    ``energies_j`` a dict of (nt,) arrays (kinetic, gravity, buoyancy, elastic, total).
+    ``energies_j`` a dict of (nt,) arrays (kinetic, gravity, buoyancy, elastic, ground,
+    total, material_kinetic: :meth:`NonlinearTether.energies`).
     ``status`` 0 (end reached), 1 (event), -1 (failure); ``event`` its name,
     ``event_time_s``, ``event_node`` (free-node index, 0-based, where it applies) and
     ``message``. Counters: ``nsteps``, ``nrejected``, ``nnewton`` (Newton iterations =
@@ -90,8 +100,11 @@ class NonlinearSolution:
         """Aerostat position (nt, 3) [m]."""
         return self.position_m[:, -1, :]
 
-    def to_dataset(self) -> xr.Dataset:
-        """The run as an ``xarray.Dataset`` (CF-1.10; units and long names)."""
+    def to_dataset(self, *, scenario_text: str | None = None) -> xr.Dataset:
+        """The run as an ``xarray.Dataset``: time [s] the index, units and long names on
+        every variable, the global attributes of :func:`tetherdyn.results.cf_attrs`
+        (CF-1.10, history, version; ``scenario_text`` when given), the run's status,
+        counters and options and the model's and deployment's inputs."""
         def var(dims, data, units, long_name):
             return xr.Variable(dims, np.asarray(data), {"units": units,
                                                         "long_name": long_name})
@@ -121,7 +134,9 @@ class NonlinearSolution:
             "component": ["x", "y", "z"],
             "zeta": var(("node",), self.model.mesh.nodes[1:], "1",
                         "mapped coordinate 1 - sigma/L of the node")})
-        meta = {"Conventions": "CF-1.10", "title": "tetherdyn nonlinear tether run",
+        meta = {**cf_attrs("tetherdyn nonlinear tether run",
+                           created_by="tetherdyn.nlintegrate.simulate_nonlinear",
+                           scenario_text=scenario_text),
                 "status": self.status, "message": self.message,
                 "event": self.event or "none",
                 "event_time_s": self.event_time_s, "event_node": self.event_node,
@@ -144,6 +159,13 @@ def _initial(model: NonlinearTether, initial, t0: float):
     n = model.n
     if initial is None:
         return model.quasi_static_state(t0)
+    if isinstance(initial, str):
+        if initial != "family":
+            raise InputError(f"initial {initial!r}: the only named start is 'family'")
+        from .nlstability import base_state  # noqa: PLC0415 - it imports this module's peers
+
+        b = base_state(model, t0, family="refined")
+        return b.position_m.copy(), b.velocity_m_s.copy()
     if isinstance(initial, Equilibrium):
         return model.quasi_static_state(t0, guess=initial)
     try:
@@ -180,6 +202,7 @@ def simulate_nonlinear(
     events: Sequence[str] = EVENTS,
     length_floor_m: float | None = None,
     callback: Callable[[float, float], None] | None = None,
+    kernels: str | None = None,
 ) -> NonlinearSolution:
     """Integrate ``model`` over ``t_span_s`` [s] by generalized-alpha with Newton.
 
@@ -187,7 +210,11 @@ def simulate_nonlinear(
     ----------
     initial:
         ``None`` (the quasi-static state in wind at the start, consistent with the
-        initial pay-out rate: :meth:`NonlinearTether.quasi_static_state`), an
+        initial pay-out rate: :meth:`NonlinearTether.quasi_static_state`, the
+        self-similar family, exact in zero wind and at rest), ``"family"`` (the
+        equilibrium family followed along ``L(t)`` with its derivative ``dR/dL Ldot``,
+        :func:`tetherdyn.nlstability.base_state`: the start without a transient when a
+        run begins during pay-out in wind), an
         :class:`~tetherdyn.statics.Equilibrium` (polished the same way), or ``(q, v)``
         positions [m] and velocities [m/s] of the free nodes, (n, 3) (or (n+1, 3) with
         the winch).
@@ -202,15 +229,20 @@ def simulate_nonlinear(
         Spectral radius at infinite frequency, in ``[0, 1]`` (1: no numerical damping).
     newton_tol:
         Newton stops when the position increments ``beta h^2 |da|`` are below
-        ``newton_tol (atol + rtol max|q|)``.
+        ``newton_tol (atol + rtol |q|)`` (componentwise, the error test's scales).
     events:
         Names from :data:`EVENTS` that stop the run; ``length_floor`` needs
         ``length_floor_m``.
     callback:
         ``callback(time_s, fraction_done)`` after each accepted step.
+    kernels:
+        ``"numba"`` or ``"numpy"``: run with that path instead of the model's own
+        (:attr:`NonlinearTether.kernels`; the solution's ``model`` is then the copy).
     """
     if not isinstance(model, NonlinearTether):
         raise InputError("simulate_nonlinear: model must be a NonlinearTether")
+    if kernels is not None and kernels != model.kernels:
+        model = replace(model, kernels=kernels)
     for e in events:
         if e not in EVENTS:
             raise InputError(f"unknown event {e!r}; choose from {', '.join(EVENTS)}")
@@ -232,6 +264,7 @@ def simulate_nonlinear(
     err_c = abs(bt - 1.0 / 6.0)
     hmax = (t1 - t0) if max_step_s is None else require_positive("max_step_s", max_step_s, "s")
     wl = model.problem.tether.working_load_n
+    ground = model.has_ground_contact      # the ground carries the tether past touchdown
 
     q, v = _initial(model, initial, t0)
     n = model.n
@@ -247,16 +280,19 @@ def simulate_nonlinear(
     else:
         h = min(hmax, 1e-2 * (t1 - t0), 1.0)
     steps = [(t, q, v, a)]
+    jac = _Jacobian()
+    rejected = False
     nsteps = nrej = nnewton = 0
     status, message, event, ev_time, ev_node = 0, "end of the span reached", None, None, None
 
     def diag_of(tt, qq, vv, aa):
-        return model.diagnostics(tt, qq, vv, aa)
+        return model.diagnostics(tt, qq, vv, aa, with_energies=False)
 
     d_prev = diag_of(t, q, v, a)
+    step_diags = [d_prev]
 
     def check_events(tt, dd, L):
-        if "touchdown" in events and dd.vertical_winch_n <= 0.0:
+        if "touchdown" in events and not ground and dd.vertical_winch_n <= 0.0:
             return "touchdown", 0, dd.vertical_winch_n
         if "slack" in events and float(np.min(dd.tension_n)) <= 0.0:
             k = int(np.argmin(dd.tension_n))
@@ -287,11 +323,13 @@ def simulate_nonlinear(
         h = min(h, t1 - t)
         try:
             q1, v1, a1, its = _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol,
-                                    newton_tol, max_newton)
+                                    newton_tol, max_newton, jac)
             nnewton += its
         except _NewtonFailure as fail:
             nnewton += max_newton
             nrej += 1
+            jac.parts = None               # a fresh tangent for the retry
+            rejected = True
             if step_s is not None or h <= min_step_s:
                 status, event, ev_time, ev_node = -1, "newton_failure", t, fail.node
                 message = (f"Newton failure at t = {t:.6g} s (step {h:.3g} s), node "
@@ -306,6 +344,7 @@ def simulate_nonlinear(
                 err = np.inf
             if err > 1.0:
                 nrej += 1
+                rejected = True
                 h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
                 if h < min_step_s:
                     status, event, ev_time = -1, "step_underflow", t
@@ -316,6 +355,9 @@ def simulate_nonlinear(
                     break
                 continue
             fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+            if rejected:
+                fac = min(fac, 1.0)        # no growth right after a rejection (Hairer)
+            rejected = False
         if not (np.all(np.isfinite(q1)) and np.all(np.isfinite(v1))):
             bad = np.where(~np.all(np.isfinite(q1) & np.isfinite(v1), axis=1))[0]
             status, event, ev_time, ev_node = -1, "non_finite", t + h, int(bad[0])
@@ -326,6 +368,7 @@ def simulate_nonlinear(
         hit = check_events(t_new, d_new, model.state_si(t_new)[0])
         nsteps += 1
         steps.append((t_new, q1, v1, a1))
+        step_diags.append(d_new)
         if hit is not None:
             name, node, g1 = hit
             g0 = g_value(name, d_prev, model.state_si(t)[0])
@@ -365,13 +408,20 @@ def simulate_nonlinear(
             Vo = ((6 * th**2 - 6 * th) * q0_ + (3 * th**2 - 4 * th + 1) * hh * v0_
                   + (-6 * th**2 + 6 * th) * q1_ + (3 * th**2 - 2 * th) * hh * v1_) / hh
             Ao = (1 - th) * A[idx] + th * A[idx + 1]
-    diags = [model.diagnostics(float(tt), Qo[i], Vo[i], Ao[i]) for i, tt in enumerate(te)]
-    keys = ("kinetic", "gravity", "buoyancy", "elastic", "total")
-    energies = {k: np.array([d.energies_j[k] for d in diags]) for k in keys}
+    lengths = np.asarray(model.deployment.state_si(te), dtype=float).reshape(3, te.size)
+    if t_eval_s is None:
+        diags = step_diags
+    else:
+        diags = []
+        for i, tt in enumerate(te):
+            model.remember_state(float(tt), lengths[:, i])   # one batched profile call
+            diags.append(model.diagnostics(float(tt), Qo[i], Vo[i], Ao[i],
+                                           with_energies=False))
+    energies = model.energies_of_states(te, Qo, Vo)
     opts = {"rtol": rtol, "atol": atol, "rho_infinity": rho, "max_step_s": max_step_s,
-            "step_s": step_s}
+            "step_s": step_s, "kernels": model.kernels}
     return NonlinearSolution(
-        model=model, time_s=te, length_m=np.array([model.state_si(x)[0] for x in te]),
+        model=model, time_s=te, length_m=lengths[0].copy(),
         position_m=Qo, velocity_m_s=Vo, acceleration_m_s2=Ao,
         tension_n=np.array([d.tension_n for d in diags]).reshape(te.size, n),
         winch_tension_n=np.array([d.winch_tension_n for d in diags]),
@@ -382,8 +432,46 @@ def simulate_nonlinear(
         nnewton=nnewton, options={k: v for k, v in opts.items() if v is not None})
 
 
-def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newton):
-    """One generalized-alpha step: Newton on ``a1``. Returns (q1, v1, a1, iterations)."""
+class _Jacobian:
+    """The tangent ``dR/da, dR/dv, dR/dq`` kept between Newton iterations and steps, and
+    the banded LU of its combination ``cm dR/da + cg dR/dv + ck dR/dq`` (LAPACK
+    ``gbtrf``/``gbtrs``), refactored when the coefficients change (a new step size).
+
+    Modified Newton: the tangent is re-evaluated only when an iteration contracts slowly
+    (see :func:`_step`), so most iterations cost one residual and one banded solve.
+    """
+
+    def __init__(self) -> None:
+        self.parts = None
+        self.coef = None
+        self.lu = None
+        self.fresh = False
+        self.evaluations = 0
+
+    def set(self, parts) -> None:
+        self.parts = parts
+        self.coef = self.lu = None
+        self.fresh = True
+        self.evaluations += 1
+
+    def solve(self, cm: float, cg: float, ck: float, rhs: np.ndarray) -> np.ndarray:
+        if self.coef != (cm, cg, ck):
+            M, G, K = self.parts
+            self.lu = banded_lu_factor(cm * M + cg * G + ck * K)
+            self.coef = (cm, cg, ck)
+        return banded_lu_solve(self.lu, rhs)
+
+
+SLOW_CONTRACTION = 0.5
+"""Newton with a kept tangent re-evaluates it when an increment shrinks by less than
+this factor (a fresh tangent contracts quadratically; a stale one linearly)."""
+
+
+def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newton, jac):
+    """One generalized-alpha step: modified Newton on ``a1`` with the kept tangent
+    ``jac`` (re-evaluated at the current iterate when an increment contracts by less
+    than :data:`SLOW_CONTRACTION`, or when the kept one fails to converge).
+    Returns (q1, v1, a1, iterations)."""
     ta = t + (1.0 - af) * h
     cm, cg, ck = 1.0 - am, (1.0 - af) * gm * h, (1.0 - af) * bt * h * h
     qp = q + h * v + ((0.5 - bt) * h * h) * a
@@ -391,35 +479,68 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
     # predictor: unchanged displacement increment h v (the stiff axial modes are then
     # near their equilibrium; a constant-acceleration predictor would stretch them)
     a1 = (-(0.5 - bt) / bt) * a
-    sc = atol + rtol * float(np.max(np.abs(q)))       # one scale: the tether's extent
+    # the scales of the local error test, componentwise: a kept tangent converges
+    # linearly, so the iterate must be close on the error test's own scale
+    sc = atol + rtol * np.abs(q)
     bilateral = True    # compression allowed until converged, then the true (slack) law
-    for it in range(1, max_newton + 1):
+    refresh = jac.parts is None
+    jac.fresh = False
+    prev = None
+    it = 0
+    budget, extended = max_newton, False
+    while it < budget:
+        it += 1
         q1 = qp + (bt * h * h) * a1
         v1 = vp + (gm * h) * a1
         qa = (1.0 - af) * q1 + af * q
         va = (1.0 - af) * v1 + af * v
         aa = (1.0 - am) * a1 + am * a
         try:
-            R, J, T = model.residual_and_jacobian(ta, qa, va, aa, cm, cg, ck, bilateral)
+            if refresh:
+                R, parts, T = model.residual_and_tangent(ta, qa, va, aa, bilateral)
+                jac.set(parts)
+                refresh = False
+            else:
+                R, T = model.residual_and_tension(ta, qa, va, aa, bilateral)
         except (InputError, FloatingPointError) as err:
             raise _NewtonFailure(f"residual not evaluable: {err}", None) from None
         if not np.all(np.isfinite(R)):
             bad = np.where(~np.all(np.isfinite(R), axis=1))[0]
             raise _NewtonFailure("non-finite residual", int(bad[0]))
         try:
-            da = solve_banded((KL, KU), J, -R.ravel(), check_finite=False).reshape(-1, 3)
+            da = jac.solve(cm, cg, ck, -R.ravel()).reshape(-1, 3)
         except (np.linalg.LinAlgError, ValueError) as err:
             raise _NewtonFailure(f"singular Jacobian: {err}", None) from None
         if not np.all(np.isfinite(da)):
+            if not jac.fresh:
+                refresh = True
+                continue
             bad = np.where(~np.all(np.isfinite(da), axis=1))[0]
             raise _NewtonFailure("non-finite Newton step", int(bad[0]) if bad.size else None)
-        a1 = a1 + da
         dq = (bt * h * h) * np.abs(da) / sc
-        if float(np.max(dq)) <= newton_tol:
+        size = float(np.max(dq))
+        stale = not jac.fresh
+        if stale and prev is not None and size > prev:
+            refresh = True                 # diverging with a kept tangent: discard it
+            if not extended:
+                budget, extended = budget + max_newton, True
+            continue
+        a1 = a1 + da
+        # the error left after this increment: about theta / (1 - theta) of it for the
+        # contraction theta measured in this step
+        theta = 1.0 if prev is None else size / prev
+        if size <= newton_tol or (theta < 0.5 and theta / (1.0 - theta) * size <= newton_tol):
             if bilateral and np.any(T < 0.0):
                 bilateral = False          # a compressed element: iterate the slack law
+                prev = None
                 continue
             return qp + (bt * h * h) * a1, vp + (gm * h) * a1, a1, it
+        if stale and prev is not None and size > SLOW_CONTRACTION * prev:
+            refresh = True                 # slow: a fresh tangent for the next iteration
+        prev = size
+        if it == budget and stale and not extended:
+            refresh = True                 # one more round with a fresh tangent
+            budget, extended = budget + max_newton, True
     k = int(np.argmax(np.max(dq, axis=1)))
-    raise _NewtonFailure(f"no convergence in {max_newton} iterations "
+    raise _NewtonFailure(f"no convergence in {it} iterations "
                          f"(largest increment at node {k})", k)

@@ -71,13 +71,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import lapack, solve_banded
+from scipy.linalg import solve_banded
 from scipy.optimize import brentq
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
 from .errors import InputError
 from .fem import Matrices
 from .nonlinear import KL, KU, NonlinearTether, banded_to_dense
+from .nonlinear import banded_lu_factor as _gbtrf
+from .nonlinear import banded_lu_solve as _gbtrs
 from .qep import RTOL, mode_representatives
 from .stability import DIVERGENCE, FLUTTER, STABLE, classify
 from .threads import single_blas
@@ -125,25 +127,6 @@ def band_matvec(ab: np.ndarray, x: np.ndarray, kl: int = KL, ku: int = KU) -> np
         coef = ab[r, j0:j1]
         y[j0 + off:j1 + off] += (coef[:, None] * x[j0:j1]) if x.ndim == 2 else coef * x[j0:j1]
     return y
-
-
-def _gbtrf(ab: np.ndarray):
-    """Banded LU (LAPACK ``gbtrf``) of ``ab`` (kl + ku + 1, N)."""
-    N = ab.shape[1]
-    work = np.zeros((2 * KL + KU + 1, N))
-    work[KL:] = ab
-    lu, piv, info = lapack.dgbtrf(work, KL, KU)
-    if info != 0:
-        raise np.linalg.LinAlgError("singular banded matrix")
-    return lu, piv
-
-
-def _gbtrs(fac, b: np.ndarray) -> np.ndarray:
-    lu, piv = fac
-    x, info = lapack.dgbtrs(lu, KL, KU, b, piv)
-    if info != 0:  # pragma: no cover - argument errors only
-        raise np.linalg.LinAlgError("gbtrs failed")
-    return x
 
 
 def _frequency_scale(M: np.ndarray, K: np.ndarray) -> float:
@@ -392,6 +375,22 @@ def base_state(model: NonlinearTether, t: float, *, guess=None, family: str = "r
     differences of the self-similar family at ``t +- dt_s``, default
     ``dt_s = 1e-3 L / |Ldot|``, one-sided at the ends of the horizon or where the
     family ends just ahead; then the positions at ``t`` re-solved with them).
+
+    Why ``"refined"`` is the default in wind (the ascent of
+    ``benchmarks/bench_nonlinear.py``: Table 1, 1 m -> 9 km at 1.2 m/s, representative
+    wind, ISA, 50 elements, against a dynamic run at rtol = 1e-7): at t = 7000 s
+    (L = 8365 m) the run has the aerostat at x = 4199.7 m, z = 6975.3 m; the refined
+    state at (4201.2, 6974.9) m, 1.6 m away; the self-similar one at (4345.8, 6859.9) m,
+    146 m downwind and 115 m low (136 m and 127 m at L = 8846 m). The self-similar family
+    moves every node along its ray from the winch (``r_t = Ldot r / L``), but in wind the
+    shape changes with ``L`` (the blow-by grows faster than the length), so the
+    aerostat's velocity, hence its drag, and the tether's material velocity are wrong;
+    only ``dR/dL Ldot`` carries that. This is the whole 130 m gap between the run and
+    the quasi-static state at 9 km: with the family derivative the state follows the
+    run to 2 m through the cruise, and no term of the residual is missing. What remains
+    is dynamics: after the 60 s ramp to a stop at 9000 m the run is 65 m downwind and
+    32 m below the static equilibrium and still swinging back (a slow mode, not a
+    quasi-static lag).
     """
     if not isinstance(model, NonlinearTether):
         raise InputError("base_state: the model must be a NonlinearTether")

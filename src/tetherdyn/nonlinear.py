@@ -36,21 +36,34 @@ the aerostat's loads by central differences in its position and velocity.
 
 The winch reaction is row 0 of the residual (section 4: exact for linear elements);
 :meth:`NonlinearTether.diagnostics` returns it with the tensions and the energies.
+
+Optional penalty ground contact (``ground_stiffness_n_m2``, ``ground_damping_n_s_m2``,
+off by default): an upward nodal force on the nodes below ``z = 0``, so a run can pass
+touchdown with the surplus lying on the ground. Energies for the pay-out balance
+(winch work and the energy the entering material carries in):
+:meth:`NonlinearTether.material_kinetic_energy_j`,
+:meth:`NonlinearTether.payout_power_w`, :meth:`NonlinearTether.ground_energy_j`.
+
+The element loops (elastic, Kelvin-Voigt, tether drag and its Jacobian) run compiled
+(:mod:`tetherdyn.nlkernels`, ``kernels="numba"``, the default) or in NumPy; the wind and
+the atmosphere are evaluated in one vectorised call per residual either way.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import solve_banded
+from scipy.linalg import lapack, solve_banded
 
 from . import fem
-from .aerodynamics import sphere_drag, tether_drag
+from .aerodynamics import ConstantDrag, sphere_drag, tether_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
+from .integrate import DEFAULT_KERNELS, KERNELS
 from .statics import (
     Equilibrium,
     StaticsProblem,
@@ -59,7 +72,8 @@ from .statics import (
     payout_state,
 )
 
-__all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "KL", "KU"]
+__all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "banded_lu_factor",
+           "banded_lu_solve", "KL", "KU"]
 
 KL = KU = 5
 """Lower and upper bandwidths of the interleaved block-tridiagonal Jacobian."""
@@ -70,6 +84,7 @@ _GW = 0.5 * _GWT
 _EYE = np.eye(3)
 _EZ = np.array([0.0, 0.0, 1.0])
 _BX, _BW = np.polynomial.legendre.leggauss(8)
+_NO_ENV = (np.zeros((1, 1, 1, 3)), np.zeros((1, 1, 1)))
 
 
 def banded_to_dense(ab: np.ndarray, kl: int = KL, ku: int = KU) -> np.ndarray:
@@ -80,6 +95,28 @@ def banded_to_dense(ab: np.ndarray, kl: int = KL, ku: int = KU) -> np.ndarray:
         for j in range(max(0, i - kl), min(N, i + ku + 1)):
             out[i, j] = ab[ku + i - j, j]
     return out
+
+
+def banded_lu_factor(ab: np.ndarray):
+    """Banded LU (LAPACK ``gbtrf``) of ``ab`` (kl + ku + 1, N), ``kl = ku = 5``.
+
+    Raises :class:`numpy.linalg.LinAlgError` on an exactly singular matrix."""
+    N = ab.shape[1]
+    work = np.zeros((2 * KL + KU + 1, N))
+    work[KL:] = ab
+    lu, piv, info = lapack.dgbtrf(work, KL, KU, overwrite_ab=True)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular banded matrix (gbtrf info {info})")
+    return lu, piv
+
+
+def banded_lu_solve(fac, b: np.ndarray) -> np.ndarray:
+    """Solve with the factors of :func:`banded_lu_factor` (LAPACK ``gbtrs``)."""
+    lu, piv = fac
+    x, info = lapack.dgbtrs(lu, KL, KU, b, piv)
+    if info != 0:  # pragma: no cover - argument errors only
+        raise np.linalg.LinAlgError("gbtrs failed")
+    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +159,18 @@ class NonlinearTether:
         Row-sum lumped string mass instead of consistent (the linear model's option).
     internal_damping_n_s:
         Kelvin-Voigt coefficient ``c_KV`` [N s] in ``T = EA eps + c_KV Deps/Dt``.
+    ground_stiffness_n_m2, ground_damping_n_s_m2:
+        Penalty ground contact (default 0: off): a node below ``z = 0`` feels the
+        upward force ``ell_j (k (-z_j) - c zdot_j)`` [N], ``ell_j`` its tributary
+        unstretched length [m] (half of each adjacent element), ``k`` [N/m^2: N per
+        metre of tether per metre of penetration] and ``c`` [N s/m^2], ``zdot`` the node's
+        vertical velocity. A length lying on the ground then sinks by ``rhoA g / k``
+        (e.g. ``k = 4e3`` for 1 cm with Table 1's 36.8 N/m; ``c = 2 sqrt(k rhoA)`` damps
+        its vertical motion critically). Without it a run stops at touchdown.
+    kernels:
+        ``"numba"`` (compiled element loops, :mod:`tetherdyn.nlkernels`) or ``"numpy"``;
+        default :data:`tetherdyn.integrate.DEFAULT_KERNELS` (the environment variable
+        ``TETHERDYN_KERNELS``). Same results to round-off.
     """
 
     problem: StaticsProblem
@@ -129,6 +178,9 @@ class NonlinearTether:
     mesh: fem.Mesh | fem.Discretization | int = 50
     lumped_mass: bool = False
     internal_damping_n_s: float = 0.0
+    kernels: str | None = None
+    ground_stiffness_n_m2: float = 0.0
+    ground_damping_n_s_m2: float = 0.0
     disc: fem.Discretization = field(init=False, repr=False)
 
     linear = False
@@ -139,6 +191,7 @@ class NonlinearTether:
         if not isinstance(self.deployment, Deployment):
             raise InputError("NonlinearTether: deployment must be a Deployment")
         disc = fem.discretize(self.mesh)
+        object.__setattr__(self, "_last_state", [None])
         object.__setattr__(self, "disc", disc)
         object.__setattr__(self, "mesh", disc.mesh)
         object.__setattr__(self, "lumped_mass", bool(self.lumped_mass))
@@ -146,7 +199,24 @@ class NonlinearTether:
         if c < 0:
             raise InputError("internal damping must be non-negative")
         object.__setattr__(self, "internal_damping_n_s", c)
+        for name in ("ground_stiffness_n_m2", "ground_damping_n_s_m2"):
+            x = require_finite(name.replace("_", " "), getattr(self, name))
+            if x < 0:
+                raise InputError(f"{name} must be non-negative, got {x:g}")
+            object.__setattr__(self, name, float(x))
+        if self.ground_damping_n_s_m2 > 0.0 and self.ground_stiffness_n_m2 == 0.0:
+            raise InputError("ground_damping_n_s_m2 needs a ground_stiffness_n_m2")
+        name = DEFAULT_KERNELS if self.kernels is None else self.kernels
+        if name not in KERNELS:
+            raise InputError(f"unknown kernels {self.kernels!r}; choose from "
+                             f"{', '.join(KERNELS)}")
+        object.__setattr__(self, "kernels", name)
+        object.__setattr__(self, "_kern", importlib.import_module(".nlkernels", __package__)
+                           if name == "numba" else None)
         w = self.problem.wind
+        # a direction constant with height: its unit vector once
+        object.__setattr__(self, "_wind_unit", None if w is None or w.direction_altitude_m
+                           is not None else np.array(w.unit(0.0), dtype=float))
         if w is not None and w.field.columns not in (None, 1):
             raise InputError("NonlinearTether: batched (multi-column) winds are not supported")
         t0, t1 = self.deployment.horizon_s
@@ -178,8 +248,21 @@ class NonlinearTether:
 
     def state_si(self, t: float) -> tuple[float, float, float]:
         """``(L [m], Ldot [m/s], Lddot [m/s^2])`` at time ``t`` [s], as floats."""
-        L, v, a = self.deployment.state_si(float(t))
-        return float(L), float(v), float(a)
+        t = float(t)
+        last = self._last_state[0]
+        if last is not None and last[0] == t:   # Newton evaluates one instant repeatedly
+            return last[1]
+        L, v, a = self.deployment.state_si(t)
+        out = (float(L), float(v), float(a))
+        self._last_state[0] = (t, out)          # one store: safe to share across threads
+        return out
+
+    def remember_state(self, t: float, state) -> None:
+        """Take ``state = (L, Ldot, Lddot)`` [m, m/s, m/s^2] as the deployment's at ``t``
+        [s] for the next evaluations there (values from a batched
+        :meth:`~tetherdyn.deployment.Deployment.state_si` call over many instants)."""
+        L, Ld, Ldd = (float(x) for x in state)
+        self._last_state[0] = (float(t), (L, Ld, Ldd))
 
     def wind(self, z, t: float) -> np.ndarray:
         """Wind velocity (..., 3) [m/s] at altitudes ``z`` [m] and time ``t`` [s]."""
@@ -188,7 +271,8 @@ class NonlinearTether:
         if w is None:
             return np.zeros(z.shape + (3,))
         sp = w.scale * np.asarray(w.field.speed(z, t), dtype=float)
-        return np.broadcast_to(sp, z.shape)[..., None] * w.unit(z)
+        unit = self._wind_unit if self._wind_unit is not None else w.unit(z)
+        return np.broadcast_to(sp, z.shape)[..., None] * unit
 
     def wind_rate(self, z, t: float) -> np.ndarray:
         """``du/dt`` (..., 3) [m/s^2] at fixed altitude."""
@@ -208,18 +292,23 @@ class NonlinearTether:
         return float(ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3)
 
     # ----------------------------------------------------------- aerostat loads
-    def _aerostat(self, t: float, r, v, a):
-        """Aerostat residual contribution ``M_a a - f_top`` (..., 3) and ``f_top``."""
+    def _aerostat(self, t: float, r, v, a, env=None):
+        """Aerostat residual contribution ``M_a a - f_top`` (..., 3) and ``f_top``;
+        ``env`` the air density and wind ``(rho, u)`` at its altitude when known."""
         p = self.problem
         ae = p.aerostat
         z = np.asarray(r[..., 2], dtype=float)
         B, m_gas = p.aerostat_state(z)
-        rho = p.atmosphere.density(z)
+        if env is None:
+            rho, u = p.atmosphere.density(z), self.wind(z, t)
+        else:
+            rho, u = env
         f = np.zeros(np.shape(r))
         f[..., 2] = B - (ae.mass_kg + m_gas) * p.gravity_m_s2
-        u = self.wind(z, t)
         rel = u - v
-        f = f + sphere_drag(rho, p.atmosphere.viscosity(z), ae.radius_m, rel, ae.drag)
+        # a constant C_D does not depend on the Reynolds number: skip the viscosity
+        mu = 1.0 if isinstance(ae.drag, ConstantDrag) else p.atmosphere.viscosity(z)
+        f = f + sphere_drag(rho, mu, ae.radius_m, rel, ae.drag)
         du = self.wind_rate(z, t)
         f = f + ((1.0 + ae.added_mass_coefficient) * rho * ae.volume_m3)[..., None] * du
         Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3
@@ -258,6 +347,8 @@ class NonlinearTether:
 
     # --------------------------------------------------------------- evaluation
     def _evaluate(self, t: float, q, v, a, jac: bool, bilateral: bool = False):
+        if self._kern is not None:
+            return self._evaluate_compiled(self._kern, t, q, v, a, jac, bilateral)
         n = self.n
         q = np.asarray(q, dtype=float).reshape(n, 3)
         v = np.asarray(v, dtype=float).reshape(n, 3)
@@ -329,10 +420,97 @@ class NonlinearTether:
         Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1])
         R = np.vstack([R0[None], Rf]) + F - fext
         R[-1] += Rtop
+        if self.has_ground_contact:
+            R[1:, 2] -= self._ground_force(q, v, L)[0]
         if not jac:
             return R, T, None, ftop
         blocks = self._blocks(t, q, v, a, r, rv, L, Ld, Ldd, K, Cv)
         return R, T, blocks, ftop
+
+    def _environment(self, t: float, r: np.ndarray, jac: bool):
+        """Wind and air density, one vectorised call each: at the quadrature points for
+        :func:`tetherdyn.nlkernels.tether_forces` ((5, nq, ne, 3) and (5, nq, ne), sets
+        1-4 only with ``jac``; None without tether drag) and at the aerostat."""
+        ztop = r[-1, 2:3]
+        if not self._has_drag:
+            return None, None, (self.problem.atmosphere.density(ztop)[0],
+                                self.wind(ztop, t)[0])
+        za, zb = r[:-1, 2], r[1:, 2]
+        s = _GS[:, None]
+        sets = [(1.0 - s) * za + s * zb]
+        if jac:
+            dpos = 1e-6 * self.mesh.h * self.state_si(t)[0]
+            sets += [(1.0 - s) * (za + dpos) + s * zb, (1.0 - s) * (za - dpos) + s * zb,
+                     (1.0 - s) * za + s * (zb + dpos), (1.0 - s) * za + s * (zb - dpos)]
+        zq = np.stack(sets)
+        zall = np.concatenate([zq.ravel(), ztop])
+        u = self.wind(zall, t)
+        rho = np.broadcast_to(self.problem.atmosphere.density(zall), zall.shape)
+        m = zq.size
+        return (np.ascontiguousarray(u[:m].reshape(zq.shape + (3,))),
+                np.ascontiguousarray(rho[:m].reshape(zq.shape), dtype=float),
+                (rho[m], u[m]))
+
+    def _evaluate_compiled(self, kern, t: float, q, v, a, jac: bool, bilateral: bool):
+        """:meth:`_evaluate` with the element loops in :mod:`tetherdyn.nlkernels`."""
+        n = self.n
+        q = np.asarray(q, dtype=float).reshape(n, 3)
+        v = np.asarray(v, dtype=float).reshape(n, 3)
+        a = np.asarray(a, dtype=float).reshape(n, 3)
+        L, Ld, Ldd = self.state_si(t)
+        p = self.problem
+        tl = p.tether
+        rho_a = tl.mass_per_length_kg_m
+        disc = self.disc
+        h = self.mesh.h
+        ell = L * h
+        r = np.zeros((n + 1, 3))
+        r[1:] = q
+        rv = np.zeros((n + 1, 3))
+        rv[1:] = v
+        mb = self._mass_basis
+        coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
+        m01, t01, c01 = self._row0
+        R = np.empty((n + 1, 3))
+        R[1:] = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
+                 + fem_matvec(coefq, q))
+        R[0] = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
+                        - (Ld * Ld / L) * c01 * q[0])
+        drag = self._has_drag
+        u, rho, env_top = self._environment(t, r, jac)
+        if not drag:
+            u, rho = _NO_ENV
+        F, T, Kq, Kv = kern.tether_forces(
+            r, rv, ell, h, self.mesh.nodes[:-1], L, Ld, self._ea,
+            self.internal_damping_n_s, bool(bilateral), bool(jac), drag, u, rho, _GS, _GW,
+            tl.diameter_m, tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
+        R += F
+        w = p.weight_per_length_n_m
+        R[:-1, 2] += 0.5 * w * ell
+        R[1:, 2] += 0.5 * w * ell
+        Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1], env_top)
+        R[-1] += Rtop
+        if self.has_ground_contact:
+            R[1:, 2] -= self._ground_force(q, v, L)[0]
+        if not jac:
+            return R, T, None, ftop
+
+        def scalar_blocks(ab, extra=None):
+            dg = ab[1][:, None, None] * _EYE
+            up = ab[0, 1:][:, None, None] * _EYE
+            lo = ab[2, :-1][:, None, None] * _EYE
+            if extra is not None:
+                dg += extra[0, 1:]
+                up += extra[1, 1:-1]
+                lo += extra[2, 1:-1]
+            return [dg, up, lo]
+
+        A = scalar_blocks(rho_a * L * mb)
+        Bv = scalar_blocks(2.0 * rho_a * Ld * disc.transport, Kv)
+        Cq = scalar_blocks(coefq, Kq)
+        self._aerostat_blocks(t, q, v, a, A, Bv, Cq)
+        self._ground_blocks(q, v, L, Bv, Cq)
+        return R, T, (A, Bv, Cq), ftop
 
     def _blocks(self, t, q, v, a, r, rv, L, Ld, Ldd, K, Cv):
         """Block tridiagonal ``(diag, upper, lower)`` of dR/da, dR/dv, dR/dq."""
@@ -389,6 +567,53 @@ class NonlinearTether:
                 target[0][:-1] -= faa[1:]
                 target[1] -= fab[1:]
                 target[2] -= fba[1:]
+        self._aerostat_blocks(t, q, v, a, A, Bv, Cq)
+        self._ground_blocks(q, v, L, Bv, Cq)
+        del n
+        return A, Bv, Cq
+
+    @property
+    def has_ground_contact(self) -> bool:
+        """True when the penalty ground contact is on."""
+        return self.ground_stiffness_n_m2 > 0.0
+
+    def tributary_length_m(self, L: float) -> np.ndarray:
+        """Unstretched length [m] each free node stands for (half of each adjacent
+        element), at tether length ``L`` [m]."""
+        ell = L * self.mesh.h
+        out = 0.5 * ell.copy()
+        out[:-1] += 0.5 * ell[1:]
+        return out
+
+    def _ground_force(self, q, v, L):
+        """Upward ground force (n,) [N] on the free nodes and the nodes in contact."""
+        z = q[:, 2]
+        inside = z < 0.0
+        w = np.where(inside, self.tributary_length_m(L), 0.0)
+        return w * (-self.ground_stiffness_n_m2 * z - self.ground_damping_n_s_m2 * v[:, 2]), w
+
+    def _ground_blocks(self, q, v, L, Bv, Cq) -> None:
+        if self.has_ground_contact:
+            _, w = self._ground_force(q, v, L)
+            Cq[0][:, 2, 2] += w * self.ground_stiffness_n_m2
+            Bv[0][:, 2, 2] += w * self.ground_damping_n_s_m2
+
+    def ground_energy_j(self, t: float, q) -> float:
+        """Elastic energy [J] of the penalty ground, ``sum 1/2 k ell_j z_j^2`` over the
+        nodes below ``z = 0`` (0 without ground contact)."""
+        q = np.asarray(q, dtype=float).reshape(self.n, 3)
+        return self.energies(t, q, np.zeros_like(q))["ground"]
+
+    def ground_force_n(self, t: float, q, v) -> np.ndarray:
+        """Upward ground force (n,) [N] on each free node (0 off the ground)."""
+        q = np.asarray(q, dtype=float).reshape(self.n, 3)
+        v = np.asarray(v, dtype=float).reshape(self.n, 3)
+        if not self.has_ground_contact:
+            return np.zeros(self.n)
+        return self._ground_force(q, v, self.state_si(t)[0])[0]
+
+    def _aerostat_blocks(self, t, q, v, a, A, Bv, Cq) -> None:
+        """Add the aerostat's mass and load derivatives to the last diagonal blocks."""
         # aerostat: mass, and central differences in its altitude (its loads depend on
         # the position only through it) and its velocity, in one vectorised call
         z = float(q[-1, 2])
@@ -405,8 +630,6 @@ class NonlinearTether:
         Rs, _ = self._aerostat(t, rs, vs, np.tile(a[-1], (8, 1)))
         Cq[0][-1][:, 2] += (Rs[0] - Rs[1]) / (2 * dz)
         Bv[0][-1] += ((Rs[2::2] - Rs[3::2]) / (2 * dvv)).T
-        del n
-        return A, Bv, Cq
 
     # ------------------------------------------------------------------ interface
     def residual(self, t: float, q, v, a) -> np.ndarray:
@@ -433,6 +656,19 @@ class NonlinearTether:
         parts = [cm * A[i] + cg * B[i] + ck * C[i] for i in range(3)]
         return R[1:], blocks_to_banded(*parts), T
 
+    def residual_and_tangent(self, t: float, q, v, a, bilateral: bool = False):
+        """Residual (n, 3) [N], the tangent ``Matrices(dR/da, dR/dv, dR/dq)`` (each banded
+        (11, 3n), SI) and the element tensions [N], one pass (``bilateral`` as
+        :meth:`residual_and_jacobian`)."""
+        R, T, (A, B, C), _ = self._evaluate(t, q, v, a, True, bilateral)
+        return R[1:], Matrices(blocks_to_banded(*A), blocks_to_banded(*B),
+                               blocks_to_banded(*C)), T
+
+    def residual_and_tension(self, t: float, q, v, a, bilateral: bool = False):
+        """Residual (n, 3) [N] and element tensions (n,) [N] (no Jacobian)."""
+        R, T, _, _ = self._evaluate(t, q, v, a, False, bilateral)
+        return R[1:], T
+
     def tangent(self, t: float, q, v, a=None) -> Matrices:
         """``M = dR/da``, ``G = dR/dv``, ``K = dR/dq`` (each banded (11, 3n), SI)."""
         a = np.zeros((self.n, 3)) if a is None else a
@@ -440,8 +676,9 @@ class NonlinearTether:
         return Matrices(blocks_to_banded(*A), blocks_to_banded(*B), blocks_to_banded(*C))
 
     # ---------------------------------------------------------------- diagnostics
-    def diagnostics(self, t: float, q, v, a) -> Diagnostics:
-        """Tensions, winch reaction, winch tension and angle, energies of one state."""
+    def diagnostics(self, t: float, q, v, a, *, with_energies: bool = True) -> Diagnostics:
+        """Tensions, winch reaction, winch tension and angle, energies of one state
+        (``with_energies=False``: ``energies_j`` left empty, for the event checks)."""
         q = np.asarray(q, dtype=float).reshape(self.n, 3)
         v = np.asarray(v, dtype=float).reshape(self.n, 3)
         R, T, _, _ = self._evaluate(t, q, v, a, False)
@@ -460,35 +697,102 @@ class NonlinearTether:
         own = pull + rho_a * Ld * Ld * (1.0 + eps_b) * t0
         Vb = float(own[2])
         angle = math.degrees(math.atan2(math.hypot(own[0], own[1]), own[2]))
-        return Diagnostics(T, pull, float(Tb), Vb, angle, self.energies(t, q, v))
+        return Diagnostics(T, pull, float(Tb), Vb, angle,
+                           self.energies(t, q, v) if with_energies else {})
 
     def energies(self, t: float, q, v) -> dict[str, float]:
-        """Kinetic, gravity, buoyancy, elastic and total energy [J] of a state."""
-        q = np.asarray(q, dtype=float).reshape(self.n, 3)
-        v = np.asarray(v, dtype=float).reshape(self.n, 3)
-        L, _, _ = self.state_si(t)
+        """Energies [J] of a state: ``kinetic`` (frame velocity ``r_t``, with the mass
+        lumping), ``gravity``, ``buoyancy``, ``elastic``, ``ground`` (penalty contact),
+        their ``total``, and ``material_kinetic`` (:meth:`material_kinetic_energy_j`,
+        not in the total)."""
+        q = np.asarray(q, dtype=float).reshape(1, self.n, 3)
+        v = np.asarray(v, dtype=float).reshape(1, self.n, 3)
+        return {k: float(x[0]) for k, x in self.energies_of_states(
+            np.array([float(t)]), q, v).items()}
+
+    def energies_of_states(self, time_s, q, v) -> dict[str, np.ndarray]:
+        """:meth:`energies` of many states at once: ``time_s`` (nt,) [s], positions and
+        velocities (nt, n, 3); each entry (nt,) [J]."""
+        ts = np.asarray(time_s, dtype=float).reshape(-1)
+        nt = ts.size
+        q = np.asarray(q, dtype=float).reshape(nt, self.n, 3)
+        v = np.asarray(v, dtype=float).reshape(nt, self.n, 3)
+        L, Ld, _ = (np.asarray(x, dtype=float).reshape(nt)
+                    for x in self.deployment.state_si(ts))
         p = self.problem
         rho_a = p.tether.mass_per_length_kg_m
-        z = float(q[-1, 2])
-        kin = 0.5 * rho_a * L * float(np.sum(v * fem_matvec(self._mass_basis, v)))
-        kin += 0.5 * self.aerostat_mass_kg(z) * float(v[-1] @ v[-1])
-        # gravity: tether (consistent: int w L z dzeta with linear z) and aerostat
         h = self.mesh.h
-        zz = np.concatenate([[0.0], q[:, 2]])
+        z = q[:, -1, 2]
+        mb = self._mass_basis
+        mv = mb[1][None, :, None] * v
+        mv[:, :-1] += mb[0, 1:][None, :, None] * v[:, 1:]
+        mv[:, 1:] += mb[2, :-1][None, :, None] * v[:, :-1]
+        _, m_gas = p.aerostat_state(z)
+        rho = p.atmosphere.density(z)
+        ae = p.aerostat
+        Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3
+        top_kin = 0.5 * Ma * np.sum(v[:, -1] * v[:, -1], axis=-1)
+        kin = 0.5 * rho_a * L * np.sum(v * mv, axis=(1, 2)) + top_kin
+        # gravity: tether (consistent: int w L z dzeta with linear z) and aerostat
+        zz = np.concatenate([np.zeros((nt, 1)), q[:, :, 2]], axis=1)
         w = p.weight_per_length_n_m
-        grav = w * L * float(np.sum(0.5 * h * (zz[:-1] + zz[1:])))
-        _, m_gas = p.aerostat_state(np.asarray(z))
-        grav += float((p.aerostat.mass_kg + m_gas) * p.gravity_m_s2 * z)
-        zb = 0.5 * z * (_BX + 1.0)
+        grav = w * L * np.sum(0.5 * h * (zz[:, :-1] + zz[:, 1:]), axis=1)
+        grav = grav + (ae.mass_kg + m_gas) * p.gravity_m_s2 * z
+        zb = 0.5 * z[:, None] * (_BX + 1.0)
         B, _ = p.aerostat_state(zb)
-        buoy = -0.5 * z * float(np.sum(_BW * np.asarray(B, dtype=float)))
-        r = np.vstack([np.zeros(3), q])
-        dist = np.linalg.norm(np.diff(r, axis=0), axis=1)
-        eps = np.maximum(dist / (L * h) - 1.0, 0.0)
-        elastic = 0.5 * self._ea * float(np.sum(L * h * eps * eps))
-        total = kin + grav + buoy + elastic
+        buoy = -0.5 * z * np.sum(_BW * np.asarray(B, dtype=float), axis=1)
+        r = np.concatenate([np.zeros((nt, 1, 3)), q], axis=1)
+        d = np.diff(r, axis=1)
+        ell = L[:, None] * h
+        eps = np.maximum(np.linalg.norm(d, axis=-1) / ell - 1.0, 0.0)
+        elastic = 0.5 * self._ea * np.sum(ell * eps * eps, axis=1)
+        ground = np.zeros(nt)
+        if self.has_ground_contact:
+            zg = np.minimum(q[:, :, 2], 0.0)
+            trib = 0.5 * ell.copy()
+            trib[:, :-1] += 0.5 * ell[:, 1:]
+            ground = 0.5 * self.ground_stiffness_n_m2 * np.sum(trib * zg * zg, axis=1)
+        # material velocity V = r_t + c r_zeta at the Gauss points (exact: quadratic)
+        rv = np.concatenate([np.zeros((nt, 1, 3)), v], axis=1)
+        sv = _GS[None, :, None, None]
+        zq = self.mesh.nodes[:-1] + _GS[:, None] * h                    # (nq, ne)
+        cq = (1.0 - zq)[None] * (Ld / L)[:, None, None] / h             # (nt, nq, ne)
+        Vq = (1.0 - sv) * rv[:, None, :-1] + sv * rv[:, None, 1:] + cq[..., None] * d[:, None]
+        mat = 0.5 * rho_a * L * np.sum(_GW[None, :, None] * h * np.sum(Vq * Vq, axis=-1),
+                                       axis=(1, 2)) + top_kin
+        total = kin + grav + buoy + elastic + ground
         return {"kinetic": kin, "gravity": grav, "buoyancy": buoy, "elastic": elastic,
-                "total": total}
+                "ground": ground, "total": total, "material_kinetic": mat}
+
+    def material_kinetic_energy_j(self, t: float, q, v) -> float:
+        """Kinetic energy [J] on the *material* velocity ``V = r_t + c r_zeta``
+        (``c = (1 - zeta) Ldot / L``): ``1/2 int rhoA |V|^2 dsigma`` of the FE fields
+        (exact: 3-point Gauss on the quadratic integrand) plus ``1/2 M_a |r_t|^2`` of the
+        aerostat (``c = 0`` there). The energy the pay-out balance
+        (:meth:`payout_power_w`) is written for; equal to ``energies()["kinetic"]`` at
+        fixed length with consistent mass."""
+        return self.energies(t, q, v)["material_kinetic"]
+
+    def payout_power_w(self, t: float, q, v, a) -> dict[str, float]:
+        """The energy flows [W] at the winch during pay-out.
+
+        ``winch``: the power of the winch tension on the material leaving the winch,
+        ``-T_b Ldot (1 + eps_b)``; ``kinetic_inflow`` ``Ldot 1/2 rhoA Ldot^2 (1 +
+        eps_b)^2`` and ``elastic_inflow`` ``Ldot 1/2 EA eps_b^2``: the energy the new
+        material carries in; ``total`` their sum. ``T_b`` from the winch reaction
+        (:meth:`diagnostics`), ``eps_b = T_b / EA``. With the tether's and aerostat's
+        drag off and no Kelvin-Voigt damping, ``d/dt (material kinetic + gravity +
+        buoyancy + elastic + ground) = total`` for the continuum."""
+        L, Ld, _ = self.state_si(t)
+        d = self.diagnostics(t, q, v, a, with_energies=False)
+        rho_a = self.problem.tether.mass_per_length_kg_m
+        Tb = float(d.winch_tension_n)
+        eps_b = Tb / self._ea
+        winch = -Tb * Ld * (1.0 + eps_b)
+        kin = Ld * 0.5 * rho_a * Ld * Ld * (1.0 + eps_b) ** 2
+        ela = Ld * 0.5 * self._ea * eps_b * eps_b
+        return {"winch": winch, "kinetic_inflow": kin, "elastic_inflow": ela,
+                "total": winch + kin + ela}
 
     # -------------------------------------------------------------- initial state
     def quasi_static_state(self, t: float | None = None, *, guess=None,
@@ -515,11 +819,18 @@ class NonlinearTether:
             g = np.asarray(guess, dtype=float)
             q = (g[1:] if g.shape[0] == self.n + 1 else g).copy()
         cg, cm = Ld / L, Ldd / L
+        # compression allowed until converged (a guess with a slack element has no
+        # lateral stiffness there), then the true slack law, as the time steps do
+        bilateral = True
         for _ in range(max_iter):
-            R, J, _ = self.residual_and_jacobian(t, q, cg * q, cm * q, cm, cg, 1.0)
+            R, J, T = self.residual_and_jacobian(t, q, cg * q, cm * q, cm, cg, 1.0,
+                                                 bilateral)
             dq = solve_banded((KL, KU), J, -R.ravel(), check_finite=False).reshape(-1, 3)
             q = q + dq
             if float(np.max(np.abs(dq))) <= xtol * L:
+                if bilateral and np.any(T < 0.0):
+                    bilateral = False
+                    continue
                 return q, cg * q
         raise InputError(f"quasi-static state at t = {t:g} s: Newton did not converge")
 
@@ -530,6 +841,8 @@ class NonlinearTether:
                 "lumped_mass": int(self.lumped_mass),
                 "axial_stiffness_n": self._ea,
                 "internal_damping_n_s": self.internal_damping_n_s,
+                "ground_stiffness_n_m2": self.ground_stiffness_n_m2,
+                "ground_damping_n_s_m2": self.ground_damping_n_s_m2,
                 "tether_diameter_m": p.tether.diameter_m,
                 "wind": "none" if p.wind is None else p.wind.describe(),
                 "atmosphere": p.atmosphere.describe(),
