@@ -1,0 +1,104 @@
+"""MoorDyn in air against the nonlinear tether, on the same segments (NONLINEAR.md section 7).
+
+With what differs matched (gravity, the tether's air buoyancy, tether drag off, no
+unsteady-wind force, lumped masses) the two codes solve the same discrete equations: a
+lumped line with half-segment weights, elastic segments ``EA eps``, the aerostat's
+buoyancy, weight and drag on the top node. What separates them is MoorDyn's settling
+residual (equilibrium) and the two time integrators' errors (gust response).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import peer_moordyn_air as bench
+
+LENGTH = 1000.0     # m: small cases, so the tests are quick
+SEGMENTS = 5
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return bench.physical_spec()
+
+
+def test_benchmark_skips_without_moordyn(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "moordyn", None)   # makes `import moordyn` fail
+    bench.main()
+    out = capsys.readouterr().out
+    assert out.startswith("skipped: MoorDyn is not installed")
+    assert "pip install -e '.[peers]'" in out
+
+
+def test_matched_gravity_keeps_the_weights_and_the_net_lift(spec):
+    gp, bp = bench.matched_gravity(spec)
+    rho_a, m, g = spec["mass_per_length"], spec["aerostat_mass"], spec["g"]
+    # MoorDyn's tether weight per metre: (rhoA - rho pi d^2 / 4) g
+    md_weight = (rho_a - spec["rho"] * math.pi / 4 * spec["diameter"] ** 2) * g
+    assert rho_a * gp == pytest.approx(md_weight, rel=1e-14)
+    assert bp - m * gp == pytest.approx(spec["buoyancy"] - m * g, rel=1e-14)
+
+
+def test_vertical_lumped_state_balances_every_node(spec):
+    z = bench.vertical_lumped_state(spec, LENGTH, 8)
+    ell = LENGTH / 8
+    tension = spec["ea"] * (np.diff(z) / ell - 1.0)
+    w_node = bench.matched_gravity(spec)[0] * spec["mass_per_length"] * ell
+    np.testing.assert_allclose(np.diff(tension), w_node, rtol=1e-8)
+    _, V = bench.aerostat_forces(spec, 0.0)
+    assert tension[-1] + 0.5 * w_node == pytest.approx(V, rel=1e-12)
+
+
+def test_moordyn_equilibrium_equals_the_fe_equilibrium_on_the_same_segments(spec):
+    """Equilibrium within 1e-4 relative (aerostat position, winch tension).
+
+    Both codes' static equations are the same lumped line, so the difference is MoorDyn's
+    settling residual: it stops when the aerostat moved less than SETTLE_TOL = 1e-8 L in
+    100 s, and the slowest (overdamped pendulum) mode decays with a time constant of
+    order 100 s, leaving of order 1e-8 L. Against the closed form both carry the same
+    second-order discretisation error, far above that.
+    """
+    pytest.importorskip("moordyn")
+    dtm = bench.md_step_limit(spec, LENGTH, SEGMENTS)
+    md, _ = bench.md_equilibrium(spec, LENGTH, SEGMENTS, dtm)
+    td, _ = bench.td_equilibrium(spec, LENGTH, SEGMENTS)
+    assert np.linalg.norm(md.top - td.top) <= 1e-4 * np.linalg.norm(td.top)
+    assert md.winch_tension == pytest.approx(td.winch_tension, rel=1e-4)
+    assert md.first_segment_tension == pytest.approx(td.first_segment_tension, rel=1e-4)
+    # the equal discretisation error against the closed form is visible, and shared
+    cf = bench.closed_form(spec, LENGTH)
+    r_cf = np.array([cf["x_top_m"], 0.0, cf["z_top_m"]])
+    e_md, e_td = np.linalg.norm(md.top - r_cf), np.linalg.norm(td.top - r_cf)
+    assert e_td > 1e3 * np.linalg.norm(md.top - td.top)
+    assert e_md == pytest.approx(e_td, rel=1e-2)
+    # the FE winch reaction is exact for linear elements
+    assert td.winch_tension == pytest.approx(cf["winch_tension_n"], rel=1e-9)
+
+
+def test_gust_response_on_the_same_segments(spec, monkeypatch):
+    """Gust step 10 -> 15 m/s at fixed length: the aerostat paths agree within 1e-3.
+
+    Measure: the largest aerostat displacement difference over the run divided by the
+    response amplitude (the largest displacement from the start). Both start from the
+    same FE equilibrium. MoorDyn's RK4 at its axial step has a lateral time error of order
+    (omega dt)^4 with omega dt below 1e-2; tetherdyn's generalized-alpha holds the local
+    position error to 1e-6 (+ 1e-6 m) per step, some 1e-5 of the amplitude over the run.
+    """
+    pytest.importorskip("moordyn")
+    monkeypatch.setattr(bench, "LENGTH_M", LENGTH)
+    monkeypatch.setattr(bench, "GUST_DURATION_S", 200.0)
+    dtm = bench.md_step_limit(spec, LENGTH, SEGMENTS)
+    start = bench.td_start(spec, "b", SEGMENTS)
+    md = bench.md_track(spec, "b", SEGMENTS, dtm, start)
+    td = bench.td_track(spec, "b", SEGMENTS, 1e-6)
+    np.testing.assert_allclose(md.top[0], td.top[0], atol=1e-9)
+    amplitude = np.max(np.linalg.norm(td.top - td.top[0], axis=1))
+    assert amplitude > 0.05 * LENGTH            # a real response, not a twitch
+    assert np.max(np.linalg.norm(md.top - td.top, axis=1)) <= 1e-3 * amplitude
