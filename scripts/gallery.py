@@ -46,12 +46,14 @@ def curve(src: Path, n: int, label: str, panel: str = "", axes: int | None = Non
     ds = _dataset(src, n)
     if ds is None:
         return None
-    prefix = f"{panel}_" if panel else ""
     for v in ds.data_vars:
         a = ds[v].attrs
-        if (v.startswith(prefix) and v.endswith("_y") and a.get("label") == label
+        if (a.get("panel", "") == panel and a.get("label") == label
                 and (axes is None or int(a.get("axes_index", -1)) == axes)):
-            return ds[v[:-2] + "_x"].values, ds[v].values
+            da = ds[v]
+            if da.ndim == 0:  # a marker line: its position on the axis
+                return np.atleast_1d(da.values), np.atleast_1d(da.values)
+            return da[da.dims[0]].values, da.values
     return None
 
 

@@ -104,7 +104,7 @@ def test_simulate_outputs_from_scenario_and_summary(tmp_path, capsys):
                           "--overwrite"], capsys)
     assert code == 0
     assert sorted(p.name for p in (tmp_path / "out" / "res").iterdir()) == [
-        "a.csv", "a.nc", "a.png"]
+        "a.csv", "a.nc", "a.png", "a_shapes.png"]
 
 
 def test_set_overrides(tmp_path, capsys):

@@ -107,7 +107,8 @@ def test_simulate_writes_under_tetherdyn_out_not_beside_the_scenario(tmp_path, m
     assert code == 0, err
     assert files_under(work) == ["tetherdyn-out/hold/results.csv",
                                  "tetherdyn-out/hold/results.nc",
-                                 "tetherdyn-out/hold/results.png"]
+                                 "tetherdyn-out/hold/results.png",
+                                 "tetherdyn-out/hold/results_shapes.png"]
     assert files_under(src) == ["hold.toml"]
     assert "wrote tetherdyn-out/hold/results.nc" in out
 
@@ -117,11 +118,12 @@ def test_simulate_output_section_names_files_inside_the_output_folder(tmp_path, 
     scen.write_text(HOLD + '\n[output]\ndirectory = "res"\nnetcdf = "a.nc"\ncsv = "a.csv"\n')
     code, _, err = run(["simulate", scen, "-o", tmp_path / "out", "-q"], capsys)
     assert code == 0, err
-    assert files_under(tmp_path / "out") == ["res/a.csv", "res/a.nc"]
+    assert files_under(tmp_path / "out") == ["res/a.csv", "res/a.nc", "res/a_shapes.png"]
     code, _, err = run(["simulate", scen, "-o", tmp_path / "out2", "--plot", "p.svg", "-q"],
                        capsys)
     assert code == 0, err
-    assert files_under(tmp_path / "out2") == ["res/a.csv", "res/a.nc", "res/p.svg"]
+    assert files_under(tmp_path / "out2") == ["res/a.csv", "res/a.nc", "res/a_shapes.png",
+                                              "res/p.svg"]
 
 
 def test_a_file_name_for_the_output_folder_is_refused(tmp_path, capsys):
@@ -146,7 +148,8 @@ def test_packaged_scenario_by_name_from_any_folder(tmp_path, monkeypatch, capsys
                           "deployment.ramp_time_s=5", "-q"], capsys)
     assert code == 0, err
     assert files_under(tmp_path) == ["tetherdyn-out/demo/demo.nc",    # its [output] names
-                                     "tetherdyn-out/demo/demo.png"]
+                                     "tetherdyn-out/demo/demo.png",
+                                     "tetherdyn-out/demo/demo_shapes.png"]
     ds = read_netcdf(tmp_path / "tetherdyn-out/demo/demo.nc")
     assert float(ds["length_m"].values[-1]) == pytest.approx(50.0)
     assert sorted(p.name for p in PACKAGED_DIR.iterdir()) == before
@@ -191,7 +194,19 @@ def test_scenarios_list_show_copy(tmp_path, capsys):
                                                           "example_winch_table.toml"]
     load_scenario(tmp_path / "example_winch_table.toml")     # its table came along
     code, _, err = run(["scenarios", "copy", "example_winch_table", tmp_path], capsys)
-    assert code == 2 and "--force" in err
+    assert code == 2 and "give --overwrite" in err and len(err.strip().splitlines()) == 1
+    mine = tmp_path / "example_winch_table.toml"
+    mine.write_text("# edited\n")
+    for spelling in ("--overwrite", "--force"):        # --force: the hidden old spelling
+        mine.write_text("# edited\n")
+        code, _, err = run(["scenarios", "copy", "example_winch_table", tmp_path, spelling],
+                           capsys)
+        assert code == 0, err
+        assert mine.read_text() == (PACKAGED_DIR / "example_winch_table.toml").read_text()
+    with pytest.raises(SystemExit):
+        main(["scenarios", "copy", "--help"])
+    out = capsys.readouterr().out
+    assert "--overwrite" in out and "--force" not in out
     code, _, _ = run(["scenarios", "copy", "demo", tmp_path / "mine.toml"], capsys)
     assert code == 0 and (tmp_path / "mine.toml").read_text() == (
         PACKAGED_DIR / "demo.toml").read_text()
@@ -305,3 +320,38 @@ def test_stability_of_a_users_scenario(tmp_path, capsys):
     fig = _time_figure(*run_, "deflection", si=True)
     assert "2 m/s" in fig.axes[0].get_title() and "vt = 0," not in fig.axes[0].get_title()
     assert fig.axes[0].get_xlabel() == "time [s]"
+
+
+# ----------------------------------------------------------- the tether's shape
+def test_linear_run_draws_the_tether_shape(tmp_path, capsys):
+    """`simulate` writes NAME_shapes.png for a linear run; the figure draws, from the
+    ground roller (0, 0), the lateral deflection against height at five instants, the
+    first and last output times included: at t = 0 the first mode released with 1 cm
+    at the aerostat of a 100 m tether held at its length (the HOLD scenario)."""
+    from tetherdyn.errors import InputError  # noqa: PLC0415
+    from tetherdyn.plots import deflection_shapes_figure  # noqa: PLC0415
+    scen = tmp_path / "hold.toml"
+    scen.write_text(HOLD)
+    code, out, err = run(["simulate", scen, "-o", tmp_path / "o"], capsys)
+    assert code == 0, err
+    assert f"wrote {tmp_path / 'o' / 'results_shapes.png'}" in out
+    assert (tmp_path / "o" / "results_shapes.png").stat().st_size > 5000
+    ds = read_netcdf(tmp_path / "o" / "results.nc")
+    fig = deflection_shapes_figure(ds)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "lateral deflection [m]"
+    assert ax.get_ylabel() == "height above the ground roller [m]"
+    shapes = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == ds.sizes["node"] + 1]
+    t = ds["time"].values
+    picks = [0, 2, 5, 8, 10]                      # 11 output times, 5 instants
+    assert [ln.get_label() for ln in shapes] == [
+        f"t = {t[i]:.4g} s, L = {float(ds['length_m'][i]):.4g} m" for i in picks]
+    first = shapes[0]
+    np.testing.assert_array_equal(first.get_xdata()[0], 0.0)        # the ground roller
+    np.testing.assert_array_equal(first.get_ydata()[0], 0.0)
+    assert first.get_xdata()[-1] == pytest.approx(0.01, rel=1e-12)  # the released mode
+    np.testing.assert_allclose(first.get_ydata()[1:], 100.0 * ds["zeta"].values)
+    for ln, i in zip(shapes, picks, strict=True):
+        np.testing.assert_array_equal(ln.get_xdata()[1:], ds["deflection_m"].values[i])
+    with pytest.raises(InputError, match="linear run"):
+        deflection_shapes_figure(ds.drop_vars("height_m"))

@@ -1,4 +1,5 @@
-"""Labelled datasets follow the xarray/CF conventions (results, eigen history, sweep).
+"""Labelled datasets follow the xarray/CF conventions (results, eigen history, sweep,
+operating envelope, static equilibrium, forced response, the data of ``reproduce``).
 
 Every dataset the public ``to_dataset`` functions write reopens with
 ``xarray.open_dataset``; its ``time`` dimension is indexed in seconds (``sel`` and
@@ -9,6 +10,8 @@ tetherdyn version and, when given, the scenario's text.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import matplotlib
 
@@ -125,3 +128,131 @@ def test_history_is_prepended_to_a_given_one(tether):
     ds = td.to_dataset(sol, attrs={"history": "earlier step"})
     lines = ds.attrs["history"].split("\n")
     assert len(lines) == 2 and "tetherdyn" in lines[0] and lines[1] == "earlier step"
+
+
+# ------------------------------------------- the other writers: one round trip each
+def _round_trip(ds, path, *, scenario_text: str | None):
+    """Write, reopen with ``xarray.open_dataset``; check the CF attributes, ``units``
+    and ``long_name`` on every variable and coordinate, and that ``ds[var].plot()``
+    labels its axes ``long_name [units]`` (a line, or a colour map for 2-D)."""
+    write_netcdf(ds, path)
+    with xr.open_dataset(path) as back:
+        _check_reopened(back, path.name, scenario_text=scenario_text)
+
+
+def _check_reopened(back, name: str, *, scenario_text: str | None):
+    assert back.attrs["Conventions"] == CONVENTIONS, name
+    assert f"tetherdyn {td.__version__}" in back.attrs["history"], name
+    assert back.attrs["tetherdyn_version"] == td.__version__, name
+    if scenario_text is not None:
+        assert back.attrs["scenario_text"] == scenario_text, name
+    for var in back.variables:
+        attrs = back[var].attrs
+        assert attrs.get("units") is not None, f"{name}: {var} has no units"
+        assert attrs.get("long_name"), f"{name}: {var} has no long_name"
+    plotted = 0
+    try:
+        for var in back.data_vars:
+            da = back[var]
+            if da.dtype.kind != "f" or da.ndim == 0 or not np.isfinite(da.values).any():
+                continue
+            da = da.isel({d: 0 for d in da.dims[2:]})
+            ax = plt.figure().gca()
+            da.plot(ax=ax)
+            labels = [ax.get_xlabel(), ax.get_ylabel()]
+            for label in labels:
+                assert label.endswith("]") and "[" in label, f"{name}: {var}: {labels}"
+            assert f"[{da.attrs['units']}]" in " ".join(labels + [
+                ax.figure.axes[-1].get_ylabel()]), f"{name}: {var}: {labels}"
+            plt.close("all")
+            plotted += 1
+    finally:
+        plt.close("all")
+    assert plotted, f"{name}: nothing to plot"
+
+
+def test_operating_envelope_round_trip(tmp_path):
+    from tetherdyn.operating import operating_envelope  # noqa: PLC0415
+    from tetherdyn.statics import StaticsProblem  # noqa: PLC0415
+    p = StaticsProblem.from_system(td.table1(), axial_stiffness_n=5e7)
+    ds = operating_envelope(p, [0.0, 10.0], [2000.0, 4000.0], mesh=6,
+                            scenario_text=SCENARIO)
+    _round_trip(ds, tmp_path / "envelope.nc", scenario_text=SCENARIO)
+
+
+def test_equilibrium_round_trip(tmp_path):
+    from tetherdyn.statics import StaticsProblem, solve_equilibrium  # noqa: PLC0415
+    from tetherdyn.tethermodel import HorizontalWind  # noqa: PLC0415
+    p = StaticsProblem.from_system(td.table1(), axial_stiffness_n=5e7,
+                                   wind=HorizontalWind.uniform(10.0))
+    ds = solve_equilibrium(p, 3000.0, mesh=6).to_dataset(scenario_text=SCENARIO)
+    _round_trip(ds, tmp_path / "equilibrium.nc", scenario_text=SCENARIO)
+
+
+def test_forced_response_carries_the_scenario_text(tmp_path):
+    from tetherdyn.scenario import forced_response, load_scenario  # noqa: PLC0415
+    sc = load_scenario("fig13_steady_wind").updated({"integrator": {"rtol": 1e-4}})
+    ds = forced_response(sc, mesh=4).to_dataset()
+    text = Path(str(sc.source)).read_text(encoding="utf-8")
+    _round_trip(ds, tmp_path / "forced.nc", scenario_text=text)
+
+
+# Figures of every kind of figure function: one comparison run (4), time runs (8, 12),
+# eigenvalue histories (11), the deployment chart (10), steady wind (13), a gust
+# sweep with its colour map (15); figs 2 and 10 are also checked in test_reproduce.
+REPRODUCED = (4, 8, 10, 11, 12, 13, 15)
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    from tetherdyn.reproduce import reproduce  # noqa: PLC0415
+    out = tmp_path_factory.mktemp("reproduce")
+    records = reproduce(REPRODUCED, out_dir=out, jobs=1, mesh=4, reduced=True,
+                        progress=False)
+    assert [r.status for r in records] == ["ok"] * len(REPRODUCED), records
+    return out, records
+
+
+def test_reproduce_data_files_round_trip(reproduced):
+    from tetherdyn.reproduce import FIGURES, SCENARIO_DIR  # noqa: PLC0415
+    out, records = reproduced
+    for rec in records:
+        text = "\n".join(f"# {name}\n{(SCENARIO_DIR / name).read_text()}"
+                         for name in rec.scenarios)
+        assert rec.data[0] == f"fig{rec.number}.nc"
+        for name in rec.data:
+            with xr.open_dataset(out / name) as back:
+                if name == f"fig{rec.number}.nc":
+                    _check_reopened(back, name, scenario_text=text)
+                    assert back.attrs["title"].startswith(f"tetherdyn reproduce: paper Fig. "
+                                                          f"{rec.number}")
+                    assert list(back["panel"].values) == list(FIGURES[rec.number].panels)
+                else:       # the figure's own results: the CF attributes at least
+                    assert back.attrs["Conventions"] == CONVENTIONS, name
+                    assert "scenario_text" in back.attrs, name
+
+
+def test_reproduce_data_is_tidy(reproduced):
+    """Named dimensions with their coordinate (no ``a0_l0_x`` dumps): each curve is a
+    variable on the abscissa it was plotted against, and the values are those plotted."""
+    out, _ = reproduced
+    with xr.open_dataset(out / "fig8.nc") as ds:
+        for var in ds.data_vars:
+            assert not var.startswith("a0_") and ds[var].ndim <= 2, var
+            for dim in ds[var].dims:
+                assert dim in ds.coords, f"{var}: dimension {dim} has no coordinate"
+        # Fig. 8 (a): the energies against tbar; E = E_K + E_P on the same instants
+        total, kin, pot = (ds[f"{k}_nondim_a"] for k in ("total_e", "kinetic_e_k",
+                                                          "potential_e_p"))
+        assert total.dims == kin.dims == pot.dims == ("tbar_a",)
+        np.testing.assert_allclose(total, kin + pot, rtol=1e-12, atol=1e-15)
+        assert ds["tbar_a"].attrs["units"] == "1" and "t c / L0" in ds["tbar_a"].attrs[
+            "long_name"]
+    with xr.open_dataset(out / "fig15.nc") as ds:
+        surface = [v for v in ds.data_vars if ds[v].ndim == 2]
+        assert len(surface) == 1
+        da = ds[surface[0]]
+        assert da.attrs["units"] == "m" and ds[da.dims[1]].attrs["units"] == "s"
+        # the colour map's time axis is the sweep's output times (seconds)
+        with xr.open_dataset(out / "fig15_results.nc") as res:
+            np.testing.assert_allclose(ds[da.dims[1]].values, res["time"].values)

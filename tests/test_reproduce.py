@@ -26,13 +26,13 @@ def _png_size(path: Path) -> tuple[int, int]:
 
 
 def _curve(ds: xr.Dataset, label: str, panel: str = ""):
-    """``(x, y)`` of the plotted line with legend entry ``label`` (in panel ``panel``)."""
-    prefix = f"{panel}_" if panel else ""
-    names = [v for v in ds.data_vars if v.startswith(prefix) and v.endswith("_y")
-             and ds[v].attrs.get("label") == label]
+    """``(x, y)`` of the plotted line with legend entry ``label`` (in panel ``panel``):
+    the curve's values and the coordinate of its one dimension."""
+    names = [v for v in ds.data_vars if ds[v].ndim == 1
+             and ds[v].attrs.get("panel") == panel and ds[v].attrs.get("label") == label]
     assert names, f"no curve labelled {label!r} in panel {panel!r}"
-    y = names[0]
-    return ds[y[:-2] + "_x"].values, ds[y].values
+    da = ds[names[0]]
+    return da[da.dims[0]].values, da.values
 
 
 def _run(tmp_path: Path, *args: str) -> dict:
@@ -97,13 +97,13 @@ def test_registry_names_every_figure_of_the_paper():
 
 def _curves(ds: xr.Dataset, panel: str):
     """Every plotted line ``(x, y, attrs)`` of panel ``panel`` (all panels for "")."""
-    prefix = f"{panel}_" if panel else ""
     out = []
     for v in ds.data_vars:
-        if v.startswith(prefix) and v.endswith("_y") and v[:-2] + "_x" in ds:
-            x, y = ds[v[:-2] + "_x"].values, ds[v].values
+        da = ds[v]
+        if da.ndim == 1 and (not panel or da.attrs.get("panel") == panel):
+            x, y = da[da.dims[0]].values, da.values
             if x.size >= 5 and np.all(np.isfinite(x)) and np.all(np.isfinite(y)):
-                out.append((x, y, dict(ds[v].attrs)))
+                out.append((x, y, dict(da.attrs)))
     return out
 
 
@@ -133,8 +133,7 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     h = 1.0 / n
     lc = lambda vt: s.Ft * (1.0 - vt**2)                                    # noqa: E731
     lfe = lambda vt: s.Ft * (1.0 - vt**2 * (1 - h + h * h / 3)) / (1 - h / 2)  # noqa: E731
-    panels = sorted({v.split("_")[0] for v in ds.data_vars if len(v.split("_")[0]) == 1})
-    pa = _curves(ds, panels[0] if panels else "")
+    pa = _curves(ds, "")                  # one figure: every curve of its four axes
     ident = lambda r: r                                                     # noqa: E731
     si_rate = lambda r: s.rate_to_nondim(r)                                 # noqa: E731
     # (a) t*(vt) = (l* - 1) / vt: nondimensional, or seconds against m/s
@@ -145,7 +144,7 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     assert (_matches(pa, ident, t_fe) or _matches(pa, si_rate, t_fe, (s.time_scale,))), \
         f"no {n}-element boundary t*(vt) in panel a"
     # (b) the safe elevation of the Table 1 system, l* L0 (m or km, or nondimensional)
-    pb = _curves(ds, panels[1] if len(panels) > 1 else "")
+    pb = pa
     scales = (1.0, s.reference_length, s.reference_length / 1e3)
     assert (_matches(pb, ident, lc, scales) or _matches(pb, si_rate, lc, scales)), \
         "no continuum safe elevation h*(vt) for F_b = 500 kN in panel b"

@@ -25,13 +25,11 @@ import xarray as xr
 
 from . import fem
 from .errors import InputError
-from .plots import new_figure
-from .results import atomic_path, netcdf_attrs, write_netcdf
+from .results import atomic_path, cf_attrs, netcdf_attrs, write_netcdf
 from .statics import Equilibrium, StaticsProblem, grounded_state, solve_equilibrium
 from .tethermodel import HorizontalWind
 
-__all__ = ["LIMITS", "operating_envelope", "plot_envelope", "plot_equilibrium",
-           "write_envelope"]
+__all__ = ["LIMITS", "operating_envelope", "write_envelope"]
 
 LIMITS = ("none", "touchdown", "working_load", "min_elevation", "lift_exhausted")
 """Limit codes (index = the integer stored in the dataset)."""
@@ -84,7 +82,7 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
                        profile: HorizontalWind | None = None,
                        reference_altitude_m: float = 10.0, direction_deg: float = 270.0,
                        mesh: fem.Mesh | int = 30, min_elevation_deg: float = 0.0,
-                       callback=None) -> xr.Dataset:
+                       callback=None, scenario_text: str | None = None) -> xr.Dataset:
     """Equilibria over ``wind_speeds_m_s`` x ``lengths_m`` [m/s, m] as an xarray Dataset.
 
     ``problem``'s own wind is replaced: a uniform wind of each speed from
@@ -94,6 +92,9 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
     :data:`LIMITS`); per wind speed: ``max_altitude_m`` (highest altitude with no limit
     met, NaN if none), ``first_limit`` and ``first_limit_length_m``.
     ``callback(wind_speed, fraction)`` is called after each wind speed (progress).
+    Global attributes: :func:`tetherdyn.results.cf_attrs` (CF-1.10, history, version,
+    and the scenario file's text when ``scenario_text`` is given), then the wind, lift,
+    atmosphere and limits used.
     """
     U = np.asarray(wind_speeds_m_s, dtype=float)
     Ls = np.asarray(lengths_m, dtype=float)
@@ -162,8 +163,10 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
             "length": var(("length",), Ls, "m", "unstretched tether length"),
         },
     )
+    ds.attrs.update(cf_attrs("tetherdyn operating envelope",
+                             created_by="tetherdyn.operating.operating_envelope",
+                             scenario_text=scenario_text))
     ds.attrs.update(netcdf_attrs({
-        "Conventions": "CF-1.10", "title": "tetherdyn operating envelope",
         "wind": "uniform" if profile is None else profile.describe(),
         "direction_deg_meteorological": direction_deg,
         "min_elevation_deg": min_elevation_deg, "n_elements": mesh.n,
@@ -172,74 +175,6 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
         "atmosphere": problem.atmosphere.describe(),
     }))
     return ds
-
-
-def plot_envelope(ds: xr.Dataset, *, title: str | None = None):
-    """Altitude against wind speed: one line per length, the limits marked, the ceiling bold.
-
-    Returns the matplotlib figure (save it with :func:`tetherdyn.plots.save_figure`).
-    """
-    fig, ax = new_figure(width=6.4, height=4.0)
-    U = ds["wind_speed"].values
-    alt = ds["altitude_m"].values / 1e3
-    lim = ds["limit"].values
-    for j in range(ds.sizes["length"]):
-        ax.plot(U, alt[:, j], color="0.75", lw=0.7)
-    markers = {1: ("v", "touchdown"), 2: ("x", "working load"), 3: ("s", "min elevation"),
-               4: ("o", "lift exhausted")}
-    for code, (m, label) in markers.items():
-        i, j = np.nonzero(lim == code)
-        if i.size:
-            ax.scatter(U[i], alt[i, j], marker=m, s=12, label=label, zorder=3)
-    ax.plot(U, ds["max_altitude_m"].values / 1e3, color="k", lw=2.0,
-            label="highest altitude within limits")
-    ax.set_xlabel(f"wind speed [{ds['wind_speed'].attrs.get('units', 'm/s')}]")
-    ax.set_ylabel("aerostat altitude [km]")
-    if title:
-        ax.set_title(title)
-    ax.legend(fontsize=7)
-    return fig
-
-
-def plot_equilibrium(eq: Equilibrium, *, title: str | None = None):
-    """The tether shape: altitude [km] against horizontal distance from the winch [km].
-
-    The aerostat is marked with its altitude and blow-by, the winch with the tether's
-    angle from vertical; beyond touchdown the grounded part lies on ``z = 0`` and the
-    touchdown point is marked. Equal scales on both axes (the true shape). Returns the
-    matplotlib figure.
-    """
-    fig, ax = new_figure(width=6.4, height=4.4)
-    r = eq.position_m
-    x = np.hypot(r[:, 0], r[:, 1]) / 1e3
-    z = r[:, 2] / 1e3
-    ax.plot(x, z, color="C0", lw=1.5, label=f"tether, L = {eq.length_m:.6g} m")
-    ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.plot([x[-1]], [z[-1]], "o", color="C3", ms=8,
-            label=f"aerostat: {eq.altitude_m / 1e3:.4g} km, blow-by {eq.blow_by_m:.4g} m")
-    top = max(float(z.max()), 1e-3)
-    span = max(float(x.max()), top)
-    # winch angle: a dashed vertical and the tangent at the winch
-    ax.plot([0.0, 0.0], [0.0, 0.25 * top], ls="--", color="0.4", lw=0.8)
-    a = np.radians(eq.winch_angle_deg)
-    ax.plot([0.0, 0.25 * top * np.sin(a)], [0.0, 0.25 * top * np.cos(a)], color="C1", lw=1.2,
-            label=f"winch: {eq.winch_angle_deg:.3g} deg from vertical, "
-                  f"{eq.winch_tension_n / 1e3:.4g} kN")
-    if eq.touchdown and eq.touchdown_length_m is not None:
-        ground = (eq.length_m - eq.touchdown_length_m) > 0
-        if ground:
-            k = int(np.argmax(eq.sigma_m <= eq.touchdown_length_m))
-            ax.plot([x[k]], [z[k]], "v", color="k",
-                    label=f"touchdown (L = {eq.touchdown_length_m:.6g} m)")
-    ax.set_xlim(-0.05 * span, 1.1 * span)
-    ax.set_ylim(-0.03 * top, 1.1 * top)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("horizontal distance from the winch [km]")
-    ax.set_ylabel("altitude [km]")
-    if title:
-        ax.set_title(title)
-    ax.legend(fontsize=7, loc="upper left")
-    return fig
 
 
 def write_envelope(ds: xr.Dataset, path: str | Path) -> Path:

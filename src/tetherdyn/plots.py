@@ -8,6 +8,7 @@ output file). Other modules add their own figure functions on these two helpers.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib as mpl
@@ -28,7 +29,7 @@ __all__ = [
     "plot_simulation", "plot_tip", "plot_energies",
     "comparison_figures", "plot_envelope", "plot_frequency", "plot_mode_shape", "plot_energy",
     "chart_figure", "eigenvalue_figure", "sweep_figure", "case_study_figure",
-    "nonlinear_ascent_figure",
+    "nonlinear_ascent_figure", "deflection_shapes_figure",
 ]
 
 STYLE: dict[str, object] = {
@@ -172,7 +173,7 @@ def plot_frequency(c: Comparison, ax) -> None:
     ax.plot(c.t_modal, c.wkb_modal.mean_frequency, ":", color="C1", lw=1.6,
             label="paper's mean frequency psibar")
     ax.set_xlabel(_TBAR)
-    ax.set_ylabel("first natural frequency (per unit tbar)")
+    ax.set_ylabel("natural frequency w1 (per tbar)")
     ax.legend(fontsize=7)
 
 
@@ -243,8 +244,10 @@ def chart_figure(ds: xr.Dataset, *, title: str | None = None):
     ax[0, 1].set(xlabel="rate vt", ylabel="h* / L0", title="(b) maximum safe elevation")
     ax[1, 0].set(xlabel="critical time t* [h]", ylabel="rate [m/s]")
     ax[1, 1].set(xlabel="rate [m/s]", ylabel="maximum safe elevation [km]")
-    ax[0, 1].legend(title=f"solid: {ds.attrs.get('n_elements')} elements, dashed: continuum",
-                    fontsize=7, title_fontsize=7)
+    # in (a), right of the boundary the curves run along the time axis: the upper right
+    # corner is empty, where in (b) every curve spans the width
+    ax[0, 0].legend(title=f"solid: {ds.attrs.get('n_elements')} elements, dashed: continuum",
+                    fontsize=7, title_fontsize=7, loc="upper right")
     if title:
         fig.suptitle(title)
     return fig
@@ -329,8 +332,8 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
             _thin_ticks(a)
     if length_axis:
         _length_axis(ax[0], t, history.length_m)
-    if title:
-        fig.suptitle(title)
+    if title:  # a long verdict wraps within the figure's width
+        fig.suptitle(textwrap.fill(title, width=72))
     return fig
 
 
@@ -560,4 +563,34 @@ def tether_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
     ax.set_ylim(bottom=0.0)
     ax.legend(fontsize=7, loc="lower right")
     ax.set_title(title or "tether shapes (nonlinear model)", fontsize=9)
+    return fig
+
+
+def deflection_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
+    """Tether shapes of a linear run (:func:`tetherdyn.results.to_dataset`): height
+    above the ground roller [m] against the lateral deflection [m] at ``instants``
+    equally spaced output times (the first and last included); the roller (height 0,
+    no deflection) starts each shape and a dot marks the aerostat. A run of several
+    cases draws the first."""
+    if "deflection_m" not in ds or "height_m" not in ds or "time" not in ds.coords:
+        raise InputError("deflection_shapes_figure: expects a linear run's dataset "
+                         "(deflection_m and height_m on time, node)")
+    y = ds["deflection_m"]
+    if "case" in y.dims:
+        y = y.isel(case=0)
+    y = np.asarray(y.transpose("time", "node").values, dtype=float)
+    z = np.asarray(ds["height_m"].transpose("time", "node").values, dtype=float)
+    t = np.asarray(ds["time"].values, dtype=float)
+    picks = np.unique(np.linspace(0, t.size - 1, max(1, int(instants))).round().astype(int))
+    fig, ax = new_figure(width=5.6, height=4.4)
+    for i in picks:
+        line, = ax.plot(np.r_[0.0, y[i]], np.r_[0.0, z[i]], lw=1.0,
+                        label=f"t = {t[i]:.4g} s, L = {float(ds['length_m'][i]):.4g} m")
+        ax.plot([y[i, -1]], [z[i, -1]], "o", color=line.get_color(), ms=4)
+    ax.axvline(0.0, color="0.6", lw=0.6, ls=":")
+    ax.set_xlabel("lateral deflection [m]")
+    ax.set_ylabel("height above the ground roller [m]")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title or "tether shapes (linear model)", fontsize=9)
     return fig

@@ -8,9 +8,13 @@ processes and writes, for each figure ``N`` into the output directory:
 
 * ``figN.png`` (or one ``figNx.png`` per panel ``x`` when the figure function draws the
   panels separately) - the image;
-* ``figN.nc`` - every curve, point set and surface that was plotted (NetCDF, one pair of
-  variables per curve, labelled with the axis labels and legend entries), so the
-  numbers behind each picture can be checked without reading pixels;
+* ``figN.nc`` - every curve, point set and colour map that was plotted, as a tidy
+  CF-1.10 dataset (:func:`plotted_data`: one dimension per abscissa, named after it,
+  with its coordinate; one variable per curve, named after its legend entry and unit,
+  with ``units`` and ``long_name``; marker lines such as critical times as scalars),
+  so the numbers behind each picture can be checked without reading pixels;
+* ``figN_results.nc`` - for the figures whose function returns one, the labelled
+  results it computed (deployment chart, sweep, forced response, case study);
 * ``manifest.json`` - for every figure: files, wall time [s], status and message.
 
 A figure function takes the scenario path (or list of paths, in panel order) and
@@ -45,15 +49,14 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import xarray as xr
-from matplotlib.collections import PathCollection, PolyCollection, QuadMesh
+from matplotlib.collections import PathCollection, QuadMesh
 from matplotlib.figure import Figure
-from matplotlib.image import AxesImage
 
 from .errors import InputError
 from .paper import figures
 from .plots import save_figure
 from .progress import progress_bar
-from .results import atomic_path, write_netcdf
+from .results import atomic_path, cf_attrs, write_netcdf
 from .threads import limit_worker_threads
 
 __all__ = [
@@ -239,66 +242,200 @@ def scenario_files(number: int, directory: Path | None = None) -> list[Path]:
 
 
 # --------------------------------------------------------------------- plotted data
-def plotted_data(fig, *, figure: str = ""):
-    """Every curve, point set, image and mesh plotted in ``fig``, as an ``xarray.Dataset``.
+_UNIT = re.compile(r"\[([^\]]*)\]")
+_KNOWN_AXES = {  # axis label -> (name, units, long_name)
+    "time [s]": ("time", "s", "time", "time"),
+    "time tbar = t c / L0": ("tbar", "1", "nondimensional time tbar = t c / L0", "tbar"),
+    "tbar": ("tbar", "1", "nondimensional time tbar = t c / L0", "tbar"),
+    "z = x / L": ("zeta", "1", "position along the tether z = x / L", "zeta"),
+    "rate vt": ("rate_nondim", "1", "nondimensional deployment rate vt = (dL/dt) / c",
+                "rate"),
+    "critical time tbar*": ("critical_time_nondim", "1",
+                            "nondimensional critical time tbar* = t* c / L0",
+                            "critical_time"),
+}
 
-    Axes ``i`` (in ``fig.axes`` order) and artist ``j`` give variables ``a{i}_l{j}_x``
-    and ``a{i}_l{j}_y`` for lines (``_s{j}`` for scatter offsets, ``_m{j}`` for
-    pcolormesh/image values with their ``x``/``y`` coordinates, ``_p{j}`` for 3-D
-    surface vertices). Each variable carries ``axes_title``, ``xlabel``, ``ylabel`` and
-    ``label`` (legend entry) attributes, so tests can pick curves by meaning.
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^0-9a-z]+", "_", text.lower()).strip("_")
+
+
+def _quantity(label: str, fallback: str) -> tuple[str, str, str, str]:
+    """``(name, units, long_name, base)`` of an axis label ``"long name [unit]"``: the
+    name is the base with the unit (:func:`_units_slug`); a label without a unit is
+    nondimensional (units ``"1"``, name ending ``_nondim``)."""
+    text = " ".join(str(label).split())
+    if text in _KNOWN_AXES:
+        return _KNOWN_AXES[text]
+    m = _UNIT.search(text)
+    units = m.group(1).strip() if m else "1"
+    long_name = _UNIT.sub("", text).strip() or fallback
+    base = _slug(long_name.split("=")[0]) or _slug(fallback) or "value"
+    return f"{base}_{_units_slug(units)}", units, long_name, base
+
+
+def _legend(artist) -> str:
+    label = str(artist.get_label() or "")
+    return "" if label.startswith("_") else label
+
+
+def _label_of(ax, parent, which: str) -> str:
+    """The x or y label of ``ax``, else of an axes sharing that axis, else (x only) the
+    parent's: twin axes carry no label of the shared axis, an inset axes none of the
+    time axis it shares with its parent (its ordinate is named by its title)."""
+    label = getattr(ax, f"get_{which}label")()
+    if label:
+        return label
+    shared = ax.get_shared_x_axes() if which == "x" else ax.get_shared_y_axes()
+    for other in shared.get_siblings(ax):
+        if getattr(other, f"get_{which}label")():
+            return getattr(other, f"get_{which}label")()
+    return parent.get_xlabel() if which == "x" and parent is not ax else ""
+
+
+def _colorbar_label(mappable) -> str:
+    cb = getattr(mappable, "colorbar", None)
+    if cb is None:
+        return ""
+    return cb.ax.get_ylabel() or cb.ax.get_xlabel()
+
+
+def _unique(name: str, taken) -> str:
+    out, k = name, 2
+    while out in taken:
+        out, k = f"{name}_{k}", k + 1
+    return out
+
+
+def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = None,
+                 attrs: Mapping[str, object] | None = None):
+    """Every curve, point set and colour map plotted in ``figs``, as a tidy, labelled
+    ``xarray.Dataset``.
+
+    ``figs`` is a figure or a sequence of ``(panel, figure)`` pairs (panel ``""`` for a
+    figure drawn whole). The quantity on each axis is read from its label (``"name
+    [unit]"``; a label without a unit is nondimensional and its name ends ``_nondim``,
+    nondimensional time is ``tbar``, time in seconds ``time``). Curves of one panel
+    plotted against the same abscissa values share one dimension, named after the
+    abscissa (``time``, ``tbar``, ``zeta``, ... with ``_<panel>`` for a figure drawn
+    panel by panel, and a count for a second set of values) with the abscissa as its
+    coordinate; each curve is a variable named after its legend entry (else the
+    ordinate) and unit, e.g. ``fe_envelope_nondim_a`` (the ordinate joins the name
+    when the legend entry repeats on another axes). Vertical and horizontal marker
+    lines (critical times, gust frequencies) are scalar variables in the units of their
+    axis. A colour map is a 2-D variable on its two axes' coordinates. Every variable and coordinate
+    has ``units`` and ``long_name``, and ``panel``, ``label`` (legend entry),
+    ``axes_index``, ``axes_title``, ``xlabel`` and ``ylabel`` attributes, so a curve
+    can be picked by meaning. ``panels`` (letter -> what it shows) gives the ``panel``
+    coordinate; ``title`` and ``attrs`` the dataset's attributes (:func:`results.cf_attrs`).
     """
-    data = {}
+    pairs = [("", figs)] if isinstance(figs, Figure) else list(figs)
+    data: dict[str, xr.Variable] = {}
+    coords: dict[str, xr.Variable] = {}
+    grids: dict[tuple, str] = {}
 
-    def attrs(ax, artist):
-        return {"axes_index": i, "axes_title": ax.get_title() or "",
-                "xlabel": ax.get_xlabel() or "", "ylabel": ax.get_ylabel() or "",
-                "label": str(artist.get_label() or "")}
+    def axis(panel, quantity, values) -> str:
+        """The dimension of an abscissa (one per distinct array and panel)."""
+        name, units, long_name, _ = quantity
+        key = (panel, name, values.tobytes())
+        if key not in grids:
+            dim = _unique(f"{name}_{panel}" if panel else name, set(data) | set(coords))
+            coords[dim] = xr.Variable(dim, values, {"units": units, "long_name": long_name})
+            grids[key] = dim
+        return grids[key]
 
-    for i, ax in enumerate(fig.axes):
-        for j, line in enumerate(ax.get_lines()):
-            xy = np.asarray(line.get_xydata(), dtype=float)
-            if xy.size == 0:
-                continue
-            dim = f"a{i}_l{j}_n"
-            a = attrs(ax, line)
-            data[f"a{i}_l{j}_x"] = xr.Variable(dim, xy[:, 0], a)
-            data[f"a{i}_l{j}_y"] = xr.Variable(dim, xy[:, 1], a)
-            z = getattr(line, "get_data_3d", None)
-            if z is not None:
-                data[f"a{i}_l{j}_z"] = xr.Variable(dim, np.asarray(z()[2], float), a)
-        for j, coll in enumerate(ax.collections):
-            a = attrs(ax, coll)
-            if isinstance(coll, QuadMesh):
-                vals = np.ma.filled(np.ma.asarray(coll.get_array(), dtype=float), np.nan)
-                coords = np.asarray(coll.get_coordinates(), dtype=float)
-                ny, nx = coords.shape[0] - 1, coords.shape[1] - 1
-                if vals.size == ny * nx:
-                    dims = (f"a{i}_m{j}_row", f"a{i}_m{j}_col")
-                    data[f"a{i}_m{j}"] = xr.Variable(dims, vals.reshape(ny, nx), a)
-                    cx = 0.25 * (coords[:-1, :-1] + coords[1:, :-1] + coords[:-1, 1:]
-                                 + coords[1:, 1:])
-                    data[f"a{i}_m{j}_x"] = xr.Variable(dims, cx[..., 0], a)
-                    data[f"a{i}_m{j}_y"] = xr.Variable(dims, cx[..., 1], a)
-            elif isinstance(coll, PathCollection):
-                off = np.asarray(coll.get_offsets(), dtype=float)
-                if off.size:
-                    dim = f"a{i}_s{j}_n"
-                    data[f"a{i}_s{j}_x"] = xr.Variable(dim, off[:, 0], a)
-                    data[f"a{i}_s{j}_y"] = xr.Variable(dim, off[:, 1], a)
-            elif hasattr(coll, "_vec") and isinstance(coll, PolyCollection):
-                vec = np.asarray(coll._vec, dtype=float)  # 3-D surface vertices (4, N)
-                dims = (f"a{i}_p{j}_xyzw", f"a{i}_p{j}_n")
-                data[f"a{i}_p{j}"] = xr.Variable(dims, vec, a)
-        for j, im in enumerate(ax.images):
-            if isinstance(im, AxesImage):
-                vals = np.ma.filled(np.ma.asarray(im.get_array(), dtype=float), np.nan)
-                if vals.ndim == 2:
-                    a = attrs(ax, im)
-                    a["extent"] = list(map(float, im.get_extent()))
-                    data[f"a{i}_i{j}"] = xr.Variable((f"a{i}_i{j}_row", f"a{i}_i{j}_col"),
-                                                     vals, a)
-    return xr.Dataset(data, attrs={"figure": figure})
+    def add(base, var_attrs, dims, values, qualified=None):
+        """Add a variable named ``base``; when taken, ``qualified`` (the name with its
+        ordinate, e.g. ``im_lambda_mode_1``), then a count."""
+        taken = set(data) | set(coords)
+        if base in taken and qualified is not None:
+            base = qualified
+        name = _unique(base, taken)
+        data[name] = xr.Variable(dims, values, var_attrs)
+
+    for panel, fig in pairs:
+        index = 0
+        for parent in fig.axes:
+            for ax in (parent, *getattr(parent, "child_axes", ())):
+                if getattr(ax, "_colorbar", None) is not None \
+                        or not (ax.get_lines() or ax.collections):
+                    continue
+                xq = _quantity(_label_of(ax, parent, "x"), "abscissa")
+                yq = _quantity(_label_of(ax, parent, "y"), ax.get_title() or "value")
+                sfx = f"_{panel}" if panel else ""
+                where = {"panel": panel, "axes_index": index,
+                         "axes_title": ax.get_title() or parent.get_title() or "",
+                         "xlabel": _label_of(ax, parent, "x"),
+                         "ylabel": _label_of(ax, parent, "y")}
+                index += 1
+                curves = [(line, np.asarray(line.get_xydata(), dtype=float))
+                          for line in ax.get_lines()]
+                curves += [(c, np.asarray(c.get_offsets(), dtype=float))
+                           for c in ax.collections if isinstance(c, PathCollection)]
+                for artist, xy in curves:
+                    if xy.size == 0:
+                        continue
+                    label = _legend(artist)
+                    stem = _slug(label) or yq[3]
+                    mark = _slug(label) or f"{xq[3]}_marker"
+                    a = {**where, "label": label}
+                    trans = artist.get_transform()
+                    if xy.shape[0] == 2 and xy[0, 0] == xy[1, 0] \
+                            and trans.contains_branch_seperately(ax.transData)[0] \
+                            and not trans.contains_branch_seperately(ax.transData)[1]:
+                        _, units, long_name, _ = xq          # a vertical marker line
+                        add(f"{mark}_{_units_slug(units)}{sfx}",
+                            {**a, "units": units, "long_name": label or long_name,
+                             "marker": "vertical line"}, (), xy[0, 0])
+                        continue
+                    if xy.shape[0] == 2 and xy[0, 1] == xy[1, 1] \
+                            and trans.contains_branch_seperately(ax.transData)[1] \
+                            and not trans.contains_branch_seperately(ax.transData)[0]:
+                        _, units, long_name, _ = yq          # a horizontal marker line
+                        add(f"{_slug(label) or yq[3] + '_marker'}_{_units_slug(units)}{sfx}",
+                            {**a, "units": units, "long_name": label or long_name,
+                             "marker": "horizontal line"}, (), xy[0, 1])
+                        continue
+                    dim = axis(panel, xq, xy[:, 0])
+                    long_name = f"{yq[2]} ({label})" if label else yq[2]
+                    add(f"{stem}_{_units_slug(yq[1])}{sfx}",
+                        {**a, "units": yq[1], "long_name": long_name}, (dim,), xy[:, 1],
+                        qualified=f"{yq[3]}_{stem}_{_units_slug(yq[1])}{sfx}" if label
+                        else None)
+                for coll in ax.collections:
+                    if not isinstance(coll, QuadMesh):
+                        continue
+                    vals = np.ma.filled(np.ma.asarray(coll.get_array(), dtype=float),
+                                        np.nan)
+                    cxy = np.asarray(coll.get_coordinates(), dtype=float)
+                    ny, nx = cxy.shape[0] - 1, cxy.shape[1] - 1
+                    if vals.size != ny * nx:
+                        continue
+                    mid = 0.25 * (cxy[:-1, :-1] + cxy[1:, :-1] + cxy[:-1, 1:] + cxy[1:, 1:])
+                    xdim = axis(panel, xq, mid[0, :, 0])
+                    ydim = axis(panel, yq, mid[:, 0, 1])
+                    zq = _quantity(_colorbar_label(coll), "colour value")
+                    add(f"{zq[0]}{sfx}", {**where, "label": _legend(coll), "units": zq[1],
+                                         "long_name": zq[2]},
+                        (ydim, xdim), vals.reshape(ny, nx))
+    letters = list(panels or {})
+    if letters:
+        coords["panel"] = xr.Variable("panel", letters,
+                                      {"units": "1", "long_name": "panel of the figure"})
+        coords["panel_description"] = xr.Variable(
+            "panel", [str(panels[k]) for k in letters],
+            {"units": "1", "long_name": "what the panel shows"})
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(attrs or {})
+    if title:
+        ds.attrs.setdefault("title", title)
+    return ds
+
+
+def _units_slug(units: str) -> str:
+    """The suffix a variable name takes for ``units`` (``"m/s"`` -> ``"m_s"``;
+    nondimensional ``"1"`` -> ``"nondim"``)."""
+    return "nondim" if units in ("1", "") else _slug(units)
 
 
 def _figure_lists(result) -> tuple[list[tuple[str, object]], object]:
@@ -383,21 +520,24 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         if mesh is not None and "mesh" not in inspect.signature(func).parameters:
             rec.message = "the figure function has no mesh option: scenario meshes used"
         figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
-        parts = []
         for suffix, fig in figs:
             name = f"{spec.stem}{suffix}.png"
             save_figure(fig, out / name)
             rec.images.append(name)
-            ds_fig = plotted_data(fig, figure=f"{spec.stem}{suffix}")
-            parts.append(_prefixed(ds_fig, suffix) if suffix else ds_fig)
-            plt.close(fig)
-        ds = xr.merge(parts, combine_attrs="drop_conflicts") if parts else xr.Dataset()
-        ds.attrs.update(figure=spec.stem, title=spec.title, target=rec.target,
-                        scenarios=", ".join(rec.scenarios), mesh=-1 if mesh is None else mesh,
-                        reduced=int(reduced))
+        text = "\n".join(f"# {p.name}\n{p.read_text()}" for p in scen)
+        ds = plotted_data(figs, panels=spec.panels, attrs={
+            **cf_attrs(f"tetherdyn reproduce: paper Fig. {spec.number}, {spec.title}",
+                       created_by="tetherdyn.reproduce", scenario_text=text),
+            "figure": spec.stem, "target": rec.target, "scenarios": ", ".join(rec.scenarios),
+            "mesh": -1 if mesh is None else mesh, "reduced": int(reduced)})
+        plt.close("all")
         write_netcdf(ds, out / f"{spec.stem}.nc")
         rec.data.append(f"{spec.stem}.nc")
         if dataset is not None:
+            # the CF attributes every dataset carries, where the figure's results lack them
+            dataset.attrs = {**cf_attrs(f"tetherdyn reproduce: results of paper Fig. "
+                                        f"{spec.number}", created_by="tetherdyn.reproduce",
+                                        scenario_text=text), **dataset.attrs}
             write_netcdf(dataset, out / f"{spec.stem}_results.nc")
             rec.data.append(f"{spec.stem}_results.nc")
         rec.status = "ok"
@@ -413,11 +553,6 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         plt.close("all")
     rec.seconds = time.perf_counter() - t0
     return rec
-
-
-def _prefixed(ds, suffix: str):
-    return ds.rename({name: f"{suffix}_{name}" for name in ds.variables}).rename_dims(
-        {d: f"{suffix}_{d}" for d in ds.dims if not d.startswith(f"{suffix}_")})
 
 
 @contextlib.contextmanager

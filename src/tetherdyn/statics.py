@@ -63,7 +63,7 @@ from . import exact, fem
 from .aerodynamics import sphere_drag, tether_drag
 from .atmosphere import MIN_ALTITUDE_M, AtmosphereModel, ConstantAtmosphere
 from .errors import InputError, require_finite, require_positive
-from .results import netcdf_attrs
+from .results import cf_attrs, netcdf_attrs
 from .system import System
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
 
@@ -626,8 +626,12 @@ class Equilibrium:
         """Number of elements (or intervals of the continuum samples)."""
         return self.tension_n.size
 
-    def to_dataset(self, attrs: dict | None = None) -> xr.Dataset:
-        """The equilibrium as an ``xarray.Dataset`` (CF-1.10; units, long_name)."""
+    def to_dataset(self, attrs: dict | None = None, *,
+                   scenario_text: str | None = None) -> xr.Dataset:
+        """The equilibrium as an ``xarray.Dataset``: every variable and coordinate with
+        ``units`` and ``long_name``; the global attributes of
+        :func:`tetherdyn.results.cf_attrs` (CF-1.10, history, version and, when given,
+        the scenario file's text ``scenario_text``), then ``attrs``."""
         import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
         def v(dims, data, units, long_name):
             import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
@@ -662,14 +666,19 @@ class Equilibrium:
                                "tether touches the ground (1) or not (0)"),
             },
             coords={
-                "node": np.arange(self.position_m.shape[0]),
-                "element": np.arange(self.tension_n.size),
-                "component": ["x", "y", "z"],
+                "node": v(("node",), np.arange(self.position_m.shape[0]), "1",
+                          "node index from the aerostat (0) to the winch"),
+                "element": v(("element",), np.arange(self.tension_n.size), "1",
+                             "element index from the aerostat (0) to the winch"),
+                "component": v(("component",), ["x", "y", "z"], "1",
+                               "Cartesian component (x east, y north, z up)"),
                 "sigma_m": v(("node",), self.sigma_m, "m",
                              "unstretched arclength from the aerostat"),
             },
         )
-        meta = {"Conventions": "CF-1.10", "title": "tetherdyn static equilibrium",
+        meta = {**cf_attrs("tetherdyn static equilibrium",
+                           created_by="tetherdyn.statics.Equilibrium.to_dataset",
+                           scenario_text=scenario_text),
                 "method": self.method, "rate_m_s": self.rate_m_s,
                 "acceleration_m_s2": self.acceleration_m_s2,
                 "touchdown_length_m": self.touchdown_length_m,

@@ -26,13 +26,17 @@ def register(sub) -> None:
         description=(
             "Regenerate every figure of the paper from the scenario files, in parallel "
             "over figures. Writes figN.png (or figNa.png, figNb.png, ... per panel), "
-            "figN.nc with the plotted data, and manifest.json into the output folder."
+            "figN.nc with the plotted data (a CF dataset: one variable per curve, named "
+            "after its legend entry and unit, on the coordinate of its abscissa), "
+            "figN_results.nc with the computed results for Figs. 10 and 13-17, and "
+            "manifest.json into the output folder."
         ),
         epilog=OUTPUT_RULE,
     )
     p.add_argument("--figure", "-f", type=int, nargs="+", metavar="N", dest="figures",
                    help="paper figure number(s) to make (default: all, 2-17)")
-    add_output_option(p, "figN.png (figNa.png, ... per panel), figN.nc, manifest.json",
+    add_output_option(p, "figN.png (figNa.png, ... per panel), figN.nc, figN_results.nc, "
+                         "manifest.json",
                       default="reproduce")
     p.add_argument("--jobs", "-j", type=int, default=None, metavar="J",
                    help="worker processes (default: number of CPUs)")

@@ -34,7 +34,10 @@ def register(sub) -> None:
     cp.add_argument("dest", nargs="?", type=Path, default=Path("."), metavar="DEST",
                     help="file (NAME.toml when DEST is a folder) or folder (default: the "
                          "current folder)")
-    cp.add_argument("--force", action="store_true", help="overwrite existing files")
+    cp.add_argument("--overwrite", action="store_true", dest="overwrite",
+                    help="replace existing files (without it an existing file is an error)")
+    cp.add_argument("--force", action="store_true", dest="overwrite",
+                    help=argparse.SUPPRESS)  # the earlier spelling, kept as a hidden alias
     cp.set_defaults(func=run_copy)
 
 
@@ -93,19 +96,20 @@ def companion_files(path: Path) -> list[str]:
 
 def run_copy(args: argparse.Namespace) -> int:
     """Copy the scenario (and its tables, beside it) to DEST."""
+    from ..results import atomic_path  # noqa: PLC0415 - not on the start-up path
     src = packaged(args.name)
     dest = args.dest / src.name if args.dest.is_dir() else args.dest
     if dest.suffix != ".toml":
         raise InputError(f"{dest}: a scenario file ends in .toml (or give a folder)")
     pairs = [(src, dest)] + [(src.parent / rel, dest.parent / rel)
                              for rel in companion_files(src)]
-    if not args.force:
+    if not args.overwrite:
         for _, d in pairs:
             if d.exists():
-                raise InputError(f"{d} exists; --force overwrites it")
+                raise InputError(f"{d} exists; give --overwrite to replace it")
     for s, d in pairs:
-        d.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(s, d)
+        with atomic_path(d) as tmp:  # whole or not at all; links and devices refused
+            shutil.copyfile(s, tmp)
         print(f"wrote {d}")
     if find_scenario(args.name) == src:
         print(f"edit it, then e.g.: tetherdyn check {dest}")
