@@ -18,10 +18,13 @@ SRC = Path(__file__).resolve().parents[1] / "src" / PACKAGE
 
 NUMERICS = {"banded", "fem", "system", "deployment", "integrate", "stability", "initial",
             "rom", "wind", "exact", "envelope", "tables", "errors", "results", "planning",
-            "model", "qep", "atmosphere", "lift", "aerodynamics", "tethermodel", "statics"}
+            "model", "qep", "atmosphere", "lift", "aerodynamics", "tethermodel", "statics",
+            "kernels", "nlkernels", "threads", "limits", "nonlinear", "nlintegrate",
+            "nlstability", "profiles", "ensemble", "operating", "windcharts"}
 """The numerical core: it computes, and knows nothing of scenario files or figures."""
 
-UPPER = {"scenario", "plots", "progress", "cli", "commands", "reproduce", "report", "paper"}
+UPPER = {"scenario", "plots", "windplots", "shapes3d", "casefigures", "progress", "cli",
+         "commands", "reproduce", "report", "paper"}
 """Modules (and packages, with their submodules) that the numerics must not import."""
 
 

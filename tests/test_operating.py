@@ -7,11 +7,12 @@ import pytest
 
 from tetherdyn import table1
 from tetherdyn.errors import InputError
-from tetherdyn.operating import LIMITS, operating_envelope, plot_envelope, write_envelope
+from tetherdyn.operating import LIMITS, operating_envelope, write_envelope
 from tetherdyn.results import read_netcdf
 from tetherdyn.statics import StaticsProblem, solve_equilibrium
 from tetherdyn.tethermodel import HorizontalWind
 from tetherdyn.wind import RepresentativeProfile
+from tetherdyn.windplots import envelope_figure
 
 S = table1()
 L_STAR = S.net_lift / (S.tether_mass_per_length * S.gravity)
@@ -55,7 +56,7 @@ def test_dataset_files_and_figure(envelope, tmp_path):
     np.testing.assert_allclose(back["altitude_m"], ds["altitude_m"])
     csv = write_envelope(ds, tmp_path / "env.csv").read_text().splitlines()
     assert csv[0].startswith("wind_speed,length,altitude_m") and len(csv) == 1 + 18
-    fig = plot_envelope(ds)
+    fig = envelope_figure(ds)
     assert fig.axes[0].get_ylabel().startswith("aerostat altitude")
     with pytest.raises(InputError):
         write_envelope(ds, tmp_path / "env.xlsx")

@@ -23,8 +23,10 @@ at ``F / (rhoA g)``. (With the aerostat's drag on, its climb drag lowers both by
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -37,12 +39,12 @@ from .fem import discretize
 from .lift import FixedLift
 from .nlstability import LIMITS, deployment_limits
 from .nonlinear import NonlinearTether
-from .results import cf_attrs, netcdf_attrs
+from .results import atomic_path, cf_attrs, netcdf_attrs
 from .statics import StaticsProblem
 from .system import System
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
 
-__all__ = ["paper_problem", "wind_deployment_chart", "wind_chart_figure"]
+__all__ = ["paper_problem", "wind_deployment_chart", "write_wind_chart_csv"]
 
 
 def paper_problem(system: System, *, axial_stiffness_n: float = math.inf,
@@ -224,36 +226,29 @@ def wind_deployment_chart(
     return ds
 
 
-_MARKERS = {"touchdown": "v", "effective_winch_tension": "o", "eigenvalue": "x",
-            "working_load": "s", "elevation_angle": "^", "no_state": "d", "none": "."}
-
-
-def wind_chart_figure(ds: xr.Dataset, *, title: str | None = None):
-    """Safe ceiling [km] against rate, one panel per buoyancy, one colour per wind
-    speed; the marker says which limit sets each point."""
-    from .plots import new_figure  # noqa: PLC0415 - matplotlib loaded when drawing
-
-    nb = ds.sizes["buoyancy"]
-    fig, ax = new_figure(ncols=nb, width=max(4.0, 3.6 * nb), sharex=True)
-    axes = np.atleast_1d(ax)
-    v = ds["rate"].values
-    for i, fb in enumerate(ds["buoyancy"].values):
-        a = axes[i]
-        for j, speed in enumerate(ds["wind_speed"].values):
-            c = f"C{j}"
-            ce = ds["ceiling_m"].values[i, j] / 1e3
-            a.plot(v, ce, c, label=f"{speed:g} m/s")
-            for m in range(v.size):
-                lim = str(ds["limit"].values[i, j, m])
-                a.plot(v[m], ce[m], c, marker=_MARKERS.get(lim, "."), ls="none")
-        a.set(xlabel="rate [m/s]", ylabel="safe ceiling (tether length) [km]",
-              title=f"F_b = {fb / 1e3:g} kN")
-    handles = [a for a in axes[0].get_lines() if not a.get_label().startswith("_")]
-    axes[0].legend(handles=handles, title="wind", fontsize=7, title_fontsize=7)
-    used = sorted({str(x) for x in np.ravel(ds["limit"].values)})
-    axes[-1].text(0.02, 0.02, "markers: " + ", ".join(
-        f"{_MARKERS.get(n, '.')} {n.replace('_', ' ')}" for n in used),
-        transform=axes[-1].transAxes, fontsize=6)
-    if title:
-        fig.suptitle(title)
-    return fig
+def write_wind_chart_csv(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write a chart in wind (:func:`wind_deployment_chart`) as a tidy CSV: one row per
+    buoyancy, wind speed and rate, with the ceiling, the limit that sets it and each
+    limit's own length; the attributes as ``#`` lines first."""
+    names = LIMITS
+    dest = Path(path)
+    with atomic_path(dest) as tmp, tmp.open("w", newline="") as fh:
+        for key, value in ds.attrs.items():
+            if key in ("history", "scenario_text"):
+                value = str(value).splitlines()[0] if value else ""
+            fh.write(f"# {key} = {value}\n")
+        w = csv.writer(fh)
+        w.writerow(["buoyancy_n", "wind_speed_m_s", "rate_m_s", "ceiling_m",
+                    "ceiling_altitude_m", "ceiling_time_s", "limit", "kind"]
+                   + [f"{n}_length_m" for n in names])
+        for i, fb in enumerate(ds["buoyancy"].values):
+            for j, u in enumerate(ds["wind_speed"].values):
+                for m, v in enumerate(ds["rate"].values):
+                    w.writerow([repr(float(fb)), repr(float(u)), repr(float(v))]
+                               + [repr(float(ds[n].values[i, j, m])) for n in
+                                  ("ceiling_m", "ceiling_altitude_m", "ceiling_time_s")]
+                               + [str(ds["limit"].values[i, j, m]),
+                                  str(ds["kind"].values[i, j, m])]
+                               + [repr(float(ds[f"{n}_length_m"].values[i, j, m]))
+                                  for n in names])
+    return dest
