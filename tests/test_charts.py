@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 import tetherdyn as td
-from tetherdyn import charts, exact
+from tetherdyn import charts, exact, windcharts
 from tetherdyn import stability as st
 from tetherdyn.cli import main
+from tetherdyn.commands import chart as chart_cmd
 from tetherdyn.errors import InputError
 from tetherdyn.results import read_netcdf
 from tetherdyn.scenario import scenario_from_dict
@@ -136,3 +137,102 @@ def test_stability_analysis_uses_the_lumping_of_the_run():
         ref = st.eigenvalues(td.Tether(dep, 8, lumped_mass=lumped), hist.time_s, 2)
         same = np.allclose(hist.lam_nondim, ref.lam_nondim, rtol=1e-12, atol=0)
         assert same == lumped
+
+
+def test_chart_dataset_carries_the_cf_attributes():
+    ds = charts.deployment_chart(S, [1.0, 2.0], [500e3], 10)
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert "created by tetherdyn" in ds.attrs["history"]
+    assert "deployment chart" in ds.attrs["title"]
+
+
+NONLINEAR_PAPER = """\
+# the paper's physics in the nonlinear model: no aerostat or tether drag, no added
+# mass, constant density, fixed lift, inextensible tether
+[model]
+kind = "nonlinear"
+limit_samples = 8
+
+[system]
+preset = "table1"
+reference_length_m = 1000.0
+
+[wind]
+profile = "uniform"
+speed_m_s = 5.0
+drag_coefficient = 0.0
+added_mass_coefficient = 0.0
+
+[deployment]
+kind = "constant_rate"
+rate_m_s = 1.2
+target_length_m = 2000.0
+
+[mesh]
+elements = 10
+
+[stability]
+modes = 3
+"""
+
+
+def test_wind_chart_command_in_still_air_equals_todays_chart(tmp_path, capsys, monkeypatch):
+    """`tetherdyn chart` of a nonlinear scenario, zero wind: the eigenvalue crossing is
+    the FE divergence length and the ceiling (effective winch tension) the continuum
+    one. Inextensible penalty EA ~ 9e12: the tension is quantised at about 2e-3 N, some
+    5e-5 m of length (test_nlstability), so 1e-8 relative."""
+    path = tmp_path / "paper_nl.toml"
+    path.write_text(NONLINEAR_PAPER)
+    out = tmp_path / "out"
+    rates, fbs = [0.6, 1.2], [450e3, 500e3]
+    assert main(["chart", str(path), "-o", str(out), "--wind-speed", "0", "--rates", "2",
+                 "--rate-min", "0.6", "--rate-max", "1.2", "--buoyancy", "450kN",
+                 "500kN"]) == 0
+    text = capsys.readouterr().out
+    for name in ("wind_chart.csv", "wind_chart.nc", "wind_chart.png"):
+        assert f"wrote {out / name}" in text
+    ds = read_netcdf(out / "wind_chart.nc")
+    ref = charts.deployment_chart(td.table1(reference_length=1000.0), rates, fbs,
+                                  elements=10)
+    np.testing.assert_allclose(ds["eigenvalue_length_m"].values[:, 0],
+                               ref["fe_elevation"].values, rtol=1e-8)
+    np.testing.assert_allclose(ds["ceiling_m"].values[:, 0],
+                               ref["continuum_elevation"].values, rtol=1e-8)
+    assert np.all(ds["limit"].values == "effective_winch_tension")
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    for name in ds.data_vars:
+        assert ds[name].attrs.get("units") and ds[name].attrs.get("long_name"), name
+    rows = [ln for ln in (out / "wind_chart.csv").read_text().splitlines()
+            if not ln.startswith("#")]
+    assert rows[0].startswith("buoyancy_n,wind_speed_m_s,rate_m_s,ceiling_m")
+    assert len(rows) == 1 + 2 * 1 * 2
+    assert float(rows[1].split(",")[3]) == ds["ceiling_m"].values[0, 0, 0]
+    # an existing file is refused before the chart is computed
+    (out / "wind_chart.nc").unlink()
+
+    def never(*args, **kwargs):
+        raise AssertionError("the chart was computed although wind_chart.csv exists")
+
+    monkeypatch.setattr(windcharts, "wind_deployment_chart", never)
+    assert main(["chart", str(path), "-o", str(out), "--wind-speed", "0"]) == 2
+    assert "wind_chart.csv exists" in capsys.readouterr().err
+    assert not (out / "wind_chart.nc").exists()
+
+
+def test_wind_options_need_the_nonlinear_model(tmp_path, capsys):
+    assert main(["chart", "-o", str(tmp_path), "--wind-speed", "5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "[model] kind" in err
+    assert not tmp_path.joinpath("chart.nc").exists()
+
+
+def test_chart_refuses_an_existing_file_before_computing(tmp_path, capsys, monkeypatch):
+    (tmp_path / "chart.png").write_text("earlier")
+
+    def never(*args, **kwargs):
+        raise AssertionError("the chart was computed although chart.png exists")
+
+    monkeypatch.setattr(chart_cmd, "deployment_chart", never)
+    assert main(["chart", "-o", str(tmp_path), "--rates", "3"]) == 2
+    assert "chart.png exists" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chart.png"]

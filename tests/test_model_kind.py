@@ -76,8 +76,9 @@ def test_simulate_nonlinear_matches_direct_call(tmp_path, capsys, direct):
 
 def test_simulate_nonlinear_refuses_csv(tmp_path, capsys):
     assert main(["simulate", NAME, "-o", str(tmp_path), "--csv"]) != 0
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "no CSV" in err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("tetherdyn: error:") and "no CSV" in err[-1]
+    assert all(line.startswith("tetherdyn: warning:") for line in err[:-1])
     assert not list(tmp_path.iterdir())
 
 

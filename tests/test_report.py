@@ -21,7 +21,9 @@ import pytest
 from tetherdyn import __version__
 from tetherdyn.cli import main
 from tetherdyn.exact import divergence_length, fe_divergence_length
+from tetherdyn.nlstability import deployment_limits
 from tetherdyn.report import Report, Verdict, build_report, render_html
+from tetherdyn.scenario import load_scenario
 from tetherdyn.system import table1
 
 CHROMIUM = "/usr/bin/chromium"
@@ -302,3 +304,30 @@ def test_report_of_a_packaged_scenario_text_and_layout(chromium, tmp_path, monke
         assert tops == sorted(tops) and len(tops) == 6
         assert all(0 < w <= lay["viewport"] for w, _ in lay["imgWidths"])
         assert all(nat > 0 for _, nat in lay["imgWidths"])
+
+
+def test_nonlinear_scenario_report_names_the_first_limit(tmp_path, capsys):
+    """[model] kind = "nonlinear": the verdict is the first limit of the deflected state
+    (here the working load, lowered below the winch tension), as `tetherdyn stability`
+    finds it; the figures are the run's series and its shapes in 2D and 3D."""
+    text = (SCENARIOS / "nonlinear_ascent.toml").read_text()
+    path = tmp_path / "low_load.toml"
+    path.write_text(text.replace("working_load_n = 456e3", "working_load_n = 300e3"))
+    assert main(["report", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 0
+    page = (tmp_path / "out" / "low_load_report.html").read_text()
+    sc = load_scenario(path)
+    model = sc.build_nonlinear()
+    vd = deployment_limits(model, k=sc["stability"]["modes"],
+                           samples=sc["model"]["limit_samples"])
+    assert vd.limit == "working_load"
+    t0 = model.horizon_s[0]
+    assert "<strong>UNSTABLE</strong>" in page
+    assert html.escape(f"Working load at t* = {vd.time_s - t0:.1f} s") in page
+    assert "<th>First limit met</th><td class=\"num\">working load</td>" in page
+    assert page.count('<figure id="figure-') == 3
+    assert "Tether shapes in 3D" in page
+    assert "small-angle range of the linear model" not in page
+    # the same scenario with its own working load: nothing met, a plain STABLE
+    assert main(["report", "nonlinear_ascent", "-o", str(tmp_path / "ok"), "--quiet"]) == 0
+    page = (tmp_path / "ok" / "nonlinear_ascent_report.html").read_text()
+    assert "<strong>STABLE</strong>" in page and "No limit met" in page

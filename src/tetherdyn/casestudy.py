@@ -34,7 +34,7 @@ from .atmosphere import ConstantAtmosphere, StandardAtmosphere
 from .errors import InputError, require_positive
 from .lift import ConstantVolumeLift, FixedLift, sphere_volume
 from .model import TipLoad
-from .results import netcdf_attrs
+from .results import cf_attrs, netcdf_attrs
 from .scenario import ForcedResponse, Scenario, _prepare, _run_forced, load_scenario
 from .statics import StaticsProblem, grounded_state, solve_equilibrium
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
@@ -42,6 +42,9 @@ from .wind import TableProfile
 
 __all__ = [
     "CaseStudy",
+    "NonlinearCaseStudy",
+    "nonlinear_case_study",
+    "case_study_problem",
     "run_case_study",
     "case_study_path",
     "case_study_tether",
@@ -194,7 +197,22 @@ class CaseStudy:
                 "continuum_critical_length_m": self.continuum.length_m}
         info.update(self.info)
         ds.attrs.update(netcdf_attrs(info))
+        cf = cf_attrs(f"tetherdyn {self.name}: forced response in wind, eigenvalue "
+                      "history and verdict (linear model)",
+                      created_by="tetherdyn.casestudy.run_case_study",
+                      scenario_text=_scenario_text(self.forced.scenario))
+        cf.pop("history")  # the run's own history line stays
+        ds.attrs.update(cf)
         return ds
+
+
+def _scenario_text(scenario) -> str | None:
+    """The text of the scenario's file (None for a scenario not read from a file)."""
+    path = Path(str(scenario.source))
+    try:
+        return path.read_text() if path.is_file() else None
+    except OSError:
+        return None
 
 
 def _load_case(which) -> tuple[Scenario, str]:
@@ -414,9 +432,10 @@ class NonlinearAscent:
         }
         ds = xr.Dataset(data, coords=coords)
         tl = self.problems[0].tether
-        attrs = {"Conventions": "CF-1.10", "case": self.name,
-                 "title": "tetherdyn: case study ascent, nonlinear quasi-static equilibrium",
-                 "method": self.method, "tether_axial_stiffness_n": tl.axial_stiffness_n,
+        attrs = {**cf_attrs("tetherdyn: case study ascent, nonlinear quasi-static "
+                            "equilibrium", created_by="tetherdyn.casestudy.nonlinear_ascent"),
+                 "case": self.name, "method": self.method,
+                 "tether_axial_stiffness_n": tl.axial_stiffness_n,
                  "tether_diameter_m": tl.diameter_m,
                  "tether_normal_drag_coefficient": tl.normal_drag_coefficient,
                  "tether_tangential_drag_coefficient": tl.tangential_drag_coefficient,
@@ -491,6 +510,44 @@ class NonlinearAscent:
                     f"{ref - td.touchdown_length_m:.0f} m ({lab})" for lab, td in tds)
                     + " before the continuum L*")
         return "\n".join(lines)
+
+
+def case_study_problem(system, wind: HorizontalWind | None, model, *, atmosphere: str = "isa",
+                       tether: TetherLine | None = None,
+                       drag_coefficient: float | None = None,
+                       gas_fill_altitude_m: float = 0.0) -> tuple[StaticsProblem, str]:
+    """The nonlinear physics of a case study and a one-line description.
+
+    ``system`` the linear scenario's :class:`~tetherdyn.system.System`, ``wind`` the
+    steady horizontal wind, ``model`` its aerodynamic model (the aerostat's drag
+    coefficient unless ``drag_coefficient`` [-] is given, and its added-mass
+    coefficient), ``tether`` default :func:`case_study_tether`. ``atmosphere``:
+
+    * ``"paper"``: constant air density (the system's) and fixed buoyancy ``F_b``;
+    * ``"isa"``: the ICAO standard atmosphere and a constant-volume helium sphere of the
+      system's radius filled at ``gas_fill_altitude_m`` [m] and sealed (the aerostat
+      mass is then the hull and payload without the gas).
+    """
+    tl = case_study_tether(system.tether_mass_per_length) if tether is None else tether
+    cd = model.drag_coefficient if drag_coefficient is None else drag_coefficient
+    drag = ConstantDrag(cd)
+    if atmosphere == "paper":
+        ae = Aerostat(system.aerostat_mass, system.radius, FixedLift(system.buoyancy),
+                      drag, model.added_mass_coefficient)
+        return (StaticsProblem(tl, ae, wind, ConstantAtmosphere(system.air_density),
+                               system.gravity),
+                f"constant density {system.air_density:g} kg/m^3, fixed lift "
+                f"{system.buoyancy / 1e3:g} kN")
+    if atmosphere == "isa":
+        isa = StandardAtmosphere()
+        vol = sphere_volume(system.radius)
+        lift = ConstantVolumeLift.filled_at(vol, gas_fill_altitude_m, isa)
+        ae = Aerostat(system.aerostat_mass, system.radius, lift, drag,
+                      model.added_mass_coefficient)
+        return (StaticsProblem(tl, ae, wind, isa, system.gravity),
+                f"ISA, constant-volume helium sphere r {system.radius:g} m (gas "
+                f"{lift.gas_mass_kg / 1e3:.1f} t, full at {gas_fill_altitude_m:g} m)")
+    raise InputError(f"unknown atmosphere {atmosphere!r}; choose paper or isa")
 
 
 def _ascent_inputs(which):
@@ -662,28 +719,13 @@ def nonlinear_ascent(which, *, lengths_m=None, step_m: float = 500.0,
     tl = case_study_tether(system.tether_mass_per_length) if tether is None else tether
     cd = model.drag_coefficient if aerostat_drag_coefficient is None \
         else aerostat_drag_coefficient
-    drag = ConstantDrag(cd)
     problems, descs = [], []
     for atm in atmospheres:
-        if atm == "paper":
-            ae = Aerostat(system.aerostat_mass, system.radius, FixedLift(system.buoyancy),
-                          drag, model.added_mass_coefficient)
-            problems.append(StaticsProblem(tl, ae, hw, ConstantAtmosphere(system.air_density),
-                                           system.gravity))
-            descs.append(f"constant density {system.air_density:g} kg/m^3, fixed lift "
-                         f"{system.buoyancy / 1e3:g} kN")
-        elif atm == "isa":
-            isa = StandardAtmosphere()
-            vol = sphere_volume(system.radius)
-            lift = ConstantVolumeLift.filled_at(vol, gas_fill_altitude_m, isa)
-            ae = Aerostat(system.aerostat_mass, system.radius, lift, drag,
-                          model.added_mass_coefficient)
-            problems.append(StaticsProblem(tl, ae, hw, isa, system.gravity))
-            descs.append(f"ISA, constant-volume helium sphere r {system.radius:g} m (gas "
-                         f"{lift.gas_mass_kg / 1e3:.1f} t, full at {gas_fill_altitude_m:g} m)")
-        else:
-            raise InputError(f"nonlinear ascent: unknown atmosphere {atm!r}; choose paper "
-                             "or isa")
+        p, desc = case_study_problem(system, hw, model, atmosphere=atm, tether=tl,
+                                     drag_coefficient=cd,
+                                     gas_fill_altitude_m=gas_fill_altitude_m)
+        problems.append(p)
+        descs.append(desc)
     rows, limits, tds, t_tds = [], [], [], []
     for p in problems:
         st, lim, td, t_td = _sweep(p, Ls, times, rates, accels, mesh_n, payout, refine)
@@ -717,3 +759,276 @@ def nonlinear_ascent(which, *, lengths_m=None, step_m: float = 500.0,
                            info={"wind": "none" if hw is None else hw.describe(),
                                  "payout_terms": int(bool(payout)), "refine": refine,
                                  "gas_fill_altitude_m": gas_fill_altitude_m})
+
+
+# ================================================ the case studies with the nonlinear model
+NONLINEAR_EVENTS = ("touchdown", "slack")
+"""Events that stop the nonlinear re-run of a case study. The working load is not one:
+a constant-volume sphere filled at sea level pulls more than the working load while the
+tether is short, so it is reported as the period it is exceeded instead."""
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearCaseStudy:
+    """A case study re-run with the nonlinear model, beside the linear model's run.
+
+    ``solution`` the :class:`~tetherdyn.nlintegrate.NonlinearSolution` of the ascent
+    (from the quasi-static state in the steady wind at the start; stopped at touchdown
+    or slack), ``limits`` the :class:`~tetherdyn.nlstability.DeploymentVerdict` of the
+    deflected state along the deployment (first limit met, each limit's time and
+    length), ``linear`` the linear :class:`CaseStudy` (None when not run),
+    ``description`` the physics in one line. Times in seconds on the deployment's clock.
+    """
+
+    name: str
+    solution: object
+    limits: object
+    description: str
+    linear: CaseStudy | None = None
+    info: dict = field(default_factory=dict)
+    scenario_text: str | None = None
+
+    @property
+    def working_load_n(self) -> float | None:
+        """The tether's working load [N] (None if not set)."""
+        return self.solution.model.problem.tether.working_load_n
+
+    def max_tension_n(self) -> np.ndarray:
+        """Largest tension along the tether (elements and winch) at each output [N]."""
+        sol = self.solution
+        return np.maximum(np.max(sol.tension_n, axis=1), sol.winch_tension_n)
+
+    def working_load_exceeded_s(self) -> tuple[float, float] | None:
+        """``(first, last)`` output times [s] at which the largest tension exceeds the
+        working load (None if it never does, or no working load is set)."""
+        wl = self.working_load_n
+        if wl is None:
+            return None
+        over = np.flatnonzero(self.max_tension_n() > wl)
+        if not over.size:
+            return None
+        t = self.solution.time_s
+        return float(t[over[0]]), float(t[over[-1]])
+
+    def summary(self) -> str:
+        """The "nonlinear model" block of ``tetherdyn case-study``."""
+        sol, vd = self.solution, self.limits
+        m = sol.model
+        tl = m.problem.tether
+        ea = "inextensible" if tl.inextensible else f"EA {tl.axial_stiffness_n / 1e6:g} MN"
+        r = sol.aerostat_position_m
+        blow = np.hypot(r[:, 0], r[:, 1])
+        lines = [f"{self.name}, nonlinear model ({self.description}; tether {ea}, d "
+                 f"{1e3 * tl.diameter_m:g} mm; {m.n} elements, generalized-alpha):"]
+        if sol.status == 0:
+            end = "reached the end of the deployment"
+        elif sol.event is not None:
+            end = f"stopped by {sol.event.replace('_', ' ')} at t = {sol.event_time_s:.0f} s"
+        else:
+            end = f"failed: {sol.message}"
+        lines.append(f"  run: {end}; at t = {sol.time_s[-1]:.0f} s (L = "
+                     f"{sol.length_m[-1]:.0f} m) altitude {r[-1, 2]:.0f} m, blow-by "
+                     f"{blow[-1]:.0f} m, winch tension {sol.winch_tension_n[-1] / 1e3:.0f} "
+                     f"kN at {sol.winch_angle_deg[-1]:.1f} deg from vertical")
+        pts = []
+        for Ls in (2000.0, 4000.0, 6000.0, 8000.0):
+            if Ls > sol.length_m[-1]:
+                break
+            j = int(np.argmin(np.abs(sol.length_m - Ls)))
+            pts.append(f"{sol.length_m[j] / 1e3:.3g} km: z {r[j, 2]:.0f} m, blow-by "
+                       f"{blow[j]:.0f} m, {sol.winch_tension_n[j] / 1e3:.0f} kN")
+        if pts:
+            lines.append("    at L = " + "; ".join(pts))
+        wl = self.working_load_exceeded_s()
+        if wl is not None:
+            lines.append(f"    working load {self.working_load_n / 1e3:g} kN exceeded from "
+                         f"t = {wl[0]:.0f} s to {wl[1]:.0f} s (largest tension "
+                         f"{np.max(self.max_tension_n()) / 1e3:.0f} kN)")
+        lines.append(f"  first limit of the deflected state: {vd.message}")
+        lin = self.linear
+        if lin is not None:
+            sl = lin.forced.solution
+            lines.append(f"  linear model: {lin.verdict}")
+            t_cmp = min(float(sl.time_s[-1]), float(sol.time_s[-1]))
+            jl = int(np.searchsorted(sl.time_s, t_cmp, side="right") - 1)
+            jn = int(np.searchsorted(sol.time_s, t_cmp, side="right") - 1)
+            off = abs(float(sl.tip_deflection_m[jl, 0]))
+            lines.append(f"    at t = {t_cmp:.0f} s: aerostat offset {off:.0f} m (linear) "
+                         f"against blow-by {blow[jn]:.0f} m and altitude "
+                         f"{r[jn, 2]:.0f} m (nonlinear)")
+        return "\n".join(lines)
+
+    def to_dataset(self):
+        """Both runs side by side on the ``time`` of the deployment's output grid (NaN
+        where a run has ended), the limits of the deflected state on ``limit``; CF-1.10
+        (:func:`tetherdyn.results.cf_attrs`)."""
+        import xarray as xr  # noqa: PLC0415 - as the other results
+
+        from .results import time_coords  # noqa: PLC0415
+
+        sol, vd, lin = self.solution, self.limits, self.linear
+        dep = sol.model.deployment
+        grid = _comparison_times(self)
+        L, v, _ = dep.state_si(grid)
+
+        def var(dims, data, units, long_name):
+            return xr.Variable(dims, np.asarray(data, dtype=float),
+                               {"units": units, "long_name": long_name})
+
+        r = sol.aerostat_position_m
+        data = {
+            "length_m": var(("time",), L, "m", "unstretched tether length L(t)"),
+            "rate_m_s": var(("time",), v, "m s-1", "pay-out rate dL/dt"),
+            "nonlinear_altitude_m": var(("time",), _on(grid, sol.time_s, r[:, 2]), "m",
+                                        "aerostat altitude, nonlinear model"),
+            "nonlinear_blow_by_m": var(("time",), _on(grid, sol.time_s,
+                                                      np.hypot(r[:, 0], r[:, 1])),
+                                       "m", "aerostat blow-by (horizontal distance from "
+                                       "the winch), nonlinear model"),
+            "nonlinear_winch_tension_n": var(("time",), _on(grid, sol.time_s,
+                                                            sol.winch_tension_n), "N",
+                                             "winch tension, nonlinear model"),
+            "nonlinear_winch_angle_deg": var(("time",), _on(grid, sol.time_s,
+                                                            sol.winch_angle_deg), "degree",
+                                             "tether angle from vertical at the winch, "
+                                             "nonlinear model"),
+            "nonlinear_max_tension_n": var(("time",), _on(grid, sol.time_s,
+                                                          self.max_tension_n()), "N",
+                                           "largest tether tension, nonlinear model"),
+        }
+        names = list(vd.limits)
+        hits = [vd.limits[n] for n in names]
+        data["limit_time_s"] = var(("limit",), [h.time_s for h in hits], "s",
+                                   "time the limit of the deflected state is first met "
+                                   "(NaN: never)")
+        data["limit_length_m"] = var(("limit",), [h.length_m for h in hits], "m",
+                                     "tether length where the limit is first met")
+        attrs = {"case": self.name, "nonlinear_description": self.description,
+                 "nonlinear_first_limit": vd.limit, "nonlinear_first_limit_kind": vd.kind,
+                 "nonlinear_first_limit_time_s": vd.time_s,
+                 "nonlinear_first_limit_length_m": vd.length_m,
+                 "nonlinear_limit_message": vd.message,
+                 "nonlinear_run_status": sol.status, "nonlinear_run_message": sol.message,
+                 "nonlinear_run_event": sol.event or "none",
+                 "nonlinear_run_event_time_s": sol.event_time_s,
+                 "nonlinear_elements": sol.model.n,
+                 "tether_axial_stiffness_n": sol.model.axial_stiffness_n,
+                 "tether_working_load_n": self.working_load_n}
+        if lin is not None:
+            sl = lin.forced.solution
+            tl = sl.time_s
+            s = sl.system
+            rate = np.asarray(sl.deployment.state_si(tl)[1], dtype=float)
+            p_b = (stability.effective_base_tension(sl.deployment, tl)
+                   + s.tether_mass_per_length * rate**2)
+            data["linear_altitude_m"] = var(("time",), _on(grid, tl, sl.length_m), "m",
+                                            "aerostat altitude, linear model (vertical "
+                                            "tether: the tether length)")
+            data["linear_blow_by_m"] = var(("time",), _on(grid, tl,
+                                                          np.abs(sl.tip_deflection_m[:, 0])),
+                                           "m", "aerostat lateral offset, linear model")
+            data["linear_winch_tension_n"] = var(("time",), _on(grid, tl, p_b), "N",
+                                                 "base tension P(0, t) = F - m a - rhoA "
+                                                 "(g + a) L, linear model")
+            attrs.update({"linear_verdict": lin.verdict, "linear_stable": int(lin.stable),
+                          "linear_critical_time_s": lin.critical.time_s,
+                          "linear_critical_length_m": lin.critical.length_m,
+                          "linear_continuum_critical_time_s": lin.continuum.time_s,
+                          "linear_continuum_critical_length_m": lin.continuum.length_m,
+                          "linear_inclination_warning": lin.forced.inclination.warning or "",
+                          "linear_elements": sl.disc.n})
+        attrs.update(self.info)
+        ds = xr.Dataset(data, coords={**time_coords(grid),
+                                      "limit": ("limit", np.array(names, dtype=str),
+                                                {"units": "1", "long_name": "limit of the "
+                                                 "deflected state (nlstability.LIMITS)"})})
+        ds.attrs = {**cf_attrs(f"tetherdyn {self.name}: linear and nonlinear models side "
+                               "by side", created_by="tetherdyn.casestudy."
+                               "NonlinearCaseStudy", scenario_text=self.scenario_text),
+                    **netcdf_attrs(attrs)}
+        return ds
+
+
+def _on(grid: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y(t)`` on ``grid`` (linear interpolation; NaN outside the run's times)."""
+    t = np.asarray(t, dtype=float)
+    out = np.interp(grid, t, np.asarray(y, dtype=float))
+    out[(grid < t[0] - 1e-9 * max(1.0, abs(t[0]))) | (grid > t[-1] * (1 + 1e-12) + 1e-9)] \
+        = np.nan
+    return out
+
+
+def _comparison_times(ncs: NonlinearCaseStudy) -> np.ndarray:
+    """The common time grid: the nonlinear run's outputs, with the linear run's
+    beyond them."""
+    t = np.asarray(ncs.solution.time_s, dtype=float)
+    if ncs.linear is not None:
+        tl = np.asarray(ncs.linear.forced.solution.time_s, dtype=float)
+        t = np.union1d(t, tl)
+    return t
+
+
+def nonlinear_case_study(which, *, mesh: int | None = None, linear: CaseStudy | None = None,
+                         atmosphere: str = "isa", tether: TetherLine | None = None,
+                         gas_fill_altitude_m: float = 0.0, k: int = 3, samples: int = 24,
+                         rtol: float | None = None, atol_m: float | None = None,
+                         callback=None) -> NonlinearCaseStudy:
+    """Case study ``1``/``2`` (or a wind scenario) re-run with the nonlinear model.
+
+    A scenario with ``[model] kind = "nonlinear"`` runs its own physics
+    (:meth:`~tetherdyn.scenario.Scenario.build_nonlinear`). Otherwise the physics is
+    :func:`case_study_problem` of the scenario's system, aerodynamic model and steady
+    ``[wind]`` profile (from 270 deg) in ``atmosphere`` (default ``"isa"``: the
+    standard atmosphere and a constant-volume helium sphere filled at
+    ``gas_fill_altitude_m``), with ``tether`` (default :func:`case_study_tether`), on
+    ``mesh`` elements (default the scenario's) and the scenario's deployment.
+
+    The ascent is integrated (:func:`~tetherdyn.nlintegrate.simulate_nonlinear`,
+    tolerances ``rtol`` and ``atol_m`` [m], default 1e-4 or a nonlinear scenario's
+    ``[model]`` values, as its ``rho_infinity``; output at the scenario's output times)
+    from the quasi-static state at the start, stopped at touchdown or slack
+    (:data:`NONLINEAR_EVENTS`), and the deflected state is checked along the deployment
+    (:func:`~tetherdyn.nlstability.deployment_limits`, ``k`` tracked modes,
+    ``samples`` instants; the working load reported from the run, not as a limit).
+    ``linear`` is the linear :class:`CaseStudy` to show beside it.
+    ``callback(time_s, fraction)`` follows the integration.
+    """
+    from .nlintegrate import simulate_nonlinear  # noqa: PLC0415 - nonlinear runs only
+    from .nlstability import deployment_limits  # noqa: PLC0415
+    from .nonlinear import NonlinearTether  # noqa: PLC0415
+
+    src = linear if linear is not None else which
+    if isinstance(src, CaseStudy):
+        sc, name = src.forced.scenario, src.name
+    else:
+        sc, name = _load_case(src)
+    if mesh is not None:
+        sc = sc.updated({"mesh": {"elements": int(mesh)}})
+    if sc["model"]["kind"] == "nonlinear":
+        model = sc.build_nonlinear()
+        p = model.problem
+        desc = (f"the scenario's physics: {p.atmosphere.describe()}, "
+                f"{p.aerostat.lift.describe()}")
+    else:
+        sc2, tether_lin, wind, aero = _prepare(sc, None)
+        system, dep = tether_lin.system, tether_lin.deployment
+        hw = _steady_wind(wind, 270.0)
+        p, desc = case_study_problem(system, hw, aero, atmosphere=atmosphere, tether=tether,
+                                     gas_fill_altitude_m=gas_fill_altitude_m)
+        model = NonlinearTether(p, dep, sc2.build_discretization(),
+                                lumped_mass=sc2.lumped_mass)
+    opts = sc.integrator_options(model.deployment)
+    m = sc["model"]
+    own = m["kind"] == "nonlinear"
+    rtol = (m["rtol"] if own else 1e-4) if rtol is None else rtol
+    atol_m = (m["atol_m"] if own else 1e-4) if atol_m is None else atol_m
+    sol = simulate_nonlinear(model, t_span_s=opts["t_span_s"], t_eval_s=opts["t_eval_s"],
+                             rtol=rtol, atol=atol_m, rho_infinity=m["rho_infinity"],
+                             events=NONLINEAR_EVENTS, callback=callback)
+    vd = deployment_limits(model, k=k, samples=samples, working_load_n=math.inf)
+    text = _scenario_text(sc)
+    return NonlinearCaseStudy(name, sol, vd, desc, linear,
+                              info={"scenario": str(sc.source), "limit_samples": samples,
+                                    "tracked_modes": k, "rtol": rtol, "atol_m": atol_m},
+                              scenario_text=text)
+

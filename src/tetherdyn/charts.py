@@ -29,7 +29,7 @@ from .errors import InputError
 from .fem import Discretization, discretize
 from .limits import check_budget
 from .model import TipLoad
-from .results import atomic_path
+from .results import atomic_path, cf_attrs
 from .scenario import Scenario, load_scenario, run_scenario
 from .stability import critical_length_nondim
 from .system import System
@@ -145,7 +145,10 @@ def deployment_chart(
         da,
         coords={"buoyancy": ("buoyancy", b, {"units": "N", "long_name": "buoyancy F_b"}),
                 "rate": ("rate", r, {"units": "m/s", "long_name": "pay-out rate"})},
-        attrs={"n_elements": disc.n, "initial_length_m": L0,
+        attrs={**cf_attrs("tetherdyn deployment chart: critical time and maximum safe "
+                          "elevation against rate", created_by="tetherdyn.charts."
+                          "deployment_chart"),
+               "n_elements": disc.n, "initial_length_m": L0,
                "tether_mass_per_length": system.tether_mass_per_length,
                "aerostat_mass": system.aerostat_mass, "radius": system.radius,
                "gravity": system.gravity, "reference_length": system.reference_length,

@@ -35,7 +35,8 @@ from .progress import progress_bar
 from .results import atomic_path, check_target, warn_extension
 from .scenario import Scenario, load_scenario
 
-__all__ = ["Verdict", "Report", "build_report", "render_html", "write_report"]
+__all__ = ["Verdict", "Report", "build_report", "build_nonlinear_report", "render_html",
+           "write_report"]
 
 @dataclass(frozen=True)
 class Verdict:
@@ -77,6 +78,7 @@ class Verdict:
     required_buoyancy_fe_n: float | None = None
     caveats: tuple[str, ...] = ()
     target_length_m: float | None = None
+    model: str = "linear"
 
     @property
     def margin_m(self) -> float | None:
@@ -90,10 +92,14 @@ class Verdict:
         """``(word, sentence)``: ``STABLE`` / ``UNSTABLE``, qualified by every caveat
         (a run outside the model's range or stopped early is not a plain STABLE)."""
         if self.stable and not self.caveats:
+            if self.model == "nonlinear":
+                return "STABLE", ("No limit met during the deployment (nonlinear model: "
+                                  "touchdown, winch tension, eigenvalues, working load).")
             return "STABLE", "No divergence during the deployment."
         if self.stable:
             return ("STABLE (linear model)", "but " + "; and ".join(self.caveats) + ".")
-        sentence = (f"{self.mode.capitalize()} at t* = {self.critical_time_s:.1f} s "
+        mode = self.mode.replace("_", " ")
+        sentence = (f"{mode[:1].upper() + mode[1:]} at t* = {self.critical_time_s:.1f} s "
                     f"(tether length {eng(self.critical_length_m, 'm')}).")
         if self.caveats:
             sentence += " Also: " + "; ".join(self.caveats) + "."
@@ -120,6 +126,10 @@ class Report:
     created: str = ""                                # ISO date and time of the analysis
     version: str = ""                                # tetherdyn.__version__
     scenario_text: str = ""                          # the scenario file as read
+    verdict_rows: Sequence[tuple[str, str]] = ()     # (quantity, HTML value) instead of
+                                                     # the linear model's verdict table
+    no_warnings: str = ("None: the response stays within the small-angle range of the "
+                        "linear model.")
 
 
 def eng(x: float | None, unit: str, digits: int = 4) -> str:
@@ -166,6 +176,8 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         sc = sc.updated({"mesh": {"elements": mesh}})
     if not isinstance(eigen_points, int) or eigen_points < 2:
         raise InputError(f"eigen_points must be an integer >= 2, got {eigen_points!r}")
+    if sc["model"]["kind"] == "nonlinear":
+        return build_nonlinear_report(sc, progress=progress)
     warnings: list[str] = []
 
     # -- the run, the eigenvalue history, the FE critical time and the continuum limit:
@@ -336,6 +348,136 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
                   version=__version__, scenario_text=text)
 
 
+def build_nonlinear_report(sc: Scenario, *, progress: bool = False) -> Report:
+    """The report of a scenario with ``[model] kind = "nonlinear"``: the run of the
+    nonlinear tether from its quasi-static state (``tetherdyn simulate``), the first
+    limit of the deflected state along the deployment (``tetherdyn stability``), the
+    time series, the tether shapes in 2D and 3D."""
+    from .commands.simulate import nonlinear_options  # noqa: PLC0415 - one set of options
+    from .commands.stability import nonlinear_limits  # noqa: PLC0415 - one limits search
+    from .nlintegrate import simulate_nonlinear  # noqa: PLC0415 - nonlinear runs only
+    from .plots import tether_shapes_figure  # noqa: PLC0415
+    from .shapes3d import shapes_3d_figure  # noqa: PLC0415
+
+    model, vd = nonlinear_limits(sc)
+    with progress_bar(description="simulate", quiet=not progress) as callback:
+        sol = simulate_nonlinear(model, callback=callback, **nonlinear_options(sc, model))
+    ds = sol.to_dataset()
+    p, dep = model.problem, model.deployment
+    t0, t1 = model.horizon_s
+    r = sol.aerostat_position_m
+    blow = np.hypot(r[:, 0], r[:, 1])
+    ts = sol.time_s - t0
+    max_t = np.maximum(np.max(sol.tension_n, axis=1), sol.winch_tension_n)
+    wl = p.tether.working_load_n
+    verdict = Verdict(stable=not vd.found,
+                      critical_time_s=(vd.time_s - t0) if vd.found else None,
+                      critical_length_m=vd.length_m if vd.found else None,
+                      continuum_critical_time_s=None, continuum_critical_length_m=None,
+                      safe_ceiling_m=vd.length_m if vd.found else None,
+                      required_net_lift_n=None, required_buoyancy_n=None,
+                      mode=vd.kind if vd.limit == "eigenvalue" else vd.limit,
+                      target_length_m=float(np.max(dep.state_si(np.linspace(t0, t1, 2001))[0])),
+                      model="nonlinear")
+    rows = [("Verdict", html.escape(verdict.headline[0])),
+            ("First limit met", html.escape(vd.limit.replace("_", " ")
+                                            + (f" ({vd.kind})" if vd.limit == "eigenvalue"
+                                               else ""))),
+            ("Time of the first limit", _fmt((vd.time_s - t0) if vd.found else None, "s")),
+            ("Tether length there", _fmt(vd.length_m if vd.found else None, "m")),
+            ("Aerostat altitude there", _fmt(vd.altitude_m if vd.found else None, "m")),
+            ("Blow-by there", _fmt(vd.blow_by_m if vd.found else None, "m"))]
+    for name, hit in vd.limits.items():
+        rows.append((f"Limit '{name.replace('_', ' ')}' first met",
+                     html.escape(f"t = {hit.time_s - t0:.1f} s, L = {hit.length_m:.0f} m"
+                                 + (" (at the start)" if hit.at_start else ""))
+                     if hit.met else "never"))
+    rows.append(("Greatest length of the deployment", _fmt(verdict.target_length_m, "m")))
+    warnings = []
+    if sol.status != 0:
+        warnings.append(f"The run stopped at t = {ts[-1]:.1f} s: {sol.message}.")
+    if wl is not None and np.any(max_t > wl):
+        over = np.flatnonzero(max_t > wl)
+        warnings.append(f"The largest tension ({eng(float(np.max(max_t)), 'N')}) exceeds the "
+                        f"working load ({eng(wl, 'N')}) from t = {ts[over[0]]:.1f} s to "
+                        f"{ts[over[-1]]:.1f} s.")
+    actions = []
+    if vd.found:
+        actions.append(f"Stop the deployment below L = {vd.length_m:.0f} m (t = "
+                       f"{vd.time_s - t0:.0f} s), where the {vd.limit.replace('_', ' ')} "
+                       "limit is met, or change the buoyancy, rate or wind exposure.")
+
+    figs = []
+    fig, axs = new_figure(nrows=4, width=7.5, height=8.0, sharex=True)
+    axs[0].plot(ts, r[:, 2], label="altitude")
+    axs[0].plot(ts, sol.length_m, "0.5", ls="--", lw=0.8, label="tether length")
+    axs[0].set_ylabel("[m]")
+    axs[0].legend(fontsize=8)
+    axs[1].plot(ts, blow)
+    axs[1].set_ylabel("blow-by [m]")
+    axs[2].plot(ts, sol.winch_tension_n / 1e3, label="winch")
+    axs[2].plot(ts, max_t / 1e3, ls=":", label="largest")
+    if wl is not None:
+        axs[2].axhline(wl / 1e3, color="r", ls="-.", lw=0.8, label="working load")
+    axs[2].set_ylabel("tension [kN]")
+    axs[2].legend(fontsize=8)
+    axs[3].plot(ts, sol.winch_angle_deg)
+    axs[3].set_ylabel("winch angle [deg]")
+    axs[3].set_xlabel("time since start [s]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+        if vd.found:
+            ax.axvline(vd.time_s - t0, color="k", ls="--", lw=0.8)
+    axs[0].set_title("Nonlinear run: aerostat and winch")
+    figs.append(("Nonlinear run: altitude and tether length, blow-by, winch and largest "
+                 "tension, tether angle from vertical at the winch (dashed: the first "
+                 "limit met).", _png(fig)))
+    figs.append(("Tether shapes at five instants (altitude against horizontal distance "
+                 "from the winch).", _png(tether_shapes_figure(ds))))
+    figs.append(("Tether shapes in 3D at five instants, with their shadows on the ground.",
+                 _png(shapes_3d_figure(ds))))
+    s = sc.build_system()
+    inputs = [
+        ("model", "nonlinear elastic tether ([model] kind = nonlinear)", ""),
+        ("tether mass per length rhoA", f"{s.tether_mass_per_length:g} kg/m", ""),
+        ("tether axial stiffness EA", "inextensible" if p.tether.inextensible
+         else eng(p.tether.axial_stiffness_n, "N"), ""),
+        ("tether diameter", eng(p.tether.diameter_m, "m"), ""),
+        ("tether working load", "none" if wl is None else eng(wl, "N"), ""),
+        ("aerostat mass m", eng(s.aerostat_mass, "kg"), ""),
+        ("aerostat radius r", eng(s.radius, "m"), ""),
+        ("lift", p.aerostat.lift.describe(), ""),
+        ("aerostat drag", p.aerostat.drag.describe(), ""),
+        ("atmosphere", p.atmosphere.describe(), ""),
+        ("wind", "none" if p.wind is None else p.wind.describe(), ""),
+        ("deployment", dep.description or dep.kind, ""),
+        ("duration", f"{t1 - t0:.6g} s", ""),
+        ("finite elements", f"{model.n}" + (" (lumped mass)" if model.lumped_mass else ""),
+         ""),
+    ]
+    summary = [
+        ("final altitude", eng(float(r[-1, 2]), "m"), ""),
+        ("final blow-by", eng(float(blow[-1]), "m"), ""),
+        ("final winch tension", eng(float(sol.winch_tension_n[-1]), "N"), ""),
+        ("final winch angle from vertical", f"{float(sol.winch_angle_deg[-1]):.3g} deg", ""),
+        ("largest tension", eng(float(np.max(max_t)), "N"), ""),
+        ("integration", f"{sol.message} ({sol.nsteps} steps)", ""),
+    ]
+    try:
+        text = Path(sc.source).read_text(encoding="utf-8")
+    except OSError:
+        text = "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    from . import __version__  # noqa: PLC0415 - the package imports this module lazily
+
+    return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),
+                  inputs=inputs, verdict=verdict, figures=figs, warnings=warnings,
+                  summary=summary, actions=actions,
+                  created=datetime.now().astimezone().isoformat(timespec="seconds"),
+                  version=__version__, scenario_text=text, verdict_rows=rows,
+                  no_warnings="None: the run reached the end of the deployment within the "
+                              "working load.")
+
+
 def caveats(sc, incl, sol, t0_s: float) -> list[str]:
     """What qualifies the verdict: the run left the linear model's small-angle range,
     or stopped early (an event, or a failure), each in a few words."""
@@ -413,6 +555,8 @@ def render_html(report: Report) -> str:
         ("Required buoyancy F_b (continuum)", _fmt(v.required_buoyancy_n, "N")),
         ("Required buoyancy F_b (finite elements)", _fmt(v.required_buoyancy_fe_n, "N")),
     ]
+    if report.verdict_rows:
+        rows = list(report.verdict_rows)
     meta = [f"Scenario: <code>{e(report.source)}</code>"]
     if report.created:
         meta.append(f"analysed {e(report.created)}")
@@ -440,8 +584,7 @@ def render_html(report: Report) -> str:
         out += [f'<li class="warning">{e(w)}</li>' for w in report.warnings]
         out += ["</ul>"]
     else:
-        out += ['<p id="warnings">None: the response stays within the small-angle range '
-                "of the linear model.</p>"]
+        out += [f'<p id="warnings">{e(report.no_warnings)}</p>']
     out += ["<h2>Inputs</h2>", '<table id="inputs"><tr><th>quantity</th><th>value</th>'
             "<th>unit</th></tr>"]
     out += [f"<tr><td>{e(q)}</td><td>{e(val)}</td><td>{e(u)}</td></tr>"

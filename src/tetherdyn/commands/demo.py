@@ -8,9 +8,19 @@ from pathlib import Path
 import numpy as np
 
 from ..scenario import load_scenario
-from ._common import OUTPUT_RULE, add_output_option, add_quiet_option, output_folder, writes_files
-from .case_study import case_study_and_chart  # case study II and the deployment chart
-from .simulate import Outputs, run_scenario_to_files
+from ._common import (
+    OUTPUT_RULE,
+    add_output_option,
+    add_quiet_option,
+    check_outputs,
+    output_folder,
+    writes_files,
+)
+from .case_study import (  # case study II and the deployment chart
+    case_study_and_chart,
+    demo_case_files,
+)
+from .simulate import Outputs, model_outputs, run_scenario_to_files
 
 DEMO_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "demo.toml"
 """The packaged demo scenario."""
@@ -26,8 +36,9 @@ def register(sub) -> None:
             "stop from 1 m to 9 km (50 elements, first mode with 0.01 m tip deflection). "
             "Writes demo.nc, demo.png and summary.txt to the output folder and prints the "
             f"summary. Scenario: the packaged {DEMO_SCENARIO.stem}. Then runs case study "
-            "II (ascent toward 12 km in wind: verdict and action, and its nonlinear "
-            "statics), the Table 1 deployment chart (case_study_2*.* and "
+            "II (ascent toward 12 km in wind: verdict and action, its nonlinear statics "
+            "and, unless --model linear, its re-run with the nonlinear model beside the "
+            "linear one), the Table 1 deployment chart (case_study_2*.* and "
             "deployment_chart.*), and the Table 1 aerostat's nonlinear equilibrium at 9 km "
             "in a uniform 10 m/s wind with a small operating envelope "
             "(demo_equilibrium.nc, demo_envelope.nc/.png)."
@@ -37,6 +48,9 @@ def register(sub) -> None:
     add_output_option(p, "demo.nc, demo.png, summary.txt, case_study_2*.*, "
                          "deployment_chart.*, demo_equilibrium.nc, demo_envelope.*",
                       default="demo")
+    p.add_argument("--model", choices=("both", "linear"), default="both",
+                   help="case study II: both models side by side (default) or the linear "
+                        "model alone (about 10 s shorter)")
     add_quiet_option(p, "no progress bar and no summary on stdout")
     p.set_defaults(func=writes_files(run))
 
@@ -46,12 +60,21 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args.out, "demo")
     outputs = Outputs(netcdf=out / "demo.nc", plot=out / "demo.png",
                       summary=out / "summary.txt")
-    ds, text = run_scenario_to_files(load_scenario(DEMO_SCENARIO), outputs, quiet=args.quiet,
-                                     description="demo")
+    scenario = load_scenario(DEMO_SCENARIO)
+    outputs = model_outputs(scenario, outputs)
+    # every file of the demo checked before the first run, not after it
+    check_outputs(*[p for p in (outputs.netcdf, outputs.plot, outputs.summary,
+                               outputs.shapes3d, outputs.animation) if p is not None]
+                  + demo_case_files(out, model=args.model)
+                  + [out / "demo_equilibrium.nc", out / "demo_envelope.nc",
+                     out / "demo_envelope.png"])
+    ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet, description="demo")
     if not args.quiet:
         print(text)
-        print(f"wrote {outputs.netcdf}, {outputs.plot}, {outputs.summary}")
-    wind_text = case_study_and_chart(out, quiet=args.quiet)
+        print("wrote " + ", ".join(str(p) for p in (
+            outputs.netcdf, outputs.plot, outputs.shapes3d, outputs.animation,
+            outputs.summary) if p is not None))
+    wind_text = case_study_and_chart(out, quiet=args.quiet, model=args.model)
     if not args.quiet:
         print(wind_text)
     statics_text = demo_statics(out)
@@ -75,12 +98,13 @@ def demo_statics(out_dir: Path) -> str:
     ``demo_envelope.nc/.png`` into ``out_dir``; returns the lines to print."""
     from ..atmosphere import ConstantAtmosphere  # noqa: PLC0415
     from ..casestudy import case_study_tether  # noqa: PLC0415
-    from ..operating import LIMITS, operating_envelope, plot_envelope, write_envelope  # noqa: PLC0415
+    from ..operating import LIMITS, operating_envelope, write_envelope  # noqa: PLC0415
     from ..plots import save_figure  # noqa: PLC0415 - imports matplotlib
     from ..results import write_netcdf  # noqa: PLC0415
     from ..statics import StaticsProblem, solve_equilibrium  # noqa: PLC0415
     from ..system import table1  # noqa: PLC0415
     from ..tethermodel import Aerostat, HorizontalWind  # noqa: PLC0415
+    from ..windplots import envelope_figure  # noqa: PLC0415 - imports matplotlib
 
     s = table1()
     tl = case_study_tether(s.tether_mass_per_length)
@@ -93,7 +117,7 @@ def demo_statics(out_dir: Path) -> str:
                           out / "demo_equilibrium.nc")]
     env = operating_envelope(problem, DEMO_WIND_SPEEDS_M_S, DEMO_LENGTHS_M, mesh=30)
     files += [write_envelope(env, out / "demo_envelope.nc"),
-              save_figure(plot_envelope(env, title="Table 1 aerostat: operating envelope "
+              save_figure(envelope_figure(env, title="Table 1 aerostat: operating envelope "
                                         "(uniform wind, nonlinear statics)"),
                           out / "demo_envelope.png")]
     td = ("yes, the tether meets the ground from L = "

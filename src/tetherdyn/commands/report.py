@@ -6,7 +6,9 @@ import argparse
 import sys
 
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
+    RUN_SECTIONS,
     add_mesh_option,
     add_output_option,
     add_quiet_option,
@@ -26,8 +28,12 @@ def register(sub) -> None:
         description=(
             "Analyse a scenario and write one HTML page with the inputs, the verdict "
             "(stable or unstable, critical time t*, safe ceiling, required lift), the "
-            "eigenvalue history, the tip response and the warnings. Figures are embedded; "
-            "the page needs no other file."
+            "eigenvalue history, the tip response and the warnings. With [model] kind = "
+            "\"nonlinear\" the verdict is the first limit of the deflected state along the "
+            "deployment (touchdown, effective winch tension, eigenvalue crossing, working "
+            "load, as `tetherdyn stability` finds it) and the figures are the nonlinear "
+            "run's series and its tether shapes in 2D and 3D. Figures are embedded; the page "
+            "needs no other file."
         ),
         epilog=OUTPUT_RULE,
     )
@@ -35,9 +41,11 @@ def register(sub) -> None:
     add_output_option(p, "SCENARIO_report.html")
     add_mesh_option(p)
     p.add_argument("--eigen-points", type=int, default=120, metavar="K",
-                   help="instants at which eigenvalues are computed (default: %(default)s)")
+                   help="instants at which eigenvalues are computed (default: %(default)s; "
+                        "linear model)")
     add_quiet_option(p, "no progress bar")
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "stability",
+                                                          "wind", "output")))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -26,12 +26,15 @@ from ..results import (
 )
 from ..scenario import load_scenario, run_scenario, sections
 from ._common import (
+    MODEL_SECTIONS,
     OUTPUT_RULE,
+    RUN_SECTIONS,
     add_output_option,
     add_quiet_option,
     add_scenario_argument,
     output_folder,
     scenario_name,
+    scenario_text,
     writes_files,
 )
 
@@ -46,10 +49,14 @@ def register(sub) -> None:
             "labelled results into the output folder: the NetCDF file named by the "
             "scenario's [output] section (netcdf, default results.nc; its csv and plots "
             "files too when set), and with --csv / --plot also the CSV of the time "
-            "series and the figure of tip deflection and energies. With [model] kind = "
+            "series and the figure of tip deflection and energies; always the tether's "
+            "shape, lateral deflection against height at five instants (NAME_shapes.png, "
+            "NAME the NetCDF name's stem). With [model] kind = "
             "\"nonlinear\" it integrates the nonlinear elastic tether in wind instead, "
             "prints the final altitude, blow-by, winch angle and tension, and writes the "
-            "NetCDF and the figure of the tether shapes (NAME_shapes.png; no CSV)."
+            "NetCDF, the figure of the tether shapes (NAME_shapes.png), the shapes in 3D "
+            "(NAME_shapes3d.png) and an animation of the run (NAME_animation.gif; "
+            "--no-animation skips it); no CSV."
         ),
         epilog=OUTPUT_RULE,
     )
@@ -66,8 +73,12 @@ def register(sub) -> None:
                    dest="overrides",
                    help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
                         "bare word is a string; SECTION.KEY= removes the key); repeatable")
+    p.add_argument("--no-animation", action="store_true", dest="no_animation",
+                   help="nonlinear model: do not write the animation of the tether shape "
+                        "(NAME_animation.gif, a few seconds to draw)")
     add_quiet_option(p, "no progress bar and no summary on stdout")
-    p.set_defaults(func=writes_files(run))
+    p.set_defaults(func=writes_files(run, uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "output",
+                                                "wind")))
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -98,6 +109,10 @@ class Outputs:
     csv: Path | None = None
     plot: Path | None = None
     summary: Path | None = None
+    shapes3d: Path | None = None      # nonlinear model: the 3D shapes figure
+    animation: Path | None = None     # nonlinear model: the animation (GIF)
+    animate: bool = True              # nonlinear model: write the animation
+    shapes: Path | None = None        # linear model: the tether-shape figure
 
 
 def scenario_outputs(scenario, folder: Path, *, csv: bool | str | None = None,
@@ -118,16 +133,27 @@ def scenario_outputs(scenario, folder: Path, *, csv: bool | str | None = None,
             return folder / (name if name else stem + suffix)
         return folder / name if name else None
 
+    shapes = folder / f"{stem}_shapes.png" if scenario["model"]["kind"] != "nonlinear" \
+        else None  # the nonlinear model draws its shapes as its figure
     return Outputs(folder / out["netcdf"] if out["netcdf"] else None,
-                   pick(out["csv"], csv, ".csv"), pick(out["plots"], plot, ".png"))
+                   pick(out["csv"], csv, ".csv"), pick(out["plots"], plot, ".png"),
+                   shapes=shapes)
 
 
 def model_outputs(scenario, outputs: Outputs) -> Outputs:
     """``outputs`` as the scenario's model writes them: unchanged for the linear model;
     for ``[model] kind = "nonlinear"`` the NetCDF and always the tether-shape figure
-    (default name: the NetCDF name with ``_shapes.png``), no CSV."""
+    (default name: the NetCDF name with ``_shapes.png``), the 3D shapes
+    (``_shapes3d.png``) and, when ``outputs.animate``, the animation
+    (``_animation.gif``); no CSV."""
     if scenario["model"]["kind"] != "nonlinear":
         return outputs
+    if outputs.shapes3d is None:
+        stem = outputs.netcdf.stem if outputs.netcdf is not None else "results"
+        folder = outputs.netcdf.parent if outputs.netcdf is not None else Path(".")
+        outputs = replace(outputs, shapes3d=folder / f"{stem}_shapes3d.png",
+                          animation=(folder / f"{stem}_animation.gif" if outputs.animate
+                                     else None))
     if outputs.csv is not None:
         raise InputError(f"{scenario.source}: the nonlinear model ([model] kind = "
                          "\"nonlinear\") writes NetCDF and the shape figure, no CSV; "
@@ -144,7 +170,12 @@ def model_outputs(scenario, outputs: Outputs) -> Outputs:
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
                           description: str = "simulate"):
     """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
-    from ..plots import figure_format, plot_simulation, save_figure  # noqa: PLC0415 - imports matplotlib
+    from ..plots import (  # noqa: PLC0415 - imports matplotlib
+        deflection_shapes_figure,
+        figure_format,
+        plot_simulation,
+        save_figure,
+    )
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: [output] netcdf is false; "
                          "give --csv or --plot, or set [output] netcdf")
@@ -152,7 +183,8 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     if outputs.plot is not None:
         figure_format(outputs.plot)  # refuse an unknown image format before the run
     seen: dict[str, Path] = {}
-    for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.summary):
+    for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.summary, outputs.shapes3d,
+              outputs.animation, outputs.shapes):
         if p is None:
             continue
         real = os.path.realpath(p)
@@ -172,7 +204,7 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
             ds = runners[0](scenario, callback=callback).to_dataset()
         else:
             ds = to_dataset(run_scenario(scenario, callback=callback),
-                            attrs=scenario.as_attrs())
+                            attrs=scenario.as_attrs(), scenario_text=scenario_text(scenario))
     wall = time.perf_counter() - start
     ds.attrs["wall_time_s"] = wall
     text = summary(ds, wall_time=wall)
@@ -182,6 +214,9 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         write_csv(ds, outputs.csv)
     if outputs.plot is not None:
         save_figure(plot_simulation(ds), outputs.plot)
+    if outputs.shapes is not None:
+        save_figure(deflection_shapes_figure(
+            ds, title=f"{Path(str(scenario.source)).stem}: tether shapes"), outputs.shapes)
     if outputs.summary is not None:
         with atomic_path(outputs.summary) as tmp:
             tmp.write_text(text + "\n")
@@ -232,6 +267,7 @@ def _run_nonlinear(scenario, outputs: Outputs, *, quiet: bool, description: str)
     """:func:`run_scenario_to_files` for ``[model] kind = "nonlinear"``."""
     from ..nlintegrate import simulate_nonlinear  # noqa: PLC0415
     from ..plots import save_figure, tether_shapes_figure  # noqa: PLC0415 - imports matplotlib
+    from ..shapes3d import shapes_3d_figure, write_animation  # noqa: PLC0415 - matplotlib
     model = scenario.build_nonlinear()
     opts = nonlinear_options(scenario, model)
     start = time.perf_counter()
@@ -245,6 +281,11 @@ def _run_nonlinear(scenario, outputs: Outputs, *, quiet: bool, description: str)
     write_netcdf(ds, outputs.netcdf)
     title = f"{Path(scenario.source).stem}: nonlinear tether shapes"
     save_figure(tether_shapes_figure(ds, title=title), outputs.plot)
+    if outputs.shapes3d is not None:
+        save_figure(shapes_3d_figure(ds, title=title + " in 3D"), outputs.shapes3d)
+    if outputs.animation is not None:
+        write_animation(ds, outputs.animation,
+                        title=f"{Path(scenario.source).stem}: nonlinear run")
     if outputs.summary is not None:
         with atomic_path(outputs.summary) as tmp:
             tmp.write_text(text + "\n")
@@ -258,11 +299,12 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.updated(parse_overrides(args.overrides))
     outputs = scenario_outputs(scenario, output_folder(args.out, scenario_name(args.scenario)),
                                csv=args.csv, plot=args.plot)
-    outputs = model_outputs(scenario, outputs)
+    outputs = model_outputs(scenario, replace(outputs, animate=not args.no_animation))
     ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
     if not args.quiet:
         print(text)
-        for p in (outputs.netcdf, outputs.csv, outputs.plot):
+        for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.shapes, outputs.shapes3d,
+                  outputs.animation):
             if p is not None:
                 print(f"wrote {p}")
     if int(ds.attrs["status"]) < 0:
