@@ -1,16 +1,25 @@
-"""Wind profile sets and ensembles over them: NetCDF round trip, per-profile failures,
-Dask equals serial."""
+"""Wind profile sets and ensembles over them: closed forms in calm air, per-profile
+failures, Dask equals serial (also after a lost worker), resumable chunks, the CLI
+killed mid-run and started again."""
 
 from __future__ import annotations
 
-import importlib.util
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
+from dask.distributed import Client, LocalCluster, WorkerPlugin
 
 from tetherdyn import table1
 from tetherdyn.atmosphere import ConstantAtmosphere
+from tetherdyn.cli import main
 from tetherdyn.ensemble import CAUSES, run_ensemble
+from tetherdyn.lift import FixedLift
 from tetherdyn.profiles import (
     WindProfile,
     WindProfileSet,
@@ -19,10 +28,17 @@ from tetherdyn.profiles import (
     synthetic_climatology,
     write_profiles,
 )
+from tetherdyn.results import read_netcdf
 from tetherdyn.statics import StaticsProblem
 
 S = table1()
+G = S.gravity
+RHO_A = S.tether_mass_per_length
+NET_LIFT = S.buoyancy - S.aerostat_mass * G           # F = F_b - m g [N]
 LENGTHS = np.linspace(2000.0, 11000.0, 5)
+CASE_VARS = ("first_limit", "first_limit_length_m", "reached_altitude_m",
+             "reached_winch_tension_n", "reason", "altitude_m", "winch_tension_n",
+             "max_tension_n", "limit", "reaches", "p_reach", "cause_count")
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +51,31 @@ def climatology():
     return synthetic_climatology((10, 50, 90))
 
 
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, worker_dashboard_address=None,
+                      silence_logs=50) as cluster, Client(cluster) as c:
+        yield c
+
+
+def calm(name="calm"):
+    z = np.arange(0.0, 12001.0, 500.0)
+    return WindProfile(name, z, 0.0 * z, 0.0 * z)
+
+
+def assert_same(a, b, names=CASE_VARS):
+    for name in names:
+        x, y = a[name].values, b[name].values
+        if x.dtype.kind in "fc":
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=0, err_msg=name)
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=f"{name}; reasons: "
+                                          f"{a['reason'].values.ravel()[:2]} against "
+                                          f"{b['reason'].values.ravel()[:2]}")
+
+
+# ---------------------------------------------------------------- profile sets
 def test_synthetic_round_trip(tmp_path, climatology):
     assert climatology.synthetic
     assert all("synthetic" in p.description for p in climatology)
@@ -57,11 +98,90 @@ def test_time_dimension_and_air(tmp_path, climatology):
         (ds.sizes["time"], ds.sizes["altitude"]), 1.1), {"units": "kg m-3"})
     ds.to_netcdf(tmp_path / "t.nc")
     back = read_profiles_netcdf(tmp_path / "t.nc")
-    assert back.names == ["time_0", "time_1", "time_2"]
+    assert back.names == ["time_0", "time_1", "time_2"] and not back.dated
     atm = back[0].atmosphere(ConstantAtmosphere())
     assert atm.density(5000.0) == pytest.approx(1.1)
 
 
+# ---------------------------------------------------------------- closed forms
+def test_calm_equilibrium_closed_form(problem):
+    """Calm air: a vertical tether. Winch tension F - rhoA g L, altitude
+    L + (F L - rhoA g L^2 / 2) / EA (linear elements are exact at the nodes for a
+    linearly varying tension), touchdown at L = F / (rhoA g) whatever the wind."""
+    EA = problem.tether.axial_stiffness_n
+    L_td = NET_LIFT / (RHO_A * G)
+    L = np.array([2000.0, 6000.0, 9000.0, 9500.0, 10000.0])
+    ds = run_ensemble(problem, WindProfileSet((calm(),)), L, mesh=8,
+                      target_altitudes_m=[9000.0, 9600.0])
+    alt = L + (NET_LIFT * L - RHO_A * G * L**2 / 2) / EA
+    airborne = L < L_td
+    np.testing.assert_allclose(ds["altitude_m"].values[0, 0, airborne], alt[airborne],
+                               rtol=1e-10)
+    np.testing.assert_allclose(ds["winch_tension_n"].values[0, 0, airborne],
+                               (NET_LIFT - RHO_A * G * L)[airborne], rtol=0,
+                               atol=1e-6 * NET_LIFT)
+    assert CAUSES[int(ds["first_limit"].item())] == "touchdown"
+    assert ds["first_limit_length_m"].item() == L[~airborne][0]
+    assert ds["reached_altitude_m"].item() == pytest.approx(alt[airborne][-1], rel=1e-10)
+    # 9000 m is below alt(9500 m) = 9533.8 m, 9600 m above it
+    np.testing.assert_array_equal(ds["p_reach"].values.ravel(), [1.0, 0.0])
+
+
+def test_calm_stability_critical_length():
+    """Calm air, pay-out at v: the effective winch tension T_b - rhoA v^2 vanishes at
+    L_c = (F - D - rhoA v^2) / (rhoA g), D = rho C_D pi r^2 v^2 / 2 the sphere's drag
+    in the air it rises through (a stiff tether: the stretch changes the speed by
+    F / EA, which bounds the tolerance)."""
+    EA = 5e9
+    prob = StaticsProblem.from_system(S, axial_stiffness_n=EA)
+    rates = np.array([0.5, 2.0])
+    ds = run_ensemble(prob, WindProfileSet((calm(),)), [9000.0, 9700.0], mesh=8,
+                      analysis="stability", rates_m_s=rates, limit_samples=6)
+    D = 0.5 * S.air_density * 0.2 * math.pi * S.radius**2 * rates**2
+    Lc = (NET_LIFT - D - RHO_A * rates**2) / (RHO_A * G)
+    tol = 2 * (NET_LIFT / EA) * D / (RHO_A * G) + 1e-9 * Lc
+    got = ds["first_limit_length_m"].values[0, 0]
+    assert np.all(np.abs(got - Lc) <= tol), (got - Lc, tol)
+    assert [CAUSES[int(c)] for c in ds["first_limit"].values[0, 0]] == [
+        "effective_winch_tension"] * 2
+    # at the limit the winch tension is rhoA v^2 (1 + eps_b)^2 with eps_b ~ 0
+    np.testing.assert_allclose(ds["reached_winch_tension_n"].values[0, 0],
+                               RHO_A * rates**2, rtol=1e-6)
+
+
+def test_calm_dynamic_pay_out_stays_quasi_static():
+    """Calm air, a short pay-out at v from the quasi-static state: the integrated winch
+    tension follows F - D - rhoA g L (largest at the first length), the altitude ends at
+    the last length plus the stretch (tolerances: the integrator's 1e-4 on positions)."""
+    EA = 5e7
+    prob = StaticsProblem.from_system(S, axial_stiffness_n=EA)
+    v, L = 5.0, np.array([1000.0, 1100.0])
+    ds = run_ensemble(prob, WindProfileSet((calm(),)), L, mesh=6, rates_m_s=[v],
+                      dynamic=True)
+    D = 0.5 * S.air_density * 0.2 * math.pi * S.radius**2 * v**2
+    tension = NET_LIFT - D - RHO_A * G * L[0]
+    assert ds["dynamic_max_winch_tension_n"].item() == pytest.approx(tension, rel=1e-3)
+    assert abs(tension - (NET_LIFT - RHO_A * G * L[0])) > 10 * 1e-3 * tension
+    stretch = (NET_LIFT - D - RHO_A * G * L[1] / 2) * L[1] / EA
+    assert ds["dynamic_final_altitude_m"].item() == pytest.approx(L[1] + stretch,
+                                                                  abs=0.05 * stretch)
+    assert ds["dynamic_end"].item() == "end of the pay-out"
+
+
+def test_lifts_from_the_scenario(tmp_path):
+    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    path = tmp_path / "lifts.toml"
+    path.write_text(SCENARIO + "buoyancies_n = [4.5e5, 5.5e5]\ninclude_scenario_lift = "
+                    "true\n")
+    got = ensemble_inputs(load_scenario(path))
+    assert [x.buoyancy_n for x in got["lifts"]] == [4.5e5, 5.5e5, S.buoyancy]
+    np.testing.assert_array_equal(got["lengths_m"], [3000.0, 9000.0])
+    assert got["profiles"].synthetic and len(got["profiles"]) == 6
+
+
+# ---------------------------------------------------------------- failures
 def test_bad_profiles_named_rest_complete(tmp_path, problem, climatology):
     z = np.arange(0.0, 12001.0, 500.0)
     u = 5.0 + 1e-3 * z
@@ -84,34 +204,257 @@ def test_bad_profiles_named_rest_complete(tmp_path, problem, climatology):
                             WindProfile("with_nan", nan.altitude_m, east, nan.northward_m_s),
                             soundings["holey"], soundings["good"]))
     ds = run_ensemble(problem, mixed, LENGTHS, mesh=8, min_elevation_deg=20.0,
-                      target_altitude_m=12000.0, profiles_per_task=2)
+                      target_altitudes_m=[0.0, 3000.0, 12000.0], profiles_per_task=2)
     inv = CAUSES.index("invalid_profile")
     assert list(ds["valid"].values) == [1, 0, 0, 1]
     for name in ("with_nan", "holey"):
-        assert (ds["limit"].sel(profile=name) == inv).all()
-        assert all(f"'{name}'" in r for r in ds["reason"].sel(profile=name).values)
+        assert (ds["first_limit"].sel(profile=name) == inv).all()
+        assert all(f"'{name}'" in r for r in ds["reason"].sel(profile=name).values.ravel())
     assert "NaN" in str(ds["status"].sel(profile="with_nan").values)
     for name in (climatology.names[0], "good"):
-        assert np.isfinite(ds["altitude_m"].sel(profile=name).values[0])
-        assert np.isfinite(ds["max_altitude_m"].sel(profile=name))
-    assert int(ds["cause_count"].sum()) == 2
-    assert ds["p_reach"].values[0] == 1.0
-    assert np.all(np.diff(ds["p_reach"].values) <= 0)
+        assert np.isfinite(ds["altitude_m"].sel(profile=name).values[0, 0])
+        assert np.isfinite(ds["reached_altitude_m"].sel(profile=name)).all()
+    assert int(ds["cause_count"].sum()) == 2           # the two valid profiles
+    assert ds["p_reach"].values[0, 0, 0] == 1.0
+    assert np.all(np.diff(ds["p_reach"].values, axis=-1) <= 0)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("distributed") is None,
-                    reason="dask.distributed is not installed")
-def test_dask_equals_serial(problem, climatology):
-    from dask.distributed import Client, LocalCluster  # noqa: PLC0415 - optional
+def test_months_partition_the_summary(tmp_path, problem, climatology):
+    """Dated profiles: each month's probability over its own profiles; weighted by the
+    profile counts, the months give back the whole set's."""
+    ds = climatology.to_dataset()
+    ds = ds.assign_coords(profile=["a", "b", "c"])
+    ds["profile_time"] = ("profile", np.array(["2024-01-05T12", "2024-01-20T00",
+                                               "2024-07-01T12"], dtype="datetime64[s]"))
+    ds.to_netcdf(tmp_path / "dated.nc")
+    prof = read_profiles_netcdf(tmp_path / "dated.nc")
+    assert prof.dated and prof[2].time == np.datetime64("2024-07-01T12:00:00")
+    out = run_ensemble(problem, prof, LENGTHS, mesh=8, min_elevation_deg=20.0,
+                       target_altitudes_m=[4000.0, 6000.0, 7000.0])
+    assert list(out["month"].values) == [1, 7]
+    assert list(out["month_profiles"].values) == [2, 1]
+    w = out["month_profiles"].values[:, None, None, None]
+    np.testing.assert_allclose((out["p_reach_month"].values * w).sum(0) / w.sum(),
+                               out["p_reach"].values, rtol=1e-15)
+    np.testing.assert_array_equal(out["cause_count_month"].values.sum(0),
+                                  out["cause_count"].values)
 
+
+# ---------------------------------------------------------------- execution
+def test_dask_equals_serial(problem, client):
     clim = synthetic_climatology((5, 25, 50, 75, 95))
-    kw = dict(mesh=8, min_elevation_deg=20.0, profiles_per_task=2)
+    kw = dict(mesh=8, min_elevation_deg=20.0, profiles_per_task=2,
+              lifts=[FixedLift(5e5), FixedLift(5.5e5)], rates_m_s=[1.0, 3.0])
     serial = run_ensemble(problem, clim, LENGTHS, **kw)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    dist = run_ensemble(problem, clim, LENGTHS, client=client, **kw)
+    assert_same(dist, serial)
+    assert dist.sizes["lift"] == 2 and dist.sizes["rate"] == 2
+    kw = dict(mesh=6, min_elevation_deg=20.0, profiles_per_task=1, analysis="stability",
+              limit_samples=5, lengths_m=[3000.0, 9000.0])
+    two = synthetic_climatology((20, 80))
+    serial = run_ensemble(problem, two, **kw)
+    dist = run_ensemble(problem, two, client=client, **kw)
+    assert_same(dist, serial)
+
+
+class _KillOnce(WorkerPlugin):
+    """Kills its worker process when a task starts executing, once per marker file."""
+
+    def __init__(self, marker: str):
+        self.marker = marker
+
+    def transition(self, key, start, finish, **kwargs):
+        if finish == "executing":
+            try:
+                fd = os.open(self.marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                return
+            os.close(fd)
+            os._exit(1)
+
+
+def test_lost_worker_is_retried(tmp_path, problem, client):
+    """A worker dying mid-run: the scheduler runs its task again elsewhere."""
+    clim = synthetic_climatology((15, 50, 85))
+    kw = dict(mesh=8, min_elevation_deg=20.0, profiles_per_task=1)
+    serial = run_ensemble(problem, clim, LENGTHS, **kw)
+    marker = tmp_path / "killed"
+    client.register_plugin(_KillOnce(str(marker)), name="kill-once")
+    try:
         dist = run_ensemble(problem, clim, LENGTHS, client=client, **kw)
-    for name in ("altitude_m", "winch_tension_n", "max_tension_n", "max_altitude_m"):
-        np.testing.assert_allclose(dist[name].values, serial[name].values, rtol=1e-12,
-                                   atol=0)
-    np.testing.assert_array_equal(dist["limit"].values, serial["limit"].values)
-    np.testing.assert_array_equal(dist["reason"].values, serial["reason"].values)
+    finally:
+        client.unregister_worker_plugin("kill-once")
+    assert marker.exists()
+    assert_same(dist, serial)
+    client.wait_for_workers(2, timeout=60)
+
+
+def test_chunks_resume_and_are_keyed_by_the_inputs(tmp_path, problem):
+    clim = synthetic_climatology((10, 30, 50, 70, 90))
+    kw = dict(mesh=8, min_elevation_deg=20.0, profiles_per_task=2, chunk_dir=tmp_path)
+    full = run_ensemble(problem, clim, LENGTHS, **kw)
+    (folder,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    chunks = sorted(folder.glob("chunk_*.nc"))
+    assert len(chunks) == 3 == full.attrs["n_tasks_computed"]
+    chunks[1].unlink()                                   # as if interrupted
+    again = run_ensemble(problem, clim, LENGTHS, **kw)
+    assert (again.attrs["n_tasks_reused"], again.attrs["n_tasks_computed"]) == (2, 1)
+    assert_same(again, full)
+    changed = run_ensemble(problem, clim, LENGTHS, **{**kw, "min_elevation_deg": 25.0})
+    assert changed.attrs["n_tasks_reused"] == 0          # another key, another folder
+    assert len([p for p in tmp_path.iterdir() if p.is_dir()]) == 2
+
+
+# ---------------------------------------------------------------- command line
+SCENARIO = """
+[system]
+preset = "table1"
+
+[tether]
+axial_stiffness_n = 5e7
+working_load_n = 4.2e5
+
+[deployment]
+kind = "constant_rate"
+rate_m_s = 1.0
+initial_length_m = 3000.0
+target_length_m = 9000.0
+
+[ensemble]
+profiles = "synthetic"
+synthetic_percentiles = [10, 25, 50, 75, 90, 95]
+analysis = "stability"
+length_grid_m = [3000.0, 9000.0, 6000.0]
+rates_m_s = [1.0]
+target_altitudes_m = [4000.0, 6000.0]
+min_elevation_deg = 20.0
+elements = 6
+limit_samples = 5
+profiles_per_task = 1
+"""
+
+
+_MAIN = "import sys; from tetherdyn.cli import main; sys.exit(main())"
+
+
+def _cli(*argv, cwd, **kw):
+    return subprocess.Popen([sys.executable, "-c", _MAIN, *argv], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, **kw)
+
+
+def test_cli_killed_mid_run_resumes(tmp_path, capsys):
+    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    path = tmp_path / "clim.toml"
+    path.write_text(SCENARIO)
+    sc = load_scenario(path)
+    dated = ensemble_inputs(sc)["profiles"].to_dataset()     # the six synthetic ones
+    dated["profile_time"] = ("profile", np.array(
+        ["2024-01-01T00", "2024-01-01T12", "2024-02-01T00", "2024-02-01T12",
+         "2024-03-01T00", "2024-03-01T12"], dtype="datetime64[s]"))
+    dated.to_netcdf(tmp_path / "dated.nc")
+    out = tmp_path / "out"
+    chunk_root = out / "clim_ensemble_chunks"
+    proc = _cli("ensemble", str(path), "--profiles", "dated.nc", "-o", str(out),
+                "--workers", "1", "--keep-chunks", cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if len(list(chunk_root.glob("*/chunk_*.nc"))) >= 2:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, proc.communicate()
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+        # the worker processes notice their parent is gone and exit: none is left
+        deadline = time.monotonic() + 60
+        while _group(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert _group(proc.pid) == []
+    finally:
+        with _suppress():
+            os.killpg(proc.pid, signal.SIGKILL)        # the worker processes too
+    done = len(list(chunk_root.glob("*/chunk_*.nc")))
+    assert 2 <= done < 6
+    assert not (out / "clim_ensemble.nc").exists()
+    again = _cli("ensemble", str(path), "--profiles", "dated.nc", "-o", str(out),
+                 cwd=tmp_path)
+    stdout, stderr = again.communicate(timeout=180)
+    assert again.returncode == 0, stderr
+    assert f"chunks: {6 - done} computed, {done} reused" in stdout
+    assert not chunk_root.exists()                      # removed once written
+    ds = read_netcdf(out / "clim_ensemble.nc")
+    assert ds.attrs["scenario_text"] == SCENARIO
+    assert ds.attrs["synthetic"] == "true"
+    uninterrupted = run_ensemble(**ensemble_inputs(sc, str(tmp_path / "dated.nc")))
+    assert_same(ds, uninterrupted, (*CASE_VARS, "p_reach_month", "cause_count_month"))
+    assert list(ds["month"].values) == [1, 2, 3]
+    # the output rule: the same run again needs --overwrite (refused before computing)
+    before = (out / "clim_ensemble.nc").stat().st_mtime_ns
+    assert main(["ensemble", str(path), "--profiles", str(tmp_path / "dated.nc"), "-o",
+                 str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "exists; give --overwrite" in lines[0], lines
+    assert (out / "clim_ensemble.nc").stat().st_mtime_ns == before
+
+
+def _group(sid: int) -> list[str]:
+    """The processes left in the session ``sid`` (started with start_new_session)."""
+    ps = subprocess.run(["ps", "-o", "pid=,cmd=", "-s", str(sid)], capture_output=True,
+                        text=True)
+    return [line for line in ps.stdout.splitlines() if line.strip()]
+
+
+class _suppress:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return exc[0] is not None and issubclass(exc[0], ProcessLookupError | PermissionError)
+
+
+@pytest.mark.parametrize("bad, words", [
+    ('rates_m_s = [-1.0]', "ensemble.rates_m_s"),
+    ('analysis = "dynamics"', "ensemble.analysis"),
+    ('length_grid_m = [5000.0, 1000.0, 500.0]', "ensemble.length_grid_m"),
+    ('lengths_m = [1000.0]\nlength_grid_m = [1000.0, 5000.0, 500.0]', "only one of"),
+    ('profiles = "no/such/file.nc"', "no such file or folder"),
+    ('buoyancies_n = [5e5]\ninclude_scenario_lift = true\n[lift]\nmodel = "vented"',
+     "need [lift] model"),
+])
+def test_cli_bad_input_is_one_line(tmp_path, capsys, bad, words):
+    keys = {line.split("=")[0].strip() for line in bad.splitlines() if "=" in line}
+    text = "\n".join(line for line in SCENARIO.splitlines()
+                     if line.split("=")[0].strip() not in keys) + "\n" + bad + "\n"
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["ensemble", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tetherdyn: error:"), err
+    assert words in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_on_a_running_scheduler_and_overwrite(tmp_path, client, capsys):
+    """--scheduler ADDRESS: the cluster of the test (the same code path as the local
+    one); the files equal the serial run; --overwrite replaces them."""
+    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    path = tmp_path / "eq.toml"
+    path.write_text(SCENARIO.replace('analysis = "stability"', 'analysis = "equilibrium"')
+                    .replace("length_grid_m = [3000.0, 9000.0, 6000.0]",
+                             "length_grid_m = [2000.0, 9000.0, 1000.0]"))
+    argv = ["ensemble", str(path), "-o", str(tmp_path / "o"), "--scheduler",
+            client.scheduler.address]
+    assert main(argv) == 0
+    stdout = capsys.readouterr().out
+    assert f"the cluster at {client.scheduler.address}, 2 worker(s)" in stdout
+    ds = read_netcdf(tmp_path / "o" / "eq_ensemble.nc")
+    assert_same(ds, run_ensemble(**ensemble_inputs(load_scenario(path))))
+    assert main([*argv, "-q"]) == 2
+    assert "give --overwrite" in capsys.readouterr().err
+    assert main([*argv, "-q", "--overwrite"]) == 0
+    assert len(client.scheduler_info()["workers"]) == 2      # the cluster is left running

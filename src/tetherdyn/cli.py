@@ -28,6 +28,7 @@ COMMANDS: list[str] = [
     "stability",
     "equilibrium",
     "envelope",
+    "ensemble",
     "scenarios",
     "check",
 ]

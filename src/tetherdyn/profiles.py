@@ -6,7 +6,8 @@ density [kg/m^3] and temperature [K]. Sources:
 
 * :func:`read_profiles_netcdf` - a NetCDF file with dimensions ``profile`` (or ``time``)
   x ``altitude`` and variables ``eastward_wind`` / ``northward_wind`` [m/s], optional
-  ``air_density`` / ``air_temperature`` (written back by :func:`write_profiles`);
+  ``air_density`` / ``air_temperature`` and the dates (a datetime ``time`` dimension or
+  a ``profile_time`` variable; written back by :func:`write_profiles`);
 * :func:`read_soundings` - a folder of CSV soundings ``altitude_m,speed_m_s,direction_deg``
   (direction meteorological, FROM), one profile per file named after it;
 * :func:`synthetic_climatology` - the representative profile
@@ -23,13 +24,14 @@ be read becomes a profile carrying its load error).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
-from scipy.stats import norm
+from scipy.special import ndtri
 
 from .atmosphere import AtmosphereModel
 from .errors import InputError
@@ -65,7 +67,9 @@ class ProfileStatus:
 class WindProfile:
     """One steady profile: altitude [m], eastward/northward wind [m/s], optional air.
 
-    ``error`` is set (and the arrays may be empty) when the profile could not be read.
+    ``error`` is set (and the arrays may be empty) when the profile could not be read;
+    ``time`` is the sounding's date (UTC, to the second) when known (then the ensembles
+    summarise per month).
     """
 
     name: str
@@ -76,8 +80,11 @@ class WindProfile:
     air_temperature_k: np.ndarray | None = None
     description: str = ""
     error: str | None = None
+    time: np.datetime64 | None = None
 
     def __post_init__(self) -> None:
+        if self.time is not None:
+            object.__setattr__(self, "time", np.datetime64(self.time, "s"))
         for name in ("altitude_m", "eastward_m_s", "northward_m_s", "air_density_kg_m3",
                      "air_temperature_k"):
             v = getattr(self, name)
@@ -256,6 +263,11 @@ class WindProfileSet:
         return [p.name for p in self.profiles]
 
     @property
+    def dated(self) -> bool:
+        """True when every profile carries its date (``time``)."""
+        return bool(self.profiles) and all(p.time is not None for p in self.profiles)
+
+    @property
     def synthetic(self) -> bool:
         """True for a generated (not measured) set."""
         return str(self.attrs.get("synthetic", "false")).lower() == "true"
@@ -291,6 +303,10 @@ class WindProfileSet:
             "description": xr.Variable(("profile",), np.array([p.description for p in self],
                                                               dtype=object)),
         }
+        if self.dated:
+            data["profile_time"] = xr.Variable(("profile",), np.array(
+                [p.time for p in self], dtype="datetime64[s]"),
+                {"long_name": "date of the profile (UTC)", "standard_name": "time"})
         for key, attr, units in (("air_density", "air_density_kg_m3", "kg m-3"),
                                  ("air_temperature", "air_temperature_k", "K")):
             vals = [getattr(p, attr) for p in self]
@@ -343,10 +359,16 @@ def read_profiles_netcdf(path: str | Path) -> WindProfileSet:
     u, v = field2("eastward_wind"), field2("northward_wind")
     rho, temp = field2("air_density"), field2("air_temperature")
     desc = ds["description"].values if "description" in ds else None
+    when = None
+    for key in ("profile_time", dim):
+        if key in ds.variables and ds[key].values.dtype.kind == "M":
+            when = ds[key].values
+            break
     profs = [
         WindProfile(name, z, u[k], v[k], None if rho is None else rho[k],
                     None if temp is None else temp[k],
-                    "" if desc is None else str(desc[k]))
+                    "" if desc is None else str(desc[k]),
+                    time=None if when is None or np.isnat(when[k]) else when[k])
         for k, name in enumerate(_names(ds, dim))
     ]
     attrs = {k: v for k, v in ds.attrs.items() if k not in ("history",)}
@@ -354,11 +376,28 @@ def read_profiles_netcdf(path: str | Path) -> WindProfileSet:
     return WindProfileSet(tuple(profs), attrs)
 
 
+_DATE = re.compile(r"(\d{4})-?(\d{2})-?(\d{2})(?:[T_ ]?(\d{2}))?(?!\d)")
+
+
+def _stem_date(stem: str) -> np.datetime64 | None:
+    """The date a sounding's file name starts with (UTC), or None."""
+    m = _DATE.match(stem)
+    if m is None:
+        return None
+    y, mo, d, h = m.groups()
+    try:
+        return np.datetime64(f"{y}-{mo}-{d}T{h or '00'}:00:00", "s")
+    except ValueError:
+        return None
+
+
 def read_soundings(folder: str | Path, *, pattern: str = "*.csv") -> WindProfileSet:
     """Read every CSV sounding ``altitude_m,speed_m_s,direction_deg`` in ``folder``.
 
     Profiles are named after the files (stem), sorted; a file that cannot be read is kept
     as a profile with its error (reported by validation) rather than stopping the rest.
+    A stem starting with a date (``2024-01-15T12``, ``2024-01-15_12``, ``20240115``,
+    ``20240115_12``: year, month, day, optional hour, UTC) dates the profile.
     """
     root = Path(folder)
     if not root.is_dir():
@@ -371,7 +410,8 @@ def read_soundings(folder: str | Path, *, pattern: str = "*.csv") -> WindProfile
         try:
             z, s, d = read_columns(f, ("altitude_m", "speed_m_s", "direction_deg"))
             profs.append(WindProfile.from_speed_direction(f.stem, z, s, d,
-                                                          description=f"sounding {f}"))
+                                                          description=f"sounding {f}",
+                                                          time=_stem_date(f.stem)))
         except InputError as err:
             empty = np.zeros(0)
             profs.append(WindProfile(f.stem, empty, empty, empty, description=f"sounding {f}",
@@ -403,7 +443,7 @@ def synthetic_climatology(percentiles: Sequence[float] | Iterable[float] = (5, 1
     u0 = base.speed(z, 0.0)
     profs = []
     for p in pct:
-        f = float(np.exp(spread * norm.ppf(p / 100.0)))
+        f = float(np.exp(spread * ndtri(p / 100.0)))
         profs.append(WindProfile.from_speed_direction(
             f"synthetic_p{p:g}", z, f * u0, np.full(z.shape, direction_deg),
             description=(f"synthetic: {p:g}th percentile, {base.describe()} scaled x{f:.4g} "

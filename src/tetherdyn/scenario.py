@@ -115,6 +115,8 @@ __all__ = [
     "LIFT",
     "ENVELOPE",
     "envelope_lengths",
+    "ENSEMBLE",
+    "ensemble_lengths",
     "MODEL",
 ]
 
@@ -1054,7 +1056,9 @@ class ForcedResponse:
 
     def to_dataset(self):
         """The run as a labelled dataset with the wind and inclination series."""
-        ds = to_dataset(self.solution, attrs=self.scenario.as_attrs())
+        src = Path(str(self.scenario.source))
+        ds = to_dataset(self.solution, attrs=self.scenario.as_attrs(),
+                        scenario_text=src.read_text(encoding="utf-8") if src.is_file() else None)
         series = ("time",) if self.inclination.max_deg.shape[1] == 1 else ("time", "case")
         squeeze = (lambda a: a[:, 0]) if series == ("time",) else (lambda a: a)
         ds["inclination_max_deg"] = (series, squeeze(self.inclination.max_deg),
@@ -1757,6 +1761,123 @@ def envelope_lengths(scenario: Scenario) -> np.ndarray:
     given = scenario["envelope"]["lengths_m"]
     if given is not None:
         return np.asarray(given, dtype=float)
+    return np.linspace(0.0, scenario.final_length_m(), 21)[1:]
+
+
+# --------------------------------------------------------------- the ensemble
+def _increasing(name: str, values, *, strict: bool = True) -> None:
+    if values is None:
+        return
+    if len(values) == 0 or values[0] <= 0 or any(
+            (b <= a) if strict else (b < a) for a, b in zip(values, values[1:], strict=False)):
+        raise ScenarioError(f"ensemble.{name} must hold positive, strictly increasing values")
+
+
+def _check_ensemble(v: dict) -> None:
+    _increasing("lengths_m", v["lengths_m"])
+    g = v["length_grid_m"]
+    if g is not None and (len(g) != 3 or not 0 < g[0] < g[1] or g[2] <= 0):
+        raise ScenarioError("ensemble.length_grid_m must be [start, stop, step] with "
+                            "0 < start < stop and step > 0 (metres)")
+    for name in ("buoyancies_n", "rates_m_s"):
+        x = v[name]
+        if x is not None and (len(x) == 0 or any(b <= 0 for b in x)):
+            raise ScenarioError(f"ensemble.{name} must hold positive values")
+    if len(set(v["rates_m_s"])) != len(v["rates_m_s"]):
+        raise ScenarioError("ensemble.rates_m_s has a rate twice")
+    t = v["target_altitudes_m"]
+    if t is not None and (len(t) == 0 or any(a < 0 for a in t)):
+        raise ScenarioError("ensemble.target_altitudes_m must hold non-negative altitudes")
+    p = v["synthetic_percentiles"]
+    if len(p) == 0 or any(not 0 < x < 100 for x in p):
+        raise ScenarioError("ensemble.synthetic_percentiles must lie strictly between 0 "
+                            "and 100")
+    if v["include_scenario_lift"] and v["buoyancies_n"] is None:
+        raise ScenarioError("ensemble.include_scenario_lift adds the scenario's lift to "
+                            "ensemble.buoyancies_n; give buoyancies_n too")
+    if v["limit_samples"] < 2:
+        raise ScenarioError("ensemble.limit_samples must be at least 2")
+
+
+ENSEMBLE = register_section(Section(
+    "ensemble",
+    "Ensemble over a wind climatology (`tetherdyn ensemble`): every profile x lift x "
+    "pay-out rate along an ascent over the tether lengths; the probability of reaching "
+    "each target altitude within the limits and the distribution of the limiting "
+    "causes; run on Dask (a local cluster, or the scheduler given).",
+    fields=(
+        Field("profiles", "str", "", "synthetic",
+              "Wind profiles: synthetic (the representative profile scaled by "
+              "synthetic_percentiles; labelled synthetic), a NetCDF file (profile or time "
+              "x altitude) or a folder of CSV soundings, relative to the scenario file. "
+              "The --profiles option replaces it."),
+        Field("synthetic_percentiles", "list[float]", "1", (5.0, 10.0, 25.0, 50.0, 75.0,
+                                                            90.0, 95.0),
+              "Percentiles (0 to 100) of the synthetic climatology's speed scale."),
+        Field("buoyancies_n", "list[float]", "N", None,
+              "Fixed buoyancies, one lift each (gas inside [system] aerostat_mass_kg; "
+              "needs [lift] model = \"fixed\"); default: the scenario's lift only "
+              "([lift] model, or [system] buoyancy_n)."),
+        Field("include_scenario_lift", "bool", "", False,
+              "Also run the scenario's own lift beside buoyancies_n."),
+        Field("rates_m_s", "list[float]", "m/s", (1.0,),
+              "Pay-out rates of the ascent (the static equilibrium does not depend on "
+              "them; the stability limit and the dynamic run do)."),
+        Field("target_altitudes_m", "list[float]", "m", None,
+              "Altitudes whose probability of being reached is reported; the profiles "
+              "must cover the highest. Default: 21 altitudes from 0 to the highest "
+              "reached (no coverage check)."),
+        Field("lengths_m", "list[float]", "m", None,
+              "Tether lengths of the ascent (increasing); default: 20 equal steps up to "
+              "the deployment's final length."),
+        Field("length_grid_m", "list[float]", "m", None,
+              "Instead of lengths_m: [start, stop, step], stop included when on the step."),
+        Field("analysis", "str", "", "equilibrium",
+              "equilibrium: the static equilibrium at every length and its limits "
+              "(touchdown, working load, minimum elevation, lift exhausted); stability: "
+              "also the limits of the pay-out at each rate from the first to the last "
+              "length (linearisation about the quasi-static pay-out state: divergence, "
+              "flutter, effective winch tension, ...).",
+              choices=("equilibrium", "stability")),
+        Field("dynamic", "bool", "", False,
+              "Also integrate each pay-out in time (nonlinear tether; tolerances [model] "
+              "rtol and atol_m): its largest winch tension and final altitude."),
+        Field("min_elevation_deg", "float", "deg", 0.0,
+              "Smallest admissible tether elevation above horizontal at the winch "
+              "(0: no such limit)."),
+        Field("elements", "int", "1", 30,
+              "Finite elements of each equilibrium and pay-out model.", positive=True),
+        Field("modes", "int", "1", 3, "Eigenvalues tracked by the stability analysis.",
+              positive=True),
+        Field("limit_samples", "int", "1", 12,
+              "Instants bracketing each limit of the stability analysis.", positive=True),
+        Field("max_profile_gap_m", "float", "m", 2000.0,
+              "Largest altitude step inside a profile (a wider hole invalidates it).",
+              positive=True),
+        Field("profiles_per_task", "int", "1", 4,
+              "Profiles per Dask task (and per chunk file of a resumable run).",
+              positive=True),
+        Field("scheduler", "str", "", "",
+              "Address of a running Dask scheduler (tcp://host:8786); empty: a local "
+              "cluster. The --scheduler option replaces it."),
+        Field("workers", "int", "1", None,
+              "Worker processes of the local cluster (one thread each); default: the "
+              "machine's cores.", positive=True),
+    ),
+    alternatives=(("lengths_m", "length_grid_m"),),
+    check=_check_ensemble,
+))
+
+
+def ensemble_lengths(scenario: Scenario) -> np.ndarray:
+    """``[ensemble] lengths_m``, the ``length_grid_m`` grid, or 20 equal steps up to the
+    deployment's final length."""
+    v = scenario["ensemble"]
+    if v["lengths_m"] is not None:
+        return np.asarray(v["lengths_m"], dtype=float)
+    if v["length_grid_m"] is not None:
+        a, b, step = v["length_grid_m"]
+        return a + step * np.arange(int(math.floor((b - a) / step * (1 + 1e-12))) + 1)
     return np.linspace(0.0, scenario.final_length_m(), 21)[1:]
 
 
