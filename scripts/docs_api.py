@@ -23,7 +23,9 @@ import tetherdyn
 OUT = Path(__file__).resolve().parents[1] / "docs" / "api"
 
 EXTRA = ["results", "statics", "tethermodel", "scenario", "system", "exact", "charts",
-         "planning", "envelope", "errors", "limits"]
+         "planning", "envelope", "errors", "limits", "atmosphere", "lift", "aerodynamics",
+         "operating", "nonlinear", "nlintegrate", "nlstability", "windcharts", "profiles",
+         "ensemble"]
 """Public modules beyond those the package exports (their names are re-exported, or
 they have no top-level name, like :mod:`tetherdyn.statics`)."""
 
