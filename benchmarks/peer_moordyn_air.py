@@ -36,13 +36,20 @@ Cases
     (Coriolis ``2 v r_zeta_t``, centripetal ``v^2``, the momentum flux ``rhoA v^2`` at
     the winch, about 5 N here against tensions of 1e5 N) and its tether drag acts on the
     node velocity (a node at a fraction ``zeta`` of the length moves along the tether at
-    ``zeta v``, the material at about ``v``). Accuracy of both against a refined tetherdyn
-    run: the largest aerostat position difference over the length at the time. Two checks
-    on 10 segments say where MoorDyn's difference comes from: without tether drag the
-    codes differ only by the transport terms (measured about 1e-7 of the length: at
-    1.2 m/s they hardly move the aerostat); with MoorDyn's drag coefficients raised by
-    the mean stretch (``STRETCH_CHECK``) its drag per unstretched length becomes
-    tetherdyn's per stretched length and most of the difference goes.
+    ``zeta v``, the material at about ``v``). MoorDyn applies the tether drag per
+    unstretched length, tetherdyn per stretched length; MoorDyn's drag coefficients are
+    multiplied by the tether's mean stretch (:func:`mean_stretch`: the stretched length
+    over ``L`` of tetherdyn's quasi-static pay-out states on the same segments, averaged
+    over ``STRETCH_SAMPLES`` lengths evenly spaced over the pay-out; about 1.0082). What
+    is left of the drag mismatch is the stretch's variation about that mean, which one
+    coefficient cannot follow (the strain falls from 8.5e-3 to 8.0e-3 over the pay-out
+    and varies by ``w L / EA``, up to 1.2e-3, along the tether): about 3e-7 of the
+    length at every resolution, the 'vs other' column. Accuracy of both against a
+    refined tetherdyn run: the largest aerostat position difference over the length at
+    the time. Two checks on 10 segments say what the matching removes: without tether
+    drag the codes differ only by the transport terms (measured about 3e-8 of the length:
+    at 1.2 m/s they hardly move the aerostat); with MoorDyn's drag coefficients as given
+    (per unstretched length) the difference is the stretch, about 3.4e-5 of the length.
 
 The reference of (b) and (c) is tetherdyn on ``REF_ELEMENTS`` (200 and 400) elements at
 ``REF_RTOL``, extrapolated to zero element size (Richardson, second order); the printed
@@ -63,8 +70,8 @@ What differs between the codes, and how it is matched
 * Aerostat added mass: MoorDyn's Point has ``Ca rho V`` with its buoyancy volume; its
   ``CA`` is set so that this equals ``C_a rho (4/3 pi r^3)`` of the sphere.
 * Tether drag: MoorDyn per unstretched length, tetherdyn per stretched length (a relative
-  difference of the strain, under 1 %), and node against quadrature drag (above); off
-  in (a) and (b).
+  difference of the strain, under 1 %): in (c) MoorDyn's coefficients are multiplied by
+  the mean stretch (above); node against quadrature drag (above); off in (a) and (b).
 * End tensions: MoorDyn's line tensions are segment values. The winch tension compared
   is the net force on MoorDyn's anchor node (``GetLineNodeForce`` of node 0: segment 0's
   tension plus node 0's half-segment weight), which equals tetherdyn's consistent winch
@@ -133,7 +140,7 @@ SEGMENTS = (10, 25, 50, 100)
 TOLERANCES = (1e-4, 1e-6, 1e-7)   # tetherdyn rtol (atol = rtol x 1 m) of (b) and (c)
 REF_ELEMENTS = (200, 400)  # refined tetherdyn runs of (b) and (c), Richardson-extrapolated
 REF_RTOL = 1e-7
-STRETCH_CHECK = 1.008      # (c): MoorDyn's drag coefficients times the mean stretch
+STRETCH_SAMPLES = 13       # (c): lengths (every 100 m of pay-out) of the mean stretch
 SAMPLE_S = 1.0             # output sampling of (b) and (c) [s]
 KINETIC_CHECK_S = 2.0      # (a): MoorDyn's kinetic energy is checked this often [s]
 SETTLE_WINDOW_S = 100.0    # (a): settled when the aerostat moved less than
@@ -541,6 +548,37 @@ def td_start(spec: dict, case: str, n: int) -> np.ndarray:
     return np.column_stack([np.vstack([z, q]), np.vstack([z, v])])
 
 
+def mean_stretch(spec: dict, n: int, rate_m_s: float = PAYOUT_RATE_M_S) -> float:
+    """(c): the tether's mean stretch ``ds/dzeta`` [-], over its length and the pay-out.
+
+    tetherdyn's quasi-static pay-out states (:meth:`NonlinearTether.quasi_static_state`,
+    tether drag on) on ``n`` segments at ``STRETCH_SAMPLES`` lengths evenly spaced from
+    ``PAYOUT_START_M`` to ``PAYOUT_END_M`` at ``rate_m_s``: the stretched length (the sum
+    of the segment lengths) over ``L``, averaged. A property of the model's states, not
+    fitted to MoorDyn.
+    """
+    from tetherdyn.nonlinear import NonlinearTether  # noqa: PLC0415 - heavy
+
+    duration = (PAYOUT_END_M - PAYOUT_START_M) / rate_m_s
+    model = NonlinearTether(tetherdyn_problem(spec, spec["wind"], True),
+                            _deployment(duration, PAYOUT_START_M, rate_m_s), n,
+                            lumped_mass=True)
+    ratios = []
+    for t in np.linspace(0.0, duration, STRETCH_SAMPLES):
+        q, _ = model.quasi_static_state(t)
+        nodes = np.vstack([np.zeros((1, 3)), q])
+        stretched = float(np.sum(np.linalg.norm(np.diff(nodes, axis=0), axis=1)))
+        ratios.append(stretched / (PAYOUT_START_M + rate_m_s * t))
+    return float(np.mean(ratios))
+
+
+def matched_drag(spec: dict, stretch: float) -> dict:
+    """``spec`` for MoorDyn in (c): its tether drag coefficients times ``stretch`` (the
+    mean stretch), so that its drag per unstretched length is tetherdyn's per stretched
+    length at the mean stretch."""
+    return dict(spec, cdn=spec["cdn"] * stretch, cdt=spec["cdt"] * stretch)
+
+
 def md_track(spec: dict, case: str, n: int, dtm: float, start: np.ndarray) -> Track:
     """(b) or (c) in MoorDyn from ``start`` (n+1, 6), RK4 at the step ``dtm`` [s] (at the
     initial length; re-set as the segments grow by ``GROWTH`` in the pay-out)."""
@@ -594,11 +632,11 @@ def md_track(spec: dict, case: str, n: int, dtm: float, start: np.ndarray) -> Tr
 
 
 def payout_checks(spec: dict, n: int = SEGMENTS[0]) -> None:
-    """(c): where MoorDyn's difference comes from, on ``n`` segments (printed).
+    """(c): what the drag matching removes, on ``n`` segments (printed).
 
     Without tether drag the two codes differ only by the transport terms MoorDyn lacks;
-    with MoorDyn's drag coefficients times ``STRETCH_CHECK`` (the mean stretch) its drag
-    per unstretched length becomes tetherdyn's per stretched length.
+    with MoorDyn's drag coefficients as given (not multiplied by the mean stretch) its
+    drag per unstretched length falls short of tetherdyn's per stretched length.
     """
     dtm = md_step_limit(spec, PAYOUT_START_M, n)
     rtol = TOLERANCES[-1]
@@ -608,11 +646,9 @@ def payout_checks(spec: dict, n: int = SEGMENTS[0]) -> None:
           f"{track_error(md0, td0):.1e} (the transport terms' whole effect at "
           f"{PAYOUT_RATE_M_S} m/s)")
     td = td_track(spec, "c", n, rtol)
-    scaled = dict(spec, cdn=spec["cdn"] * STRETCH_CHECK, cdt=spec["cdt"] * STRETCH_CHECK)
-    for label, sp in (("as is", spec), (f"drag coefficients x {STRETCH_CHECK:g}", scaled)):
-        md = md_track(sp, "c", n, dtm, td_start(spec, "c", n))
-        print(f"  check, N={n}, tether drag on, MoorDyn {label}: against tetherdyn "
-              f"{track_error(md, td):.1e} (MoorDyn's drag is per unstretched length)")
+    md = md_track(spec, "c", n, dtm, td_start(spec, "c", n))
+    print(f"  check, N={n}, tether drag on, MoorDyn's drag coefficients not matched: "
+          f"against tetherdyn {track_error(md, td):.1e} (drag per unstretched length)")
 
 
 # ----------------------------------------------------------- one run in its own process
@@ -825,13 +861,20 @@ def main() -> None:
                             f"{LENGTH_M:g} m, {GUST_DURATION_S:g} s"),
             ("c", PAYOUT_START_M, f"(c) pay-out {PAYOUT_START_M:g} -> {PAYOUT_END_M:g} m "
                                   f"at {PAYOUT_RATE_M_S} m/s in {WIND_M_S:g} m/s, tether "
-                                  "drag on")):
+                                  "drag on (MoorDyn's per unstretched length times the "
+                                  "mean stretch)")):
         print(f"\n{title}:", flush=True)
         ref = reference(spec, case)
         runs = []
         for n in SEGMENTS:
             dtm = md_step_limit(spec, L0, n)
-            runs.append(moordyn_job(spec, case, n, dtm, td_start(spec, case, n)))
+            md_spec = spec
+            if case == "c":
+                stretch = mean_stretch(spec, n)
+                md_spec = matched_drag(spec, stretch)
+                print(f"    N={n}: MoorDyn's tether drag coefficients x {stretch:.6f} "
+                      "(mean stretch of tetherdyn's quasi-static pay-out states)")
+            runs.append(moordyn_job(md_spec, case, n, dtm, td_start(spec, case, n)))
             msg = f"    N={n}: MoorDyn {runs[-1].process:.2f} s"
             for rtol in TOLERANCES:
                 runs.append(run_process({"code": "tetherdyn", "case": case, "segments": n,

@@ -8,6 +8,8 @@ vertical tension ``P = F - m a - rhoA (g + a)(L - x)``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.linalg import eigh, solve_banded
@@ -175,7 +177,9 @@ def test_first_lateral_frequency_converges_at_second_order():
     assert np.all(errs > 0)                        # consistent mass, linear elements: stiff
     order = -np.polyfit(np.log(ns), np.log(errs), 1)[0]
     assert 1.8 < order < 2.4
-    assert errs[-1] < 3e-6
+    # and at every refinement: err(n) <= err(8) (8 / n)^1.8, the constant from the
+    # coarsest mesh and the order's lower bound
+    assert np.all(errs <= errs[0] * (ns[0] / np.array(ns)) ** 1.8)
 
 
 def test_static_equilibrium_in_wind_stays_put():
@@ -193,6 +197,58 @@ def test_static_equilibrium_in_wind_stays_put():
     np.testing.assert_allclose(sol.tension_n[-1], eq.tension_n, rtol=1e-9)
     assert sol.winch_angle_deg[-1] == pytest.approx(eq.winch_angle_deg, abs=1e-9)
     assert sol.winch_tension_n[-1] == pytest.approx(eq.winch_tension_n, rel=1e-9)
+
+
+def test_a_kicked_equilibrium_in_wind_returns_to_it_at_the_linear_decay_rate():
+    """2 km of tether in a uniform 10 m/s wind, 10 elements, released from the FE static
+    equilibrium with a cross-wind velocity kick (2 m/s at the top, linear along the
+    line). The equilibrium lies in the wind plane, so by the y -> -y symmetry the
+    cross-wind motion is governed, at linear order, by the y block of the tangent alone
+    (the coupling blocks vanish); the tether's and aerostat's drag on the relative
+    velocity damp it. The least-damped root ``lambda`` of ``det(M l^2 + G l + K) = 0``
+    of that block sets the period ``2 pi / Im lambda`` (168 s here) and the decay per
+    period ``exp(Re lambda 2 pi / Im lambda)`` (0.031). Checked: the cross-wind peak
+    of each period falls monotonically down to the integrator's tolerance ``atol``;
+    while it is far above it (100 atol) the ratio of successive peaks is the linear
+    one to 5 % (amplitudes stay below 1.3 % of L, and the next roots of the block decay
+    at least e^1.3 faster per period); at the end (8.9 periods, a linear decay of
+    e^-31) the offset, all components, is below ``atol``."""
+    L, n, tol = 2000.0, 10, 1e-6
+    p = StaticsProblem.from_system(S, axial_stiffness_n=5e7, diameter_m=0.03,
+                                   wind=HorizontalWind.uniform(10.0))
+    eq = solve_equilibrium(p, L, mesh=n)
+    m = NonlinearTether(p, hold(S, 1500.0, L), mesh=n)
+    q0 = eq.position_m[1:]
+    assert np.abs(q0[:, 1]).max() < 1e-12 * L           # in the wind plane
+    M, G, K = (banded_to_dense(x) for x in m.tangent(0.0, q0, np.zeros_like(q0)))
+    iy = np.arange(1, 3 * n, 3)
+    ixz = np.setdiff1d(np.arange(3 * n), iy)
+    for X in (M, G, K):       # the cross-wind block decouples (round-off of the FD drag)
+        assert np.abs(X[np.ix_(iy, ixz)]).max() <= 1e-12 * np.abs(X).max()
+    My, Gy, Ky = (X[np.ix_(iy, iy)] for X in (M, G, K))
+    comp = np.block([[np.zeros((n, n)), np.eye(n)],
+                     [-np.linalg.solve(My, Ky), -np.linalg.solve(My, Gy)]])
+    lam = np.linalg.eigvals(comp)
+    lam = lam[np.argmax(lam.real)]
+    assert lam.real < 0.0 and lam.imag != 0.0
+    period = 2 * np.pi / abs(lam.imag)
+    v = np.zeros_like(q0)
+    v[:, 1] = 2.0 * m.mesh.nodes[1:]
+    sol = simulate_nonlinear(m, (q0, v), rtol=tol, atol=tol)
+    assert sol.status == 0
+    off = sol.position_m - q0
+    cross = np.abs(off[:, :, 1]).max(axis=1)
+    cycle = (sol.time_s // period).astype(int)
+    peaks = np.array([cross[cycle == k].max() for k in range(int(sol.time_s[-1] // period))])
+    above = peaks[:-1] > tol
+    assert above.sum() >= 5
+    assert np.all(peaks[1:][above] < peaks[:-1][above])
+    far = (peaks[:-1] > 1e2 * tol) & (peaks[1:] > 1e2 * tol)
+    assert far.sum() >= 3
+    np.testing.assert_allclose(peaks[1:][far] / peaks[:-1][far],
+                               np.exp(lam.real * period), rtol=0.05)
+    assert np.abs(off[0]).max() == 0.0 and cross.max() < 0.013 * L
+    assert np.linalg.norm(off[-1], axis=-1).max() < tol
 
 
 # ------------------------------------------------- small amplitude = linear run
@@ -280,7 +336,10 @@ def test_payout_energy_balance_residual_falls_with_the_element_size():
         res.append(abs(dE - P["total"]) / abs(P["winch"]))
     order = -np.polyfit(np.log(ns), np.log(res), 1)[0]
     assert order > 1.8                               # at least first order: second here
-    assert res[-1] < 1e-6
+    # and at every refinement: res(n) <= res(8) (8 / n)^1.8 (the coarsest mesh's
+    # constant with the order's lower bound)
+    res = np.array(res)
+    assert np.all(res <= res[0] * (ns[0] / np.array(ns)) ** 1.8)
 
 
 def banded_solve(ab, rhs):
@@ -362,6 +421,49 @@ def test_ground_contact_is_off_by_default_and_validated():
         NonlinearTether(p, hold(S, 10.0, 1000.0), mesh=4, ground_damping_n_s_m2=1.0)
 
 
+def test_ground_pushes_and_never_pulls():
+    """The penalty ground force is ``max(0, ell_j (k (-z_j) - c zdot_j))``. A node 1 cm
+    deep rising at 0.5 m/s with k = 3679 N/m^2, c = 235 N s/m^2 (``k (-z) = 36.8`` <
+    ``c zdot = 117.5``) feels no force (the unclipped law would pull it down by ell *
+    80.7 N); one sinking, or rising slower than ``k (-z) / c = 0.157 m/s``, is pushed
+    by the law. The ground's share of the Jacobian (with ground minus without) is
+    compared with central differences of the ground force in every node's height and
+    vertical velocity, on both sides of the clip: the force is linear on each side and
+    the steps (1e-6) stay far from the kinks, so they are exact to round-off."""
+    k, c, L = 3679.0, 235.0, 1000.0
+    m = NonlinearTether(_bare(5e7), hold(S, 10.0, L), mesh=6, ground_stiffness_n_m2=k,
+                        ground_damping_n_s_m2=c)
+    bare = replace(m, ground_stiffness_n_m2=0.0, ground_damping_n_s_m2=0.0)
+    q, v = m.quasi_static_state()
+    q, v = q.copy(), v.copy()
+    q[:3] = [(200.0, 0.0, -0.01), (400.0, 0.0, -0.01), (600.0, 0.0, -0.01)]
+    v[:3, 2] = (0.5, -0.1, 0.1)          # lifting off (clipped), sinking, rising slowly
+    ell = m.tributary_length_m(L)
+    f = m.ground_force_n(0.0, q, v)
+    assert f[0] == 0.0 and np.all(f[3:] == 0.0)
+    np.testing.assert_allclose(f[1:3], ell[1:3] * (0.01 * k - c * v[1:3, 2]), rtol=1e-14)
+    a = np.zeros_like(q)
+    R, R0 = m.residual(0.0, q, v, a), bare.residual(0.0, q, v, a)
+    scale = np.abs(R0).max()
+    np.testing.assert_allclose(R - R0, np.column_stack([0 * f, 0 * f, -f]),
+                               rtol=0, atol=1e-14 * scale)
+    N = q.size
+    for cg, ck in ((0.0, 1.0), (1.0, 0.0)):
+        Jg = banded_to_dense(m.jacobian(0.0, q, v, 0.0, cg, ck)
+                             - bare.jacobian(0.0, q, v, 0.0, cg, ck))
+        Jfd = np.zeros((N, N))
+        x = (q, v)[int(cg > 0)]
+        for j in range(m.n):
+            for sgn in (1.0, -1.0):
+                xp = x.copy()
+                xp[j, 2] += sgn * 1e-6
+                fp = m.ground_force_n(0.0, *((xp, v) if ck else (q, xp)))
+                Jfd[2::3, 3 * j + 2] -= sgn * fp / 2e-6
+        np.testing.assert_allclose(Jg, Jfd, rtol=0, atol=1e-8 * np.abs(Jfd).max())
+        assert Jg[2, 2] == 0.0                         # clipped: no stiffness, no damping
+        assert Jg[5, 5] == pytest.approx(ell[1] * (k if ck else c), rel=1e-12)
+
+
 def test_dataset_carries_the_cf_attributes():
     m = NonlinearTether(_bare(5e7), hold(S, 2.0, 1000.0), mesh=4)
     ds = simulate_nonlinear(m).to_dataset(scenario_text="[model]\nkind = \"nonlinear\"\n")
@@ -390,6 +492,16 @@ def test_a_payout_run_passes_touchdown_with_ground_contact():
                         ground_damping_n_s_m2=2.0 * np.sqrt(k * RHOA))
     sol = simulate_nonlinear(m, rtol=1e-5, atol=1e-5)
     assert sol.status == 0 and sol.length_m[-1] == pytest.approx(10360.0)
+    assert sol.event is None and "touchdown passed" in sol.message
+    # the touchdown is recorded, not stopping. Until a node first goes below z = 0 the
+    # ground force is exactly 0, so both runs take the same steps; touchdown (the
+    # winch's vertical pull through 0) comes first here, so the times agree to round-off
+    first_contact = sol.time_s[np.argmax(sol.position_m[:, :, 2].min(axis=1) < 0.0)]
+    assert free.event_time_s < first_contact
+    assert sol.recorded_events_s["touchdown"] == pytest.approx(free.event_time_s, rel=1e-12)
+    ds = sol.to_dataset()
+    assert ds.attrs["touchdown_time_s"] == sol.recorded_events_s["touchdown"]
+    assert ds.attrs["recorded_events"] == "touchdown"
     z = sol.position_m[-1, :, 2]
     assert np.any(z < 0.0)
     assert np.all(z > -2.0 * w / k)

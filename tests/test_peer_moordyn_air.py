@@ -102,3 +102,34 @@ def test_gust_response_on_the_same_segments(spec, monkeypatch):
     amplitude = np.max(np.linalg.norm(td.top - td.top[0], axis=1))
     assert amplitude > 0.05 * LENGTH            # a real response, not a twitch
     assert np.max(np.linalg.norm(md.top - td.top, axis=1)) <= 1e-3 * amplitude
+
+
+def test_mean_stretch_is_the_elastic_catenarys_mean_stretch(spec):
+    """(c)'s drag factor against the closed form, tether drag off and a slow pay-out.
+
+    Without tether drag the quasi-static states are elastic catenaries: tension
+    ``T(s) = sqrt(H^2 + (V_b + w s)^2)``, stretched length ``L + int T ds / EA``. The lumped
+    line's segment tension is the continuum tension at the segment's middle, so its sum
+    is the midpoint rule (relative error ``h^2 w^2 H^2 / (24 T^4)``, below 1e-7 here); at
+    1 mm/s the aerostat's drag changes by ``H v / U``, 1e-5 of the tension. The mean of
+    the stretch over the lengths then agrees to 1e-4 of the strain.
+    """
+    still = dict(spec, cdn=0.0, cdt=0.0)
+    rate = 1e-3
+    got = bench.mean_stretch(still, 10, rate_m_s=rate)
+    H, V = bench.aerostat_forces(spec, spec["wind"])
+    w = (spec["mass_per_length"] - bench.displaced_mass_per_length(spec)) * spec["g"]
+
+    def tension_integral(u):       # int sqrt(H^2 + u^2) du
+        return 0.5 * (u * math.hypot(H, u) + H * H * math.asinh(u / H))
+
+    lengths = np.linspace(bench.PAYOUT_START_M, bench.PAYOUT_END_M, bench.STRETCH_SAMPLES)
+    strain = [(tension_integral(V) - tension_integral(V - w * L)) / (w * spec["ea"] * L)
+              for L in lengths]
+    want = 1.0 + float(np.mean(strain))
+    assert got - 1.0 == pytest.approx(want - 1.0, rel=1e-4)
+    # and the factor (c) gives MoorDyn: only the tether drag coefficients change
+    md = bench.matched_drag(spec, got)
+    assert md["cdn"] == spec["cdn"] * got and md["cdt"] == spec["cdt"] * got
+    assert {k: v for k, v in md.items() if k not in ("cdn", "cdt")} == \
+        {k: v for k, v in spec.items() if k not in ("cdn", "cdt")}

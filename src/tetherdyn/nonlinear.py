@@ -38,7 +38,8 @@ The winch reaction is row 0 of the residual (section 4: exact for linear element
 :meth:`NonlinearTether.diagnostics` returns it with the tensions and the energies.
 
 Optional penalty ground contact (``ground_stiffness_n_m2``, ``ground_damping_n_s_m2``,
-off by default): an upward nodal force on the nodes below ``z = 0``, so a run can pass
+off by default): an upward nodal force on the nodes below ``z = 0`` (clipped at zero:
+the ground pushes, never pulls; frictionless: no horizontal force), so a run can pass
 touchdown with the surplus lying on the ground. Energies for the pay-out balance
 (winch work and the energy the entering material carries in):
 :meth:`NonlinearTether.material_kinetic_energy_j`,
@@ -85,6 +86,30 @@ _EYE = np.eye(3)
 _EZ = np.array([0.0, 0.0, 1.0])
 _BX, _BW = np.polynomial.legendre.leggauss(8)
 _NO_ENV = (np.zeros((1, 1, 1, 3)), np.zeros((1, 1, 1)))
+
+
+def _scalar_blocks(ab: np.ndarray, extra: np.ndarray | None = None) -> list[np.ndarray]:
+    """Block tridiagonal ``[diag (n, 3, 3), upper (n-1, 3, 3), lower (n-1, 3, 3)]`` of the
+    free rows from a scalar banded basis ``ab`` (3, n + 1) (Kronecker ``I_3``), plus
+    ``extra`` (3, n + 1, 3, 3) in the node layout of
+    :func:`tetherdyn.nlkernels.tether_forces` when given."""
+    dg = ab[1][:, None, None] * _EYE
+    up = ab[0, 1:][:, None, None] * _EYE
+    lo = ab[2, :-1][:, None, None] * _EYE
+    if extra is not None:
+        dg += extra[0, 1:]
+        up += extra[1, 1:-1]
+        lo += extra[2, 1:-1]
+    return [dg, up, lo]
+
+
+def _add_element(target: np.ndarray, Ke: np.ndarray) -> None:
+    """Add element blocks ``Ke`` (ne, 3, 3) (element ``e`` joins nodes ``e`` and ``e+1``,
+    force ``+Ke`` on its own node) into ``target`` (3, n + 1, 3, 3), node layout."""
+    target[0, :-1] += Ke
+    target[0, 1:] += Ke
+    target[1, :-1] -= Ke
+    target[2, :-1] -= Ke
 
 
 def banded_to_dense(ab: np.ndarray, kl: int = KL, ku: int = KU) -> np.ndarray:
@@ -161,12 +186,16 @@ class NonlinearTether:
         Kelvin-Voigt coefficient ``c_KV`` [N s] in ``T = EA eps + c_KV Deps/Dt``.
     ground_stiffness_n_m2, ground_damping_n_s_m2:
         Penalty ground contact (default 0: off): a node below ``z = 0`` feels the
-        upward force ``ell_j (k (-z_j) - c zdot_j)`` [N], ``ell_j`` its tributary
-        unstretched length [m] (half of each adjacent element), ``k`` [N/m^2: N per
-        metre of tether per metre of penetration] and ``c`` [N s/m^2], ``zdot`` the node's
-        vertical velocity. A length lying on the ground then sinks by ``rhoA g / k``
-        (e.g. ``k = 4e3`` for 1 cm with Table 1's 36.8 N/m; ``c = 2 sqrt(k rhoA)`` damps
-        its vertical motion critically). Without it a run stops at touchdown.
+        upward force ``max(0, ell_j (k (-z_j) - c zdot_j))`` [N], ``ell_j`` its
+        tributary unstretched length [m] (half of each adjacent element), ``k`` [N/m^2:
+        N per metre of tether per metre of penetration] and ``c`` [N s/m^2], ``zdot``
+        the node's vertical velocity. The ground only pushes (a node rising out of it
+        faster than ``k (-z_j) / c`` feels no force, never a pull) and is frictionless
+        (no horizontal force: a grounded length slides freely). A length lying on the
+        ground then sinks by ``rhoA g / k`` (e.g. ``k = 4e3`` for 1 cm with Table 1's
+        36.8 N/m; ``c = 2 sqrt(k rhoA)`` damps its vertical motion critically). Without
+        it a run stops at touchdown; with it the touchdown time is recorded
+        (:attr:`tetherdyn.nlintegrate.NonlinearSolution.recorded_events_s`).
     kernels:
         ``"numba"`` (compiled element loops, :mod:`tetherdyn.nlkernels`) or ``"numpy"``;
         default :data:`tetherdyn.integrate.DEFAULT_KERNELS` (the environment variable
@@ -257,7 +286,7 @@ class NonlinearTether:
         self._last_state[0] = (t, out)          # one store: safe to share across threads
         return out
 
-    def remember_state(self, t: float, state) -> None:
+    def _remember_state(self, t: float, state) -> None:
         """Take ``state = (L, Ldot, Lddot)`` [m, m/s, m/s^2] as the deployment's at ``t``
         [s] for the next evaluations there (values from a batched
         :meth:`~tetherdyn.deployment.Deployment.state_si` call over many instants)."""
@@ -347,8 +376,13 @@ class NonlinearTether:
 
     # --------------------------------------------------------------- evaluation
     def _evaluate(self, t: float, q, v, a, jac: bool, bilateral: bool = False):
-        if self._kern is not None:
-            return self._evaluate_compiled(self._kern, t, q, v, a, jac, bilateral)
+        """Residual rows ``0..n`` (n + 1, 3) [N] (row 0 the winch), element tensions (n,)
+        [N], with ``jac`` the block-tridiagonal ``(dR/da, dR/dv, dR/dq)`` of the free rows
+        (else None), and the aerostat's load ``f_top`` (3,) [N].
+
+        One assembly for both kernel paths: inertia, transport, weight, aerostat and
+        ground here; only the element loop (elastic, Kelvin-Voigt, tether drag and their
+        derivatives) is :meth:`_elements_numpy` or :meth:`_elements_compiled`."""
         n = self.n
         q = np.asarray(q, dtype=float).reshape(n, 3)
         v = np.asarray(v, dtype=float).reshape(n, 3)
@@ -357,19 +391,49 @@ class NonlinearTether:
         p = self.problem
         rho_a = p.tether.mass_per_length_kg_m
         disc = self.disc
-        h = self.mesh.h
-        ell = L * h
-        r = np.vstack([np.zeros(3), q])
-        rv = np.vstack([np.zeros(3), v])
-        # inertia and transport (free rows), row 0
+        ell = L * self.mesh.h
+        r = np.zeros((n + 1, 3))
+        r[1:] = q
+        rv = np.zeros((n + 1, 3))
+        rv[1:] = v
+        # inertia and transport: free rows, and row 0 (the winch)
         mb = self._mass_basis
         coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
-        Rf = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
-              + fem_matvec(coefq, q))
         m01, t01, c01 = self._row0
-        R0 = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
-                      - (Ld * Ld / L) * c01 * q[0])
-        # elastic + Kelvin-Voigt
+        R = np.empty((n + 1, 3))
+        R[1:] = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
+                 + fem_matvec(coefq, q))
+        R[0] = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
+                        - (Ld * Ld / L) * c01 * q[0])
+        if self._kern is None:
+            F, T, Kq, Kv, env_top = self._elements_numpy(t, r, rv, L, Ld, jac, bilateral)
+        else:
+            F, T, Kq, Kv, env_top = self._elements_compiled(t, r, rv, L, Ld, jac,
+                                                            bilateral)
+        R += F
+        # tether weight (consistent), aerostat, ground
+        w = p.weight_per_length_n_m
+        R[:-1, 2] += 0.5 * w * ell
+        R[1:, 2] += 0.5 * w * ell
+        Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1], env_top)
+        R[-1] += Rtop
+        if self.has_ground_contact:
+            R[1:, 2] -= self._ground_force(q, v, L)[0]
+        if not jac:
+            return R, T, None, ftop
+        A = _scalar_blocks(rho_a * L * mb)
+        Bv = _scalar_blocks(2.0 * rho_a * Ld * disc.transport, Kv)
+        Cq = _scalar_blocks(coefq, Kq)
+        self._aerostat_blocks(t, q, v, a, A, Bv, Cq)
+        self._ground_blocks(q, v, L, Bv, Cq)
+        return R, T, (A, Bv, Cq), ftop
+
+    def _elements_numpy(self, t: float, r, rv, L: float, Ld: float, jac: bool,
+                        bilateral: bool):
+        """The element loop in NumPy: ``(F, T, Kq, Kv, None)`` with the layout of
+        :func:`tetherdyn.nlkernels.tether_forces` (``F`` internal force minus drag loads
+        at the nodes ``0..n``; ``Kq``, ``Kv`` (3, n + 1, 3, 3) or None without ``jac``)."""
+        ell = L * self.mesh.h
         ea = self._ea
         d = r[1:] - r[:-1]
         dist = np.linalg.norm(d, axis=1)
@@ -408,24 +472,42 @@ class NonlinearTether:
                 Cv = np.where(taut[:, None, None],
                               (cKV / ell)[:, None, None] * tt[:, :, None] * tt[:, None, :],
                               0.0)
-        # external: weight
-        w = p.weight_per_length_n_m
-        fext = np.zeros_like(r)
-        fext[:-1, 2] -= 0.5 * w * ell
-        fext[1:, 2] -= 0.5 * w * ell
-        if self._has_drag:
-            fa, fb = self._drag(t, r[:-1], r[1:], rv[:-1], rv[1:], L, Ld)
-            fext[:-1] += fa
-            fext[1:] += fb
-        Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1])
-        R = np.vstack([R0[None], Rf]) + F - fext
-        R[-1] += Rtop
-        if self.has_ground_contact:
-            R[1:, 2] -= self._ground_force(q, v, L)[0]
+        drag = self._has_drag
+        ra, rb, va, vb = r[:-1], r[1:], rv[:-1], rv[1:]
+        if drag:
+            fa, fb = self._drag(t, ra, rb, va, vb, L, Ld)
+            F[:-1] -= fa
+            F[1:] -= fb
         if not jac:
-            return R, T, None, ftop
-        blocks = self._blocks(t, q, v, a, r, rv, L, Ld, Ldd, K, Cv)
-        return R, T, blocks, ftop
+            return F, T, None, None, None
+        Kq = np.zeros((3,) + r.shape + (3,))
+        Kv = np.zeros_like(Kq)
+        _add_element(Kq, K)
+        if Cv is not None:
+            _add_element(Kv, Cv)
+        if drag:
+            # central differences in the 12 element unknowns (ra, rb, va, vb)
+            dpos = 1e-6 * ell
+            rel = np.linalg.norm(self.wind(0.5 * (ra[:, 2] + rb[:, 2]), t)
+                                 - 0.5 * (va + vb), axis=1)
+            dvel = 1e-6 * np.maximum(1.0, rel + abs(Ld))
+            ne = ell.size
+            pert = np.zeros((24, ne, 12))
+            for k in range(12):
+                step = dpos if k < 6 else dvel
+                pert[2 * k, :, k] = step
+                pert[2 * k + 1, :, k] = -step
+            Fa, Fb = self._drag(t, ra[None] + pert[..., 0:3], rb[None] + pert[..., 3:6],
+                                va[None] + pert[..., 6:9], vb[None] + pert[..., 9:12], L, Ld)
+            steps = np.concatenate([np.tile(dpos, (6, 1)), np.tile(dvel, (6, 1))])  # (12, ne)
+            da = (Fa[0::2] - Fa[1::2]) / (2.0 * steps[:, :, None])     # (12, ne, 3)
+            db = (Fb[0::2] - Fb[1::2]) / (2.0 * steps[:, :, None])
+            for target, k0 in ((Kq, 0), (Kv, 6)):
+                target[0, :-1] -= np.transpose(da[k0:k0 + 3], (1, 2, 0))      # faa
+                target[1, :-1] -= np.transpose(da[k0 + 3:k0 + 6], (1, 2, 0))  # fab
+                target[2, :-1] -= np.transpose(db[k0:k0 + 3], (1, 2, 0))      # fba
+                target[0, 1:] -= np.transpose(db[k0 + 3:k0 + 6], (1, 2, 0))   # fbb
+        return F, T, Kq, Kv, None
 
     def _environment(self, t: float, r: np.ndarray, jac: bool):
         """Wind and air density, one vectorised call each: at the quadrature points for
@@ -451,126 +533,21 @@ class NonlinearTether:
                 np.ascontiguousarray(rho[:m].reshape(zq.shape), dtype=float),
                 (rho[m], u[m]))
 
-    def _evaluate_compiled(self, kern, t: float, q, v, a, jac: bool, bilateral: bool):
-        """:meth:`_evaluate` with the element loops in :mod:`tetherdyn.nlkernels`."""
-        n = self.n
-        q = np.asarray(q, dtype=float).reshape(n, 3)
-        v = np.asarray(v, dtype=float).reshape(n, 3)
-        a = np.asarray(a, dtype=float).reshape(n, 3)
-        L, Ld, Ldd = self.state_si(t)
-        p = self.problem
-        tl = p.tether
-        rho_a = tl.mass_per_length_kg_m
-        disc = self.disc
-        h = self.mesh.h
-        ell = L * h
-        r = np.zeros((n + 1, 3))
-        r[1:] = q
-        rv = np.zeros((n + 1, 3))
-        rv[1:] = v
-        mb = self._mass_basis
-        coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
-        m01, t01, c01 = self._row0
-        R = np.empty((n + 1, 3))
-        R[1:] = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
-                 + fem_matvec(coefq, q))
-        R[0] = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
-                        - (Ld * Ld / L) * c01 * q[0])
+    def _elements_compiled(self, t: float, r, rv, L: float, Ld: float, jac: bool,
+                           bilateral: bool):
+        """:meth:`_elements_numpy` by :func:`tetherdyn.nlkernels.tether_forces`, the
+        environment evaluated once, vectorised (:meth:`_environment`); the last entry is
+        the air density and wind at the aerostat."""
+        tl = self.problem.tether
         drag = self._has_drag
         u, rho, env_top = self._environment(t, r, jac)
         if not drag:
             u, rho = _NO_ENV
-        F, T, Kq, Kv = kern.tether_forces(
-            r, rv, ell, h, self.mesh.nodes[:-1], L, Ld, self._ea,
+        F, T, Kq, Kv = self._kern.tether_forces(
+            r, rv, L * self.mesh.h, self.mesh.h, self.mesh.nodes[:-1], L, Ld, self._ea,
             self.internal_damping_n_s, bool(bilateral), bool(jac), drag, u, rho, _GS, _GW,
             tl.diameter_m, tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
-        R += F
-        w = p.weight_per_length_n_m
-        R[:-1, 2] += 0.5 * w * ell
-        R[1:, 2] += 0.5 * w * ell
-        Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1], env_top)
-        R[-1] += Rtop
-        if self.has_ground_contact:
-            R[1:, 2] -= self._ground_force(q, v, L)[0]
-        if not jac:
-            return R, T, None, ftop
-
-        def scalar_blocks(ab, extra=None):
-            dg = ab[1][:, None, None] * _EYE
-            up = ab[0, 1:][:, None, None] * _EYE
-            lo = ab[2, :-1][:, None, None] * _EYE
-            if extra is not None:
-                dg += extra[0, 1:]
-                up += extra[1, 1:-1]
-                lo += extra[2, 1:-1]
-            return [dg, up, lo]
-
-        A = scalar_blocks(rho_a * L * mb)
-        Bv = scalar_blocks(2.0 * rho_a * Ld * disc.transport, Kv)
-        Cq = scalar_blocks(coefq, Kq)
-        self._aerostat_blocks(t, q, v, a, A, Bv, Cq)
-        self._ground_blocks(q, v, L, Bv, Cq)
-        return R, T, (A, Bv, Cq), ftop
-
-    def _blocks(self, t, q, v, a, r, rv, L, Ld, Ldd, K, Cv):
-        """Block tridiagonal ``(diag, upper, lower)`` of dR/da, dR/dv, dR/dq."""
-        n = self.n
-        p = self.problem
-        rho_a = p.tether.mass_per_length_kg_m
-        disc = self.disc
-
-        def scalar_blocks(ab):
-            dg = ab[1][:, None, None] * _EYE
-            up = ab[0, 1:][:, None, None] * _EYE
-            lo = ab[2, :-1][:, None, None] * _EYE
-            return [dg, up, lo]
-
-        A = scalar_blocks(rho_a * L * self._mass_basis)
-        Bv = scalar_blocks(2.0 * rho_a * Ld * disc.transport)
-        Cq = scalar_blocks(rho_a * (Ldd * disc.transport
-                                    - (Ld * Ld / L) * disc.centrifugal))
-
-        def add_element(target, Ke, sign=1.0):
-            # element e couples nodes e and e+1 (free indices e-1 and e)
-            target[0] += sign * Ke
-            target[0][:-1] += sign * Ke[1:]
-            target[1] -= sign * Ke[1:]
-            target[2] -= sign * Ke[1:]
-
-        add_element(Cq, K)
-        if Cv is not None:
-            add_element(Bv, Cv)
-        if self._has_drag:
-            ell = L * self.mesh.h
-            ra, rb, va, vb = r[:-1], r[1:], rv[:-1], rv[1:]
-            dpos = 1e-6 * ell
-            rel = np.linalg.norm(self.wind(0.5 * (ra[:, 2] + rb[:, 2]), t)
-                                 - 0.5 * (va + vb), axis=1)
-            dvel = 1e-6 * np.maximum(1.0, rel + abs(Ld))
-            ne = ell.size
-            pert = np.zeros((24, ne, 12))
-            for k in range(12):
-                step = dpos if k < 6 else dvel
-                pert[2 * k, :, k] = step
-                pert[2 * k + 1, :, k] = -step
-            Fa, Fb = self._drag(t, ra[None] + pert[..., 0:3], rb[None] + pert[..., 3:6],
-                                va[None] + pert[..., 6:9], vb[None] + pert[..., 9:12], L, Ld)
-            steps = np.concatenate([np.tile(dpos, (6, 1)), np.tile(dvel, (6, 1))])  # (12, ne)
-            da = (Fa[0::2] - Fa[1::2]) / (2.0 * steps[:, :, None])     # (12, ne, 3)
-            db = (Fb[0::2] - Fb[1::2]) / (2.0 * steps[:, :, None])
-            for target, k0 in ((Cq, 0), (Bv, 6)):
-                faa = np.transpose(da[k0:k0 + 3], (1, 2, 0))
-                fab = np.transpose(da[k0 + 3:k0 + 6], (1, 2, 0))
-                fba = np.transpose(db[k0:k0 + 3], (1, 2, 0))
-                fbb = np.transpose(db[k0 + 3:k0 + 6], (1, 2, 0))
-                target[0] -= fbb
-                target[0][:-1] -= faa[1:]
-                target[1] -= fab[1:]
-                target[2] -= fba[1:]
-        self._aerostat_blocks(t, q, v, a, A, Bv, Cq)
-        self._ground_blocks(q, v, L, Bv, Cq)
-        del n
-        return A, Bv, Cq
+        return F, T, (Kq if jac else None), (Kv if jac else None), env_top
 
     @property
     def has_ground_contact(self) -> bool:
@@ -586,11 +563,15 @@ class NonlinearTether:
         return out
 
     def _ground_force(self, q, v, L):
-        """Upward ground force (n,) [N] on the free nodes and the nodes in contact."""
+        """Upward ground force (n,) [N] on the free nodes, ``max(0, ell_j (k (-z_j) - c
+        zdot_j))`` below ``z = 0`` (a ground pushes, never pulls: a node rising out of it
+        faster than ``k (-z) / c`` feels none), and the weights (n,) [m]: ``ell_j`` where
+        the force acts, 0 where it is off or clipped (its derivative there is 0)."""
         z = q[:, 2]
-        inside = z < 0.0
-        w = np.where(inside, self.tributary_length_m(L), 0.0)
-        return w * (-self.ground_stiffness_n_m2 * z - self.ground_damping_n_s_m2 * v[:, 2]), w
+        f = self.tributary_length_m(L) * (-self.ground_stiffness_n_m2 * z
+                                           - self.ground_damping_n_s_m2 * v[:, 2])
+        active = (z < 0.0) & (f > 0.0)
+        return np.where(active, f, 0.0), np.where(active, self.tributary_length_m(L), 0.0)
 
     def _ground_blocks(self, q, v, L, Bv, Cq) -> None:
         if self.has_ground_contact:
@@ -781,8 +762,14 @@ class NonlinearTether:
         eps_b)^2`` and ``elastic_inflow`` ``Ldot 1/2 EA eps_b^2``: the energy the new
         material carries in; ``total`` their sum. ``T_b`` from the winch reaction
         (:meth:`diagnostics`), ``eps_b = T_b / EA``. With the tether's and aerostat's
-        drag off and no Kelvin-Voigt damping, ``d/dt (material kinetic + gravity +
-        buoyancy + elastic + ground) = total`` for the continuum."""
+        drag off, no Kelvin-Voigt damping and no node in ground contact, ``d/dt
+        (material kinetic + gravity + buoyancy + elastic) = total`` for the continuum
+        (the semi-discrete residual falls at second order in the element size). With
+        nodes on the penalty ground it does not close, ground energy included or not:
+        the ground damping dissipates (``c ell_j zdot_j^2`` where the force is on),
+        and the penalty energy ``1/2 k ell_j z_j^2`` also changes through ``d ell_j/dL
+        Ldot`` (the tributary lengths grow with ``L``), a term none of these flows
+        carries."""
         L, Ld, _ = self.state_si(t)
         d = self.diagnostics(t, q, v, a, with_energies=False)
         rho_a = self.problem.tether.mass_per_length_kg_m
