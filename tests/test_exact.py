@@ -287,3 +287,23 @@ def test_divergence_buoyancy_inverts_divergence_length(rate, acceleration):
     assert exact.divergence_length(s.with_buoyancy(fb), rate_m_s=rate,
                                    acceleration_m_s2=acceleration) == pytest.approx(
         12_000.0, rel=1e-13)
+
+
+@pytest.mark.parametrize("elements", [7, 50, "graded"])
+@pytest.mark.parametrize("target, rate", [(12_000.0, 1.2), (5_000.0, 30.0)])
+def test_fe_divergence_buoyancy_is_where_the_stiffness_becomes_singular(elements, target,
+                                                                       rate):
+    """At the buoyancy of ``fe_divergence_buoyancy`` the FE stiffness of the frozen
+    constant-rate system becomes singular exactly at the target length: the smallest
+    eigenvalue of the symmetric pencil ``(S - vt^2 C, W)`` by Sturm bisection (to a
+    few eps) puts ``l*`` there, and ``fe_divergence_length`` inverts it."""
+    from tetherdyn import fem, stability  # noqa: PLC0415 - the Sturm pencil reference
+
+    mesh = fem.graded_mesh(30, 0.2) if elements == "graded" else fem.uniform_mesh(elements)
+    s = table1()
+    fb = exact.fe_divergence_buoyancy(s, target, rate, mesh)
+    s2 = s.with_buoyancy(fb)
+    lstar = stability.critical_length_nondim(fem.discretize(mesh), s2.Ft,
+                                             s2.rate_to_nondim(rate))
+    assert s2.length_to_si(float(lstar)) == pytest.approx(target, rel=1e-12)
+    assert exact.fe_divergence_length(s2, rate, mesh) == pytest.approx(target, rel=1e-13)

@@ -94,14 +94,36 @@ def test_sparse_and_dense_agree_on_a_descent():
     assert np.all(hd.classification == "flutter")
 
 
-@pytest.mark.parametrize("case", ["ascent", "descent", "damped"])
+_HEAVY_TIP = td.TipLoad(added_mass_kg=4.5 * S.aerostat_mass, damping_n_s_m=3000.0)
+
+# Ascents far past divergence (to 1.5 and 3 l*) on few instants, where a continued mode
+# left alone would land on the wrong root. Each case fails without the guard of
+# stability._Tracker._continued named (checked by switching it off; the largest relative
+# difference from the full solves it then leaves). Switching off the near-real
+# (|Im| > 1e-3 |lam|) or the move (< 0.2 |lam|) guard changes none of these histories,
+# nor any of some 250 other ascents and descents tried (light to overdamped tips, 6 to
+# 150 instants, k = 3 and 5), so no case here covers those two.
+_GUARDED = {
+    # (vt, l_end / l*, instants, heavy tip)  the guard needed
+    "slow-25": (0.02, 3.0, 25, False),          # overlap >= 0.95 (68)
+    "slow-25-heavy": (0.02, 3.0, 25, True),     # overlap >= 0.95 (1.1)
+    "fast-60": (0.5, 3.0, 60, False),           # overlap >= 0.95 (39)
+    "fast-60-heavy": (0.5, 3.0, 60, True),      # larger separated real root (7.1)
+    "fast-1.5-60-heavy": (0.5, 1.5, 60, True),  # larger separated real root (4.5)
+}
+
+
+@pytest.mark.parametrize("case", ["ascent", "descent", "damped", *_GUARDED])
 def test_continued_modes_are_the_full_solves(case):
     """Newton continuation between full solves returns, instant by instant, the
     eigenvalues of a full dense solve at every instant: both are converged to round-off
     (dense: backward stable, measured error estimate below 1e-11 relative; Newton: its
     last step below 1e-12 relative, quadratic convergence), so 1e-10 relative bounds the
     difference. The ascent runs through divergence (the collapse fully solved), the
-    descent is flutter, the damped case has a tip added mass and damping (G not skew)."""
+    descent is flutter, the damped case has a tip added mass and damping (G not skew);
+    the guarded cases (dense, 30 elements) run far past divergence with and without a
+    heavy tip load, where only the acceptance guards keep the continued modes on the
+    roots the full solves track."""
     load = td.TipLoad()
     if case == "ascent":
         vt = 0.2
@@ -109,21 +131,52 @@ def test_continued_modes_are_the_full_solves(case):
         dep, n, nt = _ascent(S, vt, 1.15 * lstar / vt), 30, 120
     elif case == "descent":
         dep, n, nt = td.constant_rate(S, S.rate_to_si(-1e-3), S.time_to_si(900.0)), 24, 60
-    else:
+    elif case == "damped":
         dep, n, nt = _ascent(S, 0.01, 400.0), 50, 80
         load = td.TipLoad(added_mass_kg=4.5 * S.aerostat_mass, damping_n_s_m=300.0)
+    else:
+        vt, past, nt, heavy = _GUARDED[case]
+        n = 30
+        lstar = exact.fe_divergence_length(S, S.rate_to_si(vt), n) / S.reference_length
+        dep, load = _ascent(S, vt, past * lstar / vt), _HEAVY_TIP if heavy else load
     tether = td.Tether(dep, n, load=load)
     times = _seconds(S, np.linspace(*dep.horizon_nondim, nt))
     full = st.eigenvalues(tether, times, 3, method="dense", continuation=False)
     cont = st.eigenvalues(tether, times, 3, method="dense")
     assert full.options["full_solves"] >= nt            # one or more at every instant
-    assert cont.options["full_solves"] < nt // 3        # the continuation did the work
+    if case not in _GUARDED:
+        assert cont.options["full_solves"] < nt // 3    # the continuation did the work
     rel = np.abs(cont.lam_nondim - full.lam_nondim) / np.abs(full.lam_nondim)
     assert rel.max() < 1e-10
     assert np.array_equal(cont.classification, full.classification)
     overlap = np.abs(np.sum(np.conj(cont.vectors) * full.vectors, axis=1))
     assert overlap.min() > 1 - 1e-8                     # the same unit eigenvectors
-    assert np.max(cont.error_nondim / np.abs(cont.lam_nondim)) < 1e-10
+    # error estimates against the instant's scale (a real root crossing zero has a
+    # modulus of 1e-7 and less: its error there is the round-off of the larger modes)
+    scale = np.abs(cont.lam_nondim).max(axis=1, keepdims=True)
+    assert np.max(cont.error_nondim / scale) < 1e-10
+
+
+def test_a_continued_mode_landing_on_the_conjugate_is_fully_solved():
+    """Each mode is represented by its eigenvalue with Im >= 0. A tracker whose last
+    modes were the conjugates (Newton from there converges to the conjugates, with the
+    same overlap and a small move) rejects the continued step and solves in full: the
+    result is the dense solve's representatives, Im > 0."""
+    dep = _ascent(S, 0.2, 2000.0)
+    tether = td.Tether(dep, 20)
+    t = np.linspace(0.0, 6.0, 3)
+    tracker = st._Tracker(tether, 3, "dense", continuation=True)
+    tracker.advance(t[0])
+    tracker.advance(t[1])
+    assert np.all(tracker.lam.imag > 0)
+    tracker.lam, tracker.lam2, tracker.X = (tracker.lam.conj(), tracker.lam2.conj(),
+                                            tracker.X.conj())
+    solves = tracker.full_solves
+    lam, _, _ = tracker.advance(t[2])
+    assert tracker.full_solves == solves + 1
+    ref, _ = qep.qep_eigenvalues(*tether.matrices_nondim(t[2]), 3, method="dense")
+    assert np.all(lam.imag > 0)
+    np.testing.assert_allclose(lam, ref[:3], rtol=1e-10)
 
 
 def test_no_two_modes_share_a_root_past_divergence():
@@ -149,6 +202,41 @@ def test_no_two_modes_share_a_root_past_divergence():
     assert stability_analysis(sc)[0].options["full_solves"] < 50
 
 
+def test_a_root_both_sparse_solves_find_is_one_candidate(monkeypatch):
+    """Past divergence the sparse path solves again near each diverging real root; the
+    roots that solve finds too (complex ones far from its shift, 1.2e-8 to 5.9e-8
+    relative from the main solve's values on Fig. 9c, inside its error estimates of up
+    to 1.5e-7) must be one candidate each, else two tracked modes may take one root.
+    Independent reference: the dense companion solve of each instant, to which the
+    candidates must map one to one (distinct roots lie far apart), with the tracked
+    modes within 1e-8 of it."""
+    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+
+    tether = load_scenario("fig09c_ascent_vt04").build()
+    times = np.linspace(*tether.horizon_s, 500)[430:470]   # past t* (divergence)
+    seen = []
+    candidates = st._Tracker._candidates
+
+    def spy(self, t, pred):
+        got = candidates(self, t, pred)
+        seen.append(got)
+        return got
+
+    monkeypatch.setattr(st._Tracker, "_candidates", spy)
+    hist = st.eigenvalues(tether, times, 3, method="sparse", continuation=False)
+    assert "divergence" in hist.classification
+    shifted = 0
+    for mats, lam, _ in seen:
+        ref, _ = qep.mode_representatives(*qep.dense_eigenpairs(*mats))
+        nearest = np.argmin(np.abs(lam[:, None] - ref[None, :]) / np.abs(ref[None, :]), axis=1)
+        assert np.unique(nearest).size == lam.size
+        shifted += lam.size > 3 + 3
+    assert shifted > 0                                    # the second solve ran
+    for t, lam in zip(hist.t_nondim, hist.lam_nondim, strict=True):
+        ref, _ = qep.mode_representatives(*qep.dense_eigenpairs(*tether.matrices_nondim(t)))
+        assert np.max(np.abs(lam[:, None] - ref[None, :]).min(axis=1) / np.abs(lam)) < 1e-8
+
+
 def test_newton_eigenpair_converges_quadratically_to_the_dense_eigenvalue():
     """From a start 1 % off in the eigenvalue and perturbed in the shape, Newton's
     method on Q(lam) x = 0 reaches the dense companion eigenvalue to round-off; the
@@ -169,6 +257,21 @@ def test_newton_eigenpair_converges_quadratically_to_the_dense_eigenvalue():
         big = [e for e in errs if e > 1e-10]
         for a, b in zip(big, big[1:], strict=False):
             assert b < 10 * a * a + 1e-12
+
+
+def test_normalise_gives_unit_columns_with_the_largest_component_real_positive():
+    """``qep.normalise`` (the eigenvectors' one normal form): unit 2-norm columns, the
+    largest component real and positive, the same direction (|x^H y| = |x| |y|), and
+    a second application changes nothing."""
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((9, 4)) + 1j * rng.standard_normal((9, 4))
+    Y = qep.normalise(X)
+    np.testing.assert_allclose(np.linalg.norm(Y, axis=0), 1.0, rtol=1e-15)
+    top = Y[np.argmax(np.abs(Y), axis=0), np.arange(4)]
+    assert np.all(top.real > 0) and np.all(np.abs(top.imag) <= 1e-15 * top.real)
+    cos = np.abs(np.sum(np.conj(X) * Y, axis=0)) / np.linalg.norm(X, axis=0)
+    np.testing.assert_allclose(cos, 1.0, rtol=1e-14)
+    np.testing.assert_allclose(qep.normalise(Y), Y, rtol=0, atol=1e-15)
 
 
 def test_eigenvalues_are_the_qep_of_the_tethers_matrices():

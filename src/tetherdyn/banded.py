@@ -89,17 +89,15 @@ def to_sparse(ab: np.ndarray) -> sp.csc_matrix:
     return sp.diags([ab[2, :-1], ab[1], ab[0, 1:]], [-1, 0, 1], shape=(n, n), format="csc")
 
 
-_GTSV: list = []  # LAPACK dgtsv, looked up on the first solve (scipy loads only then)
+_GTSV: dict = {}  # LAPACK ?gtsv per dtype, looked up on the first solve (scipy loads only then)
 
 
-def _gtsv(ab: np.ndarray, b: np.ndarray):
+def _gtsv(dtype: np.dtype):
     from scipy.linalg import get_lapack_funcs  # noqa: PLC0415 - heavy, loaded when used
 
-    if ab.dtype == b.dtype == np.float64:
-        if not _GTSV:
-            _GTSV.append(get_lapack_funcs("gtsv", (np.zeros(1),)))
-        return _GTSV[0]
-    return get_lapack_funcs("gtsv", (ab, b))
+    routine = get_lapack_funcs("gtsv", (np.zeros(1, dtype=dtype),))
+    _GTSV[dtype] = routine
+    return routine
 
 
 def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -112,7 +110,8 @@ def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
     singular.
     """
     b = np.asarray(b)
-    gtsv = _GTSV[0] if _GTSV and ab.dtype == b.dtype == np.float64 else _gtsv(ab, b)
+    dtype = b.dtype if ab.dtype == b.dtype else np.result_type(ab.dtype, b.dtype)
+    gtsv = _GTSV.get(dtype) or _gtsv(dtype)
     *_, x, info = gtsv(ab[2, :-1], ab[1], ab[0, 1:], b, overwrite_dl=False,
                        overwrite_d=False, overwrite_du=False, overwrite_b=False)
     if info != 0:

@@ -60,6 +60,7 @@ __all__ = [
     "static_deflection_nondim",
     "divergence_length",
     "divergence_buoyancy",
+    "fe_divergence_buoyancy",
     "fe_divergence_length",
 ]
 
@@ -356,6 +357,28 @@ def divergence_buoyancy(system: System, length_m: float, rate_m_s: float,
             + s.tether_mass_per_length * ((s.gravity + a) * L + v * v))
 
 
+def fe_divergence_buoyancy(system: System, length_m: float, rate_m_s: float,
+                           elements: int | Mesh) -> float:
+    """Buoyancy [N] whose finite-element divergence length at constant ``rate_m_s`` is
+    ``length_m``: the inverse of :func:`fe_divergence_length` in the net lift (the
+    first element's average effective tension vanishes, linear in the lift),
+    ``F_b = m g + rhoA (g L (1 - h/2) + v^2 (1 - h + h^2/3))``, ``h`` the first
+    element's size (``1 / elements`` on a uniform mesh; ``elements`` may also be a
+    :class:`~tetherdyn.fem.Mesh`)."""
+    L = require_finite("length_m", length_m)
+    v = require_finite("rate_m_s", rate_m_s)
+    h = _first_element(elements)
+    s = system
+    return (s.aerostat_mass * s.gravity + s.tether_mass_per_length * (
+        s.gravity * L * (1.0 - 0.5 * h) + v * v * (1.0 - h + h * h / 3.0)))
+
+
+def _first_element(elements: int | Mesh) -> float:
+    """Size of the first element (nondimensional) of ``elements`` (a count: uniform)."""
+    mesh = elements if isinstance(elements, Mesh) else uniform_mesh(elements)
+    return float(mesh.h[0])
+
+
 def fe_divergence_length(system: System, rate_m_s: float, elements: int | Mesh) -> float:
     """Length [m] at which a linear finite-element model diverges at constant ``rate_m_s``.
 
@@ -368,8 +391,7 @@ def fe_divergence_length(system: System, rate_m_s: float, elements: int | Mesh) 
     :class:`~tetherdyn.fem.Mesh`.
     """
     v = require_finite("rate_m_s", rate_m_s)
-    mesh = elements if isinstance(elements, Mesh) else uniform_mesh(elements)
-    h = float(mesh.h[0])
+    h = _first_element(elements)
     vt = system.rate_to_nondim(v)
     num = 1.0 - vt * vt * (1.0 - h + h * h / 3.0)
     if num <= 0.0:

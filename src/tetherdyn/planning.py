@@ -121,9 +121,7 @@ def required_buoyancy(system: System, target_elevation_m: float, rate_m_s: float
     fb = exact.divergence_buoyancy(s, L, v, a)
     fb = max(fb, weight * (1 + 1e-12))
     if a == 0.0:
-        h = float(disc.mesh.h[0])
-        fe = weight + s.tether_mass_per_length * (
-            s.gravity * L * (1.0 - 0.5 * h) + v * v * (1.0 - h + h * h / 3.0))
+        fe = exact.fe_divergence_buoyancy(s, L, v, disc.mesh)
     else:
         fe = _fe_buoyancy_root(s, disc, L, v, a, fb)
     net = fb - weight

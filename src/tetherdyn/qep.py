@@ -48,6 +48,7 @@ __all__ = [
     "shift_invert_eigenpairs",
     "newton_eigenpair",
     "mode_representatives",
+    "normalise",
     "residual_error",
     "lowest_frequencies",
     "check_modes",
@@ -129,25 +130,25 @@ def newton_eigenpair(M: np.ndarray, G: np.ndarray, K: np.ndarray, lam0: complex,
 
         y = Q(lam)^-1 Q'(lam) x,   lam <- lam - (x0^H x) / (x0^H y),   x <- y / (x0^H y)
 
-    ``Q' = 2 lam M + G``; each step is one complex tridiagonal solve (LAPACK ``zgtsv``,
-    partial pivoting: ``Q(lam)`` is nearly singular by design). Convergence is quadratic
-    for a simple eigenvalue. Returns ``(lam, x, ok)``: ``x`` a unit vector, ``ok`` True
-    when the step in ``lam`` fell below :data:`NEWTON_STEP_RTOL` ``|lam|`` (then the
-    pair is as accurate as a backward-stable full solve; ``x`` is the last solve's
-    direction). Nondimensional.
+    ``Q' = 2 lam M + G``; each step is one complex tridiagonal solve
+    (:func:`tetherdyn.banded.solve`, LAPACK ``zgtsv``, partial pivoting: ``Q(lam)`` is
+    nearly singular by design). Convergence is quadratic for a simple eigenvalue.
+    Returns ``(lam, x, ok)``: ``x`` a unit vector, ``ok`` True when the step in ``lam``
+    fell below :data:`NEWTON_STEP_RTOL` ``|lam|`` (then the pair is as accurate as a
+    backward-stable full solve; ``x`` is the last solve's direction). Nondimensional.
     """
     x0 = np.asarray(x0, dtype=complex)
     v = x0 / np.vdot(x0, x0)
     x = x0.copy()
     lam = complex(lam0)
     Mc, Gc, Kc = M.astype(complex), G.astype(complex), K.astype(complex)
-    gtsv = _ZGTSV[0] if _ZGTSV else _zgtsv()
     tiny = np.finfo(float).tiny
     for _ in range(maxit):
         Q = (lam * lam) * Mc + lam * Gc + Kc
         rhs = banded.matvec(2.0 * lam * Mc + Gc, x)
-        *_, y, info = gtsv(Q[2, :-1], Q[1], Q[0, 1:], rhs)
-        if info != 0:                      # exactly singular: lam is an eigenvalue
+        try:
+            y = banded.solve(Q, rhs)
+        except np.linalg.LinAlgError:      # exactly singular: lam is an eigenvalue
             return lam, _unit(x), True
         d = np.vdot(v, y)
         if not (np.isfinite(d) and abs(d) > tiny):
@@ -162,19 +163,11 @@ def newton_eigenpair(M: np.ndarray, G: np.ndarray, K: np.ndarray, lam0: complex,
     return lam, _unit(x), False
 
 
-_ZGTSV: list = []
-
-
-def _zgtsv():
-    _ZGTSV.append(lapack.get_lapack_funcs("gtsv", (np.zeros(1, dtype=complex),)))
-    return _ZGTSV[0]
-
-
 def _unit(x: np.ndarray) -> np.ndarray:
     return x / np.linalg.norm(x)
 
 
-def _normalise(X: np.ndarray) -> np.ndarray:
+def normalise(X: np.ndarray) -> np.ndarray:
     """Unit 2-norm columns, phase making the largest component real positive."""
     X = X / np.linalg.norm(X, axis=0, keepdims=True)
     idx = np.argmax(np.abs(X), axis=0)
@@ -189,7 +182,7 @@ def mode_representatives(lam: np.ndarray, X: np.ndarray):
     lam, X = lam[keep], X[:, keep]
     lam = np.where(np.abs(lam.imag) <= RTOL * np.abs(lam), lam.real + 0j, lam)
     o = np.argsort(np.abs(lam), kind="stable")
-    return lam[o], _normalise(X[:, o])
+    return lam[o], normalise(X[:, o])
 
 
 def residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:

@@ -17,7 +17,10 @@ Tracking: modes are followed from instant to instant by matching eigenvectors
 (maximal overlap ``|x_prev^H x|`` of unit vectors, with the distance to the linearly
 predicted eigenvalue as a tie-breaker; Hungarian assignment), so plotted histories do
 not swap modes. When a complex pair collapses onto the real axis (divergence) the mode
-is represented by the larger of its two real roots: the one that crosses zero.
+is represented by the larger of its two real roots: the one that crosses zero. Past
+divergence the sparse path also solves near each diverging real root; a root both of
+its solves find (eigenvector overlap above 0.999, eigenvalues within their error
+estimates or 1e-8 relative) is one candidate, with the better-estimated value.
 
 Tolerances
 ----------
@@ -41,7 +44,8 @@ and the last eigenvector: a few ``O(n)`` tridiagonal solves per mode instead of 
 ``O(n^3)`` dense or an ARPACK solve. It converges to the eigenvalue the full solve
 returns (its last step below :data:`tetherdyn.qep.NEWTON_STEP_RTOL` relative, at the
 round-off floor; the residual error estimates are about 1e-13 relative), and is
-accepted only for a mode that stays clearly complex (``|Im lam| > 1e-3 |lam|``) or
+accepted only for a mode that stays clearly complex on its own side of the real axis
+(``Im lam > 1e-3 |lam|``: not the conjugate, which Newton from a poor start can reach) or
 stays real as the larger root of its collapsed pair, well apart from the other (the
 roots of the scalar quadratic ``x^H Q(mu) x``), moves less than a fifth of its modulus
 from the prediction, keeps an overlap of at least 0.95 with its last eigenvector, and
@@ -98,12 +102,12 @@ from .model import AlongDeployment, Tether
 from .qep import (
     DENSE_MAX_N,
     RTOL,
-    _normalise,
     check_method,
     check_modes,
     dense_eigenpairs,
     mode_representatives,
     newton_eigenpair,
+    normalise,
     qep_eigenvalues,
     residual_error,
     shift_invert_eigenpairs,
@@ -137,7 +141,13 @@ def classify(lam, *, rtol: float = RTOL) -> np.ndarray:
     instant. Divergence takes precedence. See the module docstring for the choice of
     ``rtol``.
     """
-    lam = np.asarray(lam, dtype=complex)
+    try:
+        lam = np.asarray(lam, dtype=complex)
+    except (TypeError, ValueError):
+        raise InputError(f"classify: eigenvalues must be numbers, got {str(lam)[:40]!r}") \
+            from None
+    if not (isinstance(rtol, int | float) and rtol >= 0):  # also NaN
+        raise InputError(f"classify: rtol must be a non-negative number, got {rtol!r}")
     if lam.ndim <= 1:
         return str(classify(np.atleast_1d(lam)[None, :], rtol=rtol)[0])
     a = np.abs(lam)
@@ -333,7 +343,7 @@ def eigenvalues(
     err_out = np.empty((nt, k))
     vec_out = np.empty((nt, n, k), dtype=complex) if vectors else None
     used = method if method != "auto" else ("dense" if n <= DENSE_MAX_N else "sparse")
-    tracker = _Tracker(tether, k, used, continuation)
+    tracker = _Tracker(tether, k, used, continuation=continuation)
     ts = tether.system.time_scale
     for i in range(nt):
         sel_lam, sel_X, err = tracker.advance(float(t[i]))
@@ -364,7 +374,7 @@ class _Tracker:
     overlap below ``_MIN_OVERLAP`` (fast shape changes, e.g. at the onset of divergence).
     """
 
-    def __init__(self, tether: Tether, k: int, method: str, continuation: bool = False):
+    def __init__(self, tether: Tether, k: int, method: str, *, continuation: bool):
         self.tether, self.k, self.method = tether, k, method
         self.continuation = continuation
         self.t = self.t2 = None
@@ -401,10 +411,10 @@ class _Tracker:
                 if abs(lj.imag) > RTOL * abs(lj) or not _larger_separated_root(mats, lj, xj):
                     return None
                 lj = complex(lj.real, 0.0)
-            elif abs(lj.imag) <= _CONTINUE_IMAG * abs(lj):
-                return None
+            elif lj.imag < 0.0 or abs(lj.imag) <= _CONTINUE_IMAG * abs(lj):
+                return None                      # the conjugate, or near the real axis
             lam[j], X[:, j] = lj, xj
-        X = _normalise(X)
+        X = normalise(X)
         ov = np.abs(np.sum(np.conj(self.X) * X, axis=0))
         if np.min(ov) < _CONTINUE_OVERLAP:
             return None
@@ -431,6 +441,7 @@ class _Tracker:
                                  v0=v0 if np.any(v0) else None)
         # Real modes that moved away from zero (a diverging root): solve near them too.
         far = [p.real for p in pred if p.imag == 0.0 and abs(p) > np.max(np.abs(lam))]
+        err = residual_error(M, G, K, lam, X) if far else None
         for p in far:
             sh = p * (1.0 + 1e-3)
             try:
@@ -438,10 +449,8 @@ class _Tracker:
             except (np.linalg.LinAlgError, ArpackNoConvergence):
                 continue
             lam2, X2 = mode_representatives(lam2, X2)
-            # an eigenvalue both solves found is one candidate (else two modes take it)
-            new = np.array([np.min(np.abs(lam - z)) > 1e-8 * abs(z) for z in lam2], bool)
-            lam = np.concatenate([lam, lam2[new]])
-            X = np.concatenate([X, X2[:, new]], axis=1)
+            lam, X, err = _merge_candidates(lam, X, err, lam2, X2,
+                                            residual_error(M, G, K, lam2, X2))
         return (M, G, K), lam, X
 
     def _step(self, t, depth):
@@ -473,6 +482,40 @@ class _Tracker:
         """Track to ``t``; returns ``(lam (k,), X (n, k), error (k,))``."""
         mats, lam, X = self._step(t, 0)
         return lam, X, residual_error(*mats, lam, X)
+
+
+_SAME_ROOT_OVERLAP = 0.999  # eigenvector overlap above which two candidates may be one root
+_SAME_ROOT_RTOL = 1e-8      # floor of their eigenvalue difference (relative): see below
+
+
+def _merge_candidates(lam, X, err, lam2, X2, err2):
+    """Add the candidates ``(lam2, X2)`` of a second solve to ``(lam, X)`` (``err``,
+    ``err2`` their residual error estimates), one candidate per root: a new one that
+    has an eigenvector overlap above ``_SAME_ROOT_OVERLAP`` with an old one and an
+    eigenvalue within the two error estimates of it, or within ``_SAME_ROOT_RTOL``
+    relative, is the same root found twice (else two modes take it); the pair keeps
+    the value with the smaller error estimate. Both bounds are needed: the shifted
+    solve's complex candidates far from its shift carry estimates up to a few 1e-7
+    relative (measured on Figs. 9b/9c: the same root 1.2e-8 to 5.9e-8 apart), while
+    the two solves' values of a real root past divergence differ by up to 1.3e-9
+    relative with estimates of 1e-11 and less (the estimate, from the right
+    eigenvector alone, understates these roots' error). The two real roots of a
+    collapsed pair share their shape but lie far apart once past the collapse (0.65
+    and 7 relative on Figs. 9c/9b): both are kept."""
+    lam, X, err = lam.copy(), X.copy(), err.copy()
+    add = []
+    for j in range(lam2.size):
+        ov = np.abs(np.conj(X).T @ X2[:, j])
+        same = ((ov > _SAME_ROOT_OVERLAP)
+                & (np.abs(lam - lam2[j]) <= err + err2[j] + _SAME_ROOT_RTOL * np.abs(lam2[j])))
+        if not np.any(same):
+            add.append(j)
+            continue
+        i = int(np.argmax(np.where(same, ov, -1.0)))
+        if err2[j] < err[i]:
+            lam[i], X[:, i], err[i] = lam2[j], X2[:, j], err2[j]
+    return (np.concatenate([lam, lam2[add]]), np.concatenate([X, X2[:, add]], axis=1),
+            np.concatenate([err, err2[add]]))
 
 
 def _larger_separated_root(mats, lam: complex, x: np.ndarray) -> bool:
@@ -594,8 +637,15 @@ def critical_length_nondim(discretization: Discretization | int, Ft: float, rate
     Returns ``<= 0`` where ``K`` is singular or indefinite at every length.
     """
     disc = discretize(discretization)
-    vt = np.asarray(rate_nondim, dtype=float)
-    at = float(acceleration_nondim)
+    try:
+        vt = np.asarray(rate_nondim, dtype=float)
+        at, Ft, mt = float(acceleration_nondim), float(Ft), float(mt)
+    except (TypeError, ValueError):
+        raise InputError("critical_length_nondim: Ft, mt, rate_nondim and "
+                         "acceleration_nondim must be numbers") from None
+    if not (np.all(np.isfinite(vt)) and np.isfinite(at) and np.isfinite(mt) and Ft > 0):
+        raise InputError("critical_length_nondim: needs Ft > 0 (inf: no weight) and finite "
+                         "rates, acceleration and mt")
     if at == 0.0:
         A = disc.stiffness[None] - (vt.reshape(-1) ** 2)[:, None, None] * disc.centrifugal[None]
         mu = _pencil_min_eig(A, disc.weight)
@@ -784,6 +834,9 @@ def continuum_critical_time(deployment: Deployment) -> CriticalTime:
     ``1 - mt at - l (1/Ft + at) - vt^2`` is itself a polynomial in time; its first
     root is found exactly (polynomial roots, polished by Brent's method).
     """
+    if not isinstance(deployment, Deployment):
+        raise InputError(f"continuum_critical_time: needs a Deployment, got "
+                         f"{type(deployment).__name__}")
     s = deployment.system
     pp = deployment.ppoly
     t0, t1 = deployment.horizon_nondim
