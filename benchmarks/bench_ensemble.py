@@ -3,7 +3,8 @@
 Cases of about 50 ms: the Table 1 aerostat (fixed lift, EA = 50 MN, working load
 420 kN, 20 deg minimum elevation) in a synthetic climatology, the FE equilibrium at
 ``ELEMENTS`` elements along ``LENGTHS`` (one lift, one rate: a case is one profile's
-continuation over the lengths; Newton to the statics' default tolerance).
+continuation over the lengths; Newton to the statics' default tolerance, a step below
+``XTOL`` times the length, at most ``MAX_ITER`` iterations; the settings are printed).
 
 Measured (paired runs A B A B on warm clusters, each cluster started once):
 
@@ -11,11 +12,11 @@ Measured (paired runs A B A B on warm clusters, each cluster started once):
 * ``1 worker`` and ``2 workers``: ``run_ensemble`` on a local cluster of processes with
   one thread each (``profiles_per_task`` cases per task);
 * parallel efficiency ``T_1 / (2 T_2)`` (goal >= 0.85);
-* the scheduler's cost of a task ``t_task``: the round trip of an empty task (map, run,
-  gather of 200 tasks on the 1-worker cluster), free of the cases' own noise, and the
-  overhead per case ``t_task / (profiles_per_task t_case)`` (goal < 5 %); also the
-  1-worker time against this process ``T_1 / T_serial - 1`` (it can be negative: the
-  serial runs share this process with the two clusters' schedulers);
+* the overhead of Dask per case, with the real payload (the pickled task with its
+  problem, mesh and profiles, the results sent back, the chunk bookkeeping):
+  ``(T_1 - T_serial) / T_serial`` (goal < 5 %), and the same per task in ms. It can be
+  negative on a loaded machine: the serial runs share this process with the two
+  clusters' schedulers, and the noise of the paired runs bounds what it resolves;
 * cases per second.
 
 The machine has 2 cores: a second worker competes with anything else running, so the
@@ -24,6 +25,7 @@ efficiency is only meaningful on an otherwise idle machine (the load average is 
 
 from __future__ import annotations
 
+import inspect
 import os
 import statistics
 import time
@@ -33,24 +35,16 @@ import numpy as np
 from tetherdyn import table1
 from tetherdyn.ensemble import dask_client, run_ensemble
 from tetherdyn.profiles import synthetic_climatology
-from tetherdyn.statics import StaticsProblem
+from tetherdyn.statics import StaticsProblem, solve_equilibrium
 
 ELEMENTS = 30
 LENGTHS = np.linspace(2000.0, 11000.0, 5)
 N_CASES = 64
 PER_TASK = 4
 PAIRS = 3
-
-
-def _nothing(x):
-    return x
-
-
-def _task_cost(client, n: int = 200) -> float:
-    """Round trip of an empty task through the scheduler [s] (map, run, gather)."""
-    t0 = time.perf_counter()
-    client.gather(client.map(_nothing, range(n), pure=False))
-    return (time.perf_counter() - t0) / n
+_NEWTON = inspect.signature(solve_equilibrium).parameters
+XTOL = _NEWTON["xtol"].default           # Newton step below XTOL x length (the default)
+MAX_ITER = _NEWTON["max_iter"].default
 
 
 def _timed(fn):
@@ -89,7 +83,6 @@ def main() -> None:
                 for name in ("reached_altitude_m", "winch_tension_n"):
                     np.testing.assert_allclose(ds[name].values, ref[name].values,
                                                rtol=1e-12)
-        empty = [_task_cost(c1) for _ in range(PAIRS)]
     load = os.getloadavg()
     med = {k: statistics.median(v) for k, v in (("s", t_s), ("1", t_1), ("2", t_2))}
     low = {k: min(v) for k, v in (("s", t_s), ("1", t_1), ("2", t_2))}
@@ -97,21 +90,25 @@ def main() -> None:
           f"{LENGTHS[0]:g}..{LENGTHS[-1]:g} m, {ELEMENTS} elements, {PER_TASK} cases per "
           f"task ({n_tasks} tasks), {PAIRS} paired runs; load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} cores")
+    print(f"accuracy: Newton step below {XTOL:g} x L (at most {MAX_ITER} iterations), "
+          f"{ELEMENTS} linear elements, lengths every {LENGTHS[1] - LENGTHS[0]:g} m, "
+          "min elevation 20 deg, working load 420 kN, EA 50 MN; results checked equal "
+          "to the first serial run (rtol 1e-12)")
     print(f"{'run':<12} {'min s':>8} {'median s':>9} {'cases/s':>9}")
     for label, k in (("serial", "s"), ("1 worker", "1"), ("2 workers", "2")):
         print(f"{label:<12} {low[k]:>8.3f} {med[k]:>9.3f} {N_CASES / low[k]:>9.1f}")
-    print(f"empty task through the scheduler (1 worker, 200 tasks): min "
-          f"{min(empty) * 1e3:.2f} ms, median {statistics.median(empty) * 1e3:.2f} ms")
-    for label, pick, t_task in (("min", low, min(empty)),
-                                ("median", med, statistics.median(empty))):
+    spread = (max(t_s) - min(t_s)) / min(t_s)
+    for label, pick in (("min", low), ("median", med)):
         t_c = pick["s"] / N_CASES
         eff = pick["1"] / (2 * pick["2"])
-        over = t_task / (PER_TASK * t_c)
-        diff = (pick["1"] - pick["s"]) / pick["s"]
+        over = (pick["1"] - pick["s"]) / pick["s"]
+        per_task = (pick["1"] - pick["s"]) / n_tasks
         print(f"{label:<7} per-case time {t_c * 1e3:.1f} ms; parallel efficiency "
-              f"{eff:.2f} (goal >= 0.85); scheduler overhead per case {over:.2%} (empty "
-              f"task / {PER_TASK} cases; goal < 5 %); 1 worker against this process "
-              f"{diff:+.1%}")
+              f"{eff:.2f} (goal >= 0.85); Dask overhead per case (T_1 - T_serial) / "
+              f"T_serial {over:+.2%} (goal < 5 %), {per_task * 1e3:+.1f} ms per task of "
+              f"{PER_TASK} cases")
+    print(f"spread of the serial runs (max - min) / min: {spread:.1%} (an overhead "
+          "smaller than this is not resolved)")
 
 
 if __name__ == "__main__":

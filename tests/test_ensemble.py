@@ -10,17 +10,20 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 from dask.distributed import Client, LocalCluster, WorkerPlugin
 
-from tetherdyn import table1
+from tetherdyn import limits, table1
 from tetherdyn.atmosphere import ConstantAtmosphere
 from tetherdyn.cli import main
 from tetherdyn.ensemble import CAUSES, run_ensemble
-from tetherdyn.lift import FixedLift
+from tetherdyn.errors import InputError
+from tetherdyn.lift import FixedLift, LiftModel
 from tetherdyn.profiles import (
+    ProfileAtmosphere,
     WindProfile,
     WindProfileSet,
     read_profiles_netcdf,
@@ -28,7 +31,7 @@ from tetherdyn.profiles import (
     synthetic_climatology,
     write_profiles,
 )
-from tetherdyn.results import read_netcdf
+from tetherdyn.results import read_netcdf, write_policy
 from tetherdyn.statics import StaticsProblem
 
 S = table1()
@@ -150,27 +153,55 @@ def test_calm_stability_critical_length():
 
 
 def test_calm_dynamic_pay_out_stays_quasi_static():
-    """Calm air, a short pay-out at v from the quasi-static state: the integrated winch
-    tension follows F - D - rhoA g L (largest at the first length), the altitude ends at
-    the last length plus the stretch (tolerances: the integrator's 1e-4 on positions)."""
+    """Calm air, a short pay-out at v from the quasi-static state. Along the whole run
+    the integrated winch tension follows T_b(t) = F - D - rhoA g L(t), D the sphere's
+    drag at its speed v (1 + T_b / EA) (the stretch rate). Tolerance: the axial ringing
+    started by the self-similar initial velocities, which differ from the steady flow
+    by up to dv = v rhoA g L / EA across the tether - a wave of tension rhoA c dv
+    (c = sqrt(EA / rhoA)), doubled on reflection at the heavy aerostat - plus the
+    tension of a position error of atol = 1e-4 m across an element, EA atol / h. The
+    tension falls by rhoA g (L1 - L0), over 25 times that tolerance; D is 60 times it.
+    The ensemble's own numbers: the largest winch tension (the first instant), the
+    final altitude at the last length plus the stretch."""
+    from types import SimpleNamespace  # noqa: PLC0415
+
+    from tetherdyn import fem  # noqa: PLC0415
+    from tetherdyn.ensemble import _lift_problem, _pay_out_model  # noqa: PLC0415
+    from tetherdyn.nlintegrate import simulate_nonlinear  # noqa: PLC0415
+
     EA = 5e7
     prob = StaticsProblem.from_system(S, axial_stiffness_n=EA)
-    v, L = 5.0, np.array([1000.0, 1100.0])
-    ds = run_ensemble(prob, WindProfileSet((calm(),)), L, mesh=6, rates_m_s=[v],
-                      dynamic=True)
-    D = 0.5 * S.air_density * 0.2 * math.pi * S.radius**2 * v**2
-    tension = NET_LIFT - D - RHO_A * G * L[0]
-    assert ds["dynamic_max_winch_tension_n"].item() == pytest.approx(tension, rel=1e-3)
-    assert abs(tension - (NET_LIFT - RHO_A * G * L[0])) > 10 * 1e-3 * tension
-    stretch = (NET_LIFT - D - RHO_A * G * L[1] / 2) * L[1] / EA
+    v, L, n, atol = 5.0, np.array([1000.0, 1100.0]), 6, 1e-4
+    ds = run_ensemble(prob, WindProfileSet((calm(),)), L, mesh=n, rates_m_s=[v],
+                      dynamic=True, dynamic_rtol=1e-4, dynamic_atol_m=atol)
+    D0 = 0.5 * S.air_density * 0.2 * math.pi * S.radius**2 * v**2
+
+    def winch_tension(length_m):
+        Tb = NET_LIFT - D0 - RHO_A * G * length_m
+        for _ in range(4):                       # D at the speed v (1 + T_b / EA)
+            Tb = NET_LIFT - D0 * (1 + Tb / EA) ** 2 - RHO_A * G * length_m
+        return Tb
+
+    # the time series of the ensemble's pay-out model, at the ensemble's tolerances
+    spec = SimpleNamespace(problem=prob, lengths_m=L, mesh=fem.uniform_mesh(n))
+    model = _pay_out_model(spec, _lift_problem(spec, calm(), prob.aerostat.lift), v)
+    sol = simulate_nonlinear(model, rtol=1e-4, atol=atol)
+    np.testing.assert_allclose(sol.length_m[[0, -1]], L, rtol=1e-12)
+    ring = 2 * RHO_A * math.sqrt(EA / RHO_A) * v * RHO_A * G * L[-1] / EA
+    tol = ring + EA * atol / (L[-1] / n)
+    err = sol.winch_tension_n - winch_tension(sol.length_m)
+    assert np.abs(err).max() <= tol, (np.abs(err).max(), tol)
+    assert RHO_A * G * (L[1] - L[0]) > 25 * tol and D0 > 50 * tol
+    assert ds["dynamic_max_winch_tension_n"].item() == pytest.approx(
+        winch_tension(L[0]), abs=tol)
+    stretch = (NET_LIFT - D0 - RHO_A * G * L[1] / 2) * L[1] / EA
     assert ds["dynamic_final_altitude_m"].item() == pytest.approx(L[1] + stretch,
                                                                   abs=0.05 * stretch)
     assert ds["dynamic_end"].item() == "end of the pay-out"
 
 
 def test_lifts_from_the_scenario(tmp_path):
-    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
-    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+    from tetherdyn.scenario import ensemble_inputs, load_scenario  # noqa: PLC0415
 
     path = tmp_path / "lifts.toml"
     path.write_text(SCENARIO + "buoyancies_n = [4.5e5, 5.5e5]\ninclude_scenario_lift = "
@@ -240,6 +271,109 @@ def test_months_partition_the_summary(tmp_path, problem, climatology):
                                   out["cause_count"].values)
 
 
+@dataclass(frozen=True)
+class _LiftFailingAbove(LiftModel):
+    """A fixed buoyancy whose evaluation raises ``error`` above ``altitude_m`` in the air
+    of a profile (a profile with its own air): a solve that fails there."""
+
+    buoyancy_n: float
+    altitude_m: float
+    error: type = RuntimeError
+
+    def state(self, altitude_m, atmosphere, gravity_m_s2):
+        z = np.asarray(altitude_m, dtype=float)
+        if isinstance(atmosphere, ProfileAtmosphere) and np.any(z > self.altitude_m):
+            raise self.error(f"lift table ends at {self.altitude_m:g} m")
+        return np.full(z.shape, self.buoyancy_n), np.zeros(z.shape)
+
+    def describe(self) -> str:
+        return f"fixed buoyancy {self.buoyancy_n:g} N up to {self.altitude_m:g} m"
+
+
+def calm_with_air(name="calm_air"):
+    p = calm(name)
+    return WindProfile(name, p.altitude_m, p.eastward_m_s, p.northward_m_s,
+                       air_density_kg_m3=np.full(p.altitude_m.shape, 1.2))
+
+
+@pytest.mark.parametrize("error", [RuntimeError, InputError])
+def test_solver_failure_is_left_out_of_p_reach(problem, error):
+    """A solve that raises (the lift fails above 4 km in the profile with its own air)
+    is recorded as ``error`` with its reason, whatever the exception (an InputError of
+    a lift that is not exhausted is not ``lift_exhausted``); the calm profile completes
+    with its closed-form verdict (touchdown, 9000 m reached, 9600 m not: see
+    test_calm_equilibrium_closed_form), and p_reach is over that one case."""
+    lift = _LiftFailingAbove(S.buoyancy, 4000.0, error)
+    L = np.array([2000.0, 6000.0, 9000.0, 9500.0, 10000.0])
+    ds = run_ensemble(problem, WindProfileSet((calm(), calm_with_air())), L, mesh=8,
+                      lifts=[lift], target_altitudes_m=[9000.0, 9600.0])
+    codes = [CAUSES[int(c)] for c in ds["first_limit"].values[:, 0, 0]]
+    assert codes == ["touchdown", "error"]
+    why = str(ds["reason"].sel(profile="calm_air").item())
+    assert "'calm_air'" in why and "L = 6000 m" in why and "lift table ends" in why
+    assert list(ds["limit"].sel(profile="calm_air").values[0]) == [0] + [
+        CAUSES.index("error")] * 4
+    np.testing.assert_array_equal(ds["p_reach"].values.ravel(), [1.0, 0.0])
+    assert int(ds["p_reach_cases"].item()) == 1 and ds.attrs["n_failed_cases"] == 1
+    assert int(ds["cause_count"].sel(cause="error").item()) == 1
+
+
+def test_verdict_is_the_first_limit_not_a_later_failure(problem):
+    """A working load under the net lift: the first length is over it (the top tension
+    is F in calm air). The profile whose solve fails later, at 6000 m, has the same
+    verdict, words and all, as the one without the failure, and it counts in p_reach."""
+    prob = StaticsProblem.from_system(S, axial_stiffness_n=5e7,
+                                      working_load_n=0.5 * NET_LIFT)
+    L = np.array([2000.0, 6000.0, 9000.0])
+    ds = run_ensemble(prob, WindProfileSet((calm("a"), calm_with_air("b"))), L, mesh=8,
+                      lifts=[_LiftFailingAbove(S.buoyancy, 4000.0)],
+                      target_altitudes_m=[1000.0])
+    assert [CAUSES[int(c)] for c in ds["first_limit"].values[:, 0, 0]] == [
+        "working_load"] * 2
+    a, b = (str(x) for x in ds["reason"].values[:, 0, 0])
+    assert a == b == "working load at L = 2000 m (the first length)"
+    assert CAUSES[int(ds["limit"].sel(profile="b").values[0, 1])] == "error"
+    assert int(ds["p_reach_cases"].item()) == 2 and ds.attrs["n_failed_cases"] == 0
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"analysis": "stability", "modes": 0}, "modes must be an integer in 1..18"),
+    ({"analysis": "stability", "modes": 40}, "modes must be an integer in 1..18"),
+    ({"limit_samples": 1}, "limit_samples"),
+    ({"dynamic_rtol": -1.0}, "dynamic_rtol"),
+    ({"dynamic_atol_m": math.nan}, "dynamic_atol_m"),
+    ({"min_elevation_deg": math.nan}, "min_elevation_deg must lie in [0, 90)"),
+    ({"min_elevation_deg": 95.0}, "min_elevation_deg must lie in [0, 90)"),
+    ({"min_elevation_deg": -1.0}, "min_elevation_deg must lie in [0, 90)"),
+])
+def test_bad_options_are_refused(problem, kw, words):
+    with pytest.raises(InputError, match=r"^ensemble: ") as exc:
+        run_ensemble(problem, WindProfileSet((calm(),)), LENGTHS, mesh=6, **kw)
+    assert words in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_held_wind_is_flagged(problem):
+    """The same profile cut at 6 km: the ascent to 11 km rises above it (flagged, with
+    the profile's top); the full 12 km profile is not flagged; the cut one equals the
+    full one wherever the aerostat stays below 6 km (the wind is the same there)."""
+    clim = synthetic_climatology((50,))
+    full = clim[0]
+    keep = full.altitude_m <= 6000.0
+    cut = WindProfile("cut", full.altitude_m[keep], full.eastward_m_s[keep],
+                      full.northward_m_s[keep])
+    assert full.altitude_m[-1] > LENGTHS[-1] * 1.01
+    ds = run_ensemble(problem, WindProfileSet((full, cut)), LENGTHS, mesh=8)
+    assert list(ds["profile_top_m"].values) == [full.altitude_m[-1], 6000.0]
+    assert list(ds["held_wind"].values[:, 0, 0]) == [0, 1]
+    assert ds.attrs["n_held_wind_cases"] == 1
+    hi = ds["highest_altitude_m"].values[:, 0, 0]
+    assert hi[1] > 6000.0 and hi[0] < full.altitude_m[-1]
+    below = ds["altitude_m"].values[0, 0] < 6000.0
+    assert below.any()
+    np.testing.assert_allclose(ds["altitude_m"].values[1, 0, below],
+                               ds["altitude_m"].values[0, 0, below], rtol=1e-12)
+
+
 # ---------------------------------------------------------------- execution
 def test_dask_equals_serial(problem, client):
     clim = synthetic_climatology((5, 25, 50, 75, 95))
@@ -303,6 +437,40 @@ def test_chunks_resume_and_are_keyed_by_the_inputs(tmp_path, problem):
     changed = run_ensemble(problem, clim, LENGTHS, **{**kw, "min_elevation_deg": 25.0})
     assert changed.attrs["n_tasks_reused"] == 0          # another key, another folder
     assert len([p for p in tmp_path.iterdir() if p.is_dir()]) == 2
+    # a chunk that cannot be read (cut short) is the run's own cache: replaced, also
+    # under the command line's policy (existing files kept without --overwrite)
+    chunks[0].write_bytes(chunks[0].read_bytes()[:100])
+    with write_policy(overwrite=False):
+        mended = run_ensemble(problem, clim, LENGTHS, **kw)
+    assert (mended.attrs["n_tasks_reused"], mended.attrs["n_tasks_computed"]) == (2, 1)
+    assert_same(mended, full)
+
+
+def test_scheduler_without_workers_times_out(problem):
+    with LocalCluster(n_workers=0, dashboard_address=":0", silence_logs=50) as cluster, \
+            Client(cluster) as c:
+        t0 = time.monotonic()
+        with pytest.raises(InputError, match="has no worker after 1 s") as exc:
+            run_ensemble(problem, WindProfileSet((calm(),)), LENGTHS, mesh=6, client=c,
+                         worker_timeout_s=1.0)
+        assert time.monotonic() - t0 < 30
+        assert "\n" not in str(exc.value)
+
+
+def test_all_cases_failed_exits_non_zero(problem, capsys):
+    """Every case a solver error: a warning line naming the first, an error line, and
+    exit status 1 from the command's report."""
+    from tetherdyn.commands.ensemble import _report_failures  # noqa: PLC0415
+
+    ds = run_ensemble(problem, WindProfileSet((calm_with_air(),)), LENGTHS, mesh=6,
+                      lifts=[_LiftFailingAbove(S.buoyancy, 1000.0)])
+    assert np.isnan(ds["p_reach"].values).all() and int(ds["p_reach_cases"].item()) == 0
+    assert _report_failures(ds) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2
+    assert err[0].startswith("tetherdyn: warning: 1 of 1 case(s) failed") and (
+        "lift table ends" in err[0])
+    assert err[1].startswith("tetherdyn: error: no case has a verdict")
 
 
 # ---------------------------------------------------------------- command line
@@ -344,8 +512,7 @@ def _cli(*argv, cwd, **kw):
 
 
 def test_cli_killed_mid_run_resumes(tmp_path, capsys):
-    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
-    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+    from tetherdyn.scenario import ensemble_inputs, load_scenario  # noqa: PLC0415
 
     path = tmp_path / "clim.toml"
     path.write_text(SCENARIO)
@@ -384,6 +551,8 @@ def test_cli_killed_mid_run_resumes(tmp_path, capsys):
     stdout, stderr = again.communicate(timeout=180)
     assert again.returncode == 0, stderr
     assert f"chunks: {6 - done} computed, {done} reused" in stdout
+    for mo in (1, 2, 3):                                 # the per-month summary
+        assert f"  month  {mo}: P(reach) 4 km" in stdout
     assert not chunk_root.exists()                      # removed once written
     ds = read_netcdf(out / "clim_ensemble.nc")
     assert ds.attrs["scenario_text"] == SCENARIO
@@ -421,6 +590,9 @@ class _suppress:
     ('length_grid_m = [5000.0, 1000.0, 500.0]', "ensemble.length_grid_m"),
     ('lengths_m = [1000.0]\nlength_grid_m = [1000.0, 5000.0, 500.0]', "only one of"),
     ('profiles = "no/such/file.nc"', "no such file or folder"),
+    ('modes = 40', "ensemble.modes = 40 must lie in 1..18"),
+    ('min_elevation_deg = nan', "ensemble.min_elevation_deg must be finite"),
+    ('min_elevation_deg = 95.0', "ensemble.min_elevation_deg must lie in [0, 90)"),
     ('buoyancies_n = [5e5]\ninclude_scenario_lift = true\n[lift]\nmodel = "vented"',
      "need [lift] model"),
 ])
@@ -440,8 +612,7 @@ def test_cli_bad_input_is_one_line(tmp_path, capsys, bad, words):
 def test_cli_on_a_running_scheduler_and_overwrite(tmp_path, client, capsys):
     """--scheduler ADDRESS: the cluster of the test (the same code path as the local
     one); the files equal the serial run; --overwrite replaces them."""
-    from tetherdyn.commands.ensemble import ensemble_inputs  # noqa: PLC0415
-    from tetherdyn.scenario import load_scenario  # noqa: PLC0415
+    from tetherdyn.scenario import ensemble_inputs, load_scenario  # noqa: PLC0415
 
     path = tmp_path / "eq.toml"
     path.write_text(SCENARIO.replace('analysis = "stability"', 'analysis = "equilibrium"')
@@ -458,3 +629,29 @@ def test_cli_on_a_running_scheduler_and_overwrite(tmp_path, client, capsys):
     assert "give --overwrite" in capsys.readouterr().err
     assert main([*argv, "-q", "--overwrite"]) == 0
     assert len(client.scheduler_info()["workers"]) == 2      # the cluster is left running
+
+
+def test_cli_never_writes_its_profiles(tmp_path, capsys):
+    """--profiles naming the file the run would write (or [ensemble] profiles naming
+    it): refused before any computation, even with --overwrite; the file is kept."""
+    path = tmp_path / "eq.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "o"
+    target = write_profiles(synthetic_climatology((20, 80)), out / "eq_ensemble.nc")
+    before = target.read_bytes()
+    assert main(["ensemble", str(path), "--profiles", str(target), "-o", str(out),
+                 "--overwrite", "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "input" in err[0], err
+    path.write_text(SCENARIO.replace('profiles = "synthetic"', 'profiles = "o/eq_ensemble.nc"'))
+    assert main(["ensemble", str(path), "-o", str(out), "--overwrite", "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "input" in err[0], err
+    assert target.read_bytes() == before
+
+
+def test_work_budget_refuses_the_whole_ensemble_before_any_case(problem, climatology):
+    """Over ``--max-work`` the run is refused up front with its estimate (profiles x
+    lengths x elements static solves), not recorded as a failure of every case."""
+    with limits.budget(max_work=10.0), pytest.raises(InputError, match="over the budget"):
+        run_ensemble(problem, climatology, LENGTHS, mesh=10)

@@ -22,7 +22,18 @@ pay-out rate [m/s] - along an ascent over the tether lengths ``lengths_m``:
   altitude and how it ended.
 
 A profile failing validation (:meth:`~tetherdyn.profiles.WindProfile.validate`), or a
-solve raising, is recorded with its reason and the other cases go on.
+solve raising, is recorded with its reason and the other cases go on. A solver failure
+before any limit (``error``) leaves the case without a verdict: it is left out of
+``p_reach`` (``p_reach_cases`` counts the cases used, the ``n_failed_cases`` attribute
+those left out). An :class:`~tetherdyn.errors.InputError` of the equilibrium solve is
+labelled ``lift_exhausted`` only when the aerostat's net lift at an altitude equal to
+the failing length is gone; any other failure is ``error``.
+
+Above a profile's highest altitude its wind (and air) is held at the top value. The
+profiles must reach the highest target altitude; a case whose aerostat rose above its
+profile's top - among the states that decided the verdict (the equilibria up to the
+first limit, the state at a pay-out limit, the whole time integration) - is flagged in
+``held_wind``.
 
 Summary, per lift and rate over the valid profiles: ``p_reach``, the probability of
 reaching each altitude of ``target_altitudes_m`` within the limits, and the
@@ -57,11 +68,12 @@ import numpy as np
 import xarray as xr
 
 from . import fem
+from . import limits as _limits
 from ._version import __version__
 from .deployment import constant_rate
 from .errors import InputError
 from .lift import LiftModel
-from .operating import LIMITS, _limit, length_sweep
+from .operating import LIMITS, _limit, _net_lift_n, length_sweep
 from .profiles import WindProfile, WindProfileSet
 from .results import cf_attrs, netcdf_attrs, read_netcdf, write_netcdf
 from .statics import StaticsProblem
@@ -88,9 +100,17 @@ _FROM_STABILITY = {"touchdown": "touchdown", "working_load": "working_load",
                    "effective_winch_tension": "effective_winch_tension",
                    "no_state": "no_state", "divergence": "divergence", "flutter": "flutter"}
 
+_SCALE_AIR_DENSITY_KG_M3 = 1.2
+"""Air density of the :class:`System` that only carries the pay-out model's scales
+(time and length units of the deployment); the physics takes the air from the
+problem's atmosphere and the profile, never from it."""
+_CHUNK_FORMAT = 2
+"""Version of the chunk layout, part of the key (chunks of another layout are not read)."""
+
 _LENGTH_FIELDS = ("altitude_m", "blow_by_m", "winch_tension_n", "winch_elevation_deg",
                   "max_tension_n")
-_CASE_FIELDS = ("reached_altitude_m", "reached_winch_tension_n", "first_limit_length_m")
+_CASE_FIELDS = ("reached_altitude_m", "reached_winch_tension_n", "first_limit_length_m",
+                "highest_altitude_m")
 _DYN_FIELDS = ("dynamic_max_winch_tension_n", "dynamic_final_altitude_m")
 
 
@@ -127,7 +147,7 @@ def _scales(problem: StaticsProblem, L0: float) -> System:
     mass = problem.aerostat.mass_kg + float(gas)
     b = max(float(buoy), 1.001 * mass * problem.gravity_m_s2)
     return System(problem.tether.mass_per_length_kg_m, mass, b, problem.aerostat.radius_m,
-                  problem.gravity_m_s2, 1.2, L0)
+                  problem.gravity_m_s2, _SCALE_AIR_DENSITY_KG_M3, L0)
 
 
 def _lift_problem(spec: _Spec, prof: WindProfile, lift: LiftModel) -> StaticsProblem:
@@ -138,7 +158,8 @@ def _lift_problem(spec: _Spec, prof: WindProfile, lift: LiftModel) -> StaticsPro
 
 
 def _sweep(spec: _Spec, prob: StaticsProblem, name: str):
-    """Equilibria along the lengths: fields, limit codes, and the reason of a failure."""
+    """Equilibria along the lengths: fields, limit codes, the index of the length whose
+    solve failed (-1: none) and the reason of that failure."""
     Ls = spec.lengths_m
     n = Ls.size
     out = {k: np.full(n, np.nan) for k in _LENGTH_FIELDS}
@@ -150,17 +171,29 @@ def _sweep(spec: _Spec, prob: StaticsProblem, name: str):
                 out[k][j] = getattr(e, k)
             code[j] = _limit(prob, e, spec.min_elevation_deg)
             j += 1
+        return out, code, -1, why
     except InputError as err:
-        code[j:] = _LIFT
-        why = f"profile {name!r}, L = {Ls[j]:g} m: {err}"
+        try:
+            net = _net_lift_n(prob, float(Ls[j]))
+        except Exception:   # the lift model itself fails there: not a lift verdict
+            net = math.nan
+        if net <= 0.0:
+            code[j:] = _LIFT
+            why = (f"profile {name!r}: lift exhausted at L = {Ls[j]:g} m (net lift "
+                   f"{net:.6g} N at {Ls[j]:g} m altitude): {err}")
+        else:
+            code[j:] = _ERROR
+            why = f"profile {name!r}, L = {Ls[j]:g} m: solve failed: {err}"
     except Exception as err:
         code[j:] = _ERROR
         why = f"profile {name!r}, L = {Ls[j]:g} m: {type(err).__name__}: {err}"
-    return out, code, why
+    return out, code, j, why
 
 
-def _equilibrium_case(spec: _Spec, out, code, why: str):
-    """First limit along the lengths; altitude and winch tension at the length before."""
+def _equilibrium_case(spec: _Spec, out, code, failed: int, why: str):
+    """First limit along the lengths; altitude and winch tension at the length before.
+    ``failed``/``why``: the length whose solve failed and its reason, the verdict only
+    when that length is the first limit (an earlier static limit decides otherwise)."""
     Ls = spec.lengths_m
     hit = np.flatnonzero(code != 0)
     j = int(hit[0]) if hit.size else Ls.size
@@ -170,13 +203,20 @@ def _equilibrium_case(spec: _Spec, out, code, why: str):
     Llim = float(Ls[j]) if hit.size else math.nan
     if c == 0:
         text = f"no limit met up to L = {Ls[-1]:g} m (altitude {alt:.6g} m)"
-    elif why:
+    elif j == failed:
         text = why
     else:
         text = (f"{CAUSES[c].replace('_', ' ')} at L = {Llim:g} m"
                 + (f"; highest altitude within the limits {alt:.6g} m" if j > 0
                    else " (the first length)"))
-    return c, float(alt), float(ten), Llim, text
+    return c, float(alt), float(ten), Llim, text, _highest(out["altitude_m"][:j + 1])
+
+
+def _highest(altitudes_m) -> float:
+    """The largest finite value of ``altitudes_m`` (NaN when none)."""
+    a = np.asarray(altitudes_m, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(a.max()) if a.size else math.nan
 
 
 def _pay_out_model(spec: _Spec, prob: StaticsProblem, rate: float):
@@ -219,7 +259,8 @@ def _dynamic_case(spec: _Spec, model):
     how = ("end of the pay-out" if sol.status == 0 else
            f"event {sol.event} at t = {sol.event_time_s:.6g} s" if sol.status == 1
            else f"failed: {sol.message}")
-    return (float(np.max(sol.winch_tension_n)), float(sol.aerostat_position_m[-1, 2]), how)
+    return (float(np.max(sol.winch_tension_n)), float(sol.aerostat_position_m[-1, 2]), how,
+            _highest(sol.aerostat_position_m[:, 2]))
 
 
 def _profile_cases(spec: _Spec, prof: WindProfile, invalid: str | None) -> dict:
@@ -229,6 +270,7 @@ def _profile_cases(spec: _Spec, prof: WindProfile, invalid: str | None) -> dict:
     r["limit"] = np.zeros((nl, n), dtype=np.int8)
     r.update({k: np.full((nl, nr), np.nan) for k in _CASE_FIELDS + _DYN_FIELDS})
     r["first_limit"] = np.zeros((nl, nr), dtype=np.int8)
+    r["held_wind"] = np.zeros((nl, nr), dtype=np.int8)
     r["reason"] = np.full((nl, nr), "", dtype=object)
     r["dynamic_end"] = np.full((nl, nr), "", dtype=object)
     if invalid is not None:
@@ -243,11 +285,11 @@ def _profile_cases(spec: _Spec, prof: WindProfile, invalid: str | None) -> dict:
             r["limit"][i] = r["first_limit"][i] = _ERROR
             r["reason"][i] = f"profile {prof.name!r}: {err}"
             continue
-        out, code, why = _sweep(spec, prob, prof.name)
+        out, code, failed, why = _sweep(spec, prob, prof.name)
         for k in _LENGTH_FIELDS:
             r[k][i] = out[k]
         r["limit"][i] = code
-        eq = _equilibrium_case(spec, out, code, why)
+        eq = _equilibrium_case(spec, out, code, failed, why)
         for j, rate in enumerate(spec.rates_m_s):
             res = eq
             if spec.analysis == "stability" or spec.dynamic:
@@ -255,17 +297,22 @@ def _profile_cases(spec: _Spec, prof: WindProfile, invalid: str | None) -> dict:
                     model = _pay_out_model(spec, prob, float(rate))
                     if spec.analysis == "stability":
                         res = _stability_case(spec, model, prof.name, float(rate))
+                        Llim = res[3] if math.isfinite(res[3]) else math.inf
+                        res = (*res, _highest([*out["altitude_m"][spec.lengths_m <= Llim],
+                                               res[1]]))
                     if spec.dynamic:
                         (r["dynamic_max_winch_tension_n"][i, j],
                          r["dynamic_final_altitude_m"][i, j],
-                         r["dynamic_end"][i, j]) = _dynamic_case(spec, model)
+                         r["dynamic_end"][i, j], top) = _dynamic_case(spec, model)
+                        res = (*res[:5], _highest([res[5], top]))
                 except Exception as err:
                     res = (_ERROR, math.nan, math.nan, math.nan,
                            f"profile {prof.name!r} at {rate:g} m/s: "
-                           f"{type(err).__name__}: {err}")
+                           f"{type(err).__name__}: {err}", math.nan)
             (r["first_limit"][i, j], r["reached_altitude_m"][i, j],
              r["reached_winch_tension_n"][i, j], r["first_limit_length_m"][i, j],
-             r["reason"][i, j]) = res
+             r["reason"][i, j], r["highest_altitude_m"][i, j]) = res
+            r["held_wind"][i, j] = int(res[5] > prof.altitude_m[-1])
     return r
 
 
@@ -340,9 +387,10 @@ def _read_chunk(path: Path) -> dict | None:
 def dask_client(scheduler: str | None = None, *, workers: int | None = None,
                 dashboard: bool = True) -> Iterator:
     """A ``dask.distributed.Client``: of the cluster at ``scheduler`` (an address), or
-    of a local cluster of ``workers`` processes (default: the machine's cores) with one
-    thread each (its dashboard, which needs bokeh, on a free port when ``dashboard``).
-    The client, and a cluster started here, are closed on the way out."""
+    of a local cluster of ``workers`` processes (default: the cores this process may
+    run on, ``os.sched_getaffinity`` where the system has it) with one thread each
+    (its dashboard, which needs bokeh, on a free port when ``dashboard``). The client,
+    and a cluster started here, are closed on the way out."""
     import os  # noqa: PLC0415
 
     from dask.distributed import Client, LocalCluster  # noqa: PLC0415 - heavy
@@ -356,7 +404,12 @@ def dask_client(scheduler: str | None = None, *, workers: int | None = None,
         with client:
             yield client
         return
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers is not None:
+        n = int(workers)
+    elif hasattr(os, "sched_getaffinity"):
+        n = len(os.sched_getaffinity(0)) or 1
+    else:
+        n = os.cpu_count() or 1
     if n < 1:
         raise InputError(f"workers must be at least 1, got {n}")
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
@@ -366,7 +419,8 @@ def dask_client(scheduler: str | None = None, *, workers: int | None = None,
         yield client
 
 
-def _execute(tasks: list[_Task], client, scheduler: str | None, on_result) -> None:
+def _execute(tasks: list[_Task], client, scheduler: str | None, on_result,
+             worker_timeout_s: float) -> None:
     if not tasks:
         return
     if client is None and scheduler is None:
@@ -376,6 +430,13 @@ def _execute(tasks: list[_Task], client, scheduler: str | None, on_result) -> No
     with contextlib.ExitStack() as stack:
         if client is None:
             client = stack.enter_context(dask_client(scheduler))
+        try:
+            client.wait_for_workers(1, timeout=worker_timeout_s)
+        except TimeoutError:
+            where = getattr(client.scheduler, "address", None) or scheduler or "?"
+            raise InputError(f"the Dask scheduler at {where} has no worker after "
+                             f"{worker_timeout_s:g} s; start workers (dask worker "
+                             f"{where}) or run on a local cluster") from None
         from dask.distributed import as_completed  # noqa: PLC0415 - heavy
         futures = client.map(_run_task, tasks, pure=False)
         by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
@@ -394,7 +455,7 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
                  max_start_m: float = 0.0, modes: int = 3, limit_samples: int = 12,
                  dynamic_rtol: float = 1e-4, dynamic_atol_m: float = 1e-4,
                  profiles_per_task: int = 4, client=None, scheduler: str | None = None,
-                 chunk_dir: str | Path | None = None,
+                 worker_timeout_s: float = 120.0, chunk_dir: str | Path | None = None,
                  callback: Callable[[float, float], None] | None = None) -> xr.Dataset:
     """The ensemble ``profiles`` x ``lifts`` x ``rates_m_s`` [m/s] over ``lengths_m``
     [m] as one labelled Dataset (module docstring).
@@ -419,8 +480,21 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
     summary ``p_reach`` (``lift``, ``rate``, ``altitude``), ``cause_count`` /
     ``cause_fraction`` (``lift``, ``rate``, ``cause``), and with dated profiles the
     same per ``month``. ``client`` (a ``dask.distributed.Client``) or ``scheduler`` (an
-    address) runs the tasks on Dask; ``chunk_dir`` makes the run resumable;
+    address) runs the tasks on Dask (:class:`InputError` when the scheduler has no
+    worker within ``worker_timeout_s`` [s]); ``chunk_dir`` makes the run resumable (a
+    chunk file that cannot be read is removed and computed again);
     ``callback(chunks_done, fraction)`` reports progress.
+
+    Also per case ``highest_altitude_m`` (the aerostat's highest altitude among the
+    states that decided the verdict) and ``held_wind`` (1 when that is above the
+    profile's highest altitude, ``profile_top_m``, where the wind is held at its top
+    value), and ``p_reach_cases`` (``lift``, ``rate``): the valid profiles whose case
+    has a verdict, the denominator of ``p_reach`` (cases ending in ``error`` are left
+    out; attributes ``n_failed_cases``, ``n_held_wind_cases``).
+
+    Raises :class:`InputError` (one line naming the keyword) for options out of range:
+    ``modes`` outside 1..3 x elements, ``limit_samples`` < 2, tolerances not positive,
+    ``min_elevation_deg`` outside [0, 90).
     """
     if not isinstance(profiles, WindProfileSet) or len(profiles) == 0:
         raise InputError("ensemble: profiles must be a non-empty WindProfileSet")
@@ -445,6 +519,14 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
     if A is not None and (A.ndim != 1 or A.size == 0 or np.any(~np.isfinite(A))):
         raise InputError("ensemble: target altitudes must be finite numbers [m]")
     mesh = mesh if isinstance(mesh, fem.Mesh) else fem.uniform_mesh(mesh)
+    _check_options(mesh, modes, limit_samples, dynamic_rtol, dynamic_atol_m,
+                   min_elevation_deg, worker_timeout_s)
+    cases = len(profiles) * len(lifts) * len(R)
+    # at least one static solve per case and length (the stability and dynamic analyses
+    # add to it), checked here so a refusal stops the run instead of failing each case
+    _limits.check_statics("ensemble", n=mesh.n, solves=cases * len(Ls),
+                          detail=f"{cases} cases x {len(Ls)} lengths x {mesh.n} elements",
+                          option="the profiles, lifts, rates, lengths or elements")
     spec = _Spec(problem, lifts, R, Ls, mesh, analysis, bool(dynamic),
                  float(min_elevation_deg), int(modes), int(limit_samples),
                  float(dynamic_rtol), float(dynamic_atol_m))
@@ -458,7 +540,7 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
     results: dict[int, dict] = {}
     folder = None
     if chunk_dir is not None:
-        key = ensemble_key([problem.tether, problem.aerostat, problem.atmosphere,
+        key = ensemble_key([_CHUNK_FORMAT, problem.tether, problem.aerostat, problem.atmosphere,
                             problem.gravity_m_s2, lifts, R, Ls, mesh.nodes, analysis,
                             bool(dynamic), float(min_elevation_deg), int(modes),
                             int(limit_samples), float(dynamic_rtol),
@@ -471,6 +553,8 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
                 got = _read_chunk(p)
                 if got is not None and got["first_limit"].shape[0] == len(t.profiles):
                     results[t.index] = got
+                else:   # the run's own cache, unreadable: computed and written again
+                    p.unlink(missing_ok=True)
     reused = len(results)
     todo = [t for t in tasks if t.index not in results]
 
@@ -482,7 +566,7 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
         if callback is not None:
             callback(float(len(results)), len(results) / len(tasks))
 
-    _execute(todo, client, scheduler, on_result)
+    _execute(todo, client, scheduler, on_result, float(worker_timeout_s))
     merged = {name: np.concatenate([results[t.index][name] for t in tasks])
               for name in results[tasks[0].index]}
     ds = _dataset(spec, profiles, status, merged, A)
@@ -493,13 +577,40 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
     return ds
 
 
+def _check_options(mesh: fem.Mesh, modes, limit_samples, rtol, atol_m, min_elevation_deg,
+                   worker_timeout_s) -> None:
+    """One line naming the first option out of range (before any task is built)."""
+    def is_int(x):
+        return isinstance(x, int | np.integer) and not isinstance(x, bool)
+
+    n = 3 * mesh.n
+    if not is_int(modes) or not 1 <= modes <= n:
+        raise InputError(f"ensemble: modes must be an integer in 1..{n} (3 x {mesh.n} "
+                         f"elements: the unknowns of the pay-out model), got {modes!r}")
+    if not is_int(limit_samples) or limit_samples < 2:
+        raise InputError(f"ensemble: limit_samples must be an integer >= 2, got "
+                         f"{limit_samples!r}")
+    for name, x in (("dynamic_rtol", rtol), ("dynamic_atol_m", atol_m),
+                    ("worker_timeout_s", worker_timeout_s)):
+        if not (isinstance(x, int | float | np.number) and math.isfinite(x) and x > 0):
+            raise InputError(f"ensemble: {name} must be a positive number, got {x!r}")
+    m = min_elevation_deg
+    if not (isinstance(m, int | float | np.number) and 0.0 <= m < 90.0):
+        raise InputError(f"ensemble: min_elevation_deg must lie in [0, 90) degrees, got "
+                         f"{m!r}")
+
+
 # ------------------------------------------------------------------------ the dataset
-def _summary(reach: np.ndarray, first: np.ndarray, n: int):
-    """p_reach (lift, rate, altitude) and cause counts (lift, rate, cause) over the
-    profiles of ``reach`` (profile, lift, rate, altitude) / ``first`` (profile, ...)."""
-    p = reach.mean(axis=0) if n else np.full(reach.shape[1:], np.nan)
+def _summary(reach: np.ndarray, first: np.ndarray):
+    """p_reach (lift, rate, altitude) over the cases with a verdict (``first`` not
+    ``error``), their count (lift, rate), and the cause counts (lift, rate, cause), over
+    the profiles of ``reach`` (profile, lift, rate, altitude) / ``first`` (profile, ...)."""
+    done = first != _ERROR
+    m = done.sum(axis=0)
+    hits = (reach * done[..., None]).sum(axis=0)
+    p = np.where(m[..., None] > 0, hits / np.maximum(m, 1)[..., None], np.nan)
     counts = np.stack([(first == c).sum(axis=0) for c in range(len(CAUSES))], axis=-1)
-    return p, counts
+    return p, counts, m
 
 
 def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Dataset:
@@ -511,13 +622,17 @@ def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Da
     safe = np.where(np.isfinite(reached), reached, -np.inf)
     reach = (safe[..., None] >= A).astype(np.int8)           # profile, lift, rate, alt
     n_valid = int(valid.sum())
-    p_reach, counts = _summary(reach[valid], r["first_limit"][valid], n_valid)
+    p_reach, counts, n_used = _summary(reach[valid], r["first_limit"][valid])
+    n_failed = int((r["first_limit"][valid] == _ERROR).sum())
+    top = np.array([p.altitude_m[-1] if p.altitude_m.size else np.nan for p in profiles])
+    held = r["held_wind"].astype(np.int8)
 
     def var(dims, data, units, long_name):
         return xr.Variable(dims, data, {"units": units, "long_name": long_name})
 
     def text(dims, data, long_name):
-        return xr.Variable(dims, np.asarray(data, dtype=object), {"long_name": long_name})
+        return xr.Variable(dims, np.asarray(data, dtype=object),
+                           {"units": "1", "long_name": long_name})
 
     g, c = ("profile", "lift", "length"), ("profile", "lift", "rate")
     codes = ", ".join(f"{k}={name}" for k, name in enumerate(CAUSES))
@@ -547,9 +662,18 @@ def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Da
                        "profile validation status"),
         "description": text(("profile",), [p.description for p in profiles],
                             "profile description"),
+        "highest_altitude_m": var(c, r["highest_altitude_m"], "m",
+                                  "highest aerostat altitude among the states that "
+                                  "decided the verdict"),
+        "held_wind": var(c, held, "1", "the aerostat rose above the profile's highest "
+                         "altitude, where its wind is held at the top value (1) or not (0)"),
+        "profile_top_m": var(("profile",), top, "m", "highest altitude of the profile"),
         "p_reach": var(("lift", "rate", "altitude"), p_reach, "1",
-                       "probability (fraction of valid profiles) of reaching the altitude "
-                       "within the limits"),
+                       "probability (fraction of the valid profiles whose case has a "
+                       "verdict, solver errors left out) of reaching the altitude within "
+                       "the limits"),
+        "p_reach_cases": var(("lift", "rate"), n_used, "1",
+                             "cases in p_reach: valid profiles whose case has a verdict"),
         "cause_count": var(("lift", "rate", "cause"), counts, "1",
                            "valid profiles whose first limit is the cause"),
         "cause_fraction": var(("lift", "rate", "cause"), counts / n_valid if n_valid
@@ -564,13 +688,15 @@ def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Da
                                                "altitude at the end of the integration")
         data["dynamic_end"] = text(c, r["dynamic_end"], "how the integration ended")
     coords = {
-        "profile": ("profile", np.array(profiles.names, dtype=object)),
+        "profile": ("profile", np.array(profiles.names, dtype=object),
+                    {"units": "1", "long_name": "wind profile"}),
         "lift": ("lift", np.array([x.describe() for x in spec.lifts], dtype=object),
-                 {"long_name": "lift model"}),
+                 {"units": "1", "long_name": "lift model"}),
         "rate": var(("rate",), spec.rates_m_s, "m s-1", "pay-out rate"),
         "length": var(("length",), spec.lengths_m, "m", "unstretched tether length"),
         "altitude": var(("altitude",), A, "m", "target altitude"),
-        "cause": ("cause", np.array(CAUSES, dtype=object)),
+        "cause": ("cause", np.array(CAUSES, dtype=object),
+                  {"units": "1", "long_name": "limiting cause"}),
     }
     if profiles.dated:
         when = np.array([p.time for p in profiles], dtype="datetime64[s]")
@@ -578,18 +704,21 @@ def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Da
                                              {"long_name": "date of the profile (UTC)"})
         month_of = when.astype("datetime64[M]").astype(int) % 12 + 1
         months = np.unique(month_of[valid]) if n_valid else np.zeros(0, dtype=int)
-        pm, cm, nm = [], [], []
+        pm, cm, nm, um = [], [], [], []
         for mo in months:
             sel = valid & (month_of == mo)
-            p, cnt = _summary(reach[sel], r["first_limit"][sel], int(sel.sum()))
+            p, cnt, used = _summary(reach[sel], r["first_limit"][sel])
             pm.append(p)
             cm.append(cnt)
+            um.append(used)
             nm.append(int(sel.sum()))
         shape_p, shape_c = (0, *p_reach.shape), (0, *counts.shape)
         coords["month"] = var(("month",), months.astype(np.int8), "1",
                               "calendar month (1 = January)")
         data["month_profiles"] = var(("month",), np.array(nm, dtype=int), "1",
                                      "valid profiles of the month")
+        data["p_reach_cases_month"] = var(("month", "lift", "rate"), np.array(
+            um, dtype=int).reshape(-1, *n_used.shape), "1", "cases in p_reach_month")
         data["p_reach_month"] = var(("month", "lift", "rate", "altitude"),
                                     np.array(pm).reshape(-1, *shape_p[1:]), "1",
                                     "probability of reaching the altitude within the "
@@ -606,6 +735,7 @@ def _dataset(spec: _Spec, profiles: WindProfileSet, status, r: dict, A) -> xr.Da
         "profiles_source": profiles.attrs.get("source", "not stated"),
         "synthetic": "true" if profiles.synthetic else "false",
         "n_profiles": len(profiles), "n_valid_profiles": n_valid,
+        "n_failed_cases": n_failed, "n_held_wind_cases": int(held.sum()),
         "n_cases": len(profiles) * len(spec.lifts) * spec.rates_m_s.size,
         "min_elevation_deg": spec.min_elevation_deg, "n_elements": spec.mesh.n,
         "modes": spec.modes, "limit_samples": spec.limit_samples,

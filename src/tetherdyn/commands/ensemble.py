@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import sys
 import time
 from pathlib import Path
 
-from ..errors import InputError
 from ..progress import progress_bar
 from ._common import (
     MODEL_SECTIONS,
     OUTPUT_RULE,
+    _say_warning,
     add_mesh_option,
     add_output_option,
     add_quiet_option,
@@ -75,7 +76,8 @@ def register(sub) -> None:
     add_mesh_option(p)
     add_quiet_option(p, "no progress bar and nothing on stdout")
     p.set_defaults(func=writes_files(run, outputs=planned_outputs,
-                                     uses=(*MODEL_SECTIONS, "wind", "ensemble")))
+                                     uses=(*MODEL_SECTIONS, "wind", "ensemble"),
+                                     extra_inputs=profiles_inputs))
 
 
 def planned_outputs(args: argparse.Namespace) -> list[Path]:
@@ -86,82 +88,48 @@ def planned_outputs(args: argparse.Namespace) -> list[Path]:
                                                   "_causes.png")]
 
 
-def load_profiles(source: str, folder: Path, percentiles):
-    """The profile set of ``source``: ``synthetic``, a NetCDF file or a CSV folder
-    (relative to ``folder``)."""
-    from ..profiles import read_profiles_netcdf, read_soundings, synthetic_climatology  # noqa: PLC0415
-    if source == "synthetic":
-        return synthetic_climatology(percentiles)
-    path = Path(source).expanduser()
-    path = path if path.is_absolute() else folder / path
-    if path.is_dir():
-        return read_soundings(path)
-    if path.is_file():
-        return read_profiles_netcdf(path)
-    raise InputError(f"profiles {source!r}: no such file or folder (give a NetCDF file, "
-                     "a folder of CSV soundings, or 'synthetic')")
+def profiles_inputs(args: argparse.Namespace, scenarios) -> list[Path]:
+    """The profile file, or the folder and its files, the run reads (``--profiles`` or
+    ``[ensemble] profiles``): inputs of the run, never written."""
+    from ..scenario import ensemble_profiles_path  # noqa: PLC0415
+    out: list[Path] = []
+    for _, sc in scenarios:
+        if sc is None:
+            continue
+        path = ensemble_profiles_path(sc, args.profiles)
+        if path is None:
+            continue
+        out.append(path)
+        if path.is_dir():
+            out.extend(p for p in path.iterdir() if p.is_file())
+    return out
 
 
-def ensemble_inputs(sc, profiles: str | None = None, *, mesh: int | None = None) -> dict:
-    """Arguments of :func:`tetherdyn.ensemble.run_ensemble` from a scenario:
-    ``problem``, ``profiles``, ``lengths_m`` and the keywords (no execution options).
-    ``profiles`` (the --profiles option) replaces ``[ensemble] profiles``; a relative
-    path is taken from the current folder (the scenario's key from the scenario's)."""
-    from ..lift import FixedLift  # noqa: PLC0415
-    from ..scenario import ensemble_lengths  # noqa: PLC0415
-    e = sc["ensemble"]
-    problem = sc.build_statics()
-    lifts = None
-    if e["buoyancies_n"] is not None:
-        if sc["lift"]["model"] != "fixed":
-            raise InputError(f"{sc.source}: ensemble.buoyancies_n are fixed lifts (the gas "
-                             "inside [system] aerostat_mass_kg) and need [lift] model = "
-                             f"\"fixed\", not {sc['lift']['model']!r}")
-        lifts = [FixedLift(b) for b in e["buoyancies_n"]]
-        if e["include_scenario_lift"]:
-            lifts.append(problem.aerostat.lift)
-    lengths = ensemble_lengths(sc)
-    if lengths[0] <= 0 or (lengths.size > 1 and (lengths[1:] <= lengths[:-1]).any()):
-        raise InputError(f"{sc.source}: ensemble lengths must be positive and increasing")
-    if e["analysis"] == "stability" or e["dynamic"]:
-        if lengths.size < 2:
-            raise InputError(f"{sc.source}: [ensemble] the pay-out analyses need at least "
-                             "two tether lengths")
-    source, folder = ((profiles, Path.cwd()) if profiles is not None
-                      else (e["profiles"], sc.folder))
-    return {
-        "problem": problem,
-        "profiles": load_profiles(source, folder, e["synthetic_percentiles"]),
-        "lengths_m": lengths,
-        "lifts": lifts,
-        "rates_m_s": e["rates_m_s"],
-        "analysis": e["analysis"],
-        "dynamic": e["dynamic"],
-        "mesh": e["elements"] if mesh is None else int(mesh),
-        "min_elevation_deg": e["min_elevation_deg"],
-        "target_altitudes_m": e["target_altitudes_m"],
-        "max_gap_m": e["max_profile_gap_m"],
-        "modes": e["modes"],
-        "limit_samples": e["limit_samples"],
-        "dynamic_rtol": sc["model"]["rtol"],
-        "dynamic_atol_m": sc["model"]["atol_m"],
-        "profiles_per_task": e["profiles_per_task"],
-    }
+def _reach_text(alts, p) -> str:
+    return ", ".join(f"{a / 1e3:g} km " + ("n/a" if q != q else f"{q:.0%}")
+                     for a, q in zip(alts, p, strict=True))
 
 
 def summary_lines(ds) -> list[str]:
-    """Per lift and rate: probability of reaching each target; the causes met."""
+    """Per lift and rate: probability of reaching each target, over how many cases; the
+    causes met; per month with dated profiles."""
     from ..ensemble import CAUSES  # noqa: PLC0415
     lines = []
     alts = ds["altitude"].values
     for lift in ds["lift"].values:
         for rate in ds["rate"].values:
             p = ds["p_reach"].sel(lift=lift, rate=rate).values
+            n = int(ds["p_reach_cases"].sel(lift=lift, rate=rate))
             counts = ds["cause_count"].sel(lift=lift, rate=rate).values
-            reach = ", ".join(f"{a / 1e3:g} km {q:.0%}" for a, q in zip(alts, p, strict=True))
-            causes = ", ".join(f"{CAUSES[k]} {int(n)}" for k, n in enumerate(counts) if n)
-            lines.append(f"{lift}, {rate:g} m/s: P(reach) {reach}; first limits: "
-                         f"{causes or 'none'}")
+            causes = ", ".join(f"{CAUSES[k]} {int(c)}" for k, c in enumerate(counts) if c)
+            lines.append(f"{lift}, {rate:g} m/s: P(reach) {_reach_text(alts, p)} (of {n} "
+                         f"case(s)); first limits: {causes or 'none'}")
+            if "month" in ds.coords:
+                for mo in ds["month"].values:
+                    pm = ds["p_reach_month"].sel(month=mo, lift=lift, rate=rate).values
+                    nm = int(ds["p_reach_cases_month"].sel(month=mo, lift=lift, rate=rate))
+                    lines.append(f"  month {int(mo):2d}: P(reach) {_reach_text(alts, pm)} "
+                                 f"(of {nm} case(s))")
     bad = [str(s) for s in ds["status"].values if s != "ok"]
     if bad:
         lines.append(f"{len(bad)} profile(s) not used: " + "; ".join(bad[:5])
@@ -229,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     from ..ensemble import dask_client, run_ensemble  # noqa: PLC0415 - imports dask
     from ..plots import save_figure  # noqa: PLC0415 - imports matplotlib
     from ..results import write_netcdf  # noqa: PLC0415
-    from ..scenario import load_scenario  # noqa: PLC0415
+    from ..scenario import ensemble_inputs, load_scenario  # noqa: PLC0415
     check_positive("--mesh", args.mesh)
     check_positive("--workers", args.workers)
     sc = load_scenario(args.scenario)
@@ -291,4 +259,27 @@ def run(args: argparse.Namespace) -> int:
         say(line)
     if not args.quiet:
         print_written(*files)
+    return _report_failures(ds)
+
+
+def _report_failures(ds) -> int:
+    """Warning lines for the cases left out of P(reach) and those that used held wind;
+    exit status 1 when no case has a verdict."""
+    from ..ensemble import CAUSES  # noqa: PLC0415
+    err = ds["first_limit"].values == CAUSES.index("error")
+    n_err, n_cases = int(err.sum()), int(ds.attrs["n_cases"])
+    first = str(ds["reason"].values[err][0]) if n_err else ""
+    if n_err:
+        _say_warning(f"{n_err} of {n_cases} case(s) failed (solver error) and are left out "
+                     f"of P(reach); first: {first}")
+    held = int(ds.attrs["n_held_wind_cases"])
+    if held:
+        _say_warning(f"{held} of {n_cases} case(s) rose above their profile's highest "
+                     "altitude, where the wind is held at its top value (held_wind in the "
+                     "dataset): extend the profiles")
+    if int(ds["p_reach_cases"].sum()) == 0:
+        print(f"tetherdyn: error: no case has a verdict ({n_err} solver error(s), "
+              f"{int((ds['valid'] == 0).sum())} invalid profile(s))"
+              + (f"; first: {first}" if first else ""), file=sys.stderr)
+        return 1
     return 0
