@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tetherdyn import table1
+from tetherdyn import operating, table1
 from tetherdyn.errors import InputError
 from tetherdyn.operating import LIMITS, operating_envelope, write_envelope
 from tetherdyn.results import read_netcdf
@@ -69,3 +69,19 @@ def test_scaled_profile_and_bad_grid():
     assert np.all(ds["altitude_m"].values > 0) and "at 10 m" in ds["wind_speed"].long_name
     with pytest.raises(InputError):
         operating_envelope(p, [5.0], [3000.0, 2000.0])
+
+
+def test_a_failed_solve_with_lift_left_is_an_error_not_a_limit(monkeypatch):
+    """A solve that fails while the aerostat still has net lift at that altitude is not
+    'lift exhausted': the envelope stops with the wind speed and length named."""
+    prob = StaticsProblem.from_system(table1(), axial_stiffness_n=5e7)
+    real = operating.solve_equilibrium
+
+    def failing(problem, length_m, **kw):
+        if length_m > 3000.0:
+            raise InputError("no convergence (injected)")
+        return real(problem, length_m, **kw)
+
+    monkeypatch.setattr(operating, "solve_equilibrium", failing)
+    with pytest.raises(InputError, match=r"wind speed 5 m/s, L = 4000 m: .*injected"):
+        operating_envelope(prob, [5.0], [2000.0, 4000.0], mesh=6)

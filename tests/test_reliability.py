@@ -5,6 +5,7 @@ silent wrong answer)."""
 from __future__ import annotations
 
 import copy
+import math
 import os
 import threading
 import time
@@ -24,8 +25,10 @@ from tetherdyn.errors import InputError, ScenarioError, TetherdynError, Tetherdy
 from tetherdyn.integrate import simulate
 from tetherdyn.limits import GROWTH_LIMIT
 from tetherdyn.model import Tether
+from tetherdyn.operating import operating_envelope
 from tetherdyn.scenario import load_scenario, scenario_from_dict
 from tetherdyn.stability import eigenvalues
+from tetherdyn.statics import solve_equilibrium
 from tetherdyn.tables import read_columns
 from tetherdyn.wind import TableProfile
 
@@ -397,3 +400,124 @@ def test_slope_limit_message_spells_the_scenario_fix():
 ])
 def test_error_lines_stay_short(changes):
     refused({**changed(), **changes})
+
+
+# ------------------------------------------- budgets and bounds of the command line
+def cli(argv: list[str], capsys) -> tuple[int, str, str]:
+    """``(exit status, stdout, stderr)`` of ``tetherdyn argv``."""
+    from tetherdyn.cli import main  # noqa: PLC0415
+    status = main(argv)
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def refused_line(argv: list[str], capsys) -> str:
+    """The one error line of a command refused with exit status 2."""
+    status, _, err = cli(argv, capsys)
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert status == 2, err
+    assert len(lines) == 1 and lines[0].startswith("tetherdyn: error: "), err
+    assert "Traceback" not in err and "expected one argument" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("argv", [
+    ["envelope", "table1_in_wind"],
+    ["equilibrium", "table1_in_wind"],
+    ["equilibrium", "--length", "5km"],
+    ["simulate", "nonlinear_ascent"],
+])
+def test_statics_and_nonlinear_commands_refuse_a_work_budget_below_the_estimate(
+        argv, capsys, tmp_path):
+    line = refused_line([*argv, "--max-work", "10", "-q", "-o", str(tmp_path / "out")],
+                        capsys)
+    assert "--max-work" in line and "operations" in line and "over the budget 10" in line
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+def test_envelope_budget_counts_speeds_times_lengths_times_elements():
+    problem = load_scenario("table1_in_wind").build_statics()
+    one = limits.STATICS_WORK_PER_ELEMENT * 10
+    speeds, lengths = np.linspace(0.0, 10.0, 5), np.linspace(100.0, 1000.0, 4)
+    # one solve fits, the 5 x 4 grid does not: refused before the first solve
+    with limits.budget(max_work=2 * one), pytest.raises(InputError) as info:
+        operating_envelope(problem, speeds, lengths, mesh=10)
+    assert "5 wind speeds x 4 lengths x 10 elements" in one_line(info.value)
+    with limits.budget(max_work=2 * one):
+        e = solve_equilibrium(problem, 500.0, mesh=10)
+    assert e.altitude_m > 0
+
+
+def test_nonlinear_steps_estimated_from_fixed_and_largest_steps():
+    # 1000 s at a fixed 1 ms: 1e6 steps x 10 elements x 5e4 = 5e11 operations
+    with limits.budget(max_work=1e11), pytest.raises(InputError) as info:
+        limits.check_nonlinear_run(n=10, t0_s=0.0, t1_s=1000.0, step_s=1e-3,
+                                   max_step_s=None, rows=100)
+    assert "1e+06 steps (span / step_s)" in one_line(info.value)
+    with limits.budget(max_work=1e11), pytest.raises(InputError, match="max_step_s"):
+        limits.check_nonlinear_run(n=10, t0_s=0.0, t1_s=1000.0, step_s=None,
+                                   max_step_s=1e-3, rows=100)
+    with limits.budget(max_work=1e11):  # adaptive without a bound: a few steps at least
+        limits.check_nonlinear_run(n=10, t0_s=0.0, t1_s=1000.0, step_s=None,
+                                   max_step_s=None, rows=100)
+    with pytest.raises(InputError, match="round-off"):
+        limits.check_nonlinear_run(n=10, t0_s=0.0, t1_s=1e6, step_s=1e-12,
+                                   max_step_s=None, rows=None)
+
+
+def test_chart_rate_beyond_the_wave_speed_is_refused(capsys, tmp_path):
+    line = refused_line(["chart", "--rate-max", "1e9", "-o", str(tmp_path)], capsys)
+    # c = sqrt((F_b - m g) / rhoA) at the largest default buoyancy, 700 kN
+    c = math.sqrt((700e3 - S.aerostat_mass * S.gravity) / S.tether_mass_per_length)
+    assert "wave speed" in line and f"{c:g} m/s" in line
+    status, out, _ = cli(["chart", "--rate-max", f"{0.99 * c:g}", "--rates", "3",
+                          "--elements", "8", "-o", str(tmp_path / "ok")], capsys)
+    assert status == 0 and "safe elevation" in out
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["plan", "--target-elevation", "1e9", "--rate", "1"], "top of the standard atmosphere"),
+    (["plan", "--target-elevation", "82km", "--rate", "1"], "81000 m"),
+    (["chart", "--buoyancy", "1e30"], "beyond any aerostat"),
+    (["chart", "--buoyancy", "100kN"], "does not exceed the aerostat's weight"),
+    (["equilibrium", "--length", "1e9"], "ground is flat"),
+    (["equilibrium", "--length", "1km", "--wind-speed", "1e6"], "speed of sound"),
+    (["envelope", "table1_in_wind", "--wind-speeds", "1e6"], "speed of sound"),
+    (["envelope", "table1_in_wind", "--lengths", "100", "1e9"], "ground is flat"),
+    (["chart", "nonlinear_ascent", "--wind-speed", "1000"], "speed of sound"),
+    (["chart", "nonlinear_ascent", "--reference-altitude", "1e6"], "standard atmosphere"),
+])
+def test_options_beyond_the_model_are_refused_with_the_bound(argv, words, capsys, tmp_path):
+    args = argv if argv[0] == "plan" else [*argv, "-o", str(tmp_path)]
+    assert words in refused_line(args, capsys)
+
+
+def test_the_atmosphere_top_in_the_message_is_the_models():
+    from tetherdyn.atmosphere import MAX_ALTITUDE_M, StandardAtmosphere  # noqa: PLC0415
+    assert limits.ATMOSPHERE_TOP_M == MAX_ALTITUDE_M
+    StandardAtmosphere().density(MAX_ALTITUDE_M)
+    with pytest.raises(InputError):
+        StandardAtmosphere().density(MAX_ALTITUDE_M + 1.0)
+
+
+@pytest.mark.parametrize("spelling", [["--acceleration", "-0.01m/s^2"],
+                                      ["--acceleration=-0.01m/s^2"],
+                                      ["--acceleration", "-1e-2"]])
+def test_negative_quantities_with_units_are_values(spelling, capsys):
+    status, out, err = cli(["plan", "--target-elevation", "5km", "--rate", "1", *spelling],
+                           capsys)
+    assert status == 0, err
+    assert "acceleration = -0.01 m/s^2 (--acceleration)" in out
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["plan", "--target-elevation", "-5km", "--rate", "1"], "--target-elevation must be at"),
+    (["plan", "--target-elevation=-5km", "--rate", "1"], "--target-elevation must be at"),
+    (["plan", "--target-elevation", "5km", "--rate", "-1m/s"], "--rate must be a positive"),
+    (["equilibrium", "--length", "1km", "--wind-speed", "-1m/s"], "non-negative"),
+    (["envelope", "table1_in_wind", "--wind-speeds", "-5", "3"], "non-negative"),
+])
+def test_negative_quantities_reach_the_command_and_are_refused_by_it(argv, words, capsys,
+                                                                     tmp_path):
+    args = argv if argv[0] == "plan" else [*argv, "-o", str(tmp_path)]
+    assert words in refused_line(args, capsys)

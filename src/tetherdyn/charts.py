@@ -43,7 +43,10 @@ __all__ = [
 
 
 def _check_rates(rates) -> np.ndarray:
-    r = np.atleast_1d(np.asarray(rates, dtype=float))
+    try:
+        r = np.atleast_1d(np.asarray(rates, dtype=float))
+    except (TypeError, ValueError):
+        raise InputError(f"rates must be numbers [m/s], got {str(rates)[:40]!r}") from None
     if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)):
         raise InputError("rates must be a non-empty list of finite numbers [m/s]")
     if np.any(r <= 0):

@@ -248,6 +248,8 @@ def _polys(segments: list[tuple[float, list[float]]], t_start: float = 0.0):
 
 def _rate(system: System, rate_m_s: float, name: str = "rate_m_s") -> float:
     """``rate_m_s`` as a float, refused at or beyond the wave speed ``c``."""
+    if not isinstance(system, System):
+        raise InputError(f"a deployment needs a System, got {type(system).__name__}")
     v = require_finite(name, rate_m_s)
     if abs(v) >= system.wave_speed:
         raise InputError(f"{name} = {v:g} m/s is at or beyond the tether's wave speed "
@@ -430,6 +432,10 @@ def concatenate(*profiles: Deployment) -> Deployment:
     """Join profiles end to end; length and rate must be continuous at each joint."""
     if not profiles:
         raise InputError("concatenate: give at least one profile")
+    for p in profiles:
+        if not isinstance(p, Deployment):
+            raise InputError(f"concatenate: profiles must be Deployments, got "
+                             f"{type(p).__name__}")
     system = profiles[0].system
     cs, xs = [], [np.array([0.0])]
     t_end = 0.0

@@ -287,9 +287,13 @@ def matrices(
         Nondimensional mass that sets the tip tension ``1 - tension_mass * lddot``
         (default ``mt``).
     """
-    l = np.asarray(l, dtype=float)
-    ldot = np.asarray(ldot, dtype=float)
-    lddot = np.asarray(lddot, dtype=float)
+    if not isinstance(discretization, Discretization):
+        raise InputError(f"matrices: needs a Discretization (tetherdyn.discretize), got "
+                         f"{type(discretization).__name__}")
+    try:
+        l, ldot, lddot = (np.asarray(x, dtype=float) for x in (l, ldot, lddot))
+    except (TypeError, ValueError):
+        raise InputError("matrices: l, ldot and lddot must be numbers") from None
     if np.any(~np.isfinite(l)) or np.any(l <= 0):
         raise InputError("matrices: the length l must be positive and finite")
     if not Ft > 0.0:  # inf allowed (no weight), NaN refused

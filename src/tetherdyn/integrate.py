@@ -835,8 +835,9 @@ def simulate(
     t_eval = None
     if t_eval_s is not None:
         t_eval_s = np.asarray(t_eval_s, dtype=float).ravel()
-        if not np.all(np.isfinite(t_eval_s)) or np.any(np.diff(t_eval_s) < 0):
-            raise InputError("t_eval_s must be finite and non-decreasing")
+        if (t_eval_s.size == 0 or not np.all(np.isfinite(t_eval_s))
+                or np.any(np.diff(t_eval_s) < 0)):
+            raise InputError("t_eval_s must be non-empty, finite and non-decreasing")
         t_eval = s.time_to_nondim(t_eval_s)
         tol = 1e-12 * max(1.0, abs(t1))
         if t_eval.size and (t_eval[0] < t0 - tol or t_eval[-1] > t1 + tol):

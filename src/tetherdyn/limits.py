@@ -35,11 +35,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, require_positive
 
 __all__ = ["DEFAULT_WORK", "MAX_ELEMENTS", "MIN_ELEMENT", "SYSTEM_RANGES", "memory_budget",
            "work_budget", "set_budget", "budget", "check_budget", "check_elements",
-           "check_graded", "check_step", "format_bytes", "parse_bytes", "GROWTH_LIMIT"]
+           "check_graded", "check_step", "format_bytes", "parse_bytes", "GROWTH_LIMIT",
+           "STATICS_WORK_PER_ELEMENT", "NONLINEAR_WORK_PER_ELEMENT", "check_statics",
+           "check_nonlinear_run", "MAX_WIND_SPEED_M_S", "MAX_TETHER_LENGTH_M",
+           "ATMOSPHERE_TOP_M"]
 
 DEFAULT_WORK = 4e12
 """Default work budget: elementary operations (about an hour at 1e9 a second)."""
@@ -58,6 +61,33 @@ linear model: the run is a failure (``status = -1``, ``event = "exploded"``). Th
 model legitimately reaches deflections of several lengths in the paper's own forced cases
 (Fig. 14 at the shortest lengths, which the inclination monitor flags), so the bound is
 set far above any such amplitude and far below overflow."""
+
+STATICS_WORK_PER_ELEMENT = 1e5
+"""Operations of one static equilibrium per element (:func:`check_statics`): about 5
+Newton iterations (5 measured at 50 to 2000 elements on ``table1_in_wind``) of about 2e4
+operations an element (assembly of the 3-D element forces and their Jacobian, the banded
+solve; 2.3e4 ns an element an iteration measured at 2000 elements, at 1e9 a second)."""
+
+NONLINEAR_WORK_PER_ELEMENT = 5e4
+"""Operations of one step of the nonlinear integration per element
+(:func:`check_nonlinear_run`): about 5 Newton iterations (4.7 measured on
+``nonlinear_ascent``) of about 1e4 operations an element (9e3 ns an element an iteration
+measured at 200 elements, at 1e9 a second)."""
+
+MAX_WIND_SPEED_M_S = 340.0
+"""Largest wind speed accepted [m/s]: the speed of sound at sea level (ISA 340.3 m/s).
+The drag models are incompressible, and no wind on record comes near it (the strongest
+surface gust measured is 113 m/s)."""
+
+ATMOSPHERE_TOP_M = 81000.0
+"""Highest altitude the model has air at [m]: the top of the standard atmosphere's tables
+(:data:`tetherdyn.atmosphere.MAX_ALTITUDE_M`, kept here for the command line, which must
+not load the atmosphere's SciPy tables to check an option)."""
+
+MAX_TETHER_LENGTH_M = 1e6
+"""Longest tether accepted [m]: the model's ground is flat and its gravity uniform; at
+1000 km the ground has turned 9 degrees under the tether and gravity at that height is
+74 % of the ground's."""
 
 # Ranges of the [system] inputs: a few orders of magnitude beyond the lightest party
 # balloon and the heaviest airship or tether ever flown (lower, upper, unit).
@@ -253,3 +283,51 @@ def check_simulation(*, n: int, columns: int, rows: int | None, span_nondim: flo
     check_budget("simulate", work=60.0 * steps * n * columns,
                  detail=f"{steps:.3g} steps ({steps_detail}) x {n} nodes x {columns}",
                  option=steps_option)
+
+
+def check_statics(what: str, *, n: int, solves: int, detail: str = "",
+                  option: str = "the elements") -> None:
+    """The budget of ``solves`` static equilibria on ``n`` elements: work ``solves`` x
+    ``n`` x :data:`STATICS_WORK_PER_ELEMENT`, memory the banded Jacobian and states
+    (about 2000 bytes an element) plus 48 bytes a solve kept."""
+    detail = detail or f"{solves} solves x {n} elements"
+    check_budget(what, memory=2000.0 * n + 48.0 * solves, detail=detail, option=option)
+    check_budget(what, work=STATICS_WORK_PER_ELEMENT * float(n) * float(solves),
+                 detail=f"{detail} x {STATICS_WORK_PER_ELEMENT:.0e}", option=option)
+
+
+def check_nonlinear_run(*, n: int, t0_s: float, t1_s: float, step_s: float | None,
+                        max_step_s: float | None, rows: int | None) -> None:
+    """The budget of a nonlinear integration over ``[t0_s, t1_s]`` [s] on ``n``
+    elements, before it starts. Steps: ``span / step_s`` fixed steps; adaptive, at least
+    ``span / max_step_s`` and at least the steps from the integrator's first step
+    (``min(max_step_s, span / 100, 1 s)``) growing 5 times a step, its largest growth.
+    Work: steps x ``n`` x :data:`NONLINEAR_WORK_PER_ELEMENT`; memory: the accepted steps
+    kept (positions, velocities, accelerations and diagnostics, about 12 numbers a node)
+    and ``rows`` output rows (None: one a step; about 8 numbers a node). A fixed or
+    largest step below the round-off of the span (:func:`check_step`) is refused."""
+    span = float(t1_s) - float(t0_s)
+    h = {name: None if x is None else require_positive(name, x, "s")
+         for name, x in (("max_step_s", max_step_s), ("step_s", step_s))}
+    for name, x in h.items():
+        if x is not None:
+            check_step(x, t0_s, t1_s, to_si=float, option=f"integrator.{name}")
+    option = "shorten the run (integrator.t_end_s)"
+    if h["step_s"] is not None:
+        steps, how = float(math.ceil(span / h["step_s"] - 1e-9)), "span / step_s"
+        option = "raise integrator.step_s or shorten the run"
+    else:
+        h0 = min(span if h["max_step_s"] is None else h["max_step_s"], 1e-2 * span, 1.0)
+        steps = float(math.ceil(math.log(4.0 * span / h0 + 1.0) / math.log(5.0)))
+        how = "at least, from the first step growing 5x a step"
+        if h["max_step_s"] is not None and span / h["max_step_s"] > steps:
+            steps, how = float(math.ceil(span / h["max_step_s"] - 1e-9)), \
+                "at least span / max_step_s"
+            option = "raise integrator.max_step_s or shorten the run"
+    nrows = steps + 1 if rows is None else float(rows)
+    check_budget("simulate_nonlinear", memory=8.0 * (n + 1) * (12 * (steps + 1) + 8 * nrows),
+                 detail=f"{steps:.3g} steps and {nrows:.3g} rows x {n + 1} nodes",
+                 option=option if rows is None else "lower integrator.output_points")
+    check_budget("simulate_nonlinear", work=NONLINEAR_WORK_PER_ELEMENT * steps * n,
+                 detail=f"{steps:.3g} steps ({how}) x {n} elements x "
+                        f"{NONLINEAR_WORK_PER_ELEMENT:.0e}", option=option)

@@ -25,9 +25,10 @@ classic local error estimate ``|beta - 1/6| h^2 (a1 - a0)`` of the positions to
 step below ``min_step_s`` or a non-finite state stops the run with the time, node and cause.
 
 Events (checked after each accepted step, located by linear interpolation between
-steps): ``touchdown`` (vertical winch reaction ``<= 0``; not with the penalty ground
-contact of :class:`~tetherdyn.nonlinear.NonlinearTether`, which carries the tether past
-it), ``slack`` (an element tension
+steps): ``touchdown`` (vertical winch reaction ``<= 0``; with the penalty ground contact
+of :class:`~tetherdyn.nonlinear.NonlinearTether`, which carries the tether past it, the
+first crossing is only recorded, in :attr:`NonlinearSolution.recorded_events_s` and the
+dataset's ``touchdown_time_s``, and the run goes on), ``slack`` (an element tension
 ``<= 0``), ``working_load`` (a tension above the tether's working load), ``length_floor``
 (``L <= length_floor_m``).
 """
@@ -43,6 +44,7 @@ import xarray as xr
 from scipy.linalg import solve_banded
 
 from .errors import InputError, require_positive
+from .limits import check_nonlinear_run
 from .nonlinear import KL, KU, NonlinearTether, banded_lu_factor, banded_lu_solve
 from .results import cf_attrs, netcdf_attrs
 from .statics import Equilibrium
@@ -65,8 +67,10 @@ class NonlinearSolution:
     total, material_kinetic: :meth:`NonlinearTether.energies`).
     ``status`` 0 (end reached), 1 (event), -1 (failure); ``event`` its name,
     ``event_time_s``, ``event_node`` (free-node index, 0-based, where it applies) and
-    ``message``. Counters: ``nsteps``, ``nrejected``, ``nnewton`` (Newton iterations =
-    banded solves).
+    ``message``. ``recorded_events_s``: the events passed without stopping the run
+    (``touchdown`` with the penalty ground contact), name -> time [s] of the first
+    crossing, located as the stopping ones. Counters: ``nsteps``, ``nrejected``,
+    ``nnewton`` (Newton iterations = banded solves).
     """
 
     model: NonlinearTether
@@ -89,6 +93,7 @@ class NonlinearSolution:
     nrejected: int = 0
     nnewton: int = 0
     options: dict = field(default_factory=dict)
+    recorded_events_s: dict[str, float] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -129,9 +134,12 @@ class NonlinearSolution:
             data[f"{k}_energy_j"] = var(("time",), e, "J", f"{k} energy")
         ds = xr.Dataset(data, coords={
             "time": var(("time",), self.time_s, "s", "time"),
-            "node": np.arange(1, self.model.n + 1),
-            "element": np.arange(self.model.n),
-            "component": ["x", "y", "z"],
+            "node": var(("node",), np.arange(1, self.model.n + 1), "1",
+                        "node number from the winch (node n at the aerostat)"),
+            "element": var(("element",), np.arange(self.model.n), "1",
+                           "element number from the winch"),
+            "component": var(("component",), ["x", "y", "z"], "1",
+                             "component (x east, y north, z up)"),
             "zeta": var(("node",), self.model.mesh.nodes[1:], "1",
                         "mapped coordinate 1 - sigma/L of the node")})
         meta = {**cf_attrs("tetherdyn nonlinear tether run",
@@ -141,7 +149,9 @@ class NonlinearSolution:
                 "event": self.event or "none",
                 "event_time_s": self.event_time_s, "event_node": self.event_node,
                 "nsteps": self.nsteps, "nrejected": self.nrejected,
-                "nnewton": self.nnewton}
+                "nnewton": self.nnewton,
+                "recorded_events": ", ".join(self.recorded_events_s) or "none"}
+        meta.update({f"{k}_time_s": float(v) for k, v in self.recorded_events_s.items()})
         meta.update(self.model.as_attrs())
         meta.update(self.model.deployment.as_attrs())
         meta.update({f"option_{k}": v for k, v in self.options.items()})
@@ -232,7 +242,8 @@ def simulate_nonlinear(
         ``newton_tol (atol + rtol |q|)`` (componentwise, the error test's scales).
     events:
         Names from :data:`EVENTS` that stop the run; ``length_floor`` needs
-        ``length_floor_m``.
+        ``length_floor_m``. With the model's ground contact ``touchdown`` does not stop
+        it: its first time is recorded (``recorded_events_s``).
     callback:
         ``callback(time_s, fraction_done)`` after each accepted step.
     kernels:
@@ -257,6 +268,12 @@ def simulate_nonlinear(
                          f"deployment [{h0:g}, {h1:g}] s")
     require_positive("rtol", rtol)
     require_positive("atol", atol, "m")
+    check_nonlinear_run(n=model.n, t0_s=t0, t1_s=t1, step_s=step_s, max_step_s=max_step_s,
+                        rows=None if t_eval_s is None else int(np.size(t_eval_s)))
+    if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
+        raise InputError(f"max_newton must be a positive integer, got {max_newton!r}")
+    if t_eval_s is not None and not (np.size(t_eval_s) and np.all(np.isfinite(t_eval_s))):
+        raise InputError("t_eval_s must be non-empty and finite")
     am = (2.0 * rho - 1.0) / (rho + 1.0)
     af = rho / (rho + 1.0)
     gm = 0.5 - am + af
@@ -314,6 +331,19 @@ def simulate_nonlinear(
             return wl - float(np.max(dd.tension_n))
         return L - length_floor_m
 
+    recorded: dict[str, float] = {}
+    record_touchdown = ground and "touchdown" in events
+
+    def record(tt, hh, d0, d1):
+        """Record the first touchdown (vertical winch reaction through 0) in the step
+        ``[tt, tt + hh]`` (linear interpolation, as the stopping events)."""
+        if not record_touchdown or "touchdown" in recorded or d1.vertical_winch_n > 0.0:
+            return
+        g0, g1 = d0.vertical_winch_n, d1.vertical_winch_n
+        frac = g0 / (g0 - g1) if g0 != g1 and g0 > 0 else 1.0
+        recorded["touchdown"] = tt + min(1.0, max(0.0, frac)) * hh
+
+    record(t, 0.0, d_prev, d_prev)
     ev0 = check_events(t, d_prev, model.state_si(t)[0])
     if ev0 is not None:
         event, ev_node = ev0[0], ev0[1]
@@ -366,6 +396,7 @@ def simulate_nonlinear(
         t_new = t + h
         d_new = diag_of(t_new, q1, v1, a1)
         hit = check_events(t_new, d_new, model.state_si(t_new)[0])
+        record(t, h, d_prev, d_new)
         nsteps += 1
         steps.append((t_new, q1, v1, a1))
         step_diags.append(d_new)
@@ -414,10 +445,12 @@ def simulate_nonlinear(
     else:
         diags = []
         for i, tt in enumerate(te):
-            model.remember_state(float(tt), lengths[:, i])   # one batched profile call
+            model._remember_state(float(tt), lengths[:, i])   # one batched profile call
             diags.append(model.diagnostics(float(tt), Qo[i], Vo[i], Ao[i],
                                            with_energies=False))
     energies = model.energies_of_states(te, Qo, Vo)
+    if "touchdown" in recorded:
+        message += f"; touchdown passed at t = {recorded['touchdown']:.6g} s (ground contact)"
     opts = {"rtol": rtol, "atol": atol, "rho_infinity": rho, "max_step_s": max_step_s,
             "step_s": step_s, "kernels": model.kernels}
     return NonlinearSolution(
@@ -429,7 +462,8 @@ def simulate_nonlinear(
         winch_angle_deg=np.array([d.winch_angle_deg for d in diags]),
         energies_j=energies, status=status, message=message, event=event,
         event_time_s=ev_time, event_node=ev_node, nsteps=nsteps, nrejected=nrej,
-        nnewton=nnewton, options={k: v for k, v in opts.items() if v is not None})
+        nnewton=nnewton, options={k: v for k, v in opts.items() if v is not None},
+        recorded_events_s=recorded)
 
 
 class _Jacobian:

@@ -24,7 +24,8 @@ import numpy as np
 import xarray as xr
 
 from . import fem
-from .errors import InputError
+from .errors import InputError, require_finite
+from .limits import check_statics
 from .results import atomic_path, cf_attrs, netcdf_attrs, write_netcdf
 from .statics import Equilibrium, StaticsProblem, grounded_state, solve_equilibrium
 from .tethermodel import HorizontalWind
@@ -57,6 +58,33 @@ def _limit(problem: StaticsProblem, e: Equilibrium, min_elevation_deg: float) ->
     return 0
 
 
+def _array(values, what: str) -> np.ndarray:
+    """``values`` as a finite, non-empty 1-D float array (one line otherwise)."""
+    try:
+        x = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"operating envelope: {what} must be numbers, got "
+                         f"{str(values)[:40]!r}") from None
+    if x.ndim != 1 or x.size == 0 or not np.all(np.isfinite(x)):
+        raise InputError(f"operating envelope: {what} must be a non-empty 1-D list of "
+                         "finite numbers")
+    return x
+
+
+def _lengths(lengths_m, what: str) -> np.ndarray:
+    """Positive, strictly increasing lengths [m] as an array."""
+    L = _array(lengths_m, "lengths")
+    if L[0] <= 0 or np.any(np.diff(L) <= 0):
+        raise InputError(f"{what}: lengths must be positive and strictly increasing [m]")
+    return L
+
+
+def _net_lift_n(prob: StaticsProblem, altitude_m: float) -> float:
+    """The aerostat's lift less its weight and its gas's [N] at ``altitude_m`` [m]."""
+    buoy, gas = prob.aerostat_state(altitude_m)
+    return float(buoy) - (prob.aerostat.mass_kg + float(gas)) * prob.gravity_m_s2
+
+
 def length_sweep(problem: StaticsProblem, lengths_m, *, mesh: fem.Mesh | int,
                  initial: Equilibrium | None = None):
     """Equilibria along increasing ``lengths_m`` [m], one per length (a generator).
@@ -65,8 +93,13 @@ def length_sweep(problem: StaticsProblem, lengths_m, *, mesh: fem.Mesh | int,
     touchdown the grounded state is built from the touchdown state (no new solve).
     A solve's error propagates out of the generator at the failing length.
     """
+    Ls = _lengths(lengths_m, "length sweep")
+    mesh = mesh if isinstance(mesh, fem.Mesh) else fem.uniform_mesh(mesh)
+    check_statics("length sweep", n=mesh.n, solves=Ls.size,
+                  detail=f"{Ls.size} lengths x {mesh.n} elements",
+                  option="the lengths or elements")
     prev, td = initial, None
-    for L in lengths_m:
+    for L in Ls:
         if td is not None:
             yield grounded_state(problem, td, float(L))
             continue
@@ -96,13 +129,20 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
     and the scenario file's text when ``scenario_text`` is given), then the wind, lift,
     atmosphere and limits used.
     """
-    U = np.asarray(wind_speeds_m_s, dtype=float)
-    Ls = np.asarray(lengths_m, dtype=float)
-    if U.ndim != 1 or Ls.ndim != 1 or U.size == 0 or Ls.size == 0:
-        raise InputError("operating envelope: wind speeds and lengths must be 1-D, non-empty")
-    if np.any(np.diff(Ls) <= 0) or Ls[0] <= 0:
-        raise InputError("operating envelope: lengths must be positive and increasing")
+    if not isinstance(problem, StaticsProblem):
+        raise InputError(f"operating envelope: problem must be a StaticsProblem, got "
+                         f"{type(problem).__name__}")
+    U = _array(wind_speeds_m_s, "wind speeds")
+    Ls = _lengths(lengths_m, "operating envelope")
+    if np.any(U < 0):
+        raise InputError("operating envelope: wind speeds must be non-negative [m/s]")
+    require_finite("reference_altitude_m", reference_altitude_m)
+    require_finite("direction_deg", direction_deg)
+    require_finite("min_elevation_deg", min_elevation_deg)
     mesh = mesh if isinstance(mesh, fem.Mesh) else fem.uniform_mesh(mesh)
+    check_statics("operating envelope", n=mesh.n, solves=U.size * Ls.size,
+                  detail=f"{U.size} wind speeds x {Ls.size} lengths x {mesh.n} elements",
+                  option="the wind speeds, lengths or elements")
     shape = (U.size, Ls.size)
     out = {k: np.full(shape, np.nan) for k in ("altitude_m", "blow_by_m", "winch_tension_n",
                                                "winch_angle_deg", "max_tension_n")}
@@ -120,8 +160,17 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
                 if j == 0 and not e.touchdown:
                     first_prev = e
                 j += 1
-        except InputError:
-            limit[i, j:] = 4
+        except InputError as err:
+            # lift exhausted only when the net lift at an altitude of the failing
+            # length is gone; any other failure of the solve is an error of the run
+            try:
+                net = _net_lift_n(prob, float(Ls[j]))
+            except Exception:
+                net = np.nan
+            if not net <= 0.0:
+                raise InputError(f"operating envelope: wind speed {float(u):g} m/s, "
+                                 f"L = {Ls[j]:g} m: the equilibrium failed: {err}") from err
+            limit[i, j:] = LIMITS.index("lift_exhausted")
         if callback is not None:
             callback(float(u), (i + 1) / U.size)
     ok = limit == 0

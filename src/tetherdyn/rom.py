@@ -85,7 +85,7 @@ from scipy.integrate import solve_ivp
 from . import banded, fem, stability
 from .deployment import Deployment
 from .envelope import envelope
-from .errors import InputError, IntegrationError
+from .errors import InputError, IntegrationError, require_finite
 from .integrate import simulate
 from .model import Tether
 from .qep import qep_eigenvalues
@@ -286,6 +286,7 @@ def one_mode_response(
     (DOP853) with relative tolerance ``rtol`` and absolute tolerance ``atol``
     (default ``1e-12`` times the initial amplitude).
     """
+    q0, v0 = require_finite("q0", q0), require_finite("v0", v0)
     coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
     t0, t1 = t_span_nondim if t_span_nondim is not None else deployment.horizon_nondim
     deployment.check_times_nondim([t0, t1])
@@ -373,8 +374,8 @@ def wkb(
     """
     coef = coefficients(deployment.system.Ft, deployment.system.mt, model=model)
     t = deployment.check_times_nondim(np.atleast_1d(np.asarray(t, dtype=float)))
-    if t.ndim != 1 or np.any(np.diff(t) <= 0):
-        raise InputError("wkb: t must be one-dimensional and strictly increasing")
+    if t.ndim != 1 or t.size == 0 or np.any(np.diff(t) <= 0):
+        raise InputError("wkb: t must be one-dimensional, non-empty and strictly increasing")
     t0 = float(t[0]) if t0 is None else float(deployment.check_times_nondim(t0))
     amp = float(amplitude)
     if not np.isfinite(amp):

@@ -63,6 +63,7 @@ from . import exact, fem
 from .aerodynamics import sphere_drag, tether_drag
 from .atmosphere import MIN_ALTITUDE_M, AtmosphereModel, ConstantAtmosphere
 from .errors import InputError, require_finite, require_positive
+from .limits import check_statics
 from .results import cf_attrs, netcdf_attrs
 from .system import System
 from .tethermodel import Aerostat, HorizontalWind, TetherLine
@@ -773,14 +774,24 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
     the step is below ``xtol * L``. On touchdown (``V_b <= 0``) the touchdown length is
     found and the grounded state returned (module docstring).
     """
+    if not isinstance(problem, StaticsProblem):
+        raise InputError(f"solve_equilibrium: problem must be a StaticsProblem, got "
+                         f"{type(problem).__name__}")
     L = require_positive("tether length", length_m, "m")
     mesh = _mesh(mesh)
+    check_statics("solve_equilibrium", n=mesh.n, solves=1, option="mesh (the elements)")
+    require_positive("xtol", xtol)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+        raise InputError(f"max_iter must be a positive integer, got {max_iter!r}")
     v = require_finite("pay-out rate", rate_m_s)
     a = require_finite("pay-out acceleration", acceleration_m_s2)
+    if family_derivative is not None:
+        family_derivative = _node_array("family_derivative", family_derivative, mesh)
+    if initial is not None and not isinstance(initial, Equilibrium):
+        initial = _node_array("initial positions", initial, mesh)
     payout = None
     if v != 0.0 or a != 0.0:
-        payout = _Payout(v, a, None if family_derivative is None
-                         else np.asarray(family_derivative, dtype=float))
+        payout = _Payout(v, a, family_derivative)
     guess = _initial_positions(initial, mesh, L)
     try:
         sys, r, R0, top, it, steps = _solve_raw(problem, mesh, L, payout, guess, xtol,
@@ -797,6 +808,18 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
     L_td, below = touchdown_length(problem, L, mesh=mesh, initial=res, payout=payout,
                                    xtol=xtol, max_iter=max_iter)
     return grounded_state(problem, below, L)
+
+
+def _node_array(name: str, values, mesh: fem.Mesh) -> np.ndarray:
+    """``values`` as finite (n+1, 3) node vectors (one line otherwise)."""
+    try:
+        r = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numbers of shape ({mesh.n + 1}, 3)") from None
+    if r.shape != (mesh.n + 1, 3) or not np.all(np.isfinite(r)):
+        raise InputError(f"{name} must be finite, of shape ({mesh.n + 1}, 3), got shape "
+                         f"{r.shape}")
+    return r
 
 
 def _initial_positions(initial, mesh: fem.Mesh, length_m: float):

@@ -634,6 +634,9 @@ def monitor_inclination(solution, *, limit_deg: float = 5.0) -> Inclination:
     1.5 % at 10 deg). ``limit_deg`` [deg] is the threshold (default 5 deg, close to the
     integrator's default slope limit 0.1).
     """
+    if not all(hasattr(solution, a) for a in ("q_nondim", "disc", "length_nondim")):
+        raise InputError(f"monitor_inclination: needs a Solution of tetherdyn.simulate, got "
+                         f"{type(solution).__name__}")
     lim = require_positive("inclination limit", limit_deg, "deg")
     if lim >= 90:
         raise InputError(f"inclination limit must be below 90 deg, got {lim:g}")

@@ -32,6 +32,17 @@ def check_positive(option: str, value: int | None) -> None:
         raise InputError(f"{option} must be a positive integer, got {value}")
 
 
+def check_range(option: str, values, lo: float, hi: float, unit: str, why: str) -> None:
+    """Refuse, in one line, a value of ``option`` outside ``[lo, hi]`` [``unit``],
+    saying ``why`` the upper bound is there."""
+    for x in ([values] if isinstance(values, int | float) else list(values)):
+        x = float(x)
+        if not x >= lo:  # also NaN
+            raise InputError(f"{option} must be at least {lo:g} {unit}, got {x:g} {unit}")
+        if x > hi:
+            raise InputError(f"{option} {x:g} {unit} is above {hi:g} {unit}: {why}")
+
+
 _UNITS = {
     "m": {"m": 1.0, "km": 1e3},
     "N": {"N": 1.0, "kN": 1e3, "MN": 1e6},
@@ -134,10 +145,24 @@ def add_output_option(p: argparse.ArgumentParser, files: str, *,
     add_budget_options(p)
 
 
+NEGATIVE_VALUE = re.compile(r"^-\.?[0-9]")
+"""An argument read as a value, not an option: a minus sign then a digit (``-5km``,
+``-1m/s``, ``-.5``, ``-1e3``)."""
+
+
+def accept_negative_values(p: argparse.ArgumentParser) -> None:
+    """Let ``p`` take negative quantities with a unit as option values
+    (``--acceleration -0.1m/s^2``): argparse alone takes only bare negative numbers
+    (``-5``, ``-.5``) and reads ``-5km`` as an unknown option. No option of tetherdyn
+    starts with a minus sign and a digit, so such an argument is always a value."""
+    p._negative_number_matcher = NEGATIVE_VALUE  # argparse's own test of a negative number
+
+
 def add_budget_options(p: argparse.ArgumentParser) -> None:
     """``--max-memory SIZE`` and ``--max-work OPS``: the budget of one analysis
     (:mod:`tetherdyn.limits`); a run estimated beyond it is refused before it starts,
-    with the estimate and the setting to change."""
+    with the estimate and the setting to change. Also :func:`accept_negative_values`."""
+    accept_negative_values(p)
     g = p.add_argument_group("limits (a run estimated beyond them is refused before it "
                              "starts, with the estimate)")
     g.add_argument("--max-memory", metavar="SIZE", default=None,
@@ -319,7 +344,8 @@ def _terminate_on_signals():
             signal.signal(s, h)
 
 
-def writes_files(run, *, outputs=None, uses: tuple[str, ...] | None = None):
+def writes_files(run, *, outputs=None, uses: tuple[str, ...] | None = None,
+                 extra_inputs=None):
     """Wrap a command's ``run(args)`` in the output rule: the write policy of
     :func:`tetherdyn.results.write_policy` (``--overwrite``, the run's inputs, each path
     once, one-line warnings), SIGTERM/SIGHUP handling (exit status 128 + signal) and
@@ -329,7 +355,8 @@ def writes_files(run, *, outputs=None, uses: tuple[str, ...] | None = None):
     (:func:`check_outputs`) before ``run`` starts, so an existing file is refused before
     any computation. ``uses``, if given, are the scenario sections the command reads:
     the others a scenario gives are reported in one warning line after the run
-    (:func:`unused_lines`; a failed run says only its error)."""
+    (:func:`unused_lines`; a failed run says only its error). ``extra_inputs(args,
+    scenarios)``, if given, returns more files the run reads (never written)."""
     import functools  # noqa: PLC0415
 
     @functools.wraps(run)
@@ -339,7 +366,9 @@ def writes_files(run, *, outputs=None, uses: tuple[str, ...] | None = None):
         try:
             with _terminate_on_signals(), _budget_of(args), write_policy(
                     overwrite=bool(getattr(args, "overwrite", False)),
-                    inputs=run_inputs(args, scenarios), warn=_say_warning,
+                    inputs=[*run_inputs(args, scenarios),
+                            *(extra_inputs(args, scenarios) if extra_inputs else ())],
+                    warn=_say_warning,
                     exit_on_second_signal=True), _reporting_unused(args, uses, scenarios):
                 if outputs is not None:
                     check_outputs(*outputs(args))

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..charts import deployment_chart, write_chart_csv
 from ..errors import InputError
+from ..limits import ATMOSPHERE_TOP_M, MAX_WIND_SPEED_M_S
 from ..results import write_netcdf
 from ._common import (
     MODEL_SECTIONS,
@@ -18,6 +19,7 @@ from ._common import (
     add_scenario_argument,
     check_outputs,
     check_positive,
+    check_range,
     output_folder,
     print_written,
     scenario_name,
@@ -84,6 +86,32 @@ def register(sub) -> None:
     p.set_defaults(func=writes_files(run, uses=(*MODEL_SECTIONS, "stability", "wind")))
 
 
+def check_chart_values(system, vals: dict) -> None:
+    """Refuse buoyancies beyond any aerostat (:data:`tetherdyn.limits.SYSTEM_RANGES`) or
+    not above the aerostat's weight, and rates beyond the tether's transverse wave speed
+    ``c = sqrt(F / rhoA)`` at the largest buoyancy's net lift ``F``: faster, ``rhoA v^2
+    > F`` and the ascent diverges at any length (nothing left to chart)."""
+    from ..limits import SYSTEM_RANGES  # noqa: PLC0415 - on demand
+
+    def name(key: str) -> str:  # the option, or where the value came from
+        where = vals.get("where", {}).get(key, "--" + key.replace("_", "-"))
+        return where if where.startswith("--") else f"{key.replace('_', ' ')} ({where})"
+
+    lo, hi, _ = SYSTEM_RANGES["buoyancy"]
+    check_range(name("buoyancy"), vals["buoyancy"], lo, hi, "N", "beyond any aerostat")
+    weight = system.aerostat_mass * system.gravity
+    for b in vals["buoyancy"]:
+        if not b > weight:
+            raise InputError(f"{name('buoyancy')} {b:g} N does not exceed the aerostat's weight "
+                             f"{weight:g} N: no net lift to deploy with")
+    c = ((max(vals["buoyancy"]) - weight) / system.tether_mass_per_length) ** 0.5
+    for opt in ("rate_min", "rate_max"):
+        check_range(name(opt), vals[opt], 0.0, c, "m/s",
+                    f"the tether's transverse wave speed sqrt(F/rhoA) at the largest "
+                    f"buoyancy ({fmt_quantity(max(vals['buoyancy']), 'N')}); faster, the "
+                    "ascent diverges at any length")
+
+
 DEFAULTS = {"buoyancy": (400e3, 500e3, 600e3, 700e3), "rate_min": 0.1, "rate_max": 60.0,
             "rates": 100, "elements": 50}
 """The chart's values without a scenario (and without options)."""
@@ -121,11 +149,13 @@ def chart_inputs(args: argparse.Namespace, sc,
         b, where = [parse_quantity(args.system_buoyancy, "N", "--system-buoyancy")], \
             "--system-buoyancy"
     vals["buoyancy"] = list(b)
+    vals["where"] = {"buoyancy": where}
     lines.append(f"buoyancies = {', '.join(fmt_quantity(x, 'N') for x in b)} ({where})")
     for name, opt, key, unit in (("rate_min", "rate-min", "rate_min_m_s", "m/s"),
                                  ("rate_max", "rate-max", "rate_max_m_s", "m/s")):
         x, where = pick(name, opt, key, unit, lambda t, o=opt: parse_quantity(t, "m/s", "--" + o))
         vals[name] = float(x)
+        vals["where"][name] = where
         lines.append(f"{name.replace('_', ' ')} = {x:g} m/s ({where})")
     n, where = pick("rates", "rates", "rates", "1", int)
     vals["rates"] = int(n)
@@ -162,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
     if not 0 < vmin <= vmax:
         raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s "
                          "(rates are pay-out rates: positive)")
+    check_chart_values(system, vals)
     out = output_folder(args.out, scenario_name(args.scenario) if sc is not None else "chart")
     targets = [out / "chart.csv", out / "chart.nc", out / "chart.png"]
     check_outputs(*targets)  # refuse before the work, not after it
@@ -204,14 +235,19 @@ def run_nonlinear(args: argparse.Namespace, sc) -> int:
     if not 0 < vmin <= vmax:
         raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s "
                          "(rates are pay-out rates: positive)")
+    check_chart_values(system, vals)
     if args.wind_speed is not None:
         speeds, where = parse_quantities(args.wind_speed, "m/s", "--wind-speed"), "--wind-speed"
     else:
         speeds, where = list(NONLINEAR_DEFAULTS["wind_speed"]), "default"
     if any(u < 0 for u in speeds):
         raise InputError("--wind-speed: wind speeds must be >= 0 m/s")
+    check_range("--wind-speed", speeds, 0.0, MAX_WIND_SPEED_M_S, "m/s",
+                "the speed of sound at sea level (the drag models are incompressible)")
     if args.reference_altitude is not None:
         z_ref = parse_quantity(args.reference_altitude, "m", "--reference-altitude")
+        check_range("--reference-altitude", z_ref, 0.0, ATMOSPHERE_TOP_M, "m",
+                    "the ground to the top of the standard atmosphere (tetherdyn.atmosphere)")
         zwhere = "--reference-altitude"
     else:
         z_ref, zwhere = NONLINEAR_DEFAULTS["reference_altitude"], "default"

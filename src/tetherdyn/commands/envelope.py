@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..limits import MAX_TETHER_LENGTH_M, MAX_WIND_SPEED_M_S
 from ..operating import LIMITS, operating_envelope, write_envelope
 from ..progress import progress_bar
 from ..scenario import envelope_lengths, load_scenario
@@ -21,6 +22,7 @@ from ._common import (
     add_quiet_option,
     add_scenario_argument,
     check_positive,
+    check_range,
     one_line_warnings,
     output_folder,
     parse_quantities,
@@ -111,10 +113,15 @@ def run(args: argparse.Namespace) -> int:
               if args.wind_speeds else np.asarray(env["wind_speeds_m_s"], dtype=float))
     if np.any(speeds < 0):
         raise InputError("--wind-speeds must be non-negative")
+    check_range("--wind-speeds", speeds, 0.0, MAX_WIND_SPEED_M_S, "m/s",
+                "the speed of sound at sea level (the drag models are incompressible)")
     lengths = (np.asarray(parse_quantities(args.lengths, "m", "--lengths"))
                if args.lengths else envelope_lengths(sc))
     if lengths[0] <= 0 or np.any(np.diff(lengths) <= 0):
         raise InputError("--lengths must be positive and strictly increasing")
+    check_range("--lengths", lengths, 0.0, MAX_TETHER_LENGTH_M, "m",
+                "the model's ground is flat and its gravity uniform (at 1000 km "
+                "the ground turns 9 degrees, gravity falls by a quarter)")
     problem = sc.build_statics()
     profile = None
     if env["wind"] == "profile":

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..fem import Mesh, uniform_mesh
+from ..limits import MAX_TETHER_LENGTH_M, MAX_WIND_SPEED_M_S, check_statics
 from ..progress import progress_bar
 from ..results import write_netcdf
 from ..scenario import load_scenario
@@ -22,6 +23,7 @@ from ._common import (
     add_quiet_option,
     add_scenario_argument,
     check_positive,
+    check_range,
     one_line_warnings,
     output_folder,
     parse_quantity,
@@ -89,6 +91,9 @@ def problem_from_args(args: argparse.Namespace) -> tuple[StaticsProblem, str, fl
              else parse_quantity(args.wind_speed, "m/s", "--wind-speed"))
     if speed is not None and not speed >= 0:
         raise InputError(f"--wind-speed must be non-negative, got {speed:g} m/s")
+    if speed is not None:
+        check_range("--wind-speed", speed, 0.0, MAX_WIND_SPEED_M_S, "m/s",
+                    "the speed of sound at sea level (the drag models are incompressible)")
     system_opts = [o for o in ("tether_mass", "aerostat_mass", "system_buoyancy", "radius")
                    if getattr(args, o, None) is not None]
     if args.scenario is None:
@@ -182,10 +187,17 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--length is required without a scenario (e.g. --length 9km)")
         if not (math.isfinite(length) and length > 0):
             raise InputError(f"--length must be positive, got {length:g} m")
+        check_range("--length", length, 0.0, MAX_TETHER_LENGTH_M, "m",
+                    "the model's ground is flat and its gravity uniform (at 1000 km "
+                    "the ground turns 9 degrees, gravity falls by a quarter)")
         if args.mesh is not None:
             mesh = uniform_mesh(args.mesh)
         start = time.perf_counter()
         check_net_lift(problem, str(args.scenario) if args.scenario else "Table 1 aerostat")
+        solves = 1 + len(TOUCHDOWN_SEARCH)
+        check_statics("equilibrium", n=mesh.n, solves=solves,
+                      detail=f"up to {solves} solves (the length and the touchdown search) "
+                             f"x {mesh.n} elements", option="--mesh")
         with progress_bar(description="equilibrium", quiet=args.quiet) as cb:
             eq = solve_equilibrium(problem, length, mesh=mesh)
             if cb is not None:

@@ -15,6 +15,7 @@ from ._common import (
     add_budget_options,
     add_scenario_argument,
     check_positive,
+    check_range,
     parse_quantity,
     within_budget,
 )
@@ -137,7 +138,8 @@ def register(sub) -> None:
                    help="pay-out rate [m/s, km/h] (> 0); default: the scenario's largest "
                         "(required without a scenario)")
     p.add_argument("--acceleration", default="0", metavar="A",
-                   help="pay-out acceleration [m/s^2] (default 0)")
+                   help="pay-out acceleration [m/s^2] (default 0; a negative value as "
+                        "-0.01m/s^2 or --acceleration=-0.01m/s^2)")
     p.add_argument("--elements", type=int, default=None, metavar="N",
                    help="elements of the FE model reported beside the continuum (default: "
                         "the scenario's [mesh] elements, else 50)")
@@ -165,6 +167,10 @@ def run(args: argparse.Namespace) -> int:
                          "--target-elevation 12km)")
     else:
         where = "scenario's final length"
+    from ..limits import ATMOSPHERE_TOP_M  # noqa: PLC0415 - on demand
+    check_range(where if where.startswith("--") else "the scenario's final length", length,
+                0.0, ATMOSPHERE_TOP_M, "m", "the top of the standard atmosphere "
+                "(tetherdyn.atmosphere, ISA to 81 km): no air above it to lift an aerostat")
     lines.append(f"target elevation = {fmt_quantity(length, 'm')} ({where})")
     if args.rate is not None:
         rate, where = parse_quantity(args.rate, "m/s", "--rate"), "--rate"
