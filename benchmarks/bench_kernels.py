@@ -30,8 +30,8 @@ from tetherdyn.casestudy import case_study_path, run_case_study
 from tetherdyn.deployment import start_cruise_stop
 from tetherdyn.integrate import _GBSV, Gauss4, _kernel_module, simulate
 from tetherdyn.model import Tether
-from tetherdyn.scenario import load_scenario
-from tetherdyn.sweep import frequency_sweep, sweep_from_scenario
+from tetherdyn.scenario import load_scenario, sweep_from_scenario
+from tetherdyn.sweep import frequency_sweep
 from tetherdyn.system import table1
 
 PAIRS = 5

@@ -66,8 +66,10 @@ def _child(workload: str) -> dict:
         t0 = time.perf_counter()
         run_case_study(2)
     else:
-        from tetherdyn.scenario import load_scenario  # noqa: PLC0415
-        from tetherdyn.sweep import sweep_from_scenario  # noqa: PLC0415
+        from tetherdyn.scenario import (  # noqa: PLC0415
+            load_scenario,
+            sweep_from_scenario,
+        )
 
         sc = load_scenario("fig14_gust_ascent")
         t0 = time.perf_counter()

@@ -20,8 +20,8 @@ import numpy as np
 
 from tetherdyn.casestudy import case_study_path, run_case_study
 from tetherdyn.model import Tether
-from tetherdyn.scenario import load_scenario
-from tetherdyn.sweep import frequency_sweep, sweep_from_scenario
+from tetherdyn.scenario import load_scenario, sweep_from_scenario
+from tetherdyn.sweep import frequency_sweep
 
 
 def _sweep_bench() -> None:

@@ -42,18 +42,29 @@ def _dataset(src: Path, n: int):
 
 def curve(src: Path, n: int, label: str, panel: str = "", axes: int | None = None):
     """``(x, y)`` of the curve labelled ``label`` in figure ``n`` (panel prefix, axes
-    index within the panel's figure), or None."""
+    index within the panel's figure), or None: a single curve or marker by its
+    ``label`` attribute, a curve of a stacked variable by its curve dimension's
+    ``<dim>_label`` coordinate (``abscissa`` and ``ordinate`` name what was plotted)."""
     ds = _dataset(src, n)
     if ds is None:
         return None
-    for v in ds.data_vars:
+    for v in ds.variables:
         a = ds[v].attrs
-        if (a.get("panel", "") == panel and a.get("label") == label
-                and (axes is None or int(a.get("axes_index", -1)) == axes)):
-            da = ds[v]
+        if "axes_index" not in a or a.get("panel", "") != panel \
+                or (axes is not None and int(a["axes_index"]) != axes):
+            continue
+        da = ds[v]
+        if a.get("label") == label:
             if da.ndim == 0:  # a marker line: its position on the axis
                 return np.atleast_1d(da.values), np.atleast_1d(da.values)
-            return da[da.dims[0]].values, da.values
+            return ds[a.get("abscissa", da.dims[0])].values, ds[a.get("ordinate", v)].values
+        for d in da.dims:
+            names = ds.coords.get(f"{d}_label")
+            if names is not None and label in list(names.values) and "ordinate" in a:
+                pick = {d: list(names.values).index(label)}
+                x, y = ds[a["abscissa"]], ds[a["ordinate"]]
+                return (x.isel({k: i for k, i in pick.items() if k in x.dims}).values,
+                        y.isel({k: i for k, i in pick.items() if k in y.dims}).values)
     return None
 
 

@@ -148,6 +148,31 @@ tip_amplitude_nondim = 1e-3
 rtol = 1e-5
 """
 
+# A small synthetic climatology: three profiles, two lifts, equilibrium along 3-9 km.
+ENSEMBLE = """
+[system]
+preset = "table1"
+[tether]
+axial_stiffness_n = 5e7
+working_load_n = 4.2e5
+[deployment]
+kind = "constant_rate"
+rate_m_s = 1.0
+initial_length_m = 3000.0
+target_length_m = 9000.0
+[ensemble]
+profiles = "synthetic"
+synthetic_percentiles = [25, 50, 75]
+buoyancies_n = [500e3, 600e3]
+analysis = "equilibrium"
+length_grid_m = [3000.0, 9000.0, 3000.0]
+rates_m_s = [1.0]
+target_altitudes_m = [4000.0, 6000.0]
+min_elevation_deg = 20.0
+elements = 6
+profiles_per_task = 3
+"""
+
 # A user's own aerostat (300 kN, 2500 kg) to 7 km at 2 m/s on the Table 1 tether.
 MINE = """
 [system]
@@ -182,18 +207,19 @@ COMMANDS = {
     "envelope": ["envelope", "table1_in_wind", "--mesh", "6", "--wind-speeds", "0", "10",
                  "20", "--lengths", "1km:7km:2km"],
     "equilibrium": ["equilibrium", "--length", "9km", "--wind-speed", "10", "--mesh", "20"],
-    "reproduce": ["reproduce", "--figure", "6", "11", "13", "--mesh", "6", "--reduced",
-                  "--jobs", "1"],
+    "reproduce": ["reproduce", "--mesh", "6", "--reduced", "--jobs", "1"],  # all figures
+    "case-study-nonlinear": ["case-study", "1", "--mesh", "4", "--model", "nonlinear"],
+    "ensemble": ["ensemble", "{dir}/clim.toml", "--workers", "1"],
+    "report": ["report", "{dir}/mine.toml", "--mesh", "8", "--eigen-points", "30"],
 }
 
 
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_figures_of_the_command_have_no_overlapping_labels(name, tmp_path, monkeypatch,
                                                            capsys):
-    """Every figure the command saves (the HTML report's figures are not in this list:
-    its eigenvalue panel labels round-off of a neutral mode, e.g. +-1e-17, on a
-    symmetric-log axis)."""
-    for file, text in (("mine.toml", MINE), ("sweep.toml", SWEEP), ("rom.toml", ROM)):
+    """Every figure the command saves (the HTML report's embedded figures included)."""
+    for file, text in (("mine.toml", MINE), ("sweep.toml", SWEEP), ("rom.toml", ROM),
+                       ("clim.toml", ENSEMBLE)):
         (tmp_path / file).write_text(text)
     checked: list[tuple[str, list[str]]] = []
 

@@ -20,7 +20,7 @@ NUMERICS = {"banded", "fem", "system", "deployment", "integrate", "stability", "
             "rom", "wind", "exact", "envelope", "tables", "errors", "results", "planning",
             "model", "qep", "atmosphere", "lift", "aerodynamics", "tethermodel", "statics",
             "kernels", "nlkernels", "threads", "limits", "nonlinear", "nlintegrate",
-            "nlstability", "profiles", "ensemble", "operating", "windcharts"}
+            "nlstability", "profiles", "ensemble", "operating", "windcharts", "sweep"}
 """The numerical core: it computes, and knows nothing of scenario files or figures."""
 
 UPPER = {"scenario", "plots", "windplots", "shapes3d", "casefigures", "progress", "cli",
@@ -123,7 +123,7 @@ def upward_imports(graph: dict[str, set[str]]) -> set[tuple[str, str]]:
 
 def test_the_graph_sees_every_kind_of_import():
     g = import_graph()
-    assert "scenario" in g["sweep"]                 # from .scenario import ...
+    assert "statics" in g["scenario"]               # from .statics import ...
     assert "paper.figures" in g["reproduce"]        # from .paper import figures
     assert "plots" in g["commands.rom"]             # from ..plots import ..., in a function
     assert "commands._common" in g["commands.rom"]  # from ._common import ...

@@ -25,14 +25,32 @@ def _png_size(path: Path) -> tuple[int, int]:
     return struct.unpack(">II", head[16:24])
 
 
+def _each_curve(ds: xr.Dataset):
+    """Every plotted line ``(x, y, attrs, label)`` of the dataset: a 1-D variable, or
+    one row of a variable stacked on a curve dimension (whose ``<dim>_label``
+    coordinate holds the legend entries); ``abscissa`` and ``ordinate`` name what
+    was plotted on x and y."""
+    for v in ds.variables:
+        a = dict(ds[v].attrs)
+        if "ordinate" not in a or ds[v].ndim == 0:
+            continue
+        x, y = ds[a["abscissa"]], ds[a["ordinate"]]
+        stack = [d for d in ds[v].dims if f"{d}_label" in ds.coords]
+        if not stack:
+            yield x.values, y.values, a, a.get("label", "")
+            continue
+        d = stack[0]
+        for i, label in enumerate(ds[f"{d}_label"].values):
+            yield (x.isel({d: i}).values if d in x.dims else x.values,
+                   y.isel({d: i}).values if d in y.dims else y.values, a, str(label))
+
+
 def _curve(ds: xr.Dataset, label: str, panel: str = ""):
-    """``(x, y)`` of the plotted line with legend entry ``label`` (in panel ``panel``):
-    the curve's values and the coordinate of its one dimension."""
-    names = [v for v in ds.data_vars if ds[v].ndim == 1
-             and ds[v].attrs.get("panel") == panel and ds[v].attrs.get("label") == label]
-    assert names, f"no curve labelled {label!r} in panel {panel!r}"
-    da = ds[names[0]]
-    return da[da.dims[0]].values, da.values
+    """``(x, y)`` of the plotted line with legend entry ``label`` (in panel ``panel``)."""
+    found = [(x, y) for x, y, a, lab in _each_curve(ds)
+             if a.get("panel") == panel and lab == label]
+    assert found, f"no curve labelled {label!r} in panel {panel!r}"
+    return found[0]
 
 
 def _run(tmp_path: Path, *args: str) -> dict:
@@ -81,8 +99,8 @@ def test_time_domain_figure_2_envelope_follows_the_adiabatic_invariant(tmp_path)
     ds.close()
 
 
-def test_unknown_figure_is_one_line_error(capsys):
-    assert main(["reproduce", "--figure", "1", "--no-progress"]) == 2
+def test_unknown_figure_is_one_line_error(capsys, tmp_path):
+    assert main(["reproduce", "--figure", "1", "--no-progress", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no paper figure 1" in err[0]
 
@@ -95,15 +113,14 @@ def test_registry_names_every_figure_of_the_paper():
         assert FIGURES[n].function.__name__ == f"figure_{n}"
 
 
-def _curves(ds: xr.Dataset, panel: str):
-    """Every plotted line ``(x, y, attrs)`` of panel ``panel`` (all panels for "")."""
+def _curves(ds: xr.Dataset, panel: str = "", xlabel: str = ""):
+    """Every plotted line ``(x, y, attrs)`` of panel ``panel`` (all panels for "") on
+    axes whose x label starts with ``xlabel``."""
     out = []
-    for v in ds.data_vars:
-        da = ds[v]
-        if da.ndim == 1 and (not panel or da.attrs.get("panel") == panel):
-            x, y = da[da.dims[0]].values, da.values
+    for x, y, a, _ in _each_curve(ds):
+        if (not panel or a.get("panel") == panel) and a["xlabel"].startswith(xlabel):
             if x.size >= 5 and np.all(np.isfinite(x)) and np.all(np.isfinite(y)):
-                out.append((x, y, dict(da.attrs)))
+                out.append((x, y, a))
     return out
 
 
@@ -133,7 +150,10 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     h = 1.0 / n
     lc = lambda vt: s.Ft * (1.0 - vt**2)                                    # noqa: E731
     lfe = lambda vt: s.Ft * (1.0 - vt**2 * (1 - h + h * h / 3)) / (1 - h / 2)  # noqa: E731
-    pa = _curves(ds, "")                  # one figure: every curve of its four axes
+    # one figure of four axes: panel (a) is drawn against the critical time (tbar*,
+    # and its SI twin in hours below it), panel (b) against the rate
+    pa = _curves(ds, xlabel="critical time")
+    assert len(pa) == 16, [a["xlabel"] for _, _, a in pa]
     ident = lambda r: r                                                     # noqa: E731
     si_rate = lambda r: s.rate_to_nondim(r)                                 # noqa: E731
     # (a) t*(vt) = (l* - 1) / vt: nondimensional, or seconds against m/s
@@ -144,10 +164,15 @@ def test_figure_10_deployment_charts_match_the_closed_forms(tmp_path):
     assert (_matches(pa, ident, t_fe) or _matches(pa, si_rate, t_fe, (s.time_scale,))), \
         f"no {n}-element boundary t*(vt) in panel a"
     # (b) the safe elevation of the Table 1 system, l* L0 (m or km, or nondimensional)
-    pb = pa
+    pb = _curves(ds, xlabel="rate")
+    assert len(pb) == 16 and all(a["ylabel"] in ("h* / L0", "maximum safe elevation [km]")
+                                 for _, _, a in pb)
     scales = (1.0, s.reference_length, s.reference_length / 1e3)
     assert (_matches(pb, ident, lc, scales) or _matches(pb, si_rate, lc, scales)), \
         "no continuum safe elevation h*(vt) for F_b = 500 kN in panel b"
+    # the filter is by panel: neither closed form is found in the other panel
+    assert not (_matches(pb, ident, t_c) or _matches(pa, ident, lc, scales)), \
+        "panel a and b data are mixed up"
     ds.close()
 
 
@@ -160,8 +185,8 @@ def test_parallel_run_matches_serial_run(tmp_path):
     _run(tmp_path / "ser", "--figure", "10", "--mesh", "8", "--reduced", "--jobs", "1")
     a = xr.open_dataset(tmp_path / "par" / "out" / "fig10.nc")
     b = xr.open_dataset(tmp_path / "ser" / "out" / "fig10.nc")
-    assert set(a.data_vars) == set(b.data_vars) and len(a.data_vars) > 4
-    for v in a.data_vars:
+    assert set(a.variables) == set(b.variables) and len(a.data_vars) >= 3
+    for v in a.variables:
         np.testing.assert_array_equal(a[v].values, b[v].values)
     a.close()
     b.close()

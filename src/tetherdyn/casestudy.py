@@ -188,7 +188,8 @@ class CaseStudy:
             u = np.zeros_like(z)
         ds["wind_profile_m_s"] = (("altitude",), u, {"units": "m/s",
                                                      "long_name": "wind speed (t = 0)"})
-        ds = ds.assign_coords(altitude_m=(("altitude",), z, {"units": "m"}))
+        ds = ds.assign_coords(altitude=(("altitude",), z, {
+            "units": "m", "long_name": "altitude above the winch"}))
         info = {"case": self.name, "verdict": self.verdict, "stable": int(self.stable),
                 "simulated_onset_s": self.simulated_onset_s,
                 "critical_time_s": self.critical.time_s,

@@ -500,8 +500,9 @@ class NonlinearEigenHistory:
     effective_winch_tension_n: np.ndarray
     attrs: dict = field(default_factory=dict)
 
-    def to_dataset(self):
-        """An :class:`xarray.Dataset` (CF-1.10) on ``time`` and ``mode``."""
+    def to_dataset(self, *, scenario_text: str | None = None):
+        """An :class:`xarray.Dataset` (CF-1.10) on ``time`` and ``mode``; ``scenario_text``
+        (the scenario file's text) kept as an attribute."""
         import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
 
         from .results import cf_attrs, netcdf_attrs, time_coords  # noqa: PLC0415
@@ -533,7 +534,8 @@ class NonlinearEigenHistory:
                     "mode": ("mode", np.arange(1, k + 1), {"units": "1",
                                                            "long_name": "mode number"})})
         ds.attrs = {**cf_attrs("tetherdyn eigenvalues of the deflected state",
-                               created_by="tetherdyn.nlstability.NonlinearEigenHistory"),
+                               created_by="tetherdyn.nlstability.NonlinearEigenHistory",
+                               scenario_text=scenario_text),
                     **netcdf_attrs(self.attrs)}
         return ds
 
@@ -614,9 +616,10 @@ class DeploymentVerdict:
     def found(self) -> bool:
         return self.limit != "none"
 
-    def to_dataset(self):
+    def to_dataset(self, *, scenario_text: str | None = None):
         """An :class:`xarray.Dataset` on ``limit`` (each limit's time and length) with
-        the verdict in scalar variables and attributes."""
+        the verdict in scalar variables and attributes; ``scenario_text`` (the scenario
+        file's text) kept as an attribute."""
         import xarray as xr  # noqa: PLC0415
 
         from .results import cf_attrs, netcdf_attrs  # noqa: PLC0415
@@ -643,7 +646,8 @@ class DeploymentVerdict:
                                           "long_name": "first limit: pay-out rate"})},
             coords={"limit": ("limit", np.array(names, dtype=str))})
         ds.attrs = {**cf_attrs("tetherdyn deployment limits of the deflected state",
-                               created_by="tetherdyn.nlstability.DeploymentVerdict"),
+                               created_by="tetherdyn.nlstability.DeploymentVerdict",
+                               scenario_text=scenario_text),
                     **netcdf_attrs({**self.attrs, "first_limit": self.limit,
                                     "first_limit_kind": self.kind,
                                     "message": self.message})}

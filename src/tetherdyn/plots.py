@@ -134,8 +134,54 @@ def plot_energies(ds: xr.Dataset, ax) -> None:
         ax.legend(ncols=3)
 
 
+SMALL_ANGLE_LIMIT_DEG = 5.0
+"""Small-angle limit [deg] of a run that carries no inclination check of its own (the
+default of :func:`tetherdyn.wind.monitor_inclination`)."""
+
+
+def small_angle_note(ds: xr.Dataset) -> str | None:
+    """A short note when a linear run left the model's small-angle range, else None:
+    from the run's own inclination check (``inclination_peak_deg`` and
+    ``inclination_limit_deg`` of a run in wind), else from the slope of its shapes
+    (``deflection_m`` against ``height_m``, the roller at the origin) against
+    :data:`SMALL_ANGLE_LIMIT_DEG`."""
+    a = ds.attrs
+    if "inclination_peak_deg" in a and "inclination_limit_deg" in a:
+        peak, limit = float(a["inclination_peak_deg"]), float(a["inclination_limit_deg"])
+    elif "deflection_m" in ds and "height_m" in ds and "node" in ds["height_m"].dims:
+        y = ds["deflection_m"]
+        y = y.transpose("time", "node", *(d for d in y.dims if d not in ("time", "node")))
+        y = np.asarray(y.values, dtype=float).reshape(y.shape[0], y.shape[1], -1)
+        z = np.asarray(ds["height_m"].transpose("time", "node").values, dtype=float)
+        zero = np.zeros((z.shape[0], 1))
+        dz = np.diff(np.concatenate([zero, z], axis=1), axis=1)[..., None]
+        dy = np.diff(np.concatenate([zero[..., None].repeat(y.shape[2], 2), y], axis=1),
+                     axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            theta = np.degrees(np.arctan(np.abs(dy / dz)))
+        theta = theta[np.isfinite(theta) & (dz > 0).repeat(y.shape[2], 2)]
+        peak, limit = (float(theta.max()) if theta.size else 0.0), SMALL_ANGLE_LIMIT_DEG
+    else:
+        return None
+    if not peak > limit:
+        return None
+    return (f"outside the small-angle range of the linear model: inclination up to "
+            f"{peak:.3g} deg > {limit:g} deg")
+
+
+def draw_warning(ax, text: str):
+    """A short red note in the top left corner of ``ax`` (``gid="warning"``), wrapped
+    to lines of 50 characters, on a white ground over the curves; returns the ``Text``."""
+    return ax.text(0.01, 0.98, textwrap.fill(text, 50), transform=ax.transAxes,
+                   ha="left", va="top",
+                   color="red", fontsize=7, gid="warning", zorder=10,
+                   bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none",
+                         "pad": 1.0})
+
+
 def plot_simulation(ds: xr.Dataset, *, title: str | None = None) -> Figure:
-    """Tip deflection and energies against time, with the tether length on a twin axis."""
+    """Tip deflection and energies against time, with the tether length on a twin axis;
+    a run beyond the small-angle range carries the note of :func:`small_angle_note`."""
     with style():
         fig, (ax_tip, ax_e) = new_figure(nrows=2, sharex=True, height=5.0)
         plot_tip(ds, ax_tip)
@@ -145,6 +191,9 @@ def plot_simulation(ds: xr.Dataset, *, title: str | None = None) -> Figure:
         twin.set_ylabel("tether length [km]", color="0.4")
         twin.grid(False)
         plot_energies(ds, ax_e)
+        note = small_angle_note(ds)
+        if note:
+            draw_warning(ax_tip, note)
         fig.suptitle(title if title is not None else ds.attrs.get("deployment", ""),
                      fontsize=9)
     return fig
@@ -229,14 +278,16 @@ def chart_figure(ds: xr.Dataset, *, title: str | None = None):
         lab = f"F_b = {fb / 1e3:g} kN"
         vt = ds["rate_nondim"].values[i]
         v = ds["rate"].values
-        ax[0, 0].plot(ds["fe_critical_time_nondim"].values[i], vt, c, label=lab)
-        ax[0, 0].plot(ds["continuum_critical_time_nondim"].values[i], vt, c + "--")
-        ax[0, 1].plot(vt, ds["fe_elevation_nondim"].values[i], c, label=lab)
-        ax[0, 1].plot(vt, ds["continuum_elevation_nondim"].values[i], c + "--")
-        ax[1, 0].plot(ds["fe_critical_time"].values[i] / 3600.0, v, c, label=lab)
-        ax[1, 0].plot(ds["continuum_critical_time"].values[i] / 3600.0, v, c + "--")
-        ax[1, 1].plot(v, ds["fe_elevation"].values[i] / 1e3, c, label=lab)
-        ax[1, 1].plot(v, ds["continuum_elevation"].values[i] / 1e3, c + "--")
+        # gid: the curve's identity in the plotted data (the legend names only FE)
+        fe, co = dict(label=lab, gid=f"{lab}, FE"), dict(gid=f"{lab}, continuum")
+        ax[0, 0].plot(ds["fe_critical_time_nondim"].values[i], vt, c, **fe)
+        ax[0, 0].plot(ds["continuum_critical_time_nondim"].values[i], vt, c + "--", **co)
+        ax[0, 1].plot(vt, ds["fe_elevation_nondim"].values[i], c, **fe)
+        ax[0, 1].plot(vt, ds["continuum_elevation_nondim"].values[i], c + "--", **co)
+        ax[1, 0].plot(ds["fe_critical_time"].values[i] / 3600.0, v, c, **fe)
+        ax[1, 0].plot(ds["continuum_critical_time"].values[i] / 3600.0, v, c + "--", **co)
+        ax[1, 1].plot(v, ds["fe_elevation"].values[i] / 1e3, c, **fe)
+        ax[1, 1].plot(v, ds["continuum_elevation"].values[i] / 1e3, c + "--", **co)
     ax[0, 0].set_xscale("log")
     ax[1, 0].set_xscale("log")
     ax[0, 0].set(xlabel="critical time tbar*", ylabel="rate vt",
@@ -302,7 +353,7 @@ def eigenvalue_figure(history: EigenHistory, *, title: str | None = None, si: bo
     re_plot = np.where(noise, 0.0, lam.real)
     for j in range(history.k):
         ax[0].plot(t, re_plot[:, j], f"C{j}", label=f"mode {j + 1}")
-        ax[1].plot(t, lam[:, j].imag, f"C{j}")
+        ax[1].plot(t, lam[:, j].imag, f"C{j}", gid=f"mode {j + 1}")
     unit = " [1/s]" if si else ""
     ax[0].axhline(0.0, color="k", lw=0.6)
     re = np.abs(re_plot[np.isfinite(re_plot)])
@@ -424,6 +475,11 @@ def sweep_figure(result: SweepResult, *, highlight: float | None = None, title: 
     ax_b.set_ylabel("aerostat deflection [m]")
     ax_b.set_title(f"(b) tip response, w L0/c = {w[j]:.4g}")
     ax_b.legend(fontsize=7)
+    if result.warning:                        # the sweep left the small-angle range
+        p = result.peak_inclination_deg
+        draw_warning(ax_b, f"beyond the small-angle limit {result.inclination_limit_deg:g} "
+                           f"deg at {int(np.sum(p > result.inclination_limit_deg))} of "
+                           f"{p.size} gust frequencies (up to {float(np.max(p)):.3g} deg)")
     ax_c.plot(t_s, s.energy_to_si(result.energy_nondim[:, j]))
     ax_c.set_xlabel("time [s]")
     ax_c.set_ylabel("total energy [J]")
@@ -540,16 +596,40 @@ def nonlinear_ascent_figure(na: NonlinearAscent, *, title: str = ""):
     return fig
 
 
-def tether_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
+def shape_instants(time_s, *, instants: int = 5, times_s=None) -> np.ndarray:
+    """Indices of the output times a shape figure draws: ``instants`` equally spaced
+    ones (the first and last included), or, when ``times_s`` [s] is given, the output
+    time nearest each (sorted, each once). A time outside the run, a count below 1 or
+    an empty list is an :class:`~tetherdyn.errors.InputError`."""
+    t = np.asarray(time_s, dtype=float)
+    if times_s is None:
+        if isinstance(instants, bool) or int(instants) != instants or instants < 1:
+            raise InputError(f"shape instants must be a whole number >= 1, got {instants!r}")
+        return np.unique(np.linspace(0, t.size - 1, int(instants)).round().astype(int))
+    want = np.atleast_1d(np.asarray(times_s, dtype=float))
+    if want.size == 0 or not np.all(np.isfinite(want)):
+        raise InputError(f"shape times must be finite times in seconds, got {times_s!r}")
+    lo, hi = float(t[0]), float(t[-1])
+    tol = 1e-9 * max(abs(lo), abs(hi), 1.0)
+    outside = want[(want < lo - tol) | (want > hi + tol)]
+    if outside.size:
+        raise InputError(f"shape time {outside[0]:g} s is outside the run "
+                         f"({lo:g} s to {hi:.6g} s)")
+    return np.unique(np.abs(t[None, :] - want[:, None]).argmin(axis=1))
+
+
+def tether_shapes_figure(ds: xr.Dataset, *, instants: int = 5, times_s=None,
+                         title: str = ""):
     """Tether shapes of a nonlinear run (:meth:`~tetherdyn.nlintegrate.NonlinearSolution.
     to_dataset`): altitude against horizontal distance from the winch at ``instants``
-    equally spaced output times (the first and last included), winch at the origin."""
+    equally spaced output times (the first and last included), or at the output times
+    nearest ``times_s`` [s] (:func:`shape_instants`), winch at the origin."""
     if "position_m" not in ds or "time" not in ds.coords:
         raise InputError("tether_shapes_figure: expects a nonlinear run's dataset "
                          "(position_m on time, node, component)")
     pos = np.asarray(ds["position_m"].values, dtype=float)
     t = np.asarray(ds["time"].values, dtype=float)
-    picks = np.unique(np.linspace(0, t.size - 1, max(1, int(instants))).round().astype(int))
+    picks = shape_instants(t, instants=instants, times_s=times_s)
     fig, ax = new_figure(width=5.6, height=4.4)
     for i in picks:
         r = np.vstack([np.zeros(3), pos[i]])
@@ -566,12 +646,15 @@ def tether_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
     return fig
 
 
-def deflection_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = ""):
+def deflection_shapes_figure(ds: xr.Dataset, *, instants: int = 5, times_s=None,
+                             title: str = ""):
     """Tether shapes of a linear run (:func:`tetherdyn.results.to_dataset`): height
     above the ground roller [m] against the lateral deflection [m] at ``instants``
-    equally spaced output times (the first and last included); the roller (height 0,
-    no deflection) starts each shape and a dot marks the aerostat. A run of several
-    cases draws the first."""
+    equally spaced output times (the first and last included), or at the output times
+    nearest ``times_s`` [s] (:func:`shape_instants`); the roller (height 0, no
+    deflection) starts each shape and a dot marks the aerostat. A run of several cases
+    draws the first. A run beyond the small-angle range carries the note of
+    :func:`small_angle_note` in red."""
     if "deflection_m" not in ds or "height_m" not in ds or "time" not in ds.coords:
         raise InputError("deflection_shapes_figure: expects a linear run's dataset "
                          "(deflection_m and height_m on time, node)")
@@ -581,7 +664,7 @@ def deflection_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = 
     y = np.asarray(y.transpose("time", "node").values, dtype=float)
     z = np.asarray(ds["height_m"].transpose("time", "node").values, dtype=float)
     t = np.asarray(ds["time"].values, dtype=float)
-    picks = np.unique(np.linspace(0, t.size - 1, max(1, int(instants))).round().astype(int))
+    picks = shape_instants(t, instants=instants, times_s=times_s)
     fig, ax = new_figure(width=5.6, height=4.4)
     for i in picks:
         line, = ax.plot(np.r_[0.0, y[i]], np.r_[0.0, z[i]], lw=1.0,
@@ -593,4 +676,7 @@ def deflection_shapes_figure(ds: xr.Dataset, *, instants: int = 5, title: str = 
     ax.set_ylim(bottom=0.0)
     ax.legend(fontsize=7, loc="best")
     ax.set_title(title or "tether shapes (linear model)", fontsize=9)
+    note = small_angle_note(ds)
+    if note:
+        draw_warning(ax, note)
     return fig

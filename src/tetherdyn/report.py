@@ -30,10 +30,10 @@ import numpy as np
 from . import planning
 from .casestudy import OVERRUN, run_case_study
 from .errors import InputError
-from .plots import new_figure
+from .plots import eigenvalue_figure, new_figure
 from .progress import progress_bar
 from .results import atomic_path, check_target, warn_extension
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, deployment_limits_from_scenario, load_scenario
 
 __all__ = ["Verdict", "Report", "build_report", "build_nonlinear_report", "render_html",
            "write_report"]
@@ -191,7 +191,6 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
     s, dep, disc, lumped = tether.system, tether.deployment, tether.disc, tether.lumped_mass
     t0, t1 = dep.horizon_nondim
     cut_short = cs.info["run_overrun_fraction"] > 0
-    lam, tq = hist.lam_nondim, hist.t_nondim
     tt = np.linspace(t0, t1, 4001)
     L, v, _ = dep.state_si(s.time_to_si(tt))
     vmax = float(np.max(v))
@@ -248,25 +247,13 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
 
     # -- figures
     figs = []
-    tq_s = s.time_to_si(tq - t0)
-    fig, (ax1, ax2) = new_figure(nrows=2, width=7.5, height=5.5, sharex=True)
-    for k in range(lam.shape[1]):
-        ax1.plot(tq_s, s.frequency_to_si(lam[:, k].real), label=f"mode {k + 1}")
-        ax2.plot(tq_s, s.frequency_to_si(lam[:, k].imag), label=f"mode {k + 1}")
-    for ax in (ax1, ax2):
-        if t_fe_s is not None:
-            ax.axvline(t_fe_s, color="k", ls="--", lw=0.8, label="t* (FE)")
-        ax.grid(alpha=0.3)
-    re_si = s.frequency_to_si(lam.real)
-    small = np.abs(re_si[np.abs(re_si) > 0])
-    ax1.set_yscale("symlog", linthresh=float(np.min(small)) if small.size else 1e-9)
-    if np.all(lam.imag > 0):
-        ax2.set_yscale("log")
-    ax1.set_ylabel("Re lambda [1/s] (symlog)")
-    ax2.set_ylabel("Im lambda [rad/s]")
-    ax2.set_xlabel("time since start [s]")
-    ax1.legend(fontsize=8)
-    ax1.set_title("Eigenvalue history (quasi-static, first three modes)")
+    # the eigenvalue figure of `tetherdyn stability` (round-off drawn at zero, thinned
+    # symlog labels), with the critical time marked
+    fig = eigenvalue_figure(hist, si=True,
+                            title="Eigenvalue history (quasi-static, first three modes)")
+    if crit.found:
+        for ax in fig.axes:
+            ax.axvline(float(crit.time_s), color="k", ls="--", lw=0.8, label="t* (FE)")
     figs.append(("Eigenvalue history: real part (growth rate) and imaginary part "
                  "(frequency) of the first three eigenvalues.", _png(fig)))
 
@@ -353,15 +340,13 @@ def build_nonlinear_report(sc: Scenario, *, progress: bool = False) -> Report:
     nonlinear tether from its quasi-static state (``tetherdyn simulate``), the first
     limit of the deflected state along the deployment (``tetherdyn stability``), the
     time series, the tether shapes in 2D and 3D."""
-    from .commands.simulate import nonlinear_options  # noqa: PLC0415 - one set of options
-    from .commands.stability import nonlinear_limits  # noqa: PLC0415 - one limits search
     from .nlintegrate import simulate_nonlinear  # noqa: PLC0415 - nonlinear runs only
     from .plots import tether_shapes_figure  # noqa: PLC0415
     from .shapes3d import shapes_3d_figure  # noqa: PLC0415
 
-    model, vd = nonlinear_limits(sc)
+    model, vd = deployment_limits_from_scenario(sc)
     with progress_bar(description="simulate", quiet=not progress) as callback:
-        sol = simulate_nonlinear(model, callback=callback, **nonlinear_options(sc, model))
+        sol = simulate_nonlinear(model, callback=callback, **sc.nonlinear_integrator_options(model))
     ds = sol.to_dataset()
     p, dep = model.problem, model.deployment
     t0, t1 = model.horizon_s

@@ -10,9 +10,11 @@ processes and writes, for each figure ``N`` into the output directory:
   panels separately) - the image;
 * ``figN.nc`` - every curve, point set and colour map that was plotted, as a tidy
   CF-1.10 dataset (:func:`plotted_data`: one dimension per abscissa, named after it,
-  with its coordinate; one variable per curve, named after its legend entry and unit,
-  with ``units`` and ``long_name``; marker lines such as critical times as scalars),
-  so the numbers behind each picture can be checked without reading pixels;
+  with its coordinate; variables named after the ordinate quantity and unit, the
+  curves of one axes stacked on a dimension of their legend values - mode number,
+  buoyancy, rate, case - with ``units`` and ``long_name``; marker lines such as
+  critical times as scalars), so the numbers behind each picture can be checked
+  without reading pixels;
 * ``figN_results.nc`` - for the figures whose function returns one, the labelled
   results it computed (deployment chart, sweep, forced response, case study);
 * ``manifest.json`` - for every figure: files, wall time [s], status and message.
@@ -307,6 +309,32 @@ def _unique(name: str, taken) -> str:
     return out
 
 
+_PART = re.compile(r"^(?P<key>.*?[^\s=])\s*(?:=\s*|\s+)(?P<value>[-+]?(?:\d+\.?\d*|\.\d+)"
+                   r"(?:[eE][-+]?\d+)?)\s*(?P<unit>[^\s()]*)$")
+
+
+def _identity(artist) -> str:
+    """What tells a curve from the others: its ``gid`` (set by the plotting code where
+    the legend names only some curves, e.g. ``"F_b = 400 kN, continuum"``, or none,
+    e.g. the imaginary parts of ``"mode 2"``), else its legend entry."""
+    gid = artist.get_gid() if hasattr(artist, "get_gid") else None
+    return str(gid) if gid else _legend(artist)
+
+
+def _parts(identity: str) -> tuple[dict[str, tuple[float, str]], str]:
+    """The legend values of a curve identity: ``{key: (value, unit)}`` for each part
+    ``"key = value unit"`` or ``"key value"`` (``"F_b = 400 kN"``, ``"mode 2"``,
+    ``"vt = 0.2"``) and the rest as the case (``"continuum"``, ``"FE envelope"``)."""
+    values, case = {}, []
+    for part in (p.strip() for p in identity.split(",")):
+        m = _PART.match(part)
+        if m and m["key"] not in values:
+            values[m["key"]] = (float(m["value"]), m["unit"] or "1")
+        elif part:
+            case.append(part)
+    return values, ", ".join(case)
+
+
 def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = None,
                  attrs: Mapping[str, object] | None = None):
     """Every curve, point set and colour map plotted in ``figs``, as a tidy, labelled
@@ -315,18 +343,35 @@ def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = No
     ``figs`` is a figure or a sequence of ``(panel, figure)`` pairs (panel ``""`` for a
     figure drawn whole). The quantity on each axis is read from its label (``"name
     [unit]"``; a label without a unit is nondimensional and its name ends ``_nondim``,
-    nondimensional time is ``tbar``, time in seconds ``time``). Curves of one panel
-    plotted against the same abscissa values share one dimension, named after the
-    abscissa (``time``, ``tbar``, ``zeta``, ... with ``_<panel>`` for a figure drawn
-    panel by panel, and a count for a second set of values) with the abscissa as its
-    coordinate; each curve is a variable named after its legend entry (else the
-    ordinate) and unit, e.g. ``fe_envelope_nondim_a`` (the ordinate joins the name
-    when the legend entry repeats on another axes). Vertical and horizontal marker
-    lines (critical times, gust frequencies) are scalar variables in the units of their
-    axis. A colour map is a 2-D variable on its two axes' coordinates. Every variable and coordinate
-    has ``units`` and ``long_name``, and ``panel``, ``label`` (legend entry),
-    ``axes_index``, ``axes_title``, ``xlabel`` and ``ylabel`` attributes, so a curve
-    can be picked by meaning. ``panels`` (letter -> what it shows) gives the ``panel``
+    nondimensional time is ``tbar``, time in seconds ``time``); ``_<panel>`` ends every
+    name of a figure drawn panel by panel.
+
+    * Each abscissa is a dimension named after its quantity (``time``, ``tbar``,
+      ``zeta``, ...; a count for a second set of values) with its values as the
+      coordinate.
+    * The curves of one axes are variables named after the ordinate quantity and unit
+      (``re_lambda_nondim``, ``maximum_safe_elevation_km``). Curves plotted against the
+      same abscissa values share one variable, with the legend values on a curve
+      dimension: named after the one value that tells them apart (``mode``, ``f_b``,
+      ``vt``), with that value as the coordinate and its unit, or else ``curve``
+      (numbered) with one coordinate per legend value (``f_b``, ``case`` such as
+      ``continuum``). Curves of equal length on different abscissa values (one per
+      buoyancy) form one variable on ``(curve, point)`` with the abscissa as a 2-D
+      coordinate. Every curve dimension ``D`` has the legend entries as coordinate
+      ``D_label``; the curve's identity comes from its legend entry, or the plotting
+      code's ``gid`` where the legend names only some curves (an unnamed curve among
+      named ones is ``curve k``).
+    * Vertical and horizontal marker lines (critical times, gust frequencies) are
+      scalar variables in the units of their axis, named after their legend entry
+      (once per panel).
+    * A colour map is a 2-D variable on its two axes' coordinates.
+
+    Every variable and coordinate has ``units`` and ``long_name``; variables carry the
+    ``panel``, ``axes_index``, ``axes_title``, ``xlabel`` and ``ylabel`` they were drawn
+    with, ``abscissa`` and ``ordinate`` (the names of what was plotted on x and on y:
+    curves sharing one ordinate, such as t*(v) drawn with v upwards, are a variable of
+    the abscissa quantity on the ordinate's dimension), and ``label`` for a single
+    curve or marker. ``panels`` (letter -> what it shows) gives the ``panel``
     coordinate; ``title`` and ``attrs`` the dataset's attributes (:func:`results.cf_attrs`).
     """
     pairs = [("", figs)] if isinstance(figs, Figure) else list(figs)
@@ -334,27 +379,95 @@ def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = No
     coords: dict[str, xr.Variable] = {}
     grids: dict[tuple, str] = {}
 
+    def taken() -> set[str]:
+        return set(data) | set(coords)
+
     def axis(panel, quantity, values) -> str:
         """The dimension of an abscissa (one per distinct array and panel)."""
         name, units, long_name, _ = quantity
         key = (panel, name, values.tobytes())
         if key not in grids:
-            dim = _unique(f"{name}_{panel}" if panel else name, set(data) | set(coords))
+            dim = _unique(f"{name}_{panel}" if panel else name, taken())
             coords[dim] = xr.Variable(dim, values, {"units": units, "long_name": long_name})
             grids[key] = dim
         return grids[key]
 
-    def add(base, var_attrs, dims, values, qualified=None):
-        """Add a variable named ``base``; when taken, ``qualified`` (the name with its
-        ordinate, e.g. ``im_lambda_mode_1``), then a count."""
-        taken = set(data) | set(coords)
-        if base in taken and qualified is not None:
-            base = qualified
-        name = _unique(base, taken)
+    def points(panel, n) -> str:
+        key = (panel, "point", n)
+        if key not in grids:
+            dim = _unique(f"point_{panel}" if panel else "point", taken())
+            coords[dim] = xr.Variable(dim, np.arange(n), {
+                "units": "1", "long_name": "sample number along the curve"})
+            grids[key] = dim
+        return grids[key]
+
+    def abscissa_2d(panel, quantity, dims, values) -> str:
+        """A 2-D abscissa coordinate; a variable of the same values becomes it."""
+        name, units, long_name, _ = quantity
+        key = (panel, name, dims, values.tobytes())
+        if key not in grids:
+            base = f"{name}_{panel}" if panel else name
+            old = data.get(base)
+            if old is not None and old.dims == dims and np.array_equal(
+                    old.values, values, equal_nan=True):
+                coords[base] = data.pop(base)    # plotted on x elsewhere: a coordinate
+                grids[key] = base
+            else:
+                dim = _unique(base, taken())
+                coords[dim] = xr.Variable(dims, values,
+                                          {"units": units, "long_name": long_name})
+                grids[key] = dim
+        return grids[key]
+
+    def curve_dim(panel, identities) -> str:
+        """The dimension telling the curves of one variable apart (see above)."""
+        key = (panel, "curve", tuple(identities))
+        if key in grids:
+            return grids[key]
+        sfx = f"_{panel}" if panel else ""
+        parsed = [_parts(i) for i in identities]
+        keys = [k for k in parsed[0][0] if all(k in p[0] for p in parsed)]
+        cases = [p[1] for p in parsed]
+        varying = [k for k in keys if len({p[0][k][0] for p in parsed}) > 1]
+        own = {}
+        if len(varying) == 1 and len(set(cases)) == 1 \
+                and len({p[0][varying[0]][0] for p in parsed}) == len(parsed):
+            k = varying[0]
+            dim = _unique(f"{_slug(k)}{sfx}", taken())
+            vals = np.array([p[0][k][0] for p in parsed])
+            if np.all(vals == np.round(vals)):
+                vals = vals.astype(int)
+            coords[dim] = xr.Variable(dim, vals, {"units": parsed[0][0][k][1],
+                                                  "long_name": k})
+        else:
+            dim = _unique(f"curve{sfx}", taken())
+            coords[dim] = xr.Variable(dim, np.arange(1, len(parsed) + 1), {
+                "units": "1", "long_name": "curve number"})
+            for k in keys:
+                own[f"{_slug(k)}{sfx}"] = xr.Variable(
+                    dim, np.array([p[0][k][0] for p in parsed]),
+                    {"units": parsed[0][0][k][1], "long_name": k})
+            if any(cases) and cases != list(identities):
+                own[f"case{sfx}"] = xr.Variable(dim, np.array(cases, dtype=str), {
+                    "units": "1", "long_name": "case (model or quantity) of the curve"})
+        own[f"{dim}_label"] = xr.Variable(dim, np.array(identities, dtype=str), {
+            "units": "1", "long_name": "legend entry of the curve"})
+        for name, var in own.items():
+            coords[_unique(name, taken())] = var
+        grids[key] = dim
+        return dim
+
+    def add(base, var_attrs, dims, values) -> str:
+        name = _unique(base, taken())
+        if "abscissa" in var_attrs:
+            var_attrs = {"ordinate": name, **var_attrs}
         data[name] = xr.Variable(dims, values, var_attrs)
+        return name
 
     for panel, fig in pairs:
         index = 0
+        sfx = f"_{panel}" if panel else ""
+        markers: set[tuple] = set()
         for parent in fig.axes:
             for ax in (parent, *getattr(parent, "child_axes", ())):
                 if getattr(ax, "_colorbar", None) is not None \
@@ -362,46 +475,86 @@ def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = No
                     continue
                 xq = _quantity(_label_of(ax, parent, "x"), "abscissa")
                 yq = _quantity(_label_of(ax, parent, "y"), ax.get_title() or "value")
-                sfx = f"_{panel}" if panel else ""
                 where = {"panel": panel, "axes_index": index,
                          "axes_title": ax.get_title() or parent.get_title() or "",
                          "xlabel": _label_of(ax, parent, "x"),
                          "ylabel": _label_of(ax, parent, "y")}
                 index += 1
-                curves = [(line, np.asarray(line.get_xydata(), dtype=float))
-                          for line in ax.get_lines()]
-                curves += [(c, np.asarray(c.get_offsets(), dtype=float))
-                           for c in ax.collections if isinstance(c, PathCollection)]
-                for artist, xy in curves:
+                artists = [(line, np.asarray(line.get_xydata(), dtype=float))
+                           for line in ax.get_lines()]
+                artists += [(c, np.asarray(c.get_offsets(), dtype=float))
+                            for c in ax.collections if isinstance(c, PathCollection)]
+                curves = []
+                for artist, xy in artists:
                     if xy.size == 0:
                         continue
                     label = _legend(artist)
-                    stem = _slug(label) or yq[3]
-                    mark = _slug(label) or f"{xq[3]}_marker"
-                    a = {**where, "label": label}
                     trans = artist.get_transform()
-                    if xy.shape[0] == 2 and xy[0, 0] == xy[1, 0] \
-                            and trans.contains_branch_seperately(ax.transData)[0] \
-                            and not trans.contains_branch_seperately(ax.transData)[1]:
-                        _, units, long_name, _ = xq          # a vertical marker line
-                        add(f"{mark}_{_units_slug(units)}{sfx}",
-                            {**a, "units": units, "long_name": label or long_name,
-                             "marker": "vertical line"}, (), xy[0, 0])
+                    on_x, on_y = trans.contains_branch_seperately(ax.transData)
+                    vertical = xy.shape[0] == 2 and xy[0, 0] == xy[1, 0] and on_x \
+                        and not on_y
+                    horizontal = xy.shape[0] == 2 and xy[0, 1] == xy[1, 1] and on_y \
+                        and not on_x
+                    if vertical or horizontal:
+                        q, value = (xq, xy[0, 0]) if vertical else (yq, xy[0, 1])
+                        if (label, q[0], value) in markers:
+                            continue                 # the same line on a second axes
+                        markers.add((label, q[0], value))
+                        stem = _slug(label) or f"{q[3]}_marker"
+                        add(f"{stem}_{_units_slug(q[1])}{sfx}",
+                            {**where, "label": label, "units": q[1],
+                             "long_name": label or q[2],
+                             "marker": "vertical line" if vertical else "horizontal line"},
+                            (), value)
                         continue
-                    if xy.shape[0] == 2 and xy[0, 1] == xy[1, 1] \
-                            and trans.contains_branch_seperately(ax.transData)[1] \
-                            and not trans.contains_branch_seperately(ax.transData)[0]:
-                        _, units, long_name, _ = yq          # a horizontal marker line
-                        add(f"{_slug(label) or yq[3] + '_marker'}_{_units_slug(units)}{sfx}",
-                            {**a, "units": units, "long_name": label or long_name,
-                             "marker": "horizontal line"}, (), xy[0, 1])
+                    curves.append((_identity(artist), xy))
+                base = f"{yq[0]}{sfx}"
+                groups: dict[bytes, list] = {}
+                for ident, xy in curves:
+                    groups.setdefault(xy[:, 0].tobytes(), []).append((ident, xy))
+                ids = [i for i, _ in curves]
+                distinct = all(ids) and len(set(ids)) == len(ids)
+                if len(groups) > 1 and distinct \
+                        and len({xy[:, 1].tobytes() for _, xy in curves}) == 1:
+                    # one ordinate for every curve (t*(v) plotted with v upwards): the
+                    # ordinate is the dimension, the abscissa quantity the variable
+                    dim = axis(panel, yq, curves[0][1][:, 1])
+                    cdim = curve_dim(panel, ids)
+                    name = f"{xq[0]}{sfx}"
+                    add(name, {**where, "units": xq[1], "long_name": xq[2],
+                               "abscissa": _unique(name, taken()), "ordinate": dim},
+                        (cdim, dim), np.stack([xy[:, 0] for _, xy in curves]))
+                    continue
+                if len(groups) > 1 and len({xy.shape[0] for _, xy in curves}) == 1 \
+                        and distinct:
+                    # one curve per legend value, each on its own abscissa values
+                    cdim = curve_dim(panel, ids)
+                    pdim = points(panel, curves[0][1].shape[0])
+                    x = abscissa_2d(panel, xq, (cdim, pdim),
+                                    np.stack([xy[:, 0] for _, xy in curves]))
+                    add(base, {**where, "units": yq[1], "long_name": yq[2],
+                               "abscissa": x}, (cdim, pdim),
+                        np.stack([xy[:, 1] for _, xy in curves]))
+                    continue
+                for members in groups.values():
+                    dim = axis(panel, xq, members[0][1][:, 0])
+                    mids = [i for i, _ in members]
+                    if len(members) == 1:
+                        ident = mids[0]
+                        add(f"{yq[3]}_{_slug(ident)}_{_units_slug(yq[1])}{sfx}"
+                            if ident and base in taken() else base,
+                            {**where, "label": ident, "units": yq[1], "abscissa": dim,
+                             "long_name": f"{yq[2]} ({ident})" if ident else yq[2]},
+                            (dim,), members[0][1][:, 1])
                         continue
-                    dim = axis(panel, xq, xy[:, 0])
-                    long_name = f"{yq[2]} ({label})" if label else yq[2]
-                    add(f"{stem}_{_units_slug(yq[1])}{sfx}",
-                        {**a, "units": yq[1], "long_name": long_name}, (dim,), xy[:, 1],
-                        qualified=f"{yq[3]}_{stem}_{_units_slug(yq[1])}{sfx}" if label
-                        else None)
+                    if not all(mids) or len(set(mids)) < len(mids):
+                        mids = [m or f"curve {k + 1}" for k, m in enumerate(mids)]
+                        mids = [m if m not in mids[:k] else f"{m}, curve {k + 1}"
+                                for k, m in enumerate(mids)]
+                    cdim = curve_dim(panel, mids)
+                    add(base, {**where, "units": yq[1], "long_name": yq[2],
+                               "abscissa": dim}, (cdim, dim),
+                        np.stack([xy[:, 1] for _, xy in members]))
                 for coll in ax.collections:
                     if not isinstance(coll, QuadMesh):
                         continue
@@ -416,7 +569,7 @@ def plotted_data(figs, *, title: str = "", panels: Mapping[str, str] | None = No
                     ydim = axis(panel, yq, mid[:, 0, 1])
                     zq = _quantity(_colorbar_label(coll), "colour value")
                     add(f"{zq[0]}{sfx}", {**where, "label": _legend(coll), "units": zq[1],
-                                         "long_name": zq[2]},
+                                         "long_name": zq[2], "abscissa": xdim},
                         (ydim, xdim), vals.reshape(ny, nx))
     letters = list(panels or {})
     if letters:

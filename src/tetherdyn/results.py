@@ -170,6 +170,9 @@ def to_dataset(
     attributes follow CF-1.10 (:func:`cf_attrs`).
     """
     import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
+    if not hasattr(getattr(solution, "deployment", None), "system"):
+        raise InputError(f"to_dataset: needs a Solution of tetherdyn.simulate, got "
+                         f"{type(solution).__name__}")
     s = solution.deployment.system
     if system is not None and system != s:
         raise InputError("to_dataset: system differs from the one the solution was computed "
@@ -467,8 +470,11 @@ def _named(exc: BaseException, tmp: Path, dest: Path) -> BaseException:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, *, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` on success.
+
+    ``suffix`` ends the temporary file's name (for writers that choose their format by
+    the name, e.g. ``".tmp.gif"``).
 
     ``path`` is first checked (:func:`check_target`). If the body raises, or a signal
     (SIGINT, SIGTERM, SIGHUP) arrives before the rename, the temporary file is removed
@@ -480,7 +486,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     with deferred_signals() as got:
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
+            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=suffix, dir=folder)
         except OSError as exc:
             raise OutputError(f"cannot write {dest}: {exc.strerror or exc}") from None
         os.close(fd)
@@ -524,8 +530,11 @@ def read_netcdf(path: str | Path) -> xr.Dataset:
     p = Path(path)
     if not p.is_file():
         raise InputError(f"results {p}: no such file")
-    with xr.open_dataset(p, engine="netcdf4") as ds:
-        return ds.load()
+    try:
+        with xr.open_dataset(p, engine="netcdf4") as ds:
+            return ds.load()
+    except OSError as exc:
+        raise InputError(f"results {p}: cannot be read as NetCDF ({exc.strerror or exc})") from None
 
 
 def _series_columns(ds: xr.Dataset) -> list[tuple[str, np.ndarray]]:

@@ -42,7 +42,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -88,6 +88,9 @@ from .wind import (
     tip_load,
 )
 
+if TYPE_CHECKING:
+    from .sweep import SweepResult
+
 __all__ = [
     "Field",
     "Section",
@@ -101,6 +104,8 @@ __all__ = [
     "scenario_from_dict",
     "schema_markdown",
     "run_scenario",
+    "deployment_limits_from_scenario",
+    "sweep_from_scenario",
     "ForcedResponse",
     "forced_response",
     "wind_from_scenario",
@@ -117,6 +122,8 @@ __all__ = [
     "envelope_lengths",
     "ENSEMBLE",
     "ensemble_lengths",
+    "ensemble_inputs",
+    "ensemble_profiles_path",
     "MODEL",
 ]
 
@@ -722,6 +729,22 @@ class Scenario:
             raise ScenarioError(f"{self.source}: [initial]: {exc}") from None
         raise ScenarioError(f"{self.source}: [initial]: unknown kind {kind!r}")
 
+    def nonlinear_integrator_options(self, model) -> dict[str, Any]:
+        """Keyword arguments of :func:`~tetherdyn.nlintegrate.simulate_nonlinear` for
+        ``model`` (a :class:`~tetherdyn.nonlinear.NonlinearTether`) from ``[model]``,
+        ``[integrator]`` (span, output times, step limits) and ``[events]``
+        (``length_floor_m``; the slope limit is the linear model's)."""
+        m, v = self["model"], self["integrator"]
+        lin = self.integrator_options(model.deployment)
+        opts = {"t_span_s": lin["t_span_s"], "t_eval_s": lin["t_eval_s"],
+                "rtol": m["rtol"], "atol": m["atol_m"], "rho_infinity": m["rho_infinity"],
+                "length_floor_m": lin["length_floor_m"]}
+        if v["step_s"] is not None:
+            opts["step_s"] = v["step_s"]
+        if v["max_step_s"] is not None:
+            opts["max_step_s"] = v["max_step_s"]
+        return opts
+
     def integrator_options(self, deployment: _dep.Deployment) -> dict[str, Any]:
         """Keyword arguments for :func:`tetherdyn.integrate.simulate` from ``[integrator]``
         and ``[events]`` (``t_span_s``, ``t_eval_s``, tolerances, steps, events; SI)."""
@@ -916,6 +939,9 @@ def load_scenario(path: str | Path) -> Scenario:
     Raises :class:`ScenarioError` for a missing or malformed file (naming the line) and
     for every schema violation.
     """
+    if not isinstance(path, str | Path):
+        raise ScenarioError(f"load_scenario: give a file path or a packaged scenario name, "
+                            f"got {type(path).__name__}")
     p = find_scenario(path)
     try:
         p.stat()
@@ -952,6 +978,9 @@ def run_scenario(
     ``load`` replaces the tip load of the scenario's sections (its added mass also shapes
     a modal initial state).
     """
+    if not isinstance(scenario, Scenario):
+        raise ScenarioError(f"run_scenario: needs a Scenario (load_scenario), got "
+                            f"{type(scenario).__name__}")
     if load is None:
         for sec in sections():
             if sec.run_by is not None and sec.tip_load is None and sec.name in scenario:
@@ -1797,6 +1826,9 @@ def _check_ensemble(v: dict) -> None:
                             "ensemble.buoyancies_n; give buoyancies_n too")
     if v["limit_samples"] < 2:
         raise ScenarioError("ensemble.limit_samples must be at least 2")
+    if not 0.0 <= v["min_elevation_deg"] < 90.0:
+        raise ScenarioError("ensemble.min_elevation_deg must lie in [0, 90) degrees, got "
+                            f"{v['min_elevation_deg']:g}")
 
 
 ENSEMBLE = register_section(Section(
@@ -1843,12 +1875,12 @@ ENSEMBLE = register_section(Section(
               "Also integrate each pay-out in time (nonlinear tether; tolerances [model] "
               "rtol and atol_m): its largest winch tension and final altitude."),
         Field("min_elevation_deg", "float", "deg", 0.0,
-              "Smallest admissible tether elevation above horizontal at the winch "
-              "(0: no such limit)."),
+              "Smallest admissible tether elevation above horizontal at the winch, in "
+              "[0, 90) (0: no such limit)."),
         Field("elements", "int", "1", 30,
               "Finite elements of each equilibrium and pay-out model.", positive=True),
-        Field("modes", "int", "1", 3, "Eigenvalues tracked by the stability analysis.",
-              positive=True),
+        Field("modes", "int", "1", 3, "Eigenvalues tracked by the stability analysis "
+              "(1 to 3 x elements, the unknowns of the pay-out model).", positive=True),
         Field("limit_samples", "int", "1", 12,
               "Instants bracketing each limit of the stability analysis.", positive=True),
         Field("max_profile_gap_m", "float", "m", 2000.0,
@@ -1879,6 +1911,89 @@ def ensemble_lengths(scenario: Scenario) -> np.ndarray:
         a, b, step = v["length_grid_m"]
         return a + step * np.arange(int(math.floor((b - a) / step * (1 + 1e-12))) + 1)
     return np.linspace(0.0, scenario.final_length_m(), 21)[1:]
+
+
+def ensemble_profiles_path(scenario: Scenario, profiles: str | None = None) -> Path | None:
+    """The file or folder of the ensemble's wind profiles: ``profiles`` (relative to the
+    current folder) or ``[ensemble] profiles`` (relative to the scenario file's folder);
+    None for ``synthetic``. The path need not exist."""
+    source, folder = ((profiles, Path.cwd()) if profiles is not None
+                      else (scenario["ensemble"]["profiles"], scenario.folder))
+    if source == "synthetic":
+        return None
+    path = Path(source).expanduser()
+    return path if path.is_absolute() else folder / path
+
+
+def ensemble_inputs(scenario: Scenario, profiles: str | None = None, *,
+                    mesh: int | None = None) -> dict[str, Any]:
+    """Arguments of :func:`tetherdyn.ensemble.run_ensemble` from a scenario's
+    ``[ensemble]`` section: ``problem``, ``profiles``, ``lengths_m`` and the keywords
+    (no execution options: add ``client`` or ``scheduler`` and ``chunk_dir``).
+    ``profiles`` replaces ``[ensemble] profiles`` (``synthetic``, a NetCDF file or a
+    folder of CSV soundings; :func:`ensemble_profiles_path`); ``mesh`` elements replace
+    ``[ensemble] elements``. Raises :class:`ScenarioError` naming the key for options
+    the section's own check cannot see (``ensemble.modes`` beyond the unknowns of the
+    mesh used)."""
+    from .lift import FixedLift  # noqa: PLC0415 - on demand
+    from .profiles import read_profiles_netcdf, read_soundings, synthetic_climatology  # noqa: PLC0415
+    e = scenario["ensemble"]
+    problem = scenario.build_statics()
+    lifts = None
+    if e["buoyancies_n"] is not None:
+        if scenario["lift"]["model"] != "fixed":
+            raise ScenarioError(f"{scenario.source}: ensemble.buoyancies_n are fixed lifts "
+                                "(the gas inside [system] aerostat_mass_kg) and need [lift] "
+                                f"model = \"fixed\", not {scenario['lift']['model']!r}")
+        lifts = [FixedLift(b) for b in e["buoyancies_n"]]
+        if e["include_scenario_lift"]:
+            lifts.append(problem.aerostat.lift)
+    lengths = ensemble_lengths(scenario)
+    if lengths[0] <= 0 or (lengths.size > 1 and (lengths[1:] <= lengths[:-1]).any()):
+        raise ScenarioError(f"{scenario.source}: ensemble lengths must be positive and "
+                            "increasing")
+    if (e["analysis"] == "stability" or e["dynamic"]) and lengths.size < 2:
+        raise ScenarioError(f"{scenario.source}: [ensemble] the pay-out analyses need at "
+                            "least two tether lengths")
+    elements = e["elements"] if mesh is None else int(mesh)
+    if not 1 <= e["modes"] <= 3 * elements:
+        raise ScenarioError(f"{scenario.source}: ensemble.modes = {e['modes']} must lie in "
+                            f"1..{3 * elements} (3 x {elements} elements: the unknowns of "
+                            "the pay-out model)")
+    m = scenario["model"]
+    for key in ("rtol", "atol_m"):
+        if not (math.isfinite(m[key]) and m[key] > 0):
+            raise ScenarioError(f"{scenario.source}: model.{key} must be a positive "
+                                f"number, got {m[key]!r}")
+    path = ensemble_profiles_path(scenario, profiles)
+    if path is None:
+        prof = synthetic_climatology(e["synthetic_percentiles"])
+    elif path.is_dir():
+        prof = read_soundings(path)
+    elif path.is_file():
+        prof = read_profiles_netcdf(path)
+    else:
+        given = profiles if profiles is not None else e["profiles"]
+        raise ScenarioError(f"profiles {given!r}: no such file or folder (give a NetCDF "
+                            "file, a folder of CSV soundings, or 'synthetic')")
+    return {
+        "problem": problem,
+        "profiles": prof,
+        "lengths_m": lengths,
+        "lifts": lifts,
+        "rates_m_s": e["rates_m_s"],
+        "analysis": e["analysis"],
+        "dynamic": e["dynamic"],
+        "mesh": elements,
+        "min_elevation_deg": e["min_elevation_deg"],
+        "target_altitudes_m": e["target_altitudes_m"],
+        "max_gap_m": e["max_profile_gap_m"],
+        "modes": e["modes"],
+        "limit_samples": e["limit_samples"],
+        "dynamic_rtol": m["rtol"],
+        "dynamic_atol_m": m["atol_m"],
+        "profiles_per_task": e["profiles_per_task"],
+    }
 
 
 # ------------------------------------------------------------------ the model
@@ -1926,3 +2041,75 @@ def _check_model(v: dict) -> None:
                             f"{v['internal_damping_n_s']:g} N s")
     if v["limit_samples"] < 2:
         raise ScenarioError("model.limit_samples must be at least 2")
+
+
+def deployment_limits_from_scenario(scenario: Scenario, *, mesh: int | None = None):
+    """The nonlinear model of a scenario with ``[model] kind = "nonlinear"`` and its
+    :func:`~tetherdyn.nlstability.deployment_limits` (``[stability] modes`` tracked
+    modes, ``[model] limit_samples`` instants, the ``[tether]`` working load); ``mesh``
+    elements instead of the scenario's. Returns ``(model, verdict)``."""
+    from .nlstability import deployment_limits  # noqa: PLC0415 - the nonlinear model, on demand
+    if mesh is not None:
+        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
+    model = scenario.build_nonlinear()
+    return model, deployment_limits(model, k=scenario["stability"]["modes"],
+                                    samples=scenario["model"]["limit_samples"])
+
+
+def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
+                        batched: bool | None = None, keep_solution: bool = False,
+                        callback=None) -> SweepResult:
+    """Run the sweep a scenario describes (``[wind]`` gives amplitude, model, steady wind).
+
+    The integration's states are not kept (``keep_solution``, see
+    :func:`frequency_sweep`): ``solution`` is None unless asked for.
+
+    ``mesh`` overrides the number of elements; ``reduced`` takes a cheap run (at most 20
+    elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
+    """
+    from .sweep import frequency_sweep  # noqa: PLC0415 - heavy (xarray), loaded when used
+    if mesh is not None:
+        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
+    elif reduced:
+        scenario = scenario.updated({"mesh": {"elements": min(20, scenario["mesh"]["elements"])}})
+    tether = scenario.build(load=TipLoad())
+    s = tether.system
+    dep = tether.deployment
+    sv, wv = scenario["sweep"], scenario["wind"]
+    if "sweep" not in scenario:
+        raise ScenarioError(f"{scenario.source}: missing section [sweep]")
+    amp = gust_amplitude(wv, s)
+    if amp is None:
+        raise ScenarioError(f"{scenario.source}: [wind]: a sweep needs gust_amplitude_m_s or "
+                            "gust_amplitude_nondim")
+    if wv["gust_frequency_rad_s"] is not None or wv["gust_frequency_nondim"] is not None:
+        raise ScenarioError(f"{scenario.source}: [wind]: in a sweep the gust frequencies come "
+                            "from [sweep]; remove gust_frequency_*")
+    steady, model = wind_from_scenario(scenario, s)
+    if sv["frequencies_rad_s"] is not None:
+        w = np.asarray(sv["frequencies_rad_s"])
+    else:
+        w = s.frequency_to_si(np.asarray(sv["frequencies_nondim"]))
+    count = sv["frequency_count"]
+    if reduced:
+        count = min(12, count or w.size)
+        if sv["frequency_count"] is None:
+            w = np.geomspace(w[0], w[-1], count) if w.size > 1 else w
+    if sv["frequency_count"] is not None:
+        w = np.linspace(w[0], w[-1], count)
+    opts = dict(scenario.integrator_options(dep))
+    unused = sorted(k for k in ("max_step_s", "resolve_modes", "steps_per_period",
+                                "length_floor_m") if opts.get(k) is not None)
+    if unused:
+        raise ScenarioError(f"{scenario.source}: a sweep takes its step from [sweep]; "
+                            f"remove {', '.join(unused)} from [integrator]/[events]")
+    return frequency_sweep(
+        tether, w, amplitude_m_s=amp, model=model, steady_wind=steady,
+        modes=sv["modes"], eigen_points=min(60, sv["eigen_points"]) if reduced
+        else sv["eigen_points"],
+        stability_added_mass=wv["stability_added_mass"], envelope_method=sv["envelope_method"],
+        inclination_limit_deg=wv["inclination_limit_deg"],
+        batched=sv["batched"] if batched is None else batched,
+        t_span_s=opts["t_span_s"], method=opts.get("method"), step_s=opts.get("step_s"),
+        rtol=opts["rtol"], atol=opts["atol"], keep_solution=keep_solution, callback=callback,
+    )

@@ -163,14 +163,13 @@ def write_animation(ds, path: str | Path, *, frames: int = 40, fps: float = 8.0,
     # draw every frame three times)
     writer = (animation.PillowWriter(fps=fps) if dest.suffix.lower() == ".gif"
               else animation.FFMpegWriter(fps=fps))
-    with atomic_path(dest) as tmp:
-        tmp_named = tmp.with_name(tmp.name + dest.suffix)  # the writers go by the suffix
-        try:
-            with writer.saving(fig, str(tmp_named), dpi):
-                for k in range(picks.size):
-                    draw(k)
-                    writer.grab_frame()
-            tmp_named.replace(tmp)
-        finally:
-            tmp_named.unlink(missing_ok=True)
+    try:
+        # the writers choose the format by the file name's suffix
+        with atomic_path(dest, suffix=".tmp" + dest.suffix) as tmp, \
+                writer.saving(fig, str(tmp), dpi):
+            for k in range(picks.size):
+                draw(k)
+                writer.grab_frame()
+    finally:
+        fig.clear()
     return dest

@@ -20,6 +20,7 @@ nondimensional and the SI values.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,11 +29,10 @@ import xarray as xr
 from . import stability
 from .deployment import Deployment
 from .envelope import envelope as _envelope
-from .errors import InputError, IntegrationError, ScenarioError, TetherdynError, require_finite
+from .errors import InputError, IntegrationError, TetherdynError, require_finite
 from .integrate import Solution, simulate
 from .model import Tether, TipLoad
 from .results import cf_attrs, netcdf_attrs, time_coords
-from .scenario import gust_amplitude, wind_from_scenario
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
 
 __all__ = [
@@ -40,7 +40,6 @@ __all__ = [
     "frequency_sweep",
     "frozen_frequencies_nondim",
     "crossing_times",
-    "sweep_from_scenario",
 ]
 
 
@@ -207,6 +206,7 @@ class SweepResult:
         ds.attrs.update(netcdf_attrs(self.deployment.as_attrs()))
         ds.attrs.update(netcdf_attrs(self.info))
         ds.attrs["inclination_warning"] = self.warning or ""
+        ds.attrs["inclination_limit_deg"] = float(self.inclination_limit_deg)
         return ds
 
 
@@ -341,6 +341,7 @@ def frequency_sweep(
     steps_per_period: float = 32.0,
     inclination_limit_deg: float = 5.0,
     keep_solution: bool = True,
+    kernels: str | None = None,
     callback=None,
 ) -> SweepResult:
     """Tip response to uniform gusts ``amplitude sin(w t)`` for each ``w`` in ``frequencies``.
@@ -392,6 +393,12 @@ def frequency_sweep(
         (:func:`tetherdyn.integrate.simulate` with ``record="tip"``; the peak
         inclinations are reduced block by block): the same results in a fraction of
         the memory, ``solution`` None.
+    kernels:
+        ``"numpy"`` or ``"numba"``, as in :func:`tetherdyn.integrate.simulate`; None:
+        ``$TETHERDYN_KERNELS`` when set, else ``"numpy"``. The batched sweep advances
+        one column per frequency in every step; with that many right-hand sides
+        LAPACK's banded solve is as fast as the compiled step (equal CPU time on the
+        fig14 sweep) and the compiler's ~110 MB stay unloaded.
     """
     if not isinstance(tether, Tether):
         raise InputError("frequency_sweep: the first argument must be a Tether")
@@ -425,7 +432,9 @@ def frequency_sweep(
     q0 = np.zeros(n) if deflection_m is None else np.asarray(deflection_m, float).reshape(n)
     v0 = np.zeros(n) if velocity_m_s is None else np.asarray(velocity_m_s, float).reshape(n)
     opts = dict(t_span_s=(float(s.time_to_si(t0)), float(s.time_to_si(t1))),
-                t_eval_s=s.time_to_si(t_eval), rtol=rtol, atol=atol, slope_limit_rad=None)
+                t_eval_s=s.time_to_si(t_eval), rtol=rtol, atol=atol, slope_limit_rad=None,
+                kernels=kernels or os.environ.get("TETHERDYN_KERNELS", "").strip().lower()
+                or "numpy")
     if method is not None:
         opts["method"] = method
     if step_s is not None:
@@ -507,61 +516,3 @@ def frequency_sweep(
                        eigen_times_nondim=te, natural_nondim=nat, resonance_times_nondim=rt,
                        solution=sol if batched and keep_solution else None, info=info,
                        peak_inclination_deg=peak[:k], inclination_limit_deg=inclination_limit_deg)
-
-
-def sweep_from_scenario(scenario, *, mesh: int | None = None, reduced: bool = False,
-                        batched: bool | None = None, keep_solution: bool = False,
-                        callback=None) -> SweepResult:
-    """Run the sweep a scenario describes (``[wind]`` gives amplitude, model, steady wind).
-
-    The integration's states are not kept (``keep_solution``, see
-    :func:`frequency_sweep`): ``solution`` is None unless asked for.
-
-    ``mesh`` overrides the number of elements; ``reduced`` takes a cheap run (at most 20
-    elements, 12 frequencies, 60 eigenvalue instants) for tests and previews.
-    """
-    if mesh is not None:
-        scenario = scenario.updated({"mesh": {"elements": int(mesh)}})
-    elif reduced:
-        scenario = scenario.updated({"mesh": {"elements": min(20, scenario["mesh"]["elements"])}})
-    tether = scenario.build(load=TipLoad())
-    s = tether.system
-    dep = tether.deployment
-    sv, wv = scenario["sweep"], scenario["wind"]
-    if "sweep" not in scenario:
-        raise ScenarioError(f"{scenario.source}: missing section [sweep]")
-    amp = gust_amplitude(wv, s)
-    if amp is None:
-        raise ScenarioError(f"{scenario.source}: [wind]: a sweep needs gust_amplitude_m_s or "
-                            "gust_amplitude_nondim")
-    if wv["gust_frequency_rad_s"] is not None or wv["gust_frequency_nondim"] is not None:
-        raise ScenarioError(f"{scenario.source}: [wind]: in a sweep the gust frequencies come "
-                            "from [sweep]; remove gust_frequency_*")
-    steady, model = wind_from_scenario(scenario, s)
-    if sv["frequencies_rad_s"] is not None:
-        w = np.asarray(sv["frequencies_rad_s"])
-    else:
-        w = s.frequency_to_si(np.asarray(sv["frequencies_nondim"]))
-    count = sv["frequency_count"]
-    if reduced:
-        count = min(12, count or w.size)
-        if sv["frequency_count"] is None:
-            w = np.geomspace(w[0], w[-1], count) if w.size > 1 else w
-    if sv["frequency_count"] is not None:
-        w = np.linspace(w[0], w[-1], count)
-    opts = dict(scenario.integrator_options(dep))
-    unused = sorted(k for k in ("max_step_s", "resolve_modes", "steps_per_period",
-                                "length_floor_m") if opts.get(k) is not None)
-    if unused:
-        raise ScenarioError(f"{scenario.source}: a sweep takes its step from [sweep]; "
-                            f"remove {', '.join(unused)} from [integrator]/[events]")
-    return frequency_sweep(
-        tether, w, amplitude_m_s=amp, model=model, steady_wind=steady,
-        modes=sv["modes"], eigen_points=min(60, sv["eigen_points"]) if reduced
-        else sv["eigen_points"],
-        stability_added_mass=wv["stability_added_mass"], envelope_method=sv["envelope_method"],
-        inclination_limit_deg=wv["inclination_limit_deg"],
-        batched=sv["batched"] if batched is None else batched,
-        t_span_s=opts["t_span_s"], method=opts.get("method"), step_s=opts.get("step_s"),
-        rtol=opts["rtol"], atol=opts["atol"], keep_solution=keep_solution, callback=callback,
-    )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -50,7 +51,8 @@ def register(sub) -> None:
             "scenario's [output] section (netcdf, default results.nc; its csv and plots "
             "files too when set), and with --csv / --plot also the CSV of the time "
             "series and the figure of tip deflection and energies; always the tether's "
-            "shape, lateral deflection against height at five instants (NAME_shapes.png, "
+            "shape, lateral deflection against height at five instants or those of "
+            "--shape-times (NAME_shapes.png, "
             "NAME the NetCDF name's stem). With [model] kind = "
             "\"nonlinear\" it integrates the nonlinear elastic tether in wind instead, "
             "prints the final altitude, blow-by, winch angle and tension, and writes the "
@@ -73,12 +75,46 @@ def register(sub) -> None:
                    dest="overrides",
                    help="override a scenario value (TOML syntax, e.g. mesh.elements=10; a "
                         "bare word is a string; SECTION.KEY= removes the key); repeatable")
+    p.add_argument("--shape-times", type=parse_shape_times, default=None, metavar="T,T,..|N",
+                   dest="shape_times",
+                   help="instants of the tether-shape figure: times in seconds separated "
+                        "by commas (0,600,1200; the nearest output times), or a count N of "
+                        "equally spaced output times (default 5)")
     p.add_argument("--no-animation", action="store_true", dest="no_animation",
                    help="nonlinear model: do not write the animation of the tether shape "
                         "(NAME_animation.gif, a few seconds to draw)")
     add_quiet_option(p, "no progress bar and no summary on stdout")
     p.set_defaults(func=writes_files(run, uses=(*MODEL_SECTIONS, *RUN_SECTIONS, "output",
                                                 "wind")))
+
+
+def parse_shape_times(text: str) -> int | tuple[float, ...]:
+    """``--shape-times``: a whole number is a count of instants; times in seconds are
+    separated by commas (``0,600,1200``; one time: ``600,`` or ``600s``)."""
+    text = text.strip()
+    try:
+        if "," not in text and not text.endswith("s"):
+            count = int(text)
+            if count < 1:
+                raise ValueError
+            return count
+        times = tuple(float(v.strip().removesuffix("s")) for v in text.split(",")
+                      if v.strip())
+        if not times or not all(math.isfinite(v) for v in times):
+            raise ValueError
+        return times
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a count (5) or times in seconds separated by commas (0,600,1200), "
+            f"got {text!r}") from None
+
+
+def _shape_options(shape_times) -> dict:
+    """The shape figures' keywords for a ``--shape-times`` value (None: their default)."""
+    if shape_times is None:
+        return {}
+    return {"instants": shape_times} if isinstance(shape_times, int) \
+        else {"times_s": shape_times}
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -168,8 +204,9 @@ def model_outputs(scenario, outputs: Outputs) -> Outputs:
 
 
 def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
-                          description: str = "simulate"):
-    """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``."""
+                          description: str = "simulate", shape_times=None):
+    """Integrate ``scenario``, write ``outputs``; return ``(dataset, summary text)``.
+    ``shape_times``: a count of instants or times [s] for the shape figures."""
     from ..plots import (  # noqa: PLC0415 - imports matplotlib
         deflection_shapes_figure,
         figure_format,
@@ -195,7 +232,8 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         seen[real] = p
         check_target(p, claim=False)  # refuse before the run, not after it
     if scenario["model"]["kind"] == "nonlinear":
-        return _run_nonlinear(scenario, outputs, quiet=quiet, description=description)
+        return _run_nonlinear(scenario, outputs, quiet=quiet, description=description,
+                              shape_times=shape_times)
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
         runners = [sec.run_by for sec in sections()
@@ -216,27 +254,12 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         save_figure(plot_simulation(ds), outputs.plot)
     if outputs.shapes is not None:
         save_figure(deflection_shapes_figure(
-            ds, title=f"{Path(str(scenario.source)).stem}: tether shapes"), outputs.shapes)
+            ds, title=f"{Path(str(scenario.source)).stem}: tether shapes",
+            **_shape_options(shape_times)), outputs.shapes)
     if outputs.summary is not None:
         with atomic_path(outputs.summary) as tmp:
             tmp.write_text(text + "\n")
     return ds, text
-
-
-def nonlinear_options(scenario, model) -> dict:
-    """Keyword arguments of :func:`~tetherdyn.nlintegrate.simulate_nonlinear` from
-    ``[model]``, ``[integrator]`` (span, output times, step limits) and ``[events]``
-    (``length_floor_m``; the slope limit is the linear model's)."""
-    m, v = scenario["model"], scenario["integrator"]
-    lin = scenario.integrator_options(model.deployment)
-    opts = {"t_span_s": lin["t_span_s"], "t_eval_s": lin["t_eval_s"],
-            "rtol": m["rtol"], "atol": m["atol_m"], "rho_infinity": m["rho_infinity"],
-            "length_floor_m": lin["length_floor_m"]}
-    if v["step_s"] is not None:
-        opts["step_s"] = v["step_s"]
-    if v["max_step_s"] is not None:
-        opts["max_step_s"] = v["max_step_s"]
-    return opts
 
 
 def nonlinear_summary(ds, *, wall_time: float) -> str:
@@ -263,24 +286,26 @@ def nonlinear_summary(ds, *, wall_time: float) -> str:
     return "\n".join(lines)
 
 
-def _run_nonlinear(scenario, outputs: Outputs, *, quiet: bool, description: str):
+def _run_nonlinear(scenario, outputs: Outputs, *, quiet: bool, description: str,
+                   shape_times=None):
     """:func:`run_scenario_to_files` for ``[model] kind = "nonlinear"``."""
     from ..nlintegrate import simulate_nonlinear  # noqa: PLC0415
     from ..plots import save_figure, tether_shapes_figure  # noqa: PLC0415 - imports matplotlib
     from ..shapes3d import shapes_3d_figure, write_animation  # noqa: PLC0415 - matplotlib
     model = scenario.build_nonlinear()
-    opts = nonlinear_options(scenario, model)
+    opts = scenario.nonlinear_integrator_options(model)
     start = time.perf_counter()
     with progress_bar(description=description, quiet=quiet) as callback:
         sol = simulate_nonlinear(model, callback=callback, **opts)
     wall = time.perf_counter() - start
-    ds = sol.to_dataset()
+    ds = sol.to_dataset(scenario_text=scenario_text(scenario))
     ds.attrs.update(netcdf_attrs(scenario.as_attrs()))
     ds.attrs["wall_time_s"] = wall
     text = nonlinear_summary(ds, wall_time=wall)
     write_netcdf(ds, outputs.netcdf)
     title = f"{Path(scenario.source).stem}: nonlinear tether shapes"
-    save_figure(tether_shapes_figure(ds, title=title), outputs.plot)
+    save_figure(tether_shapes_figure(ds, title=title, **_shape_options(shape_times)),
+                outputs.plot)
     if outputs.shapes3d is not None:
         save_figure(shapes_3d_figure(ds, title=title + " in 3D"), outputs.shapes3d)
     if outputs.animation is not None:
@@ -300,7 +325,8 @@ def run(args: argparse.Namespace) -> int:
     outputs = scenario_outputs(scenario, output_folder(args.out, scenario_name(args.scenario)),
                                csv=args.csv, plot=args.plot)
     outputs = model_outputs(scenario, replace(outputs, animate=not args.no_animation))
-    ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet)
+    ds, text = run_scenario_to_files(scenario, outputs, quiet=args.quiet,
+                                     shape_times=args.shape_times)
     if not args.quiet:
         print(text)
         for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.shapes, outputs.shapes3d,

@@ -13,7 +13,7 @@ from ..charts import run_with_critical_times, stability_analysis
 from ..errors import InputError
 from ..progress import progress_bar
 from ..results import atomic_path, write_netcdf
-from ..scenario import load_scenario
+from ..scenario import deployment_limits_from_scenario, load_scenario
 from ._common import (
     MODEL_SECTIONS,
     OUTPUT_RULE,
@@ -26,6 +26,7 @@ from ._common import (
     output_folder,
     print_written,
     scenario_name,
+    scenario_text,
     writes_files,
 )
 
@@ -113,18 +114,6 @@ def growth_line(hist) -> str:
             f"(L = {hist.length_m[i]:.6g} m); e-folding time {1 / g[i]:.4g} s")
 
 
-def nonlinear_limits(sc, *, mesh: int | None = None):
-    """:func:`~tetherdyn.nlstability.deployment_limits` of a scenario with ``[model]
-    kind = "nonlinear"``: ``[stability] modes`` tracked modes, ``[model]
-    limit_samples`` instants, the ``[tether]`` working load; ``mesh`` elements."""
-    from ..nlstability import deployment_limits  # noqa: PLC0415
-    if mesh is not None:
-        sc = sc.updated({"mesh": {"elements": int(mesh)}})
-    model = sc.build_nonlinear()
-    return model, deployment_limits(model, k=sc["stability"]["modes"],
-                                    samples=sc["model"]["limit_samples"])
-
-
 def run_nonlinear(sc, args: argparse.Namespace, stem: str, out) -> int:
     """The deployment limits of the deflected state: the first met, then the dataset."""
     if args.simulate or sc["stability"]["simulate"]:
@@ -137,9 +126,9 @@ def run_nonlinear(sc, args: argparse.Namespace, stem: str, out) -> int:
                          "scenario)")
     start = time.perf_counter()
     with progress_bar(description="deployment limits", quiet=args.quiet):
-        model, verdict = nonlinear_limits(sc, mesh=args.mesh)
+        model, verdict = deployment_limits_from_scenario(sc, mesh=args.mesh)
     wall = time.perf_counter() - start
-    ds = verdict.to_dataset()
+    ds = verdict.to_dataset(scenario_text=scenario_text(sc))
     ds.attrs.update(wall_time_s=wall, scenario=str(args.scenario))
     nc = write_netcdf(ds, out / f"{stem}_limits.nc")
     if not args.quiet:
@@ -170,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(description="eigenvalues", quiet=args.quiet) as cb:
         hist, crit, cont = stability_analysis(sc, mesh=args.mesh, callback=cb)
     wall = time.perf_counter() - start
-    ds = hist.to_dataset()
+    ds = hist.to_dataset(scenario_text=scenario_text(sc))
     ds.attrs.update(critical_time_s=crit.time_s, critical_length_m=crit.length_m,
                     critical_kind=crit.kind, continuum_critical_time_s=cont.time_s,
                     continuum_critical_length_m=cont.length_m, wall_time_s=wall,

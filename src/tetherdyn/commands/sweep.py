@@ -11,8 +11,7 @@ import numpy as np
 
 from ..progress import progress_bar
 from ..results import write_netcdf
-from ..scenario import load_scenario
-from ..sweep import sweep_from_scenario
+from ..scenario import load_scenario, sweep_from_scenario
 from ._common import (
     MODEL_SECTIONS,
     OUTPUT_RULE,
@@ -25,6 +24,7 @@ from ._common import (
     output_folder,
     print_written,
     scenario_name,
+    scenario_text,
     writes_files,
 )
 
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     png = save_figure(sweep_figure(res, highlight=sc["sweep"]["highlight_nondim"],
                                    title=name), png_path)
     gc.collect()
-    ds = res.to_dataset()
+    ds = res.to_dataset(scenario_text=scenario_text(args.scenario))
     ds.attrs["wall_time_s"] = wall
     nc = write_netcdf(ds, nc_path)
     if not args.quiet:

@@ -32,8 +32,8 @@ from ..scenario import (
     comparison_from_scenario,
     forced_response,
     load_scenario,
+    sweep_from_scenario,
 )
-from ..sweep import sweep_from_scenario
 
 __all__ = [
     "shared_runs",
