@@ -156,6 +156,14 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+def _scenario_text(sc: Scenario) -> str:
+    """The scenario file's text, or its sections when it was not read from a file."""
+    try:
+        return Path(sc.source).read_text(encoding="utf-8")
+    except OSError:
+        return "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+
+
 def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
                  progress: bool = False) -> Report:
     """Analyse ``scenario`` (a path or :class:`~tetherdyn.scenario.Scenario`).
@@ -322,10 +330,7 @@ def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,
         if head in ("action", "caution") and rest:
             actions.append(("Caution: " if head == "caution" else "")
                            + rest[0].upper() + rest[1:])
-    try:
-        text = Path(sc.source).read_text(encoding="utf-8")
-    except OSError:
-        text = "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    text = _scenario_text(sc)
     from . import __version__  # noqa: PLC0415 - the package imports this module lazily
 
     return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),
@@ -448,10 +453,7 @@ def build_nonlinear_report(sc: Scenario, *, progress: bool = False) -> Report:
         ("largest tension", eng(float(np.max(max_t)), "N"), ""),
         ("integration", f"{sol.message} ({sol.nsteps} steps)", ""),
     ]
-    try:
-        text = Path(sc.source).read_text(encoding="utf-8")
-    except OSError:
-        text = "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    text = _scenario_text(sc)
     from . import __version__  # noqa: PLC0415 - the package imports this module lazily
 
     return Report(title=f"tetherdyn report: {Path(sc.source).name}", source=str(sc.source),

@@ -87,11 +87,19 @@ def register(sub) -> None:
 
 
 def check_chart_values(system, vals: dict) -> None:
-    """Refuse buoyancies beyond any aerostat (:data:`tetherdyn.limits.SYSTEM_RANGES`) or
-    not above the aerostat's weight, and rates beyond the tether's transverse wave speed
+    """Refuse counts below one, rates not in ``0 < min <= max``, buoyancies beyond any
+    aerostat (:data:`tetherdyn.limits.SYSTEM_RANGES`) or not above the aerostat's
+    weight, and rates beyond the tether's transverse wave speed
     ``c = sqrt(F / rhoA)`` at the largest buoyancy's net lift ``F``: faster, ``rhoA v^2
     > F`` and the ascent diverges at any length (nothing left to chart)."""
     from ..limits import SYSTEM_RANGES  # noqa: PLC0415 - on demand
+
+    check_positive("--rates", vals["rates"])
+    check_positive("--elements", vals["elements"])
+    vmin, vmax = vals["rate_min"], vals["rate_max"]
+    if not 0 < vmin <= vmax:
+        raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s "
+                         "(rates are pay-out rates: positive)")
 
     def name(key: str) -> str:  # the option, or where the value came from
         where = vals.get("where", {}).get(key, "--" + key.replace("_", "-"))
@@ -187,11 +195,6 @@ def run(args: argparse.Namespace) -> int:
     vals, more = chart_inputs(args, sc)
     lines += more
     b, vmin, vmax = vals["buoyancy"], vals["rate_min"], vals["rate_max"]
-    check_positive("--rates", vals["rates"])
-    check_positive("--elements", vals["elements"])
-    if not 0 < vmin <= vmax:
-        raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s "
-                         "(rates are pay-out rates: positive)")
     check_chart_values(system, vals)
     out = output_folder(args.out, scenario_name(args.scenario) if sc is not None else "chart")
     targets = [out / "chart.csv", out / "chart.nc", out / "chart.png"]
@@ -230,11 +233,6 @@ def run_nonlinear(args: argparse.Namespace, sc) -> int:
     vals, more = chart_inputs(args, sc, NONLINEAR_DEFAULTS)
     lines = [x for x in lines if not x.startswith(("wind:", "lift:"))] + more
     b, vmin, vmax = vals["buoyancy"], vals["rate_min"], vals["rate_max"]
-    check_positive("--rates", vals["rates"])
-    check_positive("--elements", vals["elements"])
-    if not 0 < vmin <= vmax:
-        raise InputError(f"need 0 < --rate-min <= --rate-max, got {vmin:g} and {vmax:g} m/s "
-                         "(rates are pay-out rates: positive)")
     check_chart_values(system, vals)
     if args.wind_speed is not None:
         speeds, where = parse_quantities(args.wind_speed, "m/s", "--wind-speed"), "--wind-speed"

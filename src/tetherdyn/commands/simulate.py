@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 import tomllib
@@ -16,9 +15,7 @@ import numpy as np
 from ..errors import InputError, ScenarioError
 from ..progress import progress_bar
 from ..results import (
-    OutputError,
     atomic_path,
-    check_target,
     netcdf_attrs,
     summary,
     to_dataset,
@@ -33,6 +30,7 @@ from ._common import (
     add_output_option,
     add_quiet_option,
     add_scenario_argument,
+    check_outputs,
     output_folder,
     scenario_name,
     scenario_text,
@@ -219,18 +217,9 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     outputs = model_outputs(scenario, outputs)
     if outputs.plot is not None:
         figure_format(outputs.plot)  # refuse an unknown image format before the run
-    seen: dict[str, Path] = {}
-    for p in (outputs.netcdf, outputs.csv, outputs.plot, outputs.summary, outputs.shapes3d,
-              outputs.animation, outputs.shapes):
-        if p is None:
-            continue
-        real = os.path.realpath(p)
-        if real in seen:
-            raise OutputError(f"cannot write {p}: two outputs of this run would both be "
-                              f"written to it ({seen[real]} and {p}); give them different "
-                              "names")
-        seen[real] = p
-        check_target(p, claim=False)  # refuse before the run, not after it
+    # refuse before the run, not after it: existing files, one path twice, inputs
+    check_outputs(outputs.netcdf, outputs.csv, outputs.plot, outputs.summary,
+                  outputs.shapes3d, outputs.animation, outputs.shapes)
     if scenario["model"]["kind"] == "nonlinear":
         return _run_nonlinear(scenario, outputs, quiet=quiet, description=description,
                               shape_times=shape_times)
