@@ -135,3 +135,17 @@ def test_gust_is_refused_by_the_nonlinear_model():
 
 def test_packaged_file_is_where_expected():
     assert Path(find_scenario(NAME)).name == f"{NAME}.toml"
+
+
+def test_ground_contact_from_the_scenario():
+    """[model] ground_stiffness_n_m2 / ground_damping_n_s_m2 reach the model (the
+    contact itself is verified in test_nonlinear); bad values are one line."""
+    sc = load_scenario(NAME).updated({"model": {"ground_stiffness_n_m2": 4e3,
+                                                "ground_damping_n_s_m2": 245.0}})
+    model = sc.build_nonlinear()
+    assert (model.ground_stiffness_n_m2, model.ground_damping_n_s_m2) == (4e3, 245.0)
+    assert load_scenario(NAME).build_nonlinear().ground_stiffness_n_m2 == 0.0
+    for bad, match in (({"ground_stiffness_n_m2": -1.0}, "finite and non-negative"),
+                       ({"ground_damping_n_s_m2": 10.0}, "needs model.ground_stiffness")):
+        with pytest.raises(ScenarioError, match=match):
+            load_scenario(NAME).updated({"model": bad})

@@ -677,7 +677,8 @@ class Scenario:
     def build_nonlinear(self):
         """The :class:`~tetherdyn.nonlinear.NonlinearTether` the scenario describes: the
         statics problem (:meth:`build_statics`), the deployment, the ``[mesh]`` (its
-        mass lumping, :attr:`lumped_mass`) and ``[model] internal_damping_n_s``.
+        mass lumping, :attr:`lumped_mass`), ``[model] internal_damping_n_s`` and the
+        ground contact (``ground_stiffness_n_m2``, ``ground_damping_n_s_m2``).
 
         The wind is ``[wind]``'s steady profile; a gust is refused (the statics wind
         has none).
@@ -696,8 +697,11 @@ class Scenario:
         dep = self.build_deployment(system)
         disc = self.build_discretization()
         try:
+            m = self["model"]
             return NonlinearTether(problem, dep, disc, lumped_mass=self.lumped_mass,
-                                   internal_damping_n_s=self["model"]["internal_damping_n_s"])
+                                   internal_damping_n_s=m["internal_damping_n_s"],
+                                   ground_stiffness_n_m2=m["ground_stiffness_n_m2"],
+                                   ground_damping_n_s_m2=m["ground_damping_n_s_m2"])
         except InputError as exc:
             raise ScenarioError(f"{self.source}: {exc}") from None
 
@@ -2017,6 +2021,14 @@ MODEL = register_section(Section(
         Field("internal_damping_n_s", "float", "N s", 0.0,
               "Kelvin-Voigt coefficient c_KV of the tension T = EA eps + c_KV Deps/Dt.",
               kinds=_NL),
+        Field("ground_stiffness_n_m2", "float", "N/m^2", 0.0,
+              "Penalty ground contact: upward force per metre of tether per metre below "
+              "z = 0 (0: off, the run stops at touchdown; e.g. 4e3 sinks 3.75 kg/m by "
+              "about 1 cm). The ground only pushes and is frictionless.",
+              kinds=_NL),
+        Field("ground_damping_n_s_m2", "float", "N s/m^2", 0.0,
+              "Damping of the ground contact per metre of tether (e.g. 2 sqrt(k rhoA), "
+              "critical).", kinds=_NL),
         Field("rtol", "float", "1", 1e-4,
               "Relative local error tolerance of the nonlinear integrator (instead of "
               "[integrator] rtol).", kinds=_NL, positive=True),
@@ -2039,6 +2051,13 @@ def _check_model(v: dict) -> None:
     if v["internal_damping_n_s"] < 0:
         raise ScenarioError("model.internal_damping_n_s must be non-negative, got "
                             f"{v['internal_damping_n_s']:g} N s")
+    for key, unit in (("ground_stiffness_n_m2", "N/m^2"), ("ground_damping_n_s_m2", "N s/m^2")):
+        if not 0.0 <= v[key] < math.inf:
+            raise ScenarioError(f"model.{key} must be finite and non-negative, got "
+                                f"{v[key]:g} {unit}")
+    if v["ground_damping_n_s_m2"] > 0 and v["ground_stiffness_n_m2"] == 0:
+        raise ScenarioError("model.ground_damping_n_s_m2 needs model.ground_stiffness_n_m2 "
+                            "> 0 (the contact is off without it)")
     if v["limit_samples"] < 2:
         raise ScenarioError("model.limit_samples must be at least 2")
 
