@@ -36,6 +36,8 @@ __all__ = [
     "uniform_mesh",
     "graded_mesh",
     "assemble",
+    "GAUSS_POINTS",
+    "GAUSS_WEIGHTS",
     "Discretization",
     "discretize",
     "Matrices",
@@ -113,6 +115,11 @@ def graded_mesh(elements: int, ratio: float) -> Mesh:
 
 # ------------------------------------------------------------------------ assembler
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(3)  # exact to degree 5
+GAUSS_POINTS = 0.5 * (_GAUSS_X + 1.0)
+"""The 3-point Gauss-Legendre points on the element's unit interval ``s in [0, 1]``
+(exact to polynomial degree 5), shared by the assembler and the nonlinear models."""
+GAUSS_WEIGHTS = 0.5 * _GAUSS_W
+"""Their weights on ``[0, 1]`` (summing to 1)."""
 
 
 def assemble(form: Form, mesh: Mesh) -> np.ndarray:
@@ -124,8 +131,7 @@ def assemble(form: Form, mesh: Mesh) -> np.ndarray:
     ``(2, 2, ne, nq)``. Returns the banded ``(3, n)`` matrix on the free nodes.
     """
     z0, h = mesh.nodes[:-1], mesh.h
-    s = 0.5 * (_GAUSS_X + 1.0)                          # (nq,) in [0, 1]
-    w = 0.5 * _GAUSS_W                                  # weights on [0, 1]
+    s, w = GAUSS_POINTS, GAUSS_WEIGHTS                  # (nq,) on [0, 1]
     z = z0[:, None] + h[:, None] * s[None, :]           # (ne, nq)
     N = np.stack([1.0 - s, s])[:, None, :] * np.ones_like(z)[None]        # (2, ne, nq)
     dN = np.stack([-np.ones_like(s), np.ones_like(s)])[:, None, :] / h[None, :, None]

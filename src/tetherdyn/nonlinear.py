@@ -60,7 +60,7 @@ import numpy as np
 from scipy.linalg import lapack, solve_banded
 
 from . import fem
-from .aerodynamics import ConstantDrag, sphere_drag, tether_drag
+from .aerodynamics import ConstantDrag, sphere_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
@@ -69,7 +69,10 @@ from .statics import (
     Equilibrium,
     StaticsProblem,
     blocks_to_banded,
+    element_drag_loads,
+    element_geometry,
     fem_matvec,
+    internal_force,
     payout_state,
 )
 
@@ -79,9 +82,7 @@ __all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "banded_lu_facto
 KL = KU = 5
 """Lower and upper bandwidths of the interleaved block-tridiagonal Jacobian."""
 
-_GX, _GWT = np.polynomial.legendre.leggauss(3)
-_GS = 0.5 * (_GX + 1.0)
-_GW = 0.5 * _GWT
+_GS, _GW = fem.GAUSS_POINTS, fem.GAUSS_WEIGHTS   # 3-point Gauss on [0, 1]
 _EYE = np.eye(3)
 _EZ = np.array([0.0, 0.0, 1.0])
 _BX, _BW = np.polynomial.legendre.leggauss(8)
@@ -346,29 +347,9 @@ class NonlinearTether:
     # -------------------------------------------------------------- tether drag
     def _drag(self, t, ra, rb, va, vb, L, Ld):
         """Consistent nodal drag loads (fa, fb) of elements (..., ne, 3)."""
-        tl = self.problem.tether
-        nodes = self.mesh.nodes
-        h = self.mesh.h
-        ell = L * h
-        d = rb - ra
-        dist = np.linalg.norm(d, axis=-1)
-        tt = d / dist[..., None]
-        stretch = dist / ell
-        sv = _GS[:, None, None]
-        rq = (1.0 - sv) * ra[..., None, :, :] + sv * rb[..., None, :, :]
-        vq = (1.0 - sv) * va[..., None, :, :] + sv * vb[..., None, :, :]
-        zeta_q = nodes[:-1] + _GS[:, None] * h                         # (nq, ne)
-        cq = (1.0 - zeta_q) * Ld / L
-        Vq = vq + (cq / h)[..., None] * d[..., None, :, :]
-        zq = rq[..., 2]
-        u = self.wind(zq, t) - Vq
-        rho = self.problem.atmosphere.density(zq)
-        f = tether_drag(rho, u, tt[..., None, :, :], stretch[..., None, :], tl.diameter_m,
-                        tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
-        wq = _GW[:, None, None]
-        fa = ell[:, None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
-        fb = ell[:, None] * np.sum(wq * sv * f, axis=-3)
-        return fa, fb
+        return element_drag_loads(self.problem.tether, ra, rb, va, vb, self.mesh.nodes[:-1],
+                                  self.mesh.h, L, Ld, lambda z: self.wind(z, t),
+                                  self.problem.atmosphere.density)
 
     @property
     def _has_drag(self) -> bool:
@@ -434,28 +415,13 @@ class NonlinearTether:
         :func:`tetherdyn.nlkernels.tether_forces` (``F`` internal force minus drag loads
         at the nodes ``0..n``; ``Kq``, ``Kv`` (3, n + 1, 3, 3) or None without ``jac``)."""
         ell = L * self.mesh.h
-        ea = self._ea
-        d = r[1:] - r[:-1]
-        dist = np.linalg.norm(d, axis=1)
-        tt = d / dist[:, None]
-        stretch = dist / ell
-        taut = stretch > 1.0
-        T = ea * (stretch - 1.0)
-        if not bilateral:
-            T = np.where(taut, T, 0.0)
-        Tt = T[:, None] * tt
-        F = np.zeros_like(r)
-        F[:-1] -= Tt
-        F[1:] += Tt
-        K = None
-        if jac:
-            tt2 = tt[:, :, None] * tt[:, None, :]
-            K = (ea / ell)[:, None, None] * tt2 + (T / dist)[:, None, None] * (_EYE - tt2)
-            # a slack element's exact derivative is 0; Newton's matrix keeps the taut
-            # axial stiffness (a zero block would make the next step huge)
+        F, K, T = internal_force(self.mesh.nodes, r, L, self._ea, bilateral=bilateral,
+                                 slack_stiffness=True, jacobian=jac)
         cKV = self.internal_damping_n_s
         Cv = None
         if cKV > 0.0:
+            _, _, dist, tt, stretch = element_geometry(self.mesh.nodes, r, L)
+            taut = stretch > 1.0
             dv = rv[1:] - rv[:-1]
             rate = np.sum(tt * dv, axis=1) / ell - stretch * Ld / L
             Td = np.where(taut, cKV * rate, 0.0)

@@ -76,6 +76,7 @@ __all__ = [
     "Equilibrium",
     "element_geometry",
     "internal_force",
+    "element_drag_loads",
     "blocks_to_banded",
     "solve_equilibrium",
     "solve_continuum",
@@ -88,9 +89,7 @@ __all__ = [
 INEXTENSIBLE_STIFFNESS_FACTOR = 1e7
 """Penalty ``EA`` of an inextensible tether in the finite elements, per newton of load."""
 
-_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(3)
-_GS = 0.5 * (_GAUSS_X + 1.0)          # points on [0, 1]
-_GW = 0.5 * _GAUSS_W                  # weights on [0, 1]
+_GS, _GW = fem.GAUSS_POINTS, fem.GAUSS_WEIGHTS   # 3-point Gauss on [0, 1]
 _EZ = np.array([0.0, 0.0, 1.0])
 _KL = _KU = 5
 
@@ -163,7 +162,8 @@ def element_geometry(nodes: np.ndarray, r: np.ndarray, length_m: float):
 
 
 def internal_force(nodes: np.ndarray, r: np.ndarray, length_m: float,
-                   axial_stiffness_n: float):
+                   axial_stiffness_n: float, *, bilateral: bool = False,
+                   slack_stiffness: bool = False, jacobian: bool = True):
     """Nodal internal force ``F_int_a = int N_a' T t dzeta`` and its element blocks.
 
     ``nodes``: mesh ``zeta`` (n+1,); ``r``: positions (n+1, 3) [m], node 0 included.
@@ -172,19 +172,63 @@ def internal_force(nodes: np.ndarray, r: np.ndarray, length_m: float,
     ``(EA/ell) t t^T + (T/|d|)(I - t t^T)`` when taut and 0 when slack: the Jacobian has
     ``K_{e-1} + K_e`` on the diagonal block of node ``e`` and ``-K_e`` coupling ``e`` and
     ``e+1``. Also returned: the element tensions ``T`` [N].
+
+    ``bilateral``: elements carry compression too (``T = EA eps`` for any sign; ``K`` the
+    exact derivative everywhere). ``slack_stiffness``: a slack element keeps the taut
+    formula's ``K`` (with ``T = 0``: the axial stiffness ``(EA/ell) t t^T``) instead of
+    its exact derivative 0, for Newton's matrix (a zero block makes the next step huge).
+    ``jacobian=False``: ``K`` is None.
     """
     ell, d, dist, t, stretch = element_geometry(nodes, r, length_m)
     taut = stretch > 1.0
-    T = np.where(taut, axial_stiffness_n * (stretch - 1.0), 0.0)
+    T = axial_stiffness_n * (stretch - 1.0)
+    if not bilateral:
+        T = np.where(taut, T, 0.0)
     Tt = T[:, None] * t
     F = np.zeros_like(r)
     F[:-1] -= Tt
     F[1:] += Tt
+    if not jacobian:
+        return F, None, T
     tt = t[:, :, None] * t[:, None, :]
     K = ((axial_stiffness_n / ell)[:, None, None] * tt
          + (T / dist)[:, None, None] * (np.eye(3) - tt))
-    K = np.where(taut[:, None, None], K, 0.0)
+    if not (bilateral or slack_stiffness):
+        K = np.where(taut[:, None, None], K, 0.0)
     return F, K, T
+
+
+def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m: float,
+                       rate_m_s: float, wind, density):
+    """Consistent nodal drag loads ``(fa, fb)`` [N] (..., ne, 3) of linear elements.
+
+    Element ``e`` joins ``ra[..., e, :]`` and ``rb[..., e, :]`` [m], which move with the
+    frame velocities ``va``, ``vb`` [m/s] (``r_t`` at fixed ``zeta``); it spans
+    ``zeta_a + [0, h]`` (ne,) of a tether of unstretched length ``length_m`` [m] paid out
+    at ``rate_m_s`` [m/s]. Drag (:func:`~tetherdyn.aerodynamics.tether_drag`)
+    at 3 Gauss points on the wind relative to the MATERIAL velocity ``V = r_t + c
+    r_zeta``, ``c = (1 - zeta) Ldot / L``; ``wind(z)`` [m/s] (..., 3) and ``density(z)``
+    [kg/m^3] of the altitudes ``z`` [m] of the points. Loads ``ell int (1 - s) f ds``
+    and ``ell int s f ds``, ``ell = L h``.
+    """
+    ell = length_m * h
+    d = rb - ra
+    dist = np.linalg.norm(d, axis=-1)
+    t = d / dist[..., None]
+    stretch = dist / ell
+    sv = _GS[:, None, None]            # (nq, 1, 1): vectors (..., nq, ne, 3)
+    rq = (1.0 - sv) * ra[..., None, :, :] + sv * rb[..., None, :, :]
+    vq = (1.0 - sv) * va[..., None, :, :] + sv * vb[..., None, :, :]
+    cq = (1.0 - (zeta_a + _GS[:, None] * h)) * rate_m_s / length_m     # (nq, ne)
+    zq = rq[..., 2]
+    u = wind(zq) - (vq + (cq / h)[..., None] * d[..., None, :, :])
+    f = tether_drag(density(zq), u, t[..., None, :, :], stretch[..., None, :],
+                    line.diameter_m, line.normal_drag_coefficient,
+                    line.tangential_drag_coefficient)
+    wq = _GW[:, None, None]
+    fa = ell[:, None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
+    fb = ell[:, None] * np.sum(wq * sv * f, axis=-3)
+    return fa, fb
 
 
 @dataclass(frozen=True)
@@ -241,28 +285,12 @@ def _tether_element_loads(problem: StaticsProblem, ra, rb, ell, zeta_a, h, lengt
     tl = problem.tether
     if not tl.has_drag or (problem.wind is None and payout is None):
         return fa, fb
-    d = rb - ra
-    dist = np.linalg.norm(d, axis=-1)
-    t = d / dist[..., None]
-    stretch = dist / ell
-    sq = _GS[:, None]                  # (nq, 1): scalars (..., nq, ne)
-    sv = _GS[:, None, None]            # (nq, 1, 1): vectors (..., nq, ne, 3)
-    rq = (1.0 - sv) * ra[..., None, :, :] + sv * rb[..., None, :, :]
-    zq = rq[..., 2]
-    u = problem.wind_velocity(zq, scale)
-    if payout is not None and payout.rate != 0.0:
-        fam_q = (1.0 - sv) * fam_a + sv * fam_b
-        zeta_q = zeta_a + sq * h
-        vel = payout.rate * (fam_q + ((1.0 - zeta_q) / (length_m * h))[..., None]
-                             * d[..., None, :, :])
-        u = u - vel
-    rho = problem.atmosphere.density(zq)
-    f = tether_drag(rho, u, t[..., None, :, :], stretch[..., None, :], tl.diameter_m,
-                    tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
-    wq = _GW[:, None, None]
-    fa = fa + ell[:, None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
-    fb = fb + ell[:, None] * np.sum(wq * sv * f, axis=-3)
-    return fa, fb
+    rate = 0.0 if payout is None else payout.rate
+    # frame velocity r_t = Ldot R_L of the family
+    da, db = element_drag_loads(tl, ra, rb, rate * fam_a, rate * fam_b, zeta_a, h,
+                                length_m, rate, lambda z: problem.wind_velocity(z, scale),
+                                problem.atmosphere.density)
+    return fa + da, fb + db
 
 
 def _aerostat_load(problem: StaticsProblem, r_top, scale, payout, fam_top):
