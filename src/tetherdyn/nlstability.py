@@ -28,11 +28,13 @@ just left of zero, ``nu = 1 / (lam - sigma)``, on the linearised pencil
 densely from ``Q(sigma)^-1`` and all its eigenvalues are computed (``scipy.linalg.eig``);
 above, ARPACK (``scipy.sparse.linalg.eigs``) with one banded LU of
 ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gbtrf``, ``kl = ku = 5``) and a
-``gbtrs`` per Arnoldi step, as :mod:`tetherdyn.qep` does for the tridiagonal case. The
+``gbtrs`` per Arnoldi step: :func:`tetherdyn.qep.shift_invert_eigenpairs`, given the
+block-banded factorisation and product. The
 inverted form keeps the lowest modes accurate to round-off relative to *their own*
 size even when the axial modes are ``sqrt(EA / T)`` times faster (a plain companion
 matrix would not). Modes are represented with ``Im lam >= 0``, sorted by modulus
-(:func:`tetherdyn.qep.mode_representatives`); classification as
+(:func:`tetherdyn.qep.mode_representatives`), with the error estimate of
+:func:`tetherdyn.qep.residual_error`; classification as
 :func:`tetherdyn.stability.classify` with ``RTOL``.
 
 Divergence is also tracked by ``g = `` the smallest real eigenvalue of ``K_tan``
@@ -73,15 +75,21 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import solve_banded
 from scipy.optimize import brentq
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
+from scipy.sparse.linalg import LinearOperator, eigs
 
 from .errors import InputError
 from .fem import Matrices
 from .nonlinear import KL, KU, NonlinearTether, banded_to_dense
 from .nonlinear import banded_lu_factor as _gbtrf
 from .nonlinear import banded_lu_solve as _gbtrs
-from .qep import RTOL, mode_representatives
-from .stability import DIVERGENCE, FLUTTER, STABLE, classify
+from .qep import (
+    RTOL,
+    check_method,
+    mode_representatives,
+    residual_error,
+    shift_invert_eigenpairs,
+)
+from .stability import DIVERGENCE, FLUTTER, STABLE, classify, first_crossing
 from .threads import single_blas
 
 __all__ = [
@@ -94,7 +102,6 @@ __all__ = [
     "NonlinearEigenHistory",
     "band_matvec",
     "block_qep_eigenpairs",
-    "block_residual_error",
     "stiffness_min_real_eig",
     "base_state",
     "frozen_stability",
@@ -162,28 +169,10 @@ def _dense_shift_invert(M, G, K, sigma: float):
     return lam, Z[:N]
 
 
-def _arpack_shift_invert(M, G, K, nev: int, sigma: float, tol: float = 1e-13):
-    """``nev`` eigenpairs nearest ``sigma``: ARPACK on ``(A - sigma B)^-1 B``."""
-    N = M.shape[1]
-    fac = _gbtrf(sigma * sigma * M + sigma * G + K)
-    GsM = G + sigma * M
-
-    def op(u):
-        u = np.asarray(u).reshape(-1)
-        u1, u2 = u[:N], u[N:]
-        x1 = _gbtrs(fac, -(band_matvec(M, u2) + band_matvec(GsM, u1)))
-        return np.concatenate([x1, u1 + sigma * x1])
-
-    L = LinearOperator((2 * N, 2 * N), matvec=op, dtype=float)
-    ncv = min(2 * N, max(2 * nev + 1, 24))
-    v0 = np.random.default_rng(0).standard_normal(2 * N)
-    try:
-        nu, Z = eigs(L, k=nev, which="LM", v0=v0, ncv=ncv, tol=tol, maxiter=20 * N + 1000)
-    except ArpackNoConvergence as exc:  # pragma: no cover - keep what converged
-        nu, Z = exc.eigenvalues, exc.eigenvectors
-        if nu.size < 2:
-            raise
-    return sigma + 1.0 / nu, Z[:N]
+def _banded_lu(Q: np.ndarray):
+    """``b -> Q^-1 b`` from one banded LU (``gbtrf``) of the block-banded ``Q``."""
+    fac = _gbtrf(Q)
+    return lambda b: _gbtrs(fac, b)
 
 
 def block_qep_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 6, *,
@@ -201,8 +190,7 @@ def block_qep_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 6
     N = M.shape[1]
     if not isinstance(k, int | np.integer) or not 1 <= k <= N:
         raise InputError(f"k must be an integer in 1..{N}, got {k!r}")
-    if method not in ("auto", "dense", "sparse"):
-        raise InputError(f"unknown eigen-solver method {method!r}")
+    method = check_method(method)
     m = min(k + extra, N)
     if method == "auto":
         method = "dense" if N <= DENSE_MAX_UNKNOWNS else "sparse"
@@ -216,7 +204,8 @@ def block_qep_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 6
             if method == "dense":
                 lam, X = _dense_shift_invert(M, G, K, sigma)
             else:
-                lam, X = _arpack_shift_invert(M, G, K, nev, sigma)
+                lam, X = shift_invert_eigenpairs(M, G, K, nev, sigma, factor=_banded_lu,
+                                                 matvec=band_matvec)
         except np.linalg.LinAlgError:
             sigma *= 1.37
             continue
@@ -225,16 +214,6 @@ def block_qep_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray, k: int = 6
             return lam[:m], X[:, :m]
         nev = min(2 * N - 2, 2 * nev)
     raise np.linalg.LinAlgError("block QEP: no usable shift")  # pragma: no cover
-
-
-def block_residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """``||Q(lam) x|| / |x^H Q'(lam) x|`` per eigenpair (banded block matrices)."""
-    Mx, Gx, Kx = band_matvec(M, X), band_matvec(G, X), band_matvec(K, X)
-    r = lam**2 * Mx + lam * Gx + Kx
-    dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.linalg.norm(r, axis=0) / dq
-    return np.where(np.isfinite(e), e, np.inf)
 
 
 def stiffness_min_real_eig(K: np.ndarray, nev: int = 8) -> float:
@@ -462,7 +441,7 @@ class FrozenStability:
 def _stability_of(state: BaseState, k: int, method: str, rtol: float) -> FrozenStability:
     M, G, K = state.matrices
     lam, X = block_qep_eigenpairs(M, G, K, k, method=method)
-    err = block_residual_error(M, G, K, lam, X)
+    err = residual_error(M, G, K, lam, X, matvec=band_matvec)
     g = stiffness_min_real_eig(K)
     kind = classify(lam[:k], rtol=rtol)
     if g <= 0.0 and kind == STABLE:
@@ -774,7 +753,7 @@ def deployment_limits(model: NonlinearTether, *, k: int = 6, samples: int = 48,
         hits[name] = first_root(fun, name)
 
     if eigen:
-        hits["eigenvalue"] = _eigen_hit(cache, good, xt, eps4, L_of)
+        hits["eigenvalue"] = _eigen_hit(cache, good, xt, L_of)
 
     ordered = {n: hits[n] for n in LIMITS if n in hits}
     met = [h for h in ordered.values() if h.met]
@@ -806,8 +785,9 @@ def deployment_limits(model: NonlinearTether, *, k: int = 6, samples: int = 48,
                              s.altitude_m, s.blow_by_m, ordered, msg, attrs)
 
 
-def _eigen_hit(cache: _States, good: np.ndarray, xt: float, eps4: float, L_of) -> LimitHit:
-    """First eigenvalue crossing (as :func:`tetherdyn.stability.critical_time`)."""
+def _eigen_hit(cache: _States, good: np.ndarray, xt: float, L_of) -> LimitHit:
+    """First eigenvalue crossing (:func:`tetherdyn.stability.first_crossing`, as
+    :func:`tetherdyn.stability.critical_time`)."""
     def f(t):
         s = cache.state(float(t))
         return 1.0 if s is None else cache.stability(float(t)).margin
@@ -823,20 +803,10 @@ def _eigen_hit(cache: _States, good: np.ndarray, xt: float, eps4: float, L_of) -
     if g(t0) <= 0 or f(t0) > 0:
         return LimitHit("eigenvalue", t0, L_of(t0), kind_at(t0) if f(t0) > 0 else DIVERGENCE,
                         True)
-    for a, b in zip(good[:-1], good[1:], strict=True):
-        fb, gb = f(b), g(b)
-        if fb <= 0 and gb > 0:
-            continue
-        roots = []
-        if gb <= 0:
-            roots.append((brentq(g, a, b, xtol=xt, rtol=eps4), DIVERGENCE))
-        if fb > 0:
-            r = brentq(f, a, b, xtol=xt, rtol=eps4)
-            tc = min(b, r + 1e-6 * (b - r) + 1e-12 * abs(r))
-            kind = kind_at(tc)
-            roots.append((r, kind if kind != STABLE else kind_at(b)))
-        r, kind = min(roots)
-        if kind == STABLE:  # pragma: no cover - margin crossing without a growing mode
-            kind = FLUTTER
-        return LimitHit("eigenvalue", float(r), L_of(r), kind)
-    return LimitHit("eigenvalue", math.nan, math.nan, "eigenvalue")
+    hit = first_crossing(good, f, g, kind_at, xt)
+    if hit is None:
+        return LimitHit("eigenvalue", math.nan, math.nan, "eigenvalue")
+    r, kind = hit
+    if kind == STABLE:  # pragma: no cover - margin crossing without a growing mode
+        kind = FLUTTER
+    return LimitHit("eigenvalue", float(r), L_of(r), kind)

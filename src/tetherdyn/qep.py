@@ -13,7 +13,9 @@ Solvers
   in shift-invert mode about a real shift ``sigma`` just left of zero. Applying
   ``(A - sigma B)^-1 B`` costs one solve with the *tridiagonal*
   ``Q(sigma) = sigma^2 M + sigma G + K`` (LAPACK ``gttrf`` once per instant, ``gttrs``
-  per iteration): ``O(n)`` per Arnoldi step.
+  per iteration): ``O(n)`` per Arnoldi step. :func:`shift_invert_eigenpairs` takes the
+  factorisation and the matrix product as arguments, so the block-banded matrices of
+  the deflected state (:mod:`tetherdyn.nlstability`) use the same solver.
 * ``"auto"``: dense up to 40 unknowns, sparse above.
 * :func:`newton_eigenpair`: one eigenpair continued from a nearby one (the previous
   instant's) by Newton's method on ``Q(lam) x = 0``, one complex tridiagonal solve per
@@ -46,6 +48,7 @@ __all__ = [
     "qep_eigenvalues",
     "dense_eigenpairs",
     "shift_invert_eigenpairs",
+    "tridiagonal_lu",
     "newton_eigenpair",
     "mode_representatives",
     "normalise",
@@ -81,21 +84,42 @@ def dense_eigenpairs(M: np.ndarray, G: np.ndarray, K: np.ndarray):
     return w, V[:n]
 
 
-def shift_invert_eigenpairs(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
-                tol: float = 1e-13):
-    """``nev`` eigenpairs nearest the real shift ``sigma`` (shift-invert ARPACK)."""
-    n = M.shape[-1]
-    Q = sigma * sigma * M + sigma * G + K
+def tridiagonal_lu(Q: np.ndarray):
+    """``b -> Q^-1 b`` from one LU (LAPACK ``gttrf``) of the tridiagonal banded ``Q``
+    (3, n); each solve is one ``gttrs``. Raises :class:`numpy.linalg.LinAlgError` on an
+    exactly singular ``Q``."""
     dl, d, du, du2, ipiv, info = lapack.dgttrf(Q[2, :-1], Q[1], Q[0, 1:])
     if info != 0:
         raise np.linalg.LinAlgError("singular shifted matrix")
+
+    def solve(b: np.ndarray) -> np.ndarray:
+        return lapack.dgttrs(dl, d, du, du2, ipiv, b)[0]
+
+    return solve
+
+
+def shift_invert_eigenpairs(M, G, K, nev: int, sigma: float, v0: np.ndarray | None = None,
+                            tol: float = 1e-13, *, factor=tridiagonal_lu,
+                            matvec=banded.matvec):
+    """``nev`` eigenpairs nearest the real shift ``sigma`` (shift-invert ARPACK).
+
+    ARPACK on ``(A - sigma B)^-1 B`` of the linearised pencil (module docstring): one
+    factorisation ``factor(Q(sigma))`` of ``Q(sigma) = sigma^2 M + sigma G + K``, which
+    returns the solver ``b -> Q(sigma)^-1 b``, and one solve per Arnoldi step.
+    ``factor`` and ``matvec`` (``A @ x`` for one stored matrix) are those of the storage
+    of ``M, G, K``: by default tridiagonal (:mod:`tetherdyn.banded`, :func:`tridiagonal_lu`);
+    :mod:`tetherdyn.nlstability` passes its block-banded ones. ``factor`` raises
+    :class:`numpy.linalg.LinAlgError` on a singular ``Q(sigma)``. Returns ``(lam, X)``,
+    the ``n`` position rows of the eigenvectors (not normalised).
+    """
+    n = M.shape[-1]
+    solve = factor(sigma * sigma * M + sigma * G + K)
     GsM = G + sigma * M
 
     def op(u):
         u = np.asarray(u).reshape(-1)
         u1, u2 = u[:n], u[n:]
-        rhs = -(banded.matvec(M, u2) + banded.matvec(GsM, u1))
-        x1, _ = lapack.dgttrs(dl, d, du, du2, ipiv, rhs)
+        x1 = solve(-(matvec(M, u2) + matvec(GsM, u1)))
         return np.concatenate([x1, u1 + sigma * x1])
 
     L = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
@@ -185,11 +209,15 @@ def mode_representatives(lam: np.ndarray, X: np.ndarray):
     return lam[o], normalise(X[:, o])
 
 
-def residual_error(M, G, K, lam: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column."""
-    Mx = banded.matvec(M, X)
-    Gx = banded.matvec(G, X)
-    Kx = banded.matvec(K, X)
+def residual_error(M, G, K, lam: np.ndarray, X: np.ndarray, *,
+                   matvec=banded.matvec) -> np.ndarray:
+    """First-order error estimate ``||Q(lam) x|| / |x^H Q'(lam) x|`` per column.
+
+    ``matvec`` is ``A @ X`` for the storage of ``M, G, K`` (default tridiagonal,
+    :func:`tetherdyn.banded.matvec`; block-banded in :mod:`tetherdyn.nlstability`)."""
+    Mx = matvec(M, X)
+    Gx = matvec(G, X)
+    Kx = matvec(K, X)
     r = lam**2 * Mx + lam * Gx + Kx
     dq = np.abs(np.sum(np.conj(X) * (2 * lam * Mx + Gx), axis=0))
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -121,6 +121,7 @@ __all__ = [
     "eigenvalues",
     "classify",
     "critical_time",
+    "first_crossing",
     "critical_length_nondim",
     "effective_base_tension",
     "continuum_critical_time",
@@ -768,22 +769,40 @@ def critical_time(
     if f(grid[0]) > 0:
         return _result(deployment, float(grid[0]), _kind(lams(grid[0]), rtol), "general",
                        disc.n, " (unstable from the start)")
+    hit = first_crossing(grid, f, g, lambda t: _kind(lams(t), rtol))
+    if hit is None:
+        return _result(deployment, None, "none", "general", disc.n)
+    return _result(deployment, float(hit[0]), hit[1], "general", disc.n)
+
+
+def first_crossing(grid, f, g, kind_at, xtol: float | None = None):
+    """The first loss of stability along the increasing instants ``grid``.
+
+    ``f(t)`` the margin (positive iff a mode grows), ``g(t)`` the smallest real
+    eigenvalue of the stiffness (``<= 0``: divergence), ``kind_at(t)`` the
+    classification, all stable at ``grid[0]`` (the caller checks). In the first bracket
+    ``[a, b]`` of ``grid`` where ``f(b) > 0`` or ``g(b) <= 0``, each crossing is located
+    by :func:`scipy.optimize.brentq` (``xtol``, default ``1e-13 max(1, |b|)``, and
+    ``rtol = 4 eps``); a margin root is classified just after the root (at ``b`` if
+    still stable there). Returns ``(time, kind)`` of the earlier root, or None when no
+    bracket has a crossing. Units those of ``grid``.
+    """
+    eps4 = 4 * np.finfo(float).eps
     for a, b in zip(grid[:-1], grid[1:], strict=True):
         fb, gb = f(b), g(b)
         if fb <= 0 and gb > 0:
             continue
-        xtol = 1e-13 * max(1.0, abs(b))
+        xt = 1e-13 * max(1.0, abs(b)) if xtol is None else xtol
         roots = []
         if gb <= 0:
-            roots.append((brentq(g, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps), DIVERGENCE))
+            roots.append((brentq(g, a, b, xtol=xt, rtol=eps4), DIVERGENCE))
         if fb > 0:
-            r = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+            r = brentq(f, a, b, xtol=xt, rtol=eps4)
             tc = min(b, r + 1e-6 * (b - r) + 1e-12 * abs(r))
-            kind = _kind(lams(tc), rtol)
-            roots.append((r, kind if kind != STABLE else _kind(lams(b), rtol)))
-        r, kind = min(roots)
-        return _result(deployment, float(r), kind, "general", disc.n)
-    return _result(deployment, None, "none", "general", disc.n)
+            kind = kind_at(tc)
+            roots.append((r, kind if kind != STABLE else kind_at(b)))
+        return min(roots)
+    return None
 
 
 def _stiffness_min_eig(K: np.ndarray) -> float:
