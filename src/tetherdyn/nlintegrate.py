@@ -47,7 +47,7 @@ from .errors import InputError, require_positive
 from .limits import check_nonlinear_run
 from .nonlinear import KL, KU, NonlinearTether, banded_lu_factor, banded_lu_solve
 from .results import cf_attrs, netcdf_attrs
-from .statics import Equilibrium
+from .statics import Equilibrium, element_drag_loads, element_geometry
 
 __all__ = ["NonlinearSolution", "simulate_nonlinear", "EVENTS"]
 
@@ -441,13 +441,11 @@ def simulate_nonlinear(
             Ao = (1 - th) * A[idx] + th * A[idx + 1]
     lengths = np.asarray(model.deployment.state_si(te), dtype=float).reshape(3, te.size)
     if t_eval_s is None:
-        diags = step_diags
+        tension = np.array([d.tension_n for d in step_diags]).reshape(te.size, n)
+        winch = np.array([[d.winch_tension_n, d.vertical_winch_n, d.winch_angle_deg]
+                          for d in step_diags]).T
     else:
-        diags = []
-        for i, tt in enumerate(te):
-            model._remember_state(float(tt), lengths[:, i])   # one batched profile call
-            diags.append(model.diagnostics(float(tt), Qo[i], Vo[i], Ao[i],
-                                           with_energies=False))
+        tension, winch = _diagnostics_of_states(model, te, lengths, Qo, Vo, Ao)
     energies = model.energies_of_states(te, Qo, Vo)
     if "touchdown" in recorded:
         message += f"; touchdown passed at t = {recorded['touchdown']:.6g} s (ground contact)"
@@ -456,14 +454,67 @@ def simulate_nonlinear(
     return NonlinearSolution(
         model=model, time_s=te, length_m=lengths[0].copy(),
         position_m=Qo, velocity_m_s=Vo, acceleration_m_s2=Ao,
-        tension_n=np.array([d.tension_n for d in diags]).reshape(te.size, n),
-        winch_tension_n=np.array([d.winch_tension_n for d in diags]),
-        vertical_winch_n=np.array([d.vertical_winch_n for d in diags]),
-        winch_angle_deg=np.array([d.winch_angle_deg for d in diags]),
+        tension_n=tension, winch_tension_n=winch[0].copy(),
+        vertical_winch_n=winch[1].copy(), winch_angle_deg=winch[2].copy(),
         energies_j=energies, status=status, message=message, event=event,
         event_time_s=ev_time, event_node=ev_node, nsteps=nsteps, nrejected=nrej,
         nnewton=nnewton, options={k: v for k, v in opts.items() if v is not None},
         recorded_events_s=recorded)
+
+
+def _diagnostics_of_states(model: NonlinearTether, time_s, lengths, q, v, a):
+    """:meth:`NonlinearTether.diagnostics` (without energies) of many states at once:
+    ``time_s`` (nt,) [s], ``lengths`` the deployment's ``(L, Ldot, Lddot)`` (3, nt) there,
+    positions, velocities and accelerations (nt, n, 3). Returns the element tensions
+    (nt, n) [N] and the rows winch tension [N], vertical winch tension [N] and winch
+    angle from vertical [deg] (3, nt).
+
+    The same terms as one evaluation of the residual, vectorised over the states: the
+    tensions (elastic, clipped at slack, plus Kelvin-Voigt on taut elements) and row 0
+    (the winch) of the residual, the only one the reaction needs (inertia and transport
+    of row 0, element 0's tension and drag, half its weight)."""
+    nt = q.shape[0]
+    p = model.problem
+    tl = p.tether
+    L, Ld, Ldd = (np.asarray(x, dtype=float).reshape(nt) for x in lengths)
+    nodes = model.mesh.nodes
+    ea = model.axial_stiffness_n
+    r = np.concatenate([np.zeros((nt, 1, 3)), q], axis=1)
+    rv = np.concatenate([np.zeros((nt, 1, 3)), v], axis=1)
+    ell, d, dist, tt, stretch = element_geometry(nodes, r, L)      # (nt, n, ...)
+    taut = stretch > 1.0
+    T = np.where(taut, ea * (stretch - 1.0), 0.0)
+    cKV = model.internal_damping_n_s
+    if cKV > 0.0:
+        rate = (np.sum(tt * np.diff(rv, axis=1), axis=-1) / ell
+                - stretch * (Ld / L)[:, None])
+        T = T + np.where(taut, cKV * rate, 0.0)
+    rho_a = tl.mass_per_length_kg_m
+    m01, t01, c01 = model._row0
+    R0 = rho_a * ((L * m01)[:, None] * a[:, 0] + (2.0 * Ld * t01)[:, None] * v[:, 0]
+                  + ((Ldd * t01) - (Ld * Ld / L) * c01)[:, None] * q[:, 0])
+    R0 = R0 - T[:, 0, None] * tt[:, 0]
+    if tl.has_drag:                 # element 0's consistent drag load at the winch
+        if p.wind is None or getattr(p.wind.field, "steady", False):
+            def wind(z):            # one call: no time dependence
+                return model.wind(z, float(time_s[0]))
+        else:
+            def wind(z):
+                return np.stack([model.wind(z[i], float(ti)) for i, ti in enumerate(time_s)])
+        fa, _ = element_drag_loads(tl, r[:, 0:1], r[:, 1:2], rv[:, 0:1], rv[:, 1:2],
+                                   nodes[:1], model.mesh.h[:1], L, Ld, wind,
+                                   p.atmosphere.density)
+        R0 = R0 - fa[:, 0]
+    R0[:, 2] += 0.5 * p.weight_per_length_n_m * ell[:, 0]
+    # the winch reaction and the tension there, as NonlinearTether.diagnostics
+    pull = -R0
+    t0 = q[:, 0] / np.linalg.norm(q[:, 0], axis=-1)[:, None]
+    flux = np.sum(pull * t0, axis=-1)
+    Tb = np.where(Ld == 0.0, np.linalg.norm(pull, axis=-1),
+                  (flux + rho_a * Ld * Ld) / (1.0 - rho_a * Ld * Ld / ea))
+    own = pull + (rho_a * Ld * Ld * (1.0 + Tb / ea))[:, None] * t0
+    angle = np.degrees(np.arctan2(np.hypot(own[:, 0], own[:, 1]), own[:, 2]))
+    return T, np.stack([Tb, own[:, 2], angle])
 
 
 class _Jacobian:

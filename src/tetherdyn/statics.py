@@ -151,13 +151,15 @@ class StaticsProblem:
 
 
 # ========================================================================= pure arrays
-def element_geometry(nodes: np.ndarray, r: np.ndarray, length_m: float):
-    """Unstretched element lengths ``ell`` [m] (ne,), vectors ``d`` (ne, 3), lengths
-    ``|d|`` [m], unit tangents ``t`` (towards the aerostat) and stretches ``1 + eps``."""
-    ell = length_m * np.diff(nodes)
-    d = r[1:] - r[:-1]
+def element_geometry(nodes: np.ndarray, r: np.ndarray, length_m):
+    """Unstretched element lengths ``ell`` [m] (..., ne), vectors ``d`` (..., ne, 3),
+    lengths ``|d|`` [m], unit tangents ``t`` (towards the aerostat) and stretches
+    ``1 + eps``. ``r`` (..., n+1, 3) [m]; ``length_m`` [m] a number or an array of the
+    leading shape ``...`` (many states at once)."""
+    ell = np.asarray(length_m, dtype=float)[..., None] * np.diff(nodes)
+    d = r[..., 1:, :] - r[..., :-1, :]
     dist = np.linalg.norm(d, axis=-1)
-    t = d / dist[:, None]
+    t = d / dist[..., None]
     return ell, d, dist, t, dist / ell
 
 
@@ -198,8 +200,8 @@ def internal_force(nodes: np.ndarray, r: np.ndarray, length_m: float,
     return F, K, T
 
 
-def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m: float,
-                       rate_m_s: float, wind, density):
+def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m, rate_m_s,
+                       wind, density):
     """Consistent nodal drag loads ``(fa, fb)`` [N] (..., ne, 3) of linear elements.
 
     Element ``e`` joins ``ra[..., e, :]`` and ``rb[..., e, :]`` [m], which move with the
@@ -209,9 +211,11 @@ def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m: fl
     at 3 Gauss points on the wind relative to the MATERIAL velocity ``V = r_t + c
     r_zeta``, ``c = (1 - zeta) Ldot / L``; ``wind(z)`` [m/s] (..., 3) and ``density(z)``
     [kg/m^3] of the altitudes ``z`` [m] of the points. Loads ``ell int (1 - s) f ds``
-    and ``ell int s f ds``, ``ell = L h``.
+    and ``ell int s f ds``, ``ell = L h``. ``length_m`` and ``rate_m_s`` are numbers,
+    or arrays of the leading shape ``...`` of states that differ in them.
     """
-    ell = length_m * h
+    L = np.asarray(length_m, dtype=float)
+    ell = L[..., None] * h
     d = rb - ra
     dist = np.linalg.norm(d, axis=-1)
     t = d / dist[..., None]
@@ -219,15 +223,15 @@ def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m: fl
     sv = _GS[:, None, None]            # (nq, 1, 1): vectors (..., nq, ne, 3)
     rq = (1.0 - sv) * ra[..., None, :, :] + sv * rb[..., None, :, :]
     vq = (1.0 - sv) * va[..., None, :, :] + sv * vb[..., None, :, :]
-    cq = (1.0 - (zeta_a + _GS[:, None] * h)) * rate_m_s / length_m     # (nq, ne)
+    cq = (1.0 - (zeta_a + _GS[:, None] * h)) * (rate_m_s / L)[..., None, None]  # (..., nq, ne)
     zq = rq[..., 2]
     u = wind(zq) - (vq + (cq / h)[..., None] * d[..., None, :, :])
     f = tether_drag(density(zq), u, t[..., None, :, :], stretch[..., None, :],
                     line.diameter_m, line.normal_drag_coefficient,
                     line.tangential_drag_coefficient)
     wq = _GW[:, None, None]
-    fa = ell[:, None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
-    fb = ell[:, None] * np.sum(wq * sv * f, axis=-3)
+    fa = ell[..., None] * np.sum(wq * (1.0 - sv) * f, axis=-3)
+    fb = ell[..., None] * np.sum(wq * sv * f, axis=-3)
     return fa, fb
 
 

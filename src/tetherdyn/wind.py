@@ -525,7 +525,8 @@ def tip_force(model: AeroModel, system: System, wind: WindField, altitude, rate,
     :meth:`AeroModel.added_mass`. Returns ``(force, damping)``.
     """
     u = wind.speed(altitude, time)
-    ut = wind.time_derivative(altitude, time)
+    # a steady field's u_t is 0 (its altitudes were checked by speed): no second look-up
+    ut = np.zeros(np.shape(u)) if wind.steady else wind.time_derivative(altitude, time)
     uz = wind.altitude_derivative(altitude, time)
     mf = system.displaced_air_mass
     ma = model.added_mass(system)
