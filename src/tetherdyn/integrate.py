@@ -73,20 +73,23 @@ from .model import AlongDeployment, Tether
 from .qep import lowest_frequencies
 
 __all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS",
-           "KERNELS", "DEFAULT_KERNELS"]
+           "KERNELS", "DEFAULT_KERNELS", "ENVIRONMENT_KERNELS"]
 
 KERNELS = ("numba", "numpy")
 """The implementations of the step arithmetic (``kernels=`` of :func:`simulate`)."""
 
 
-def _default_kernels() -> str:
-    name = os.environ.get("TETHERDYN_KERNELS", "").strip().lower() or "numba"
-    if name not in KERNELS:
+def _environment_kernels() -> str | None:
+    name = os.environ.get("TETHERDYN_KERNELS", "").strip().lower() or None
+    if name is not None and name not in KERNELS:
         raise InputError(f"TETHERDYN_KERNELS={name!r}: choose numba or numpy")
     return name
 
 
-DEFAULT_KERNELS: str = _default_kernels()
+ENVIRONMENT_KERNELS: str | None = _environment_kernels()
+"""``$TETHERDYN_KERNELS`` read (and checked) once at import; None when it is not set."""
+
+DEFAULT_KERNELS: str = ENVIRONMENT_KERNELS or "numba"
 """Default of ``kernels=``: ``$TETHERDYN_KERNELS`` at import, else ``"numba"``."""
 
 
