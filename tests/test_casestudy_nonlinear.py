@@ -122,7 +122,14 @@ def test_summary_and_figure(both):
     assert f"  linear model: {cs.verdict}" in text
     assert f"first limit of the deflected state: {ncs.limits.message}" in text
     wl = ncs.working_load_exceeded_s()
-    # a sea-level fill pulls more than the 900 kN working load while the tether is short
+    # a sea-level fill pulls more than the 900 kN working load while the tether is short:
+    # the start's vertical balance (as in the first test) is above it
+    sol, s = ncs.solution, cs.forced.system
+    rho = float(StandardAtmosphere().density(float(sol.aerostat_position_m[0, 2])))
+    pull = (rho * sphere_volume(s.radius) * s.gravity
+            - (s.aerostat_mass + sol.model.problem.aerostat.lift.gas_mass_kg) * s.gravity
+            - s.tether_mass_per_length * s.gravity * float(sol.length_m[0]))
+    assert pull > 900e3
     assert wl is not None and wl[0] == 0.0 and "working load 900 kN exceeded" in text
     fig = comparison_figure(ncs)
     assert len(fig.axes) == 4

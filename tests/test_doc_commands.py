@@ -28,6 +28,10 @@ status must be 2 when the transcript shows a ``tetherdyn: error:`` line and 0 ot
 and every file named on a ``wrote`` line of the output must exist, not empty, in the
 folder the command ran in. A transcript too slow for the suite is shown on its page as a
 faster variant of the command (``tetherdyn demo --model linear``), never skipped here.
+
+The transcripts were copied from runs of the program, so this is a regression pin of the
+documented output: it keeps the pages true to the program, it does not verify the
+numbers (their independent references are in the numerical tests).
 """
 
 from __future__ import annotations

@@ -162,7 +162,8 @@ def test_calm_dynamic_pay_out_stays_quasi_static():
     tension of a position error of atol = 1e-4 m across an element, EA atol / h. The
     tension falls by rhoA g (L1 - L0), over 25 times that tolerance; D is 60 times it.
     The ensemble's own numbers: the largest winch tension (the first instant), the
-    final altitude at the last length plus the stretch."""
+    final altitude at the last length plus the stretch (tolerance: the integrator's
+    position tolerance, and the stretch of the tension tolerance)."""
     from types import SimpleNamespace  # noqa: PLC0415
 
     from tetherdyn import fem  # noqa: PLC0415
@@ -195,8 +196,15 @@ def test_calm_dynamic_pay_out_stays_quasi_static():
     assert ds["dynamic_max_winch_tension_n"].item() == pytest.approx(
         winch_tension(L[0]), abs=tol)
     stretch = (NET_LIFT - D0 - RHO_A * G * L[1] / 2) * L[1] / EA
+    # the integrator holds each step's position error to rtol |z| + atol; a tension
+    # error within tol in every element stretches the line by at most tol L / EA; the
+    # drag at the stretched speed, D0 ((1 + eps)^2 - 1) ~ 2 D0 F / EA, by as much again
+    rtol = 1e-4
+    alt_tol = (rtol * L[1] + atol + tol * L[1] / EA
+               + 2.0 * D0 * (NET_LIFT / EA) * L[1] / EA)
+    assert alt_tol < 0.05 * stretch
     assert ds["dynamic_final_altitude_m"].item() == pytest.approx(L[1] + stretch,
-                                                                  abs=0.05 * stretch)
+                                                                  abs=alt_tol)
     assert ds["dynamic_end"].item() == "end of the pay-out"
 
 

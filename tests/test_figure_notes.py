@@ -137,6 +137,14 @@ def test_sweep_draws_the_printed_warning(tmp_path, saved, capsys):
     assert main(["sweep", str(path), "-o", str(tmp_path / "weak")]) == 0
     assert "small-angle" not in capsys.readouterr().out
     assert _notes(saved[str(tmp_path / "weak" / "gust_sweep.png")]) == []
+    # the linear model: the slopes tan(inclination) scale with the gust amplitude (to
+    # the runs' tolerance rtol = 1e-4; the strong run is far outside small angles)
+    weak = xr.open_dataset(tmp_path / "weak" / "gust_sweep.nc")
+    q = weak[peaks[0]].values
+    weak.close()
+    np.testing.assert_allclose(np.tan(np.radians(p)), 1e3 * np.tan(np.radians(q)),
+                               rtol=1e-4)
+    assert np.max(q) < limit < np.max(p)
 
 
 # ------------------------------------------------------------ the shape instants

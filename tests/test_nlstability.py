@@ -129,29 +129,52 @@ def test_zero_wind_critical_lengths_are_the_fe_and_continuum_values():
     assert float(ds["limit_length"].sel(limit="eigenvalue")) == hits["eigenvalue"].length_m
 
 
-def test_zero_wind_lumped_mass_and_acceleration():
-    """Lumped mass, a constant acceleration: the eigenvalue crossing is where the linear
-    model's K is singular (stability.critical_length_nondim with at != 0) and the
-    effective winch tension vanishes at (F - m a - rhoA v^2) / (rhoA (g + a)) at the
-    instant's v."""
-    n, acc, v0, L0 = 10, 2e-4, 1.0, 9000.0
-    dep = constant_acceleration(S, acc, 1300.0, L0, v0)
-    m = NonlinearTether(_bare(3e11), dep, mesh=n, lumped_mass=True)
+def _accelerated_crossing(n: int, lumped: bool, acc: float = 2e-4):
+    """The eigenvalue crossing of a constant-acceleration pay-out (zero wind, EA = 3e11)
+    and the length where the linear model's K is singular at that instant's ``v, a``."""
+    dep = constant_acceleration(S, acc, 1300.0, 9000.0, 1.0)
+    m = NonlinearTether(_bare(3e11), dep, mesh=n, lumped_mass=lumped)
     vd = deployment_limits(m, samples=8)
-    te = vd.limits["effective_winch_tension"].time_s
-    L, v, a = (float(x) for x in dep.state_si(te))
-    assert vd.limits["effective_winch_tension"].length_m == pytest.approx(
-        (S.net_lift - S.aerostat_mass * a - RHOA * v * v) / (RHOA * (S.gravity + a)),
-        rel=1e-9)
     tc = vd.limits["eigenvalue"].time_s
     L, v, a = (float(x) for x in dep.state_si(tc))
     lstar = float(critical_length_nondim(n, S.Ft, S.rate_to_nondim(v),
                                          acceleration_nondim=S.acceleration_to_nondim(a),
                                          mt=S.mt))
-    # observed 3.6e-8 relative (0.4 mm) with the acceleration (1e-10 without); not yet
-    # explained, the nonsymmetric Lddot Tr term is the suspect
-    assert L == pytest.approx(S.length_to_si(lstar), rel=1e-7)
+    return vd, dep, L, S.length_to_si(lstar), a
+
+
+def test_zero_wind_lumped_mass_and_acceleration():
+    """A constant acceleration: the eigenvalue crossing is where the linear model's K is
+    singular (stability.critical_length_nondim with at != 0) and the effective winch
+    tension vanishes at (F - m a - rhoA v^2) / (rhoA (g + a)) at the instant's v.
+
+    With the consistent mass the two discretisations are the same and agree to the
+    tension quantisation (1e-9, as in zero acceleration). With the row-sum lumped mass
+    the nonlinear model carries the tether's axial inertia ``rhoA a`` through the lumped
+    mass, while the linear K carries it through the consistent weight matrix ``W``
+    (``(1/Ft + at) W``). Consistent minus lumped is ``h^2 / 6`` times a second
+    difference, so the crossing moves by about ``(a / (g + a)) h^2 / 6`` relative:
+    second order in ``h``, proportional to ``a``, 3.4e-8 at n = 10, a = 2e-4 m/s^2."""
+    vd, dep, L, lin, _ = _accelerated_crossing(10, lumped=False)
+    assert L == pytest.approx(lin, rel=1e-9)
     assert vd.limits["eigenvalue"].kind == "divergence"
+
+    rel = []
+    for n in (10, 20):
+        vd, dep, L, lin, a = _accelerated_crossing(n, lumped=True)
+        assert vd.limits["eigenvalue"].kind == "divergence"
+        te = vd.limits["effective_winch_tension"].time_s
+        Le, ve, ae = (float(x) for x in dep.state_si(te))
+        assert vd.limits["effective_winch_tension"].length_m == pytest.approx(
+            (S.net_lift - S.aerostat_mass * ae - RHOA * ve * ve) / (RHOA * (S.gravity + ae)),
+            rel=1e-9)
+        estimate = a / (S.gravity + a) / (6.0 * n * n)
+        # the leading term, up to the mode-shape factor (a ratio of norms, of order 1)
+        assert 0.5 * estimate < abs(L / lin - 1.0) < 2.0 * estimate
+        rel.append(L / lin - 1.0)
+    # the earlier bound at n = 10 (3 times the estimate), kept
+    assert abs(rel[0]) <= 1e-7
+    assert rel[0] / rel[1] == pytest.approx(4.0, rel=0.1)      # second order in h
 
 
 # --------------------------------------------------------------------------- in wind

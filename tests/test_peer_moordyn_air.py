@@ -57,21 +57,27 @@ def test_vertical_lumped_state_balances_every_node(spec):
 
 
 def test_moordyn_equilibrium_equals_the_fe_equilibrium_on_the_same_segments(spec):
-    """Equilibrium within 1e-4 relative (aerostat position, winch tension).
+    """Equilibrium within about 1e-6 relative (aerostat position, winch tension).
 
     Both codes' static equations are the same lumped line, so the difference is MoorDyn's
     settling residual: it stops when the aerostat moved less than SETTLE_TOL = 1e-8 L in
-    100 s, and the slowest (overdamped pendulum) mode decays with a time constant of
-    order 100 s, leaving of order 1e-8 L. Against the closed form both carry the same
-    second-order discretisation error, far above that.
+    SETTLE_WINDOW_S = 100 s. A mode decaying with time constant tau then has
+    ``SETTLE_TOL L / (1 - exp(-100 s / tau))`` left; the slowest (overdamped pendulum)
+    mode has tau of order 100 s (1.6e-8 L), and the bound 1e-6 L allows tau up to 1e4 s.
+    The tensions follow the position to the same relative order (a displacement
+    ``delta`` turns the line's pull by ``delta / L``). Against the closed form both carry
+    the same second-order discretisation error, far above that.
     """
     pytest.importorskip("moordyn")
     dtm = bench.md_step_limit(spec, LENGTH, SEGMENTS)
     md, _ = bench.md_equilibrium(spec, LENGTH, SEGMENTS, dtm)
     td, _ = bench.td_equilibrium(spec, LENGTH, SEGMENTS)
-    assert np.linalg.norm(md.top - td.top) <= 1e-4 * np.linalg.norm(td.top)
-    assert md.winch_tension == pytest.approx(td.winch_tension, rel=1e-4)
-    assert md.first_segment_tension == pytest.approx(td.first_segment_tension, rel=1e-4)
+    tau_max = 1e4                                   # s
+    settle = bench.SETTLE_TOL / (1.0 - math.exp(-bench.SETTLE_WINDOW_S / tau_max))
+    assert settle < 1.1e-6
+    assert np.linalg.norm(md.top - td.top) <= settle * np.linalg.norm(td.top)
+    assert md.winch_tension == pytest.approx(td.winch_tension, rel=settle)
+    assert md.first_segment_tension == pytest.approx(td.first_segment_tension, rel=settle)
     # the equal discretisation error against the closed form is visible, and shared
     cf = bench.closed_form(spec, LENGTH)
     r_cf = np.array([cf["x_top_m"], 0.0, cf["z_top_m"]])
@@ -90,6 +96,9 @@ def test_gust_response_on_the_same_segments(spec, monkeypatch):
     same FE equilibrium. MoorDyn's RK4 at its axial step has a lateral time error of order
     (omega dt)^4 with omega dt below 1e-2; tetherdyn's generalized-alpha holds the local
     position error to 1e-6 (+ 1e-6 m) per step, some 1e-5 of the amplitude over the run.
+    That the difference is tetherdyn's time error is checked by its order: with the local
+    error held to rtol, a second-order method takes steps ~ rtol^(1/3), so its global error
+    goes as rtol^(2/3): ten times smaller rtol, 10^(2/3) = 4.6 times smaller difference.
     """
     pytest.importorskip("moordyn")
     monkeypatch.setattr(bench, "LENGTH_M", LENGTH)
@@ -101,7 +110,11 @@ def test_gust_response_on_the_same_segments(spec, monkeypatch):
     np.testing.assert_allclose(md.top[0], td.top[0], atol=1e-9)
     amplitude = np.max(np.linalg.norm(td.top - td.top[0], axis=1))
     assert amplitude > 0.05 * LENGTH            # a real response, not a twitch
-    assert np.max(np.linalg.norm(md.top - td.top, axis=1)) <= 1e-3 * amplitude
+    diff = np.max(np.linalg.norm(md.top - td.top, axis=1))
+    assert diff <= 1e-3 * amplitude
+    finer = bench.td_track(spec, "b", SEGMENTS, 1e-7)
+    ratio = diff / np.max(np.linalg.norm(md.top - finer.top, axis=1))
+    assert 10 ** (2 / 3) / 1.5 < ratio < 10 ** (2 / 3) * 1.5, ratio
 
 
 def test_mean_stretch_is_the_elastic_catenarys_mean_stretch(spec):

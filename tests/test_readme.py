@@ -6,6 +6,10 @@ executed in a fresh folder (after the scenario file these pages define, the firs
 ```text block that is not a shell transcript, what the block prints must equal it line by
 line. Numbers are compared as printed (the examples print rounded values), so a change in
 the numerics that moves a printed digit fails here.
+
+The ```text blocks were copied from runs of the program: this is a regression pin of the
+documented output, keeping the pages true to the program; it does not verify the numbers
+(their independent references are in the numerical tests).
 """
 
 from __future__ import annotations
