@@ -83,7 +83,10 @@ What differs between the codes, and how it is matched
 
 Time stepping: MoorDyn RK4 without internal damping at ``STEP_MARGIN`` of its probed
 stability limit (:func:`peer_moordyn.largest_stable_omega_dt`; the axial waves across a
-segment bound it); tetherdyn generalized-alpha with adaptive steps (``TOLERANCES``).
+segment bound it); tetherdyn generalized-alpha with adaptive steps (``TOLERANCES``), each
+with the compiled and the NumPy element loops (``KERNEL_PATHS``: the compiled path's
+start-up, numba's import and the loading of its cached kernels, about 0.5-0.8 s of a
+process, is more than it saves on the shorter runs; the table takes the cheapest run).
 
 Every run is its own process (``python peer_moordyn_air.py --worker SPEC OUT``): the table
 gives the whole process's wall time (interpreter, imports, set-up, run, output) and the
@@ -138,6 +141,7 @@ PAYOUT_RATE_M_S = 1.2
 PAYOUT_DURATION_S = (PAYOUT_END_M - PAYOUT_START_M) / PAYOUT_RATE_M_S   # 1000 s
 SEGMENTS = (10, 25, 50, 100)
 TOLERANCES = (1e-4, 1e-6, 1e-7)   # tetherdyn rtol (atol = rtol x 1 m) of (b) and (c)
+KERNEL_PATHS = ("numba", "numpy")  # tetherdyn's element loops: compiled or NumPy, (b), (c)
 REF_ELEMENTS = (200, 400)  # refined tetherdyn runs of (b) and (c), Richardson-extrapolated
 REF_RTOL = 1e-7
 STRETCH_SAMPLES = 13       # (c): lengths (every 100 m of pay-out) of the mean stretch
@@ -474,6 +478,7 @@ class Track:
     winch: np.ndarray          # |force on the winch| (nt,) [N]
     note: str = ""
     rtol: float = 0.0          # tetherdyn's tolerance
+    kernels: str = ""          # tetherdyn's kernel path
     process: float = math.nan
 
 
@@ -487,12 +492,15 @@ def _deployment(duration_s: float, length_m: float, rate_m_s: float):
     return deployment.constant_rate(s, rate_m_s, duration_s, initial_length_m=length_m)
 
 
-def td_track(spec: dict, case: str, n: int, rtol: float) -> Track:
+def td_track(spec: dict, case: str, n: int, rtol: float, kernels: str | None = None
+             ) -> Track:
     """(b) or (c) in tetherdyn: ``NonlinearTether`` with lumped mass, generalized-alpha.
 
     (b): from its own FE equilibrium in ``spec["wind"]`` at ``LENGTH_M``, in the wind
     ``GUST_M_S``, tether drag off. (c): from its quasi-static pay-out state at
     ``PAYOUT_START_M``, tether drag on. Adaptive steps at ``rtol`` (``atol = rtol x 1 m``).
+    ``kernels``: the model's element loops (``"numba"`` or ``"numpy"``; default the
+    environment's, :data:`tetherdyn.integrate.DEFAULT_KERNELS`).
     """
     from tetherdyn.nlintegrate import simulate_nonlinear  # noqa: PLC0415 - heavy
     from tetherdyn.nonlinear import NonlinearTether  # noqa: PLC0415 - heavy
@@ -509,12 +517,12 @@ def td_track(spec: dict, case: str, n: int, rtol: float) -> Track:
             q0 = solve_equilibrium(p0, LENGTH_M, mesh=n).position_m[1:]
             model = NonlinearTether(tetherdyn_problem(spec, GUST_M_S, False),
                                     _deployment(duration, LENGTH_M, 0.0), n,
-                                    lumped_mass=True)
+                                    lumped_mass=True, kernels=kernels)
             initial = (q0, np.zeros_like(q0))
         else:
             model = NonlinearTether(tetherdyn_problem(spec, spec["wind"], case == "c"),
                                     _deployment(duration, PAYOUT_START_M, PAYOUT_RATE_M_S),
-                                    n, lumped_mass=True)
+                                    n, lumped_mass=True, kernels=kernels)
             initial = None
         out["sol"] = simulate_nonlinear(model, initial, t_eval_s=t_out, rtol=rtol,
                                         atol=rtol, rho_infinity=RHO_INFINITY,
@@ -527,7 +535,7 @@ def td_track(spec: dict, case: str, n: int, rtol: float) -> Track:
     winch = np.asarray(sol.winch_tension_n, dtype=float)
     note = f"{sol.nsteps} steps, {sol.nnewton} solves"
     return Track("tetherdyn", case, n, f"rtol {rtol:g}", wall, sol.time_s,
-                 sol.aerostat_position_m, winch, note, rtol)
+                 sol.aerostat_position_m, winch, note, rtol, kernels=sol.model.kernels)
 
 
 def td_start(spec: dict, case: str, n: int) -> np.ndarray:
@@ -668,7 +676,7 @@ def _worker(spec_path: str, out_path: str) -> None:
     if job["code"] == "MoorDyn":
         tr = md_track(spec, case, n, job["dtm"], np.array(job["start"]))
     else:
-        tr = td_track(spec, case, n, job["rtol"])
+        tr = td_track(spec, case, n, job["rtol"], job.get("kernels"))
     np.savez(out_path, t=tr.t, top=tr.top, winch=tr.winch,
              meta=json.dumps({"step": tr.step, "wall": tr.wall, "note": tr.note}))
 
@@ -697,7 +705,7 @@ def run_process(job: dict):
                      meta["first"], meta["wall"], meta["note"], process)
     return Track(job["code"], job["case"], job["segments"], meta["step"], meta["wall"],
                  data["t"], data["top"], data["winch"], meta["note"],
-                 job.get("rtol", 0.0), process)
+                 job.get("rtol", 0.0), kernels=job.get("kernels") or "", process=process)
 
 
 def moordyn_job(spec: dict, case: str, n: int, dtm: float, start=None):
@@ -798,7 +806,8 @@ def _track_table(runs: list[Track], ref: Track) -> tuple[list[str], list[tuple]]
         lines.append(f"{r.code:<10} {r.segments:>4d} {r.step:>16} {r.process:>11.3f} "
                      f"{r.wall:>8.3f} {r.process - r.wall:>8.3f} {err:>9.2e} {vs:>9}  "
                      f"{r.note}")
-        label = f"n={r.segments} rtol {r.rtol:g}" if r.code == "tetherdyn" else ""
+        label = (f"n={r.segments} rtol {r.rtol:g} {r.kernels}" if r.code == "tetherdyn"
+                 else "")
         rows.append((r.code, r.segments, label, err, r.process, r.wall))
     return lines, rows
 
@@ -877,9 +886,12 @@ def main() -> None:
             runs.append(moordyn_job(md_spec, case, n, dtm, td_start(spec, case, n)))
             msg = f"    N={n}: MoorDyn {runs[-1].process:.2f} s"
             for rtol in TOLERANCES:
-                runs.append(run_process({"code": "tetherdyn", "case": case, "segments": n,
-                                         "spec": spec, "rtol": rtol}))
-                msg += f", tetherdyn rtol {rtol:g} {runs[-1].process:.2f} s"
+                for kernels in KERNEL_PATHS:
+                    runs.append(run_process({"code": "tetherdyn", "case": case,
+                                             "segments": n, "spec": spec, "rtol": rtol,
+                                             "kernels": kernels}))
+                    msg += (f", tetherdyn rtol {rtol:g} {kernels} "
+                            f"{runs[-1].process:.2f} s")
             print(msg, flush=True)
         lines, rows = _track_table(runs, ref)
         what = ("largest aerostat displacement difference / response amplitude"

@@ -5,8 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from ambiance import Atmosphere
+from ambiance.ambiance import CONST
 
-from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
+from tetherdyn.atmosphere import (
+    AIR_MOLAR_MASS,
+    ISA_GAS_CONSTANT,
+    MOLAR_GAS_CONSTANT,
+    ConstantAtmosphere,
+    StandardAtmosphere,
+)
 from tetherdyn.errors import InputError
 
 
@@ -60,3 +67,11 @@ def test_outside_range_is_refused_in_one_line(z):
 def test_constant_atmosphere_validates():
     with pytest.raises(InputError, match="density_kg_m3 must be positive"):
         ConstantAtmosphere(density_kg_m3=-1.0)
+
+
+def test_isa_gas_constant_is_ambiances():
+    """The module keeps the ISA's specific gas constant so that importing it does not
+    load ambiance; it must be ambiance's own value (and give air's molar mass)."""
+    assert float(CONST.R) == ISA_GAS_CONSTANT
+    assert AIR_MOLAR_MASS == MOLAR_GAS_CONSTANT / float(CONST.R)
+    assert abs(AIR_MOLAR_MASS - 0.0289644) < 1e-6      # kg/mol, the ISA's air

@@ -94,3 +94,14 @@ def test_named_command_loads_only_itself():
     assert commands(["--version"]) == []
     assert commands(["plan", "--rate", "1.2"]) == ["plan"]
     assert commands(["case-study", "--help"]) == ["case-study"]
+
+
+def test_statics_and_nonlinear_modules_load_only_what_they_use():
+    """The statics and the nonlinear model load scipy's linear algebra and nothing else
+    heavy at import: the interpolators (a deployment's or a wind table's), the root
+    finders, ODE solvers, ``ambiance`` (the ISA tables) and xarray (a solution's dataset)
+    load when first used."""
+    lazy = ("scipy.interpolate", "scipy.optimize", "scipy.integrate", "ambiance",
+            *HEAVY)
+    assert _loaded_after("import tetherdyn.statics, tetherdyn.nonlinear, "
+                         "tetherdyn.nlintegrate", lazy) == []

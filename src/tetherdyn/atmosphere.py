@@ -25,11 +25,12 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from ambiance import Atmosphere
-from ambiance.ambiance import CONST
-from scipy.interpolate import PPoly
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 from .errors import InputError, require_positive
 
@@ -49,7 +50,11 @@ MAX_ALTITUDE_M = 81000.0
 """Highest geometric altitude accepted [m] (``ambiance`` stops at 81.02 km)."""
 MOLAR_GAS_CONSTANT = 8.314462618
 """Molar gas constant ``R`` [J/(mol K)] (CODATA 2018)."""
-AIR_MOLAR_MASS = MOLAR_GAS_CONSTANT / CONST.R
+ISA_GAS_CONSTANT = 287.05287
+"""Specific gas constant of air in the ISA [J/(kg K)] (``ambiance``'s ``CONST.R``; a test
+checks they agree: the constant is here so that importing this module does not load
+``ambiance`` and the scipy modules it pulls in)."""
+AIR_MOLAR_MASS = MOLAR_GAS_CONSTANT / ISA_GAS_CONSTANT
 """Molar mass of air [kg/mol] consistent with the ISA's specific gas constant."""
 
 _GRID_STEP_M = 250.0
@@ -68,6 +73,8 @@ def _check_altitude(altitude_m) -> np.ndarray:
 
 def _hermite(x: np.ndarray, y0, y1, d0, d1) -> PPoly:
     """Cubic Hermite PPoly on breakpoints ``x`` from end values and one-sided slopes."""
+    from scipy.interpolate import PPoly  # noqa: PLC0415 - heavy, loaded when used
+
     h = np.diff(x)
     s = (y1 - y0) / h
     c = np.empty((4, h.size))
@@ -81,6 +88,9 @@ def _hermite(x: np.ndarray, y0, y1, d0, d1) -> PPoly:
 @functools.cache
 def _isa_tables() -> dict[str, PPoly]:
     """Hermite interpolants of rho, p, T, mu (geometric altitude), built once."""
+    from ambiance import Atmosphere  # noqa: PLC0415 - heavy, loaded when used
+    from ambiance.ambiance import CONST  # noqa: PLC0415 - heavy, loaded when used
+
     r0, g0, R = float(CONST.r), float(CONST.g_0), float(CONST.R)
     spec = np.array([row[:3] for row in CONST.LAYER_SPEC_PROP], dtype=float)
     H_base, lapse = spec[:, 0], spec[:, 2]                 # geopotential bases [m], K/m
@@ -161,6 +171,8 @@ class StandardAtmosphere(AtmosphereModel):
     def _eval(self, name: str, altitude_m, nu: int = 0):
         z = _check_altitude(altitude_m)
         if self.exact and nu == 0:
+            from ambiance import Atmosphere  # noqa: PLC0415 - heavy, loaded when used
+
             atm = Atmosphere(np.atleast_1d(z).ravel())
             attr = "dynamic_viscosity" if name == "viscosity" else name
             return np.asarray(getattr(atm, attr), dtype=float).reshape(z.shape)

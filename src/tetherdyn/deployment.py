@@ -22,9 +22,12 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PPoly
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 from .errors import InputError, TetherdynWarning, require_finite, require_positive
 from .system import System
@@ -133,7 +136,7 @@ class Deployment:
         t0, t1 = self.horizon_nondim
         if after is not None:
             t0 = max(t0, float(after))
-        shifted = PPoly(self.ppoly.c.copy(), self.ppoly.x.copy())
+        shifted = type(self.ppoly)(self.ppoly.c.copy(), self.ppoly.x.copy())
         shifted.c[-1] -= l_target
         r = shifted.roots(extrapolate=False)
         r = r[(r >= t0) & (r <= t1)]
@@ -231,6 +234,8 @@ def _si_pieces_to_nondim(system: System, c_si: np.ndarray, x_si: np.ndarray) -> 
     k = c_si.shape[0] - 1
     powers = np.arange(k, -1, -1, dtype=float)  # PPoly stores highest power first
     c = c_si * (ts**powers)[:, None] / L0
+    from scipy.interpolate import PPoly  # noqa: PLC0415 - heavy, loaded when used
+
     return PPoly(c, x_si / ts)
 
 
@@ -418,6 +423,8 @@ def from_table(
     if np.any(L <= 0):
         k = int(np.argmax(L <= 0))
         raise InputError(f"{src}: length_m must be positive; row {k + 1} has {L[k]:g} m")
+    from scipy.interpolate import CubicSpline  # noqa: PLC0415 - heavy, loaded when used
+
     spline = CubicSpline(t, L)
     pp = _si_pieces_to_nondim(system, spline.c, spline.x - t[0])
     shift = ""
@@ -462,5 +469,7 @@ def concatenate(*profiles: Deployment) -> Deployment:
         xs.append(p.ppoly.x[1:] - t0 + t_end)
         t_end += t1 - t0
         prev = p
+    from scipy.interpolate import PPoly  # noqa: PLC0415 - heavy, loaded when used
+
     pp = PPoly(np.hstack(cs), np.concatenate(xs))
     return Deployment(system, pp, " then ".join(p.description for p in profiles), "composite")

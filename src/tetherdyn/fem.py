@@ -67,6 +67,9 @@ class Mesh:
             raise InputError("mesh: nodes must be strictly increasing")
         z.setflags(write=False)
         object.__setattr__(self, "nodes", z)
+        h = np.diff(z)
+        h.setflags(write=False)
+        object.__setattr__(self, "_h", h)   # read on every model evaluation: once
 
     @property
     def n(self) -> int:
@@ -75,8 +78,8 @@ class Mesh:
 
     @property
     def h(self) -> np.ndarray:
-        """Element sizes (nondimensional)."""
-        return np.diff(self.nodes)
+        """Element sizes (nondimensional, read-only)."""
+        return self._h
 
     @property
     def free_nodes(self) -> np.ndarray:

@@ -63,7 +63,6 @@ from typing import ClassVar
 
 import numpy as np
 from scipy.linalg import get_blas_funcs, get_lapack_funcs
-from scipy.optimize import brentq
 
 from . import banded
 from . import limits as _limits
@@ -1118,6 +1117,8 @@ def simulate(
                             qi, _ = hermite((tt - ta) / hseg, hseg, qa, va, qb, vb)
                             return slope(qi, dz, model.state_nondim(tt)[0])[0] - slope_limit
                         ga = g(ta)
+                        from scipy.optimize import brentq  # noqa: PLC0415 - heavy
+
                         te = brentq(g, ta, tb, xtol=1e-12 * max(1.0, abs(tb))) if ga < 0 else ta
                         qe, ve = hermite((te - ta) / hseg, hseg, qa, va, qb, vb, aa, ab_)
                         _, e, c = slope(qe, dz, model.state_nondim(te)[0])

@@ -30,7 +30,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .atmosphere import AIR_MOLAR_MASS, MOLAR_GAS_CONSTANT, AtmosphereModel
 from .errors import InputError, require_finite, require_positive
@@ -230,6 +229,8 @@ def ceiling_altitude(model: LiftModel, aerostat_mass_kg: float, atmosphere: Atmo
         if isinstance(model, FixedLift):
             return math.inf
         raise InputError(f"net lift still {f_hi:.6g} N at {high_m:g} m: raise high_m")
+    from scipy.optimize import brentq  # noqa: PLC0415 - heavy, loaded when used
+
     return float(brentq(f, low_m, high_m, xtol=1e-9, rtol=1e-14))
 
 

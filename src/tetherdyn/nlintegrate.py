@@ -38,9 +38,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from scipy.linalg import solve_banded
 
 from .errors import InputError, require_positive
@@ -48,6 +48,9 @@ from .limits import check_nonlinear_run
 from .nonlinear import KL, KU, NonlinearTether, banded_lu_factor, banded_lu_solve
 from .results import cf_attrs, netcdf_attrs
 from .statics import Equilibrium, element_drag_loads, element_geometry
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["NonlinearSolution", "simulate_nonlinear", "EVENTS"]
 
@@ -110,6 +113,8 @@ class NonlinearSolution:
         every variable, the global attributes of :func:`tetherdyn.results.cf_attrs`
         (CF-1.10, history, version; ``scenario_text`` when given), the run's status,
         counters and options and the model's and deployment's inputs."""
+        import xarray as xr  # noqa: PLC0415 - heavy, loaded when used
+
         def var(dims, data, units, long_name):
             return xr.Variable(dims, np.asarray(data), {"units": units,
                                                         "long_name": long_name})
@@ -302,11 +307,15 @@ def simulate_nonlinear(
     nsteps = nrej = nnewton = 0
     status, message, event, ev_time, ev_node = 0, "end of the span reached", None, None, None
 
+    # the tensions and the winch reaction of each accepted state, for the events that
+    # need them (the output's are computed afterwards, all at once)
+    needs_diag = bool({"touchdown", "slack", "working_load"} & set(events))
+
     def diag_of(tt, qq, vv, aa):
-        return model.diagnostics(tt, qq, vv, aa, with_energies=False)
+        return model.diagnostics(tt, qq, vv, aa, with_energies=False) if needs_diag \
+            else None
 
     d_prev = diag_of(t, q, v, a)
-    step_diags = [d_prev]
 
     def check_events(tt, dd, L):
         if "touchdown" in events and not ground and dd.vertical_winch_n <= 0.0:
@@ -399,7 +408,6 @@ def simulate_nonlinear(
         record(t, h, d_prev, d_new)
         nsteps += 1
         steps.append((t_new, q1, v1, a1))
-        step_diags.append(d_new)
         if hit is not None:
             name, node, g1 = hit
             g0 = g_value(name, d_prev, model.state_si(t)[0])
@@ -440,12 +448,7 @@ def simulate_nonlinear(
                   + (-6 * th**2 + 6 * th) * q1_ + (3 * th**2 - 2 * th) * hh * v1_) / hh
             Ao = (1 - th) * A[idx] + th * A[idx + 1]
     lengths = np.asarray(model.deployment.state_si(te), dtype=float).reshape(3, te.size)
-    if t_eval_s is None:
-        tension = np.array([d.tension_n for d in step_diags]).reshape(te.size, n)
-        winch = np.array([[d.winch_tension_n, d.vertical_winch_n, d.winch_angle_deg]
-                          for d in step_diags]).T
-    else:
-        tension, winch = _diagnostics_of_states(model, te, lengths, Qo, Vo, Ao)
+    tension, winch = _diagnostics_of_states(model, te, lengths, Qo, Vo, Ao)
     energies = model.energies_of_states(te, Qo, Vo)
     if "touchdown" in recorded:
         message += f"; touchdown passed at t = {recorded['touchdown']:.6g} s (ground contact)"
@@ -558,6 +561,11 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
     than :data:`SLOW_CONTRACTION`, or when the kept one fails to converge).
     Returns (q1, v1, a1, iterations)."""
     ta = t + (1.0 - af) * h
+    # the deployment at the stage time and at the step's end (the events read it), in
+    # one call
+    Ls, Lds, Ldds = model.deployment.state_si(np.array([ta, t + h]))
+    model._remember_state(t + h, (Ls[1], Lds[1], Ldds[1]))
+    model._remember_state(ta, (Ls[0], Lds[0], Ldds[0]))
     cm, cg, ck = 1.0 - am, (1.0 - af) * gm * h, (1.0 - af) * bt * h * h
     qp = q + h * v + ((0.5 - bt) * h * h) * a
     vp = v + ((1.0 - gm) * h) * a
@@ -589,21 +597,21 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
                 R, T = model.residual_and_tension(ta, qa, va, aa, bilateral)
         except (InputError, FloatingPointError) as err:
             raise _NewtonFailure(f"residual not evaluable: {err}", None) from None
-        if not np.all(np.isfinite(R)):
+        if not np.isfinite(R).all():
             bad = np.where(~np.all(np.isfinite(R), axis=1))[0]
             raise _NewtonFailure("non-finite residual", int(bad[0]))
         try:
             da = jac.solve(cm, cg, ck, -R.ravel()).reshape(-1, 3)
         except (np.linalg.LinAlgError, ValueError) as err:
             raise _NewtonFailure(f"singular Jacobian: {err}", None) from None
-        if not np.all(np.isfinite(da)):
+        if not np.isfinite(da).all():
             if not jac.fresh:
                 refresh = True
                 continue
             bad = np.where(~np.all(np.isfinite(da), axis=1))[0]
             raise _NewtonFailure("non-finite Newton step", int(bad[0]) if bad.size else None)
         dq = (bt * h * h) * np.abs(da) / sc
-        size = float(np.max(dq))
+        size = float(dq.max())
         stale = not jac.fresh
         if stale and prev is not None and size > prev:
             refresh = True                 # diverging with a kept tangent: discard it
@@ -615,7 +623,7 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
         # contraction theta measured in this step
         theta = 1.0 if prev is None else size / prev
         if size <= newton_tol or (theta < 0.5 and theta / (1.0 - theta) * size <= newton_tol):
-            if bilateral and np.any(T < 0.0):
+            if bilateral and (T < 0.0).any():
                 bilateral = False          # a compressed element: iterate the slack law
                 prev = None
                 continue

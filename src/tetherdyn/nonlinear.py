@@ -60,7 +60,7 @@ import numpy as np
 from scipy.linalg import lapack, solve_banded
 
 from . import fem
-from .aerodynamics import ConstantDrag, sphere_drag
+from .aerodynamics import ConstantDrag, reynolds_number, sphere_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
@@ -87,6 +87,9 @@ _EYE = np.eye(3)
 _EZ = np.array([0.0, 0.0, 1.0])
 _BX, _BW = np.polynomial.legendre.leggauss(8)
 _NO_ENV = (np.zeros((1, 1, 1, 3)), np.zeros((1, 1, 1)))
+STATE_CACHE = 4
+"""Instants whose deployment state ``(L, Ldot, Lddot)`` a model keeps (a step evaluates
+its stage time and its end time repeatedly)."""
 
 
 def _scalar_blocks(ab: np.ndarray, extra: np.ndarray | None = None) -> list[np.ndarray]:
@@ -221,7 +224,7 @@ class NonlinearTether:
         if not isinstance(self.deployment, Deployment):
             raise InputError("NonlinearTether: deployment must be a Deployment")
         disc = fem.discretize(self.mesh)
-        object.__setattr__(self, "_last_state", [None])
+        object.__setattr__(self, "_last_state", [()])
         object.__setattr__(self, "disc", disc)
         object.__setattr__(self, "mesh", disc.mesh)
         object.__setattr__(self, "lumped_mass", bool(self.lumped_mass))
@@ -244,6 +247,9 @@ class NonlinearTether:
         object.__setattr__(self, "_kern", importlib.import_module(".nlkernels", __package__)
                            if name == "numba" else None)
         w = self.problem.wind
+        object.__setattr__(self, "_steady", w is None or bool(getattr(w.field, "steady",
+                                                                       False)))
+        object.__setattr__(self, "_volume", float(self.problem.aerostat.volume_m3))
         # a direction constant with height: its unit vector once
         object.__setattr__(self, "_wind_unit", None if w is None or w.direction_altitude_m
                            is not None else np.array(w.unit(0.0), dtype=float))
@@ -279,12 +285,14 @@ class NonlinearTether:
     def state_si(self, t: float) -> tuple[float, float, float]:
         """``(L [m], Ldot [m/s], Lddot [m/s^2])`` at time ``t`` [s], as floats."""
         t = float(t)
-        last = self._last_state[0]
-        if last is not None and last[0] == t:   # Newton evaluates one instant repeatedly
-            return last[1]
+        recent = self._last_state[0]
+        for tc, out in recent:       # Newton evaluates a few instants repeatedly
+            if tc == t:
+                return out
         L, v, a = self.deployment.state_si(t)
         out = (float(L), float(v), float(a))
-        self._last_state[0] = (t, out)          # one store: safe to share across threads
+        # the last STATE_CACHE instants, one store of a new tuple: safe across threads
+        self._last_state[0] = ((t, out),) + recent[:STATE_CACHE - 1]
         return out
 
     def _remember_state(self, t: float, state) -> None:
@@ -292,7 +300,7 @@ class NonlinearTether:
         [s] for the next evaluations there (values from a batched
         :meth:`~tetherdyn.deployment.Deployment.state_si` call over many instants)."""
         L, Ld, Ldd = (float(x) for x in state)
-        self._last_state[0] = (float(t), (L, Ld, Ldd))
+        self._last_state[0] = ((float(t), (L, Ld, Ldd)),) + self._last_state[0][:STATE_CACHE - 1]
 
     def wind(self, z, t: float) -> np.ndarray:
         """Wind velocity (..., 3) [m/s] at altitudes ``z`` [m] and time ``t`` [s]."""
@@ -302,13 +310,15 @@ class NonlinearTether:
             return np.zeros(z.shape + (3,))
         sp = w.scale * np.asarray(w.field.speed(z, t), dtype=float)
         unit = self._wind_unit if self._wind_unit is not None else w.unit(z)
-        return np.broadcast_to(sp, z.shape)[..., None] * unit
+        if sp.shape != z.shape:
+            sp = np.broadcast_to(sp, z.shape)
+        return sp[..., None] * unit
 
     def wind_rate(self, z, t: float) -> np.ndarray:
         """``du/dt`` (..., 3) [m/s^2] at fixed altitude."""
         z = np.asarray(z, dtype=float)
         w = self.problem.wind
-        if w is None or getattr(w.field, "steady", False):
+        if self._steady:
             return np.zeros(z.shape + (3,))
         dt = np.asarray(w.field.time_derivative(z, t), dtype=float)
         return (w.scale * np.broadcast_to(dt, z.shape))[..., None] * w.unit(z)
@@ -325,6 +335,8 @@ class NonlinearTether:
     def _aerostat(self, t: float, r, v, a, env=None):
         """Aerostat residual contribution ``M_a a - f_top`` (..., 3) and ``f_top``;
         ``env`` the air density and wind ``(rho, u)`` at its altitude when known."""
+        if np.ndim(r) == 1:
+            return self._aerostat_one(t, r, v, a, env)
         p = self.problem
         ae = p.aerostat
         z = np.asarray(r[..., 2], dtype=float)
@@ -343,6 +355,34 @@ class NonlinearTether:
         f = f + ((1.0 + ae.added_mass_coefficient) * rho * ae.volume_m3)[..., None] * du
         Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3
         return Ma[..., None] * a - f, f
+
+    def _aerostat_one(self, t: float, r, v, a, env=None):
+        """:meth:`_aerostat` for one state (3,): the same loads in scalar arithmetic
+        (the residual's per-call cost at small ``n``)."""
+        p = self.problem
+        ae = p.aerostat
+        z = float(r[2])
+        B, m_gas = p.aerostat_state(z)
+        B, m_gas = float(B), float(m_gas)
+        if env is None:
+            rho, u = float(p.atmosphere.density(z)), self.wind(z, t)
+        else:
+            rho, u = float(env[0]), env[1]
+        rel = u - v
+        speed = math.sqrt(float(rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]))
+        if isinstance(ae.drag, ConstantDrag):
+            cd = ae.drag.drag_coefficient
+        else:
+            mu = float(p.atmosphere.viscosity(z))
+            cd = float(ae.drag.coefficient(np.asarray(
+                reynolds_number(rho, speed, 2.0 * ae.radius_m, mu))))
+        f = (0.5 * rho * cd * math.pi * ae.radius_m**2 * speed) * rel
+        f[2] += B - (ae.mass_kg + m_gas) * p.gravity_m_s2
+        vol = self._volume
+        if not self._steady:
+            f += ((1.0 + ae.added_mass_coefficient) * rho * vol) * self.wind_rate(z, t)
+        Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * vol
+        return Ma * np.asarray(a, dtype=float) - f, f
 
     # -------------------------------------------------------------- tether drag
     def _drag(self, t, ra, rb, va, vb, L, Ld):

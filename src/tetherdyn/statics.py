@@ -55,9 +55,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.linalg import solve_banded
-from scipy.optimize import brentq, root
 
 from . import exact, fem
 from .aerodynamics import sphere_drag, tether_drag
@@ -908,6 +906,8 @@ def touchdown_length(problem: StaticsProblem, length_m: float, *, mesh: fem.Mesh
             break
     else:
         raise InputError("touchdown: no length with a positive vertical winch tension")
+    from scipy.optimize import brentq  # noqa: PLC0415 - heavy, loaded when used
+
     L_td = brentq(vb, lo, hi, xtol=1e-10 * hi, rtol=1e-14, maxiter=200)
     state = cache.get(L_td)
     if state is None:  # the root's own state (solved just below the root if needed)
@@ -1037,6 +1037,9 @@ def solve_continuum(problem: StaticsProblem, length_m: float, *,
     be infinite. Statics only (no pay-out terms).
     """
     L = require_positive("tether length", length_m, "m")
+    from scipy.integrate import solve_ivp  # noqa: PLC0415 - heavy, loaded when used
+    from scipy.optimize import root  # noqa: PLC0415 - heavy, loaded when used
+
     ea = problem.tether.axial_stiffness_n
     rhs = _continuum_rhs(problem, ea)
     sig = np.linspace(0.0, L, 101) if sigma_m is None else np.asarray(sigma_m, float)

@@ -20,9 +20,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PchipInterpolator
 
 from .aerodynamics import ConstantDrag, DragModel
 from .errors import InputError, require_finite, require_positive
@@ -193,6 +196,8 @@ class HorizontalWind:
             check_abscissa(z, "direction altitude_m", "wind directions")
             if d.shape != z.shape or not np.all(np.isfinite(d)):
                 raise InputError("wind directions: one finite direction per altitude")
+            from scipy.interpolate import PchipInterpolator  # noqa: PLC0415 - heavy
+
             object.__setattr__(self, "_dir", PchipInterpolator(
                 z, direction_vector(d)[:, :2], extrapolate=False))
             object.__setattr__(self, "_zrange", (z[0], z[-1]))

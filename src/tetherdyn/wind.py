@@ -76,11 +76,15 @@ import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
-from .deployment import Deployment
+if TYPE_CHECKING:
+    from scipy.interpolate import PchipInterpolator
+
+    from .deployment import Deployment
+
 from .errors import InputError, TetherdynWarning, require_finite, require_positive
 from .model import TipLoad
 from .system import System
@@ -146,6 +150,8 @@ class WindField:
 
 
 def _zero_like(altitude, time):
+    if isinstance(time, float | int):     # one instant (the common call): no broadcast
+        return np.zeros(np.shape(altitude))
     return np.zeros(np.broadcast_shapes(np.shape(altitude), np.shape(time)))
 
 
@@ -276,6 +282,8 @@ class TableProfile(WindField):
         object.__setattr__(self, "altitude", z)
         object.__setattr__(self, "speed_m_s", u)
         if self.interpolation == "pchip":
+            from scipy.interpolate import PchipInterpolator  # noqa: PLC0415 - heavy
+
             object.__setattr__(self, "_pchip", PchipInterpolator(z, u, extrapolate=False))
 
     @classmethod
