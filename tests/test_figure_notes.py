@@ -16,6 +16,7 @@ import xarray as xr
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
+import tetherdyn.scenario as scenario_module
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError
 from tetherdyn.plots import deflection_shapes_figure, shape_instants, small_angle_note
@@ -205,7 +206,13 @@ def test_bad_shape_times_is_a_usage_error(value, tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
-def test_shape_time_outside_the_run_is_one_line_error(tmp_path, capsys):
+def test_shape_time_outside_the_run_is_one_line_error(tmp_path, capsys, monkeypatch):
+    """Refused before the run: no integration, no file written."""
+    def no_run(*args, **kwargs):
+        raise AssertionError("the run started before the shape times were checked")
+
+    monkeypatch.setattr(scenario_module, "simulate", no_run)
     assert main([*SIM, "--shape-times", "0,1e7", "-o", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "shape time 1e+07 s is outside the run" in err[0], err
+    assert not any(tmp_path.iterdir())

@@ -210,6 +210,7 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
         figure_format,
         plot_simulation,
         save_figure,
+        shape_instants,
     )
     if outputs.netcdf is None and outputs.csv is None and outputs.plot is None:
         raise InputError(f"{scenario.source}: nothing to write: [output] netcdf is false; "
@@ -220,6 +221,10 @@ def run_scenario_to_files(scenario, outputs: Outputs, *, quiet: bool = False,
     # refuse before the run, not after it: existing files, one path twice, inputs
     check_outputs(outputs.netcdf, outputs.csv, outputs.plot, outputs.summary,
                   outputs.shapes3d, outputs.animation, outputs.shapes)
+    if shape_times is not None and not isinstance(shape_times, int):
+        # a shape time outside the run's span: refused now, not after the run
+        t0_s, t1_s = scenario.integrator_options(scenario.build_deployment())["t_span_s"]
+        shape_instants(np.array([t0_s, t1_s]), times_s=shape_times)
     if scenario["model"]["kind"] == "nonlinear":
         return _run_nonlinear(scenario, outputs, quiet=quiet, description=description,
                               shape_times=shape_times)
