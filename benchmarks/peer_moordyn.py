@@ -24,7 +24,10 @@ period).
 
 Every run is its own process (``python peer_moordyn.py --worker SPEC OUT``): the table
 gives the whole process's wall time (interpreter, imports, set-up, run, output) and the
-in-process time of the run alone (model set-up and time integration).
+in-process time of the run alone (model set-up and time integration). tetherdyn runs
+with its compiled and its NumPy kernels (``KERNEL_PATHS``): the compiled path's start-up
+(numba's import and the loading of its cached kernels, about 0.5-0.8 s) is more than it
+saves on the shorter runs, and the ratios take the cheapest run of either.
 
 How MoorDyn represents the problem
 ----------------------------------
@@ -94,6 +97,7 @@ SAMPLE_S = 0.25            # output sampling of both codes [s]
 AMPLITUDE = 1e-3           # lateral amplitude at the aerostat / L
 SEGMENTS = (10, 25, 50, 100)
 STEPS_PER_PERIOD = (20, 40)          # tetherdyn's fixed implicit steps per exact period
+KERNEL_PATHS = ("numba", "numpy")    # tetherdyn's compiled and NumPy paths, both run
 EA_WIRE = 4.1e7            # N: 30 mm steel wire rope, 3.75 kg/m (see the module docstring)
 MBF_WIRE = 684e3           # N: its minimum breaking force
 TIP_STRAIN = 1e-4          # run_moordyn's default (a near-inextensible tether, the tests')
@@ -167,6 +171,7 @@ class Run:
     steps_per_period: int = 0   # tetherdyn: steps per exact first period
     process: float = math.nan   # wall time of the whole process [s] (worker runs)
     omega_dt: float = 0.0       # MoorDyn: omega_max dt used
+    kernels: str = ""           # tetherdyn: the kernel path
 
 
 def _sample_times(duration: float, sample_s: float) -> np.ndarray:
@@ -178,14 +183,16 @@ def _sample_times(duration: float, sample_s: float) -> np.ndarray:
 # ------------------------------------------------------------------------ tetherdyn
 def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
                   steps_per_period: int, duration: float, rate: float = 0.0,
-                  lumped: bool = True, repeats: int = 5, sample_s: float = SAMPLE_S) -> Run:
+                  lumped: bool = True, repeats: int = 5, sample_s: float = SAMPLE_S,
+                  kernels: str | None = None) -> Run:
     """tetherdyn: ``n_elements`` linear elements, fixed implicit steps of ``T1 / steps_per_period``.
 
     ``T1`` is the exact first period at the current length. At fixed ``length`` [m] one
     step size serves the whole ``duration`` [s]; for a pay-out at ``rate`` [m/s] the run
     is continued piece by piece, the step re-set from the exact period each time the
     length has grown by ``PIECE_GROWTH`` (as MoorDyn's step is re-set as its segments grow).
-    The state is written every ``sample_s`` [s].
+    The state is written every ``sample_s`` [s]. ``kernels``: ``"numba"`` or
+    ``"numpy"`` (default the environment's, :data:`tetherdyn.integrate.DEFAULT_KERNELS`).
     """
     from tetherdyn import deployment, fem  # noqa: PLC0415 - not needed by MoorDyn's workers
     from tetherdyn.integrate import simulate  # noqa: PLC0415 - heavy, loaded when used
@@ -222,7 +229,8 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
             head = [ta] if k else []
             tail = [] if inside.size and inside[-1] == tb else [tb]
             t_eval = np.concatenate([head, inside, tail])
-            sol = simulate(tether, q, v, t_span_s=(ta, tb), step_s=dt_s, t_eval_s=t_eval)
+            sol = simulate(tether, q, v, t_span_s=(ta, tb), step_s=dt_s, t_eval_s=t_eval,
+                           kernels=kernels)
             rows = slice(len(head), len(head) + inside.size)
             xs.append(sol.deflection_m[rows, -1, 0])
             vs.append(sol.velocity_m_s[rows, -1, 0])
@@ -234,7 +242,7 @@ def run_tetherdyn(system: System, case: str, length: float, n_elements: int,
         raise RuntimeError(f"tetherdyn output {x.shape} does not match the samples {t.shape}")
     step = f"{steps[0]:.3g}" if len(steps) == 1 else f"{steps[0]:.2g}-{steps[-1]:.2g}"
     return Run("tetherdyn", case, n_elements, f"{step} (T/{steps_per_period})", wall, cpu,
-               t, x, xd, steps_per_period=steps_per_period)
+               t, x, xd, steps_per_period=steps_per_period, kernels=kernels or "")
 
 
 # -------------------------------------------------------------------------- MoorDyn
@@ -525,7 +533,8 @@ def _worker(spec_path: str, out_path: str) -> None:
     else:
         run = run_tetherdyn(system, spec["case"], spec["length"], spec["segments"],
                             spec["steps_per_period"], spec["duration"], rate=spec["rate"],
-                            repeats=1, sample_s=spec["sample_s"])
+                            repeats=1, sample_s=spec["sample_s"],
+                            kernels=spec.get("kernels"))
     np.savez(out_path, t=run.t, x=run.x, v=run.v,
              meta=json.dumps({"step": run.step, "wall": run.wall, "cpu": run.cpu,
                               "note": run.note, "omega_dt": run.omega_dt}))
@@ -533,11 +542,13 @@ def _worker(spec_path: str, out_path: str) -> None:
 
 def run_process(code: str, case: str, length: float, segments: int, duration: float,
                 rate: float = 0.0, *, steps_per_period: int = 0, tip_strain: float = 0.0,
-                omega_dt: float = 0.0, sample_s: float = SAMPLE_S) -> Run:
+                omega_dt: float = 0.0, sample_s: float = SAMPLE_S,
+                kernels: str | None = None) -> Run:
     """One run as a whole process (``python peer_moordyn.py --worker``), timed from outside."""
     spec = {"code": code, "case": case, "length": length, "segments": segments,
             "duration": duration, "rate": rate, "steps_per_period": steps_per_period,
-            "tip_strain": tip_strain, "omega_dt": omega_dt, "sample_s": sample_s}
+            "tip_strain": tip_strain, "omega_dt": omega_dt, "sample_s": sample_s,
+            "kernels": kernels}
     work = Path(tempfile.mkdtemp(prefix="tetherdyn-peer-"))
     try:
         (work / "spec.json").write_text(json.dumps(spec))
@@ -556,7 +567,7 @@ def run_process(code: str, case: str, length: float, segments: int, duration: fl
         shutil.rmtree(work, ignore_errors=True)
     return Run(code, case, segments, meta["step"], meta["wall"], meta["cpu"], t, x, v,
                meta["note"], steps_per_period=steps_per_period, process=process,
-               omega_dt=meta["omega_dt"])
+               omega_dt=meta["omega_dt"], kernels=kernels or "")
 
 
 def moordyn_process(system: System, case: str, length: float, n: int, duration: float,
@@ -622,13 +633,14 @@ def evaluate_payout(run: Run, system: System) -> tuple[Result, np.ndarray, np.nd
 
 def _table(rows: list[Result], payout: bool) -> list[str]:
     err_name = f"|drift|>{LATE_LENGTH:g}m" if payout else "rel. error"
-    head = (f"{'case':<24} {'code':<10} {'segs':>5} {'step [s]':>20} {'w.dt':>5} "
+    head = (f"{'case':<24} {'code':<16} {'segs':>5} {'step [s]':>20} {'w.dt':>5} "
             f"{'process [s]':>11} {'run [s]':>8} "
             f"{'omega [rad/s]':>14} {'exact [rad/s]':>14} {err_name:>12}")
     out = [head, "-" * len(head)]
     for r in rows:
         wdt = f"{r.run.omega_dt:.3f}" if r.run.omega_dt else "-"
-        out.append(f"{r.run.case:<24} {r.run.code:<10} {r.run.segments:>5d} "
+        code = f"{r.run.code} {r.run.kernels}".strip()
+        out.append(f"{r.run.case:<24} {code:<16} {r.run.segments:>5d} "
                    f"{r.run.step:>20} {wdt:>5} {r.run.process:>11.3f} {r.run.wall:>8.3f} "
                    f"{r.measured:>14.8f} {r.exact:>14.8f} {r.error:>+12.2e}")
     return out
@@ -651,9 +663,10 @@ def _ratios(rows: list[Result]) -> tuple[list[str], list[float]]:
         rp, ri = bp.run.process / m.run.process, bi.run.wall / m.run.wall
         worst.append(rp)
         out.append(f"{label} {m.run.process:8.2f} s ({m.run.wall:8.2f} s run) | tetherdyn "
-                   f"n={bp.run.segments} T/{bp.run.steps_per_period} |err| "
+                   f"n={bp.run.segments} T/{bp.run.steps_per_period} {bp.run.kernels} |err| "
                    f"{abs(bp.error):.1e} {bp.run.process:6.2f} s ({bi.run.wall:6.3f} s run"
-                   f", n={bi.run.segments} T/{bi.run.steps_per_period}) | ratio {rp:.4f} "
+                   f", n={bi.run.segments} T/{bi.run.steps_per_period} {bi.run.kernels}) | "
+                   f"ratio {rp:.4f} "
                    f"process ({1 / rp:.0f}x less), {ri:.5f} run ({1 / ri:.0f}x less)")
     return out, worst
 
@@ -676,9 +689,11 @@ def _case_runs(system: System, case: str, length: float, duration: float,
         print(f"    MoorDyn   N={n:<3} {runs[-1].process:8.2f} s", flush=True)
     for n in SEGMENTS:
         for spp in STEPS_PER_PERIOD:
-            runs.append(run_process("tetherdyn", case, length, n, duration, rate,
-                                    steps_per_period=spp))
-            print(f"    tetherdyn n={n:<3} T/{spp} {runs[-1].process:6.2f} s", flush=True)
+            for kernels in KERNEL_PATHS:
+                runs.append(run_process("tetherdyn", case, length, n, duration, rate,
+                                        steps_per_period=spp, kernels=kernels))
+                print(f"    tetherdyn n={n:<3} T/{spp} {kernels:5s} "
+                      f"{runs[-1].process:6.2f} s", flush=True)
     return runs
 
 
