@@ -17,6 +17,16 @@ The eigenvalue histories in the last two are shared by both paths; the table als
 counts their full eigen-solves (the rest are Newton continuations,
 :func:`tetherdyn.qep.newton_eigenpair`). Timings on a shared machine: min and median of
 the repeats, ratios of the minima.
+
+What bounds the ratio: each child also measures, inside the timed call, the work both
+paths share and no kernel replaces: the compiled path's own start-up (numba's import and
+the first call of a cached kernel, which loads numba's typing and target registries),
+the eigen-solves (:func:`tetherdyn.qep.dense_eigenpairs` and
+:func:`~tetherdyn.qep.shift_invert_eigenpairs`: LAPACK and ARPACK) and the tip loads of
+a wind (:meth:`tetherdyn.model.Tether.tip_forces_nondim`: the wind and aerodynamic
+models in Python). Even with every compiled kernel free, the compiled call cannot take
+less than that, so ``numpy / (start-up + shared)`` bounds the ratio from above
+("bound" column).
 """
 
 from __future__ import annotations
@@ -34,7 +44,7 @@ REPEATS = 2
 def _child(workload: str) -> dict:
     import numpy as np  # noqa: PLC0415 - in the child process only
 
-    from tetherdyn import stability  # noqa: PLC0415
+    from tetherdyn import integrate, model, qep, stability  # noqa: PLC0415
 
     solves = []
     real = stability.eigenvalues
@@ -45,6 +55,25 @@ def _child(workload: str) -> dict:
         return h
 
     stability.eigenvalues = counted
+    shared = [0.0]
+
+    def timed(fn):
+        def wrapper(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                shared[0] += time.perf_counter() - t
+        return wrapper
+
+    qep.dense_eigenpairs = timed(qep.dense_eigenpairs)
+    qep.shift_invert_eigenpairs = timed(qep.shift_invert_eigenpairs)
+    model.Tether.tip_forces_nondim = timed(model.Tether.tip_forces_nondim)
+    t_start = time.perf_counter()
+    if integrate.DEFAULT_KERNELS == "numba":   # the compiled path's start-up
+        kernels = integrate._kernel_module("numba")
+        kernels.finite_sum(np.zeros((2, 1)), np.zeros((2, 1)))
+    startup = time.perf_counter() - t_start
     t0 = time.perf_counter()
     if workload == "demo ascent":
         from tetherdyn import initial  # noqa: PLC0415
@@ -74,7 +103,8 @@ def _child(workload: str) -> dict:
         sc = load_scenario("fig14_gust_ascent")
         t0 = time.perf_counter()
         sweep_from_scenario(sc)
-    return {"wall": time.perf_counter() - t0, "full_solves": sum(solves)}
+    return {"wall": time.perf_counter() - t0 + startup, "full_solves": sum(solves),
+            "startup": startup, "shared": shared[0]}
 
 
 def _median(x: list[float]) -> float:
@@ -94,7 +124,8 @@ def main() -> None:
     print("Compiled (numba) vs NumPy path, per workload, fresh process each, A B A B; "
           "wall of the call [s]")
     hdr = (f"{'workload':26s} {'numba min':>9s} {'median':>7s} {'numpy min':>9s} "
-           f"{'median':>7s} {'numpy/numba':>11s} {'full eigen-solves':>17s}")
+           f"{'median':>7s} {'numpy/numba':>11s} {'start-up':>8s} {'shared':>7s} "
+           f"{'bound':>6s} {'full eigen-solves':>17s}")
     print(hdr)
     print("-" * len(hdr))
     for w in WORKLOADS:
@@ -104,9 +135,14 @@ def main() -> None:
                 runs[k].append(_run(w, k))
         a = sorted(r["wall"] for r in runs["numba"])
         b = sorted(r["wall"] for r in runs["numpy"])
+        fast = min(runs["numba"], key=lambda r: r["wall"])
+        floor = fast["startup"] + fast["shared"]
         print(f"{w:26s} {a[0]:9.2f} {_median(a):7.2f} {b[0]:9.2f} {_median(b):7.2f} "
-              f"{b[0] / a[0]:11.2f} {runs['numba'][0]['full_solves']:17d}")
-    print("(shared machine: timings noisy; the ratio is of the minima)")
+              f"{b[0] / a[0]:11.2f} {fast['startup']:8.2f} {fast['shared']:7.2f} "
+              f"{b[0] / floor:6.2f} {runs['numba'][0]['full_solves']:17d}")
+    print("(shared machine: timings noisy; the ratio is of the minima; start-up and "
+          "shared [s]: of the fastest compiled run, inside its timed call; bound: numpy "
+          "min / (start-up + shared), the largest ratio any compiled kernels could give)")
 
 
 if __name__ == "__main__":

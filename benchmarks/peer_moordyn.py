@@ -81,7 +81,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
-from timing import best_of
+from timing import best_of, process_floors
 
 from tetherdyn import exact
 from tetherdyn.system import System, table1
@@ -646,14 +646,20 @@ def _table(rows: list[Result], payout: bool) -> list[str]:
     return out
 
 
-def _ratios(rows: list[Result]) -> tuple[list[str], list[float]]:
+def _ratios(rows: list[Result], floor_s: float) -> tuple[list[str], list[float], int]:
     """For each MoorDyn run: the cheapest tetherdyn run at equal or better accuracy, and
-    tetherdyn time / MoorDyn time, whole process and in-process (each the cheapest)."""
-    out, worst = [], []
+    tetherdyn time / MoorDyn time, whole process and in-process (each the cheapest).
+    ``floor_s`` [s]: the whole process of a Python program importing NumPy
+    (:func:`timing.process_floors`); a MoorDyn run under 10 times it is marked and
+    counted (the third value): no Python program can take a tenth of its time."""
+    out, worst, floored = [], [], 0
     for m in (r for r in rows if r.run.code == "MoorDyn"):
         ok = [t for t in rows if t.run.code == "tetherdyn" and t.run.case == m.run.case
               and abs(t.error) <= abs(m.error)]
         label = f"  {m.run.case:<24} MoorDyn N={m.run.segments:<3} |err| {abs(m.error):.1e}"
+        if 0.1 * m.run.process < floor_s:
+            floored += 1
+            label += f" [10x needs <= {0.1 * m.run.process:.3f} s: below the floor]"
         if not ok:
             out.append(f"{label}: no tetherdyn run here is as accurate")
             worst.append(math.inf)
@@ -668,7 +674,7 @@ def _ratios(rows: list[Result]) -> tuple[list[str], list[float]]:
                    f", n={bi.run.segments} T/{bi.run.steps_per_period} {bi.run.kernels}) | "
                    f"ratio {rp:.4f} "
                    f"process ({1 / rp:.0f}x less), {ri:.5f} run ({1 / ri:.0f}x less)")
-    return out, worst
+    return out, worst, floored
 
 
 def _moordyn_limit(rows: list[Result]) -> str:
@@ -760,14 +766,20 @@ def main() -> None:
     for r in payout:
         if r.run.note:
             print(f"  MoorDyn N={r.run.segments}: {r.run.note}")
-    lines, worst = _ratios(fixed + payout)
+    floors = process_floors()
+    floor = floors["python + numpy"]
+    print("\nWhole-process floors (best of 5): " + ", ".join(
+        f"{k} {v:.3f} s" for k, v in floors.items()))
+    lines, worst, floored = _ratios(fixed + payout, floor)
     print("\ntetherdyn time / MoorDyn time at equal or better frequency accuracy (the "
           "cheapest tetherdyn run whose |error|\ndoes not exceed MoorDyn's; whole process, "
           "and in-process run alone):")
     print("\n".join(lines))
     bad = sum(1 for w in worst if not w <= 0.1)
     print(f"Goal (ratio <= 0.1, whole process, every case): met on {len(worst) - bad} of "
-          f"{len(worst)} MoorDyn runs; largest ratio {max(worst):.3f}.")
+          f"{len(worst)} MoorDyn runs; largest ratio {max(worst):.3f}. On {floored} of them "
+          f"a tenth of MoorDyn's whole process is below the {floor:.3f} s a Python process "
+          "importing NumPy takes: no Python program can meet it there.")
 
 
 if __name__ == "__main__":

@@ -127,7 +127,7 @@ from peer_moordyn import (
     _write_state,
     largest_stable_omega_dt,
 )
-from timing import best_of
+from timing import best_of, process_floors
 
 SCENARIO = "table1_in_wind"
 AIR_DENSITY = 1.225        # kg/m^3: ISA sea level, MoorDyn's one "water" density
@@ -754,14 +754,22 @@ def reference(spec: dict, case: str) -> Track:
     return ref
 
 
-def _ratio_lines(rows: list[tuple]) -> tuple[list[str], list[float]]:
+def _ratio_lines(rows: list[tuple], floor_s: float
+                 ) -> tuple[list[str], list[float], list[bool]]:
     """rows: (code, segments, label, error, process, wall). For each MoorDyn row the
     cheapest tetherdyn row at equal or better error: time ratios, whole process and
-    in-process."""
-    out, worst = [], []
+    in-process. ``floor_s``: the whole-process floor of a Python program importing NumPy
+    [s] (:func:`timing.process_floors`); a MoorDyn run shorter than 10 times it is
+    marked: no such program can take a tenth of its time. Returns the lines, the
+    whole-process ratios and whether each MoorDyn run is under 10 times the floor."""
+    out, worst, floored = [], [], []
     for m in (r for r in rows if r[0] == "MoorDyn"):
         ok = [r for r in rows if r[0] == "tetherdyn" and r[3] <= m[3]]
-        head = f"  MoorDyn N={m[1]:<3} err {m[3]:.1e} {m[4]:7.2f} s ({m[5]:7.3f} s run)"
+        floored.append(0.1 * m[4] < floor_s)
+        below = (f" [10x needs <= {0.1 * m[4]:.3f} s: below the {floor_s:.3f} s floor]"
+                 if floored[-1] else "")
+        head = (f"  MoorDyn N={m[1]:<3} err {m[3]:.1e} {m[4]:7.2f} s ({m[5]:7.3f} s run)"
+                f"{below}")
         if not ok:
             out.append(f"{head}: no tetherdyn run here is as accurate")
             worst.append(math.inf)
@@ -772,7 +780,7 @@ def _ratio_lines(rows: list[tuple]) -> tuple[list[str], list[float]]:
         worst.append(rp)
         out.append(f"{head} | tetherdyn {bp[2]} err {bp[3]:.1e} {bp[4]:6.2f} s; run "
                    f"{bi[5]:.3f} s ({bi[2]}) | ratio {rp:.3f} process, {ri:.3f} run")
-    return out, worst
+    return out, worst, floored
 
 
 def _equilibrium_table(runs: list[Equil], cf: dict) -> tuple[list[str], list[tuple]]:
@@ -839,6 +847,11 @@ def main() -> None:
           "whole process (python, imports, set-up, run, output), 'run' the in-process "
           "time; one run each on a shared 2-core machine (timings noisy).")
     goal: list[float] = []
+    floors = process_floors()
+    floor = floors["python + numpy"]
+    md_floor: list[bool] = []
+    print("Whole-process floors (best of 5): " + ", ".join(
+        f"{k} {v:.3f} s" for k, v in floors.items()))
 
     # (a) equilibrium
     cf = closed_form(spec, LENGTH_M)
@@ -858,11 +871,12 @@ def main() -> None:
           "tension) and between the codes on the same segments ('same');\n|dT0|/T0: "
           "MoorDyn's first-segment tension against tetherdyn's first element tension.")
     print("\n".join(lines))
-    rl, w = _ratio_lines(rows)
+    rl, w, fl = _ratio_lines(rows, floor)
     print("tetherdyn / MoorDyn time at equal or better accuracy (largest of the two cf "
           "errors):")
     print("\n".join(rl))
     goal += w
+    md_floor += fl
 
     # (b) gust step, (c) pay-out
     for case, L0, title in (
@@ -900,16 +914,20 @@ def main() -> None:
               "tetherdyn at its tightest tolerance on the same segments;\n'rest': process "
               "- run (interpreter, imports, set-up and output).")
         print("\n".join(lines))
-        rl, w = _ratio_lines(rows)
+        rl, w, fl = _ratio_lines(rows, floor)
         print("tetherdyn / MoorDyn time at equal or better accuracy:")
         print("\n".join(rl))
         goal += w
+        md_floor += fl
         if case == "c":
             payout_checks(spec)
     bad = sum(1 for r in goal if not r <= 0.1)
+    floored = sum(md_floor)
     print(f"\nGoal (tetherdyn time <= 0.1 x MoorDyn's at equal accuracy, whole process, "
           f"every case and resolution): met on {len(goal) - bad} of {len(goal)} MoorDyn "
-          f"runs; largest ratio {max(goal):.3g}.")
+          f"runs; largest ratio {max(goal):.3g}. On {floored} of them a tenth of MoorDyn's "
+          f"whole process is below the {floor:.3f} s a Python process importing NumPy "
+          "takes: no Python program can meet it there.")
 
 
 if __name__ == "__main__":
