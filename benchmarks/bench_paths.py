@@ -66,8 +66,10 @@ def _child(workload: str) -> dict:
                 shared[0] += time.perf_counter() - t
         return wrapper
 
-    qep.dense_eigenpairs = timed(qep.dense_eigenpairs)
-    qep.shift_invert_eigenpairs = timed(qep.shift_invert_eigenpairs)
+    # every module that calls the eigen-solvers by its own name of them
+    dense, sparse = timed(qep.dense_eigenpairs), timed(qep.shift_invert_eigenpairs)
+    for mod in (qep, stability):
+        mod.dense_eigenpairs, mod.shift_invert_eigenpairs = dense, sparse
     model.Tether.tip_forces_nondim = timed(model.Tether.tip_forces_nondim)
     t_start = time.perf_counter()
     if integrate.DEFAULT_KERNELS == "numba":   # the compiled path's start-up

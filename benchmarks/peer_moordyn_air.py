@@ -802,7 +802,7 @@ def _equilibrium_table(runs: list[Equil], cf: dict) -> tuple[list[str], list[tup
 
 
 def _track_table(runs: list[Track], ref: Track) -> tuple[list[str], list[tuple]]:
-    head = (f"{'code':<10} {'segs':>4} {'step [s] / tol':>16} {'process [s]':>11} "
+    head = (f"{'code':<16} {'segs':>4} {'step [s] / tol':>16} {'process [s]':>11} "
             f"{'run [s]':>8} {'rest [s]':>8} {'error':>9} {'vs other':>9}  note")
     lines, rows = [head, "-" * len(head)], []
     for r in runs:
@@ -811,7 +811,8 @@ def _track_table(runs: list[Track], ref: Track) -> tuple[list[str], list[tuple]]
         err = track_error(r, ref)
         vs = track_error(r, best) if r.code == "MoorDyn" else math.nan
         vs = f"{vs:.1e}" if r.code == "MoorDyn" else "-"
-        lines.append(f"{r.code:<10} {r.segments:>4d} {r.step:>16} {r.process:>11.3f} "
+        code = f"{r.code} {r.kernels}".strip()
+        lines.append(f"{code:<16} {r.segments:>4d} {r.step:>16} {r.process:>11.3f} "
                      f"{r.wall:>8.3f} {r.process - r.wall:>8.3f} {err:>9.2e} {vs:>9}  "
                      f"{r.note}")
         label = (f"n={r.segments} rtol {r.rtol:g} {r.kernels}" if r.code == "tetherdyn"

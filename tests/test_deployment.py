@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 
 from tetherdyn import InputError, table1
 from tetherdyn.deployment import (
+    Deployment,
     concatenate,
     constant_acceleration,
     constant_rate,
@@ -83,6 +85,19 @@ def test_time_at_length_first_crossing_and_after():
     t = dep.time_at_length_nondim(l150, after=S.time_to_nondim(100.0))
     assert S.time_to_si(t) == pytest.approx(t_b, rel=1e-12)
     assert dep.time_at_length_nondim(l150, after=S.time_to_nondim(200.0)) is None
+
+
+def test_a_deployment_built_on_a_scipy_spline():
+    """``Deployment(system, ppoly)`` takes any scipy piecewise polynomial, a subclass such
+    as ``CubicSpline`` too: the length crossings (critical time, length floor) and the
+    check that the length stays positive work on it. Here the spline of the exact
+    quadratic ``l(t) = 1 + 0.01 t^2`` is exact, so ``l = 1.0025`` is crossed at ``t = 0.5``."""
+    t = np.linspace(0.0, 1.0, 6)
+    dep = Deployment(S, CubicSpline(t, 1.0 + 0.01 * t * t))
+    assert dep.time_at_length_nondim(1.0025) == pytest.approx(0.5, rel=1e-12)
+    assert dep.time_at_length_nondim(3.0) is None
+    with pytest.raises(InputError, match="length reaches zero"):
+        Deployment(S, CubicSpline(t, 0.005 - 0.01 * t))
 
 
 def test_constant_acceleration_from_rest_and_from_a_rate():

@@ -60,11 +60,21 @@ def test_output_diagnostics_equal_the_per_state_evaluation(kernels, case):
 
 
 def test_output_diagnostics_at_the_steps_equal_the_step_diagnostics():
-    """Output at the accepted steps (no ``t_eval_s``) and the same times given as
+    """Output at the accepted steps (no ``t_eval_s``): the diagnostics of each step's
+    state by the model's own per-state evaluation, and the same times given as
     ``t_eval_s`` (interpolation at the nodes returns the step states) agree."""
     m = _model("numpy", wind=STEADY)
     t0, _ = m.horizon_s
     a = simulate_nonlinear(m, t_span_s=(t0, t0 + 80.0))
+    ref = [m.diagnostics(float(t), a.position_m[i], a.velocity_m_s[i],
+                         a.acceleration_m_s2[i], with_energies=False)
+           for i, t in enumerate(a.time_s)]
+    for name, attr in (("tension_n", "tension_n"), ("winch_tension_n", "winch_tension_n"),
+                       ("vertical_winch_n", "vertical_winch_n"),
+                       ("winch_angle_deg", "winch_angle_deg")):
+        want = np.asarray([getattr(d, attr) for d in ref])
+        got = getattr(a, name)
+        assert np.max(np.abs(got - want)) <= 1e-12 * float(np.max(np.abs(want)))
     b = simulate_nonlinear(replace(m), t_span_s=(t0, t0 + 80.0), t_eval_s=a.time_s)
     for name in ("tension_n", "winch_tension_n", "vertical_winch_n", "winch_angle_deg"):
         x, y = getattr(a, name), getattr(b, name)

@@ -136,7 +136,11 @@ class Deployment:
         t0, t1 = self.horizon_nondim
         if after is not None:
             t0 = max(t0, float(after))
-        shifted = type(self.ppoly)(self.ppoly.c.copy(), self.ppoly.x.copy())
+        from scipy.interpolate import PPoly  # noqa: PLC0415 - loaded with any ppoly
+
+        # a plain PPoly of the same pieces (a CubicSpline or other subclass given as the
+        # ppoly takes other constructor arguments)
+        shifted = PPoly(self.ppoly.c.copy(), self.ppoly.x.copy())
         shifted.c[-1] -= l_target
         r = shifted.roots(extrapolate=False)
         r = r[(r >= t0) & (r <= t1)]

@@ -1,0 +1,87 @@
+"""The nonlinear model's per-evaluation shortcuts against its general code.
+
+* :meth:`NonlinearTether._aerostat_one` (the aerostat's loads of one state in scalar
+  arithmetic) against the batched :meth:`NonlinearTether._aerostat` for every lift model,
+  a constant and a Reynolds-dependent drag, steady, unsteady and summed winds with a
+  tabulated direction, two atmospheres, with and without the environment given;
+* the deployment-state cache of :meth:`NonlinearTether.state_si` against the deployment
+  itself, and a copy with another deployment not sharing it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tetherdyn.aerodynamics import ConstantDrag, MorrisonDrag
+from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
+from tetherdyn.deployment import constant_acceleration, constant_rate
+from tetherdyn.lift import ConstantVolumeLift, FixedLift, PressureHeightLift, VentedLift
+from tetherdyn.nonlinear import STATE_CACHE, NonlinearTether
+from tetherdyn.statics import StaticsProblem
+from tetherdyn.system import table1
+from tetherdyn.tethermodel import Aerostat, HorizontalWind, TetherLine
+from tetherdyn.wind import RepresentativeProfile, SumWind, UniformGust
+
+S = table1(reference_length=800.0)
+DEP = constant_acceleration(S, 0.05, 60.0, 3000.0, 1.2)
+VOLUME = 4.0 / 3.0 * np.pi * S.radius**3
+LIFTS = [FixedLift(S.buoyancy), ConstantVolumeLift(VOLUME, 0.17 * VOLUME),
+         VentedLift(VOLUME), PressureHeightLift(VOLUME, 1500.0)]
+DRAGS = [ConstantDrag(0.3), MorrisonDrag()]
+WINDS = [None, HorizontalWind(RepresentativeProfile(), 250.0),
+         HorizontalWind(UniformGust(3.0, 0.2, 0.3), 200.0, scale=1.3),
+         HorizontalWind(SumWind((RepresentativeProfile(), UniformGust(2.0, 0.5))),
+                        np.array([200.0, 260.0, 300.0]), np.array([0.0, 1000.0, 3000.0]))]
+ATMOSPHERES = [ConstantAtmosphere(1.1), StandardAtmosphere()]
+
+
+def _model(lift, drag, wind, atmosphere, deployment=DEP):
+    aerostat = Aerostat(S.aerostat_mass, S.radius, lift, drag, 0.5)
+    tether = TetherLine(S.tether_mass_per_length, 5e7, diameter_m=0.03)
+    problem = StaticsProblem(tether, aerostat, wind, atmosphere, S.gravity)
+    return NonlinearTether(problem, deployment, mesh=6, kernels="numpy")
+
+
+@pytest.mark.parametrize(("lift", "drag"), list(itertools.product(LIFTS, DRAGS)),
+                         ids=lambda x: type(x).__name__)
+def test_scalar_aerostat_loads_equal_the_batched_ones(lift, drag):
+    rng = np.random.default_rng(1)
+    for wind, atmosphere in itertools.product(WINDS, ATMOSPHERES):
+        m = _model(lift, drag, wind, atmosphere)
+        for _ in range(5):
+            t = float(rng.uniform(0.0, 100.0))
+            r = rng.normal(size=3) * 100.0 + np.array([0.0, 0.0, rng.uniform(50.0, 4000.0)])
+            v = rng.normal(size=3) * 5.0
+            a = rng.normal(size=3)
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="sphere drag: Reynolds")
+                one, f_one = m._aerostat_one(t, r, v, a)
+                many, f_many = m._aerostat(t, r[None], v[None], a[None])
+                env = (atmosphere.density(np.array([r[2]]))[0], m.wind(np.array([r[2]]), t)[0])
+                given, _ = m._aerostat_one(t, r, v, a, env)
+            assert one.shape == f_one.shape == (3,)
+            scale = 1.0 + float(np.max(np.abs(many)))
+            # the same formulas, operations in another order: round-off of the largest load
+            assert np.max(np.abs(one - many[0])) <= 1e-14 * scale
+            assert np.max(np.abs(f_one - f_many[0])) <= 1e-14 * scale
+            assert np.max(np.abs(given - one)) <= 1e-14 * scale
+
+
+def test_state_cache_returns_the_deployments_state():
+    m = _model(LIFTS[0], DRAGS[0], WINDS[1], ATMOSPHERES[0])
+    times = [0.0, 10.0, 20.5, 30.0, 10.0, 47.25, 0.0, 20.5]   # revisits, beyond the cache
+    for t in times:
+        got = m.state_si(t)
+        want = tuple(float(x) for x in DEP.state_si(t))
+        assert got == want
+    assert len(m._last_state[0]) == STATE_CACHE
+    other = constant_rate(S, 2.0, 100.0, initial_length_m=500.0)
+    copy = replace(m, deployment=other)
+    for t in times:
+        assert copy.state_si(t) == tuple(float(x) for x in other.state_si(t))
+        assert m.state_si(t) == tuple(float(x) for x in DEP.state_si(t))
