@@ -12,7 +12,8 @@ Cases
     consistent moving state (the tether already paying out at 1.2 m/s, the same lateral
     shape at rest).
 
-Both codes run with 10, 25, 50 and 100 segments (tetherdyn: elements) and write the
+MoorDyn runs with 10, 25, 50 and 100 segments (``SEGMENTS``), tetherdyn with 10 to 200
+elements (``ELEMENTS``) at 20, 40 and 80 steps per period; both write the
 aerostat's lateral position and velocity every 0.25 s (``SAMPLE_S``; the first period is
 13 s at 100 m and longer above). The first lateral natural frequency is measured from
 those samples by one shared function (zero crossings located by cubic Hermite
@@ -95,8 +96,9 @@ PAYOUT_END = 1300.0        # m
 PAYOUT_DURATION = (PAYOUT_END - PAYOUT_START) / PAYOUT_RATE   # 1000 s
 SAMPLE_S = 0.25            # output sampling of both codes [s]
 AMPLITUDE = 1e-3           # lateral amplitude at the aerostat / L
-SEGMENTS = (10, 25, 50, 100)
-STEPS_PER_PERIOD = (20, 40)          # tetherdyn's fixed implicit steps per exact period
+SEGMENTS = (10, 25, 50, 100)         # MoorDyn's resolutions
+ELEMENTS = (10, 25, 50, 100, 200)    # tetherdyn's (the cheapest run as accurate is taken)
+STEPS_PER_PERIOD = (20, 40, 80)      # tetherdyn's fixed implicit steps per exact period
 KERNEL_PATHS = ("numba", "numpy")    # tetherdyn's compiled and NumPy paths, both run
 EA_WIRE = 4.1e7            # N: 30 mm steel wire rope, 3.75 kg/m (see the module docstring)
 MBF_WIRE = 684e3           # N: its minimum breaking force
@@ -693,7 +695,7 @@ def _case_runs(system: System, case: str, length: float, duration: float,
     for n in SEGMENTS:
         runs.append(moordyn_process(system, case, length, n, duration, rate))
         print(f"    MoorDyn   N={n:<3} {runs[-1].process:8.2f} s", flush=True)
-    for n in SEGMENTS:
+    for n in ELEMENTS:
         for spp in STEPS_PER_PERIOD:
             for kernels in KERNEL_PATHS:
                 runs.append(run_process("tetherdyn", case, length, n, duration, rate,
@@ -733,7 +735,8 @@ def main() -> None:
           "  omega_max = 2 sqrt(EA/rhoA) / segment, the axial waves; RK4's limit on the "
           f"imaginary axis is {RK4_LIMIT:.3f});\n"
           "  tetherdyn 2-stage Gauss (order 4, implicit) at "
-          + " or ".join(map(str, STEPS_PER_PERIOD)) + " steps per exact first period "
+          + ", ".join(map(str, STEPS_PER_PERIOD)) + " steps per exact first period on "
+          + ", ".join(map(str, ELEMENTS)) + " elements "
           "(re-set every 25 % of growth in the pay-out).\n"
           f"Output: both codes every {SAMPLE_S:g} s. Times: 'process' is the whole process "
           "(python, imports, set-up, run, output),\n  'run' the in-process time of the "
