@@ -8,12 +8,18 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import platform
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 
+from tetherdyn import integrate, reproduce
 from tetherdyn.cli import main
 from tetherdyn.reproduce import FIGURES, scenario_files
 from tetherdyn.system import table1
@@ -197,3 +203,54 @@ def test_bad_jobs_is_one_line_error(capsys, tmp_path):
                  "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "jobs" in err[0]
+
+
+def test_figures_integrate_with_the_figure_kernels_and_restore_the_default(tmp_path,
+                                                                             monkeypatch):
+    """The time integrations of a figure use ``FIGURE_KERNELS`` (recorded in the results'
+    ``integrator.kernels``), and the caller's default of ``simulate`` is left as it was."""
+    before = integrate.DEFAULT_KERNELS
+    for kernels in ("numpy", "numba"):
+        monkeypatch.setattr(reproduce, "FIGURE_KERNELS", kernels)
+        rec = reproduce.run_figure(13, tmp_path / kernels, mesh=8, reduced=True)
+        assert rec.status == "ok", rec
+        with xr.open_dataset(tmp_path / kernels / "fig13_results.nc") as ds:
+            assert ds.attrs["integrator.kernels"] == kernels
+        assert integrate.DEFAULT_KERNELS == before
+
+
+def test_a_figure_process_does_not_load_the_compiled_kernels(tmp_path):
+    """Without ``TETHERDYN_KERNELS`` a process making a time-domain figure never imports
+    numba (about 110 MB of resident memory per worker, docs/performance.md)."""
+    env = {k: v for k, v in os.environ.items() if k != "TETHERDYN_KERNELS"}
+    code = ("import sys; from tetherdyn.reproduce import run_figure; "
+            f"r = run_figure(13, {str(tmp_path)!r}, mesh=8, reduced=True); "
+            "print(r.status, 'numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out == ["ok", "False"], out
+
+
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="glibc's malloc_trim")
+def test_release_memory_hands_freed_heap_pages_back():
+    """Freed blocks in the middle of the C heap stay resident until ``release_memory``
+    returns them: 19 freed 4 MB arrays below a live one (after a 16 MB array freed, glibc
+    serves 4 MB blocks from the heap) give back at least 60 of their 76 MB."""
+    code = """
+import os, numpy as np
+from tetherdyn.reproduce import release_memory
+def rss():
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+big = np.ones(2_000_000)
+del big
+blocks = [np.ones(500_000) for _ in range(20)]
+last = blocks.pop()
+del blocks
+before = rss()
+release_memory()
+print((before - rss()) / 1e6)
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert float(res.stdout) > 60.0, res.stdout

@@ -362,12 +362,15 @@ class Gauss4(Stepper):
                 ((0, 0.0, 0.0, 1.0),), ((0, 0.0, 1.0, h * _GCL[0]),),
                 ((1, 0.0, 0.0, 1.0),), ((1, 0.0, 1.0, h * _GCL[1]),)]
 
-    def single(self, t: float, h: float, q: np.ndarray, v: np.ndarray):
-        """One collocation step of size ``h`` (one banded solve, NumPy and LAPACK)."""
+    def single(self, t: float, h: float, q: np.ndarray, v: np.ndarray, f=None):
+        """One collocation step of size ``h`` (one banded solve, NumPy and LAPACK);
+        ``f`` the tip forces at its two stage instants (rows of :meth:`_forces`) when
+        the caller has them."""
         m, n = self.m, self.n
         ts = [t + _GCL[0] * h, t + _GCL[1] * h]
         out = m.combine_nondim(ts, self._weights(h)).reshape(8, 3 * n)
-        f = [m.tip_force_nondim(ts[0], self.k), m.tip_force_nondim(ts[1], self.k)]
+        if f is None:
+            f = self._forces(ts)
         ab = np.zeros((2 * n, 10))
         ab.ravel()[self.scatter] = out[:4].ravel()
         # right-hand side -(K_i q + P_i v), interleaved (2 node + stage), by one banded
@@ -429,9 +432,14 @@ class Gauss4(Stepper):
             q1, v1 = self.single(t, h, q, v)
             return Attempt(q1, v1, None, [(t, q, v, None, t + h, q1, v1, None)], 1)
         hh = 0.5 * h
-        qm, vm = self.single(t, hh, q, v)
-        q1, v1 = self.single(t + hh, hh, qm, vm)
-        qc, vc = self.single(t, h, q, v)
+        tm = t + hh
+        c0, c1 = _GCL
+        # the tip forces at the attempt's six stage instants in one call, as _fused
+        f = self._forces([t + c0 * hh, t + c1 * hh, tm + c0 * hh, tm + c1 * hh,
+                          t + c0 * h, t + c1 * h])
+        qm, vm = self.single(t, hh, q, v, f[0:2])
+        q1, v1 = self.single(tm, hh, qm, vm, f[2:4])
+        qc, vc = self.single(t, h, q, v, f[4:6])
         return Attempt(q1, v1, None,
                        [(t, q, v, None, t + hh, qm, vm, None),
                         (t + hh, qm, vm, None, t + h, q1, v1, None)],

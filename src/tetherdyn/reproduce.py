@@ -30,17 +30,28 @@ Threads: each worker process (``jobs > 1``) starts with single-threaded BLAS/LAP
 workers, each with OpenBLAS's default of one thread per core, would oversubscribe the
 CPUs on the small matrices of the figures. ``TETHERDYN_BLAS_THREADS`` sets another
 count per worker (``0``: the libraries' default).
+
+Memory: the figures' time integrations use the NumPy kernels (:data:`FIGURE_KERNELS`)
+unless ``TETHERDYN_KERNELS`` names the compiled ones, which add about 110 MB to every
+process (numba's import and the first call of its cached kernels: a worker would peak
+near 390 MB instead of 270 MB) and save 10-20 % of the time (``docs/performance.md``).
+After each figure its memory is collected and the freed C heap handed back to the
+operating system (:func:`release_memory`), so a worker's peak is that of its largest
+figure, not the sum of what the figures before it left behind.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import gc
 import inspect
 import json
 import multiprocessing
 import os
 import re
 import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -54,6 +65,7 @@ import xarray as xr
 from matplotlib.collections import PathCollection, QuadMesh
 from matplotlib.figure import Figure
 
+from . import integrate
 from .errors import InputError
 from .paper import figures
 from .plots import save_figure
@@ -72,6 +84,8 @@ __all__ = [
     "run_figure",
     "run_figures",
     "reproduce",
+    "FIGURE_KERNELS",
+    "release_memory",
 ]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -187,11 +201,12 @@ FIGURES: dict[int, FigureSpec] = {s.number: s for s in [
 
 # Scheduling: figures drawn from the same runs go to one worker, which computes the runs
 # once (figures.shared_runs); tasks start longest first, by these measured seconds
-# (one core, 50-element scenarios; a figure not listed counts by its kind).
+# (`tetherdyn reproduce --jobs 1`, the scenarios' meshes, NumPy kernels; a figure not
+# listed counts by its kind).
 _SHARED_RUNS: tuple[tuple[int, ...], ...] = ((2, 3, 4, 5),)
-_ESTIMATED_SECONDS = {2: 8.0, 3: 0.7, 4: 0.3, 5: 0.7, 6: 2.0, 7: 3.0, 8: 1.0, 9: 17.0,
-                      10: 2.5, 11: 18.0, 12: 2.0, 13: 3.5, 14: 6.0, 15: 6.0, 16: 3.0,
-                      17: 3.5}
+_ESTIMATED_SECONDS = {2: 4.5, 3: 0.7, 4: 0.2, 5: 1.1, 6: 1.3, 7: 1.3, 8: 0.6, 9: 3.1,
+                      10: 0.7, 11: 1.9, 12: 1.8, 13: 1.7, 14: 2.9, 15: 1.8, 16: 1.2,
+                      17: 1.4}
 
 
 def _tasks(numbers: Sequence[int]) -> list[tuple[int, ...]]:
@@ -629,6 +644,51 @@ def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: b
 
 
 # --------------------------------------------------------------------------- running
+FIGURE_KERNELS: str = integrate.ENVIRONMENT_KERNELS or "numpy"
+"""Kernels of the figures' time integrations: ``$TETHERDYN_KERNELS``, else ``"numpy"``
+(the compiled kernels cost about 110 MB per process and save 10-20 % of the time here).
+The two paths agree to round-off per step (``tests/test_kernels.py``); the adaptive step
+sequences, and so the results, then agree to the integration tolerance."""
+
+
+@contextlib.contextmanager
+def _figure_kernels():
+    """Make :data:`FIGURE_KERNELS` the default of :func:`tetherdyn.integrate.simulate`
+    inside the block (the figure functions take no kernels option); restored after."""
+    saved = integrate.DEFAULT_KERNELS
+    integrate.DEFAULT_KERNELS = FIGURE_KERNELS
+    try:
+        yield
+    finally:
+        integrate.DEFAULT_KERNELS = saved
+
+
+def _malloc_trim():
+    """glibc's ``malloc_trim`` (None on other C libraries and systems)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        return ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+_MALLOC_TRIM = _malloc_trim()
+
+
+def release_memory() -> None:
+    """Collect unreachable objects and give the C heap's free pages back to the
+    operating system (glibc's ``malloc_trim(0)``, where available).
+
+    Large NumPy arrays freed by one figure otherwise stay resident: glibc raises its
+    threshold for serving them from the heap after each large block it frees, and the
+    heap's freed pages are not returned (60 MB after Figs. 9 and 14, docs/performance.md).
+    """
+    gc.collect()
+    if _MALLOC_TRIM is not None:
+        _MALLOC_TRIM(0)
+
+
 @dataclass
 class FigureRecord:
     """Outcome of one figure: files written (names relative to the output directory)."""
@@ -653,6 +713,9 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
         Number of finite elements to use instead of each scenario's own (fast runs).
     reduced:
         Ask the figure function for a cheaper run (coarse mesh, fewer sweep points).
+
+    Time integrations use :data:`FIGURE_KERNELS`; the figure's memory is released
+    after it (:func:`release_memory`).
     """
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt  # noqa: PLC0415 - pyplot after backend
@@ -672,7 +735,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
             raise InputError(f"figure {spec.number}: no scenario file {want}")
         if mesh is not None and "mesh" not in inspect.signature(func).parameters:
             rec.message = "the figure function has no mesh option: scenario meshes used"
-        figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
+        with _figure_kernels():
+            figs, dataset = _figure_lists(_call(func, scen, mesh=mesh, reduced=reduced))
         for suffix, fig in figs:
             name = f"{spec.stem}{suffix}.png"
             save_figure(fig, out / name)
@@ -704,6 +768,8 @@ def run_figure(number: int, out_dir: Path | str, *, mesh: int | None = None,
                        f"({Path(tb.filename).name}:{tb.lineno})").replace("\n", " ")
     finally:
         plt.close("all")
+        figs = dataset = ds = None       # the figure's objects go before the collection
+        release_memory()
     rec.seconds = time.perf_counter() - t0
     return rec
 
