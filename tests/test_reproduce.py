@@ -235,22 +235,27 @@ def test_a_figure_process_does_not_load_the_compiled_kernels(tmp_path):
 def test_release_memory_hands_freed_heap_pages_back():
     """Freed blocks in the middle of the C heap stay resident until ``release_memory``
     returns them: 19 freed 4 MB arrays below a live one (after a 16 MB array freed, glibc
-    serves 4 MB blocks from the heap) give back at least 60 of their 76 MB."""
+    serves 4 MB blocks from the heap). After it, the process holds no more than the live
+    array and a margin above what it held before the arrays (without it, about 76 MB
+    more: ``gc.collect`` alone returns none of it)."""
     code = """
 import os, numpy as np
 from tetherdyn.reproduce import release_memory
 def rss():
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+start = rss()
 big = np.ones(2_000_000)
 del big
 blocks = [np.ones(500_000) for _ in range(20)]
 last = blocks.pop()
 del blocks
-before = rss()
+held = rss()
 release_memory()
-print((before - rss()) / 1e6)
+print((held - start) / 1e6, (rss() - start) / 1e6)
 """
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
-    assert float(res.stdout) > 60.0, res.stdout
+    held, after = (float(x) for x in res.stdout.split())
+    # the live 4 MB array, plus 12 MB for the allocator's and the interpreter's own pages
+    assert after < 16.0, (held, after)
