@@ -23,7 +23,8 @@ from numpy.linalg import LinAlgError
 if TYPE_CHECKING:
     import scipy.sparse as sp
 
-__all__ = ["matvec", "to_dense", "to_sparse", "from_dense", "solve", "transpose", "quadratic"]
+__all__ = ["matvec", "to_dense", "to_sparse", "from_dense", "solve", "transpose", "quadratic",
+           "lu_factor", "lu_solve"]
 
 
 def matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -116,4 +117,38 @@ def solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
                        overwrite_d=False, overwrite_du=False, overwrite_b=False)
     if info != 0:
         raise LinAlgError("singular matrix" if info > 0 else f"gtsv: illegal argument {-info}")
+    return x
+
+
+_GB = {}
+
+
+def _gb(name: str):
+    from scipy.linalg import lapack  # noqa: PLC0415 - heavy, loaded when used
+
+    routine = _GB[name] = getattr(lapack, name)
+    return routine
+
+
+def lu_factor(ab: np.ndarray, kl: int, ku: int):
+    """LU factors of a general banded matrix ``ab`` (kl + ku + 1, N) in the layout of
+    :func:`scipy.linalg.solve_banded` (LAPACK ``gbtrf``, partial pivoting: the
+    arithmetic of ``solve_banded``'s ``gbsv``, factored once for several right-hand
+    sides). Returns the factors for :func:`lu_solve`; raises
+    :class:`numpy.linalg.LinAlgError` when the matrix is exactly singular."""
+    work = np.zeros((2 * kl + ku + 1, ab.shape[1]))
+    work[kl:] = ab
+    lu, piv, info = (_GB.get("dgbtrf") or _gb("dgbtrf"))(work, kl, ku, overwrite_ab=True)
+    if info != 0:
+        raise LinAlgError(f"singular banded matrix (gbtrf info {info})")
+    return lu, piv, kl, ku
+
+
+def lu_solve(factors, b: np.ndarray) -> np.ndarray:
+    """``A^-1 b`` with the factors of :func:`lu_factor` (LAPACK ``gbtrs``); ``b`` (N,)
+    or (N, k)."""
+    lu, piv, kl, ku = factors
+    x, info = (_GB.get("dgbtrs") or _gb("dgbtrs"))(lu, kl, ku, b, piv)
+    if info != 0:  # pragma: no cover - argument errors only
+        raise LinAlgError(f"gbtrs: illegal argument {-info}")
     return x

@@ -20,6 +20,15 @@ Kernels
     ``0..n``, the element tensions and, on request, the block-tridiagonal derivatives
     with respect to the positions and the velocities (elastic analytic, drag by central
     differences per element, as the NumPy path).
+:func:`static_tether_forces`
+    The same element work for the static equilibrium (:mod:`tetherdyn.statics`): the
+    elastic internal force with the statics' slack rule (a slack element carries no
+    force and has a zero block), the tether drag on the wind relative to a given frame
+    velocity and the pay-out transport, and the derivatives with respect to the
+    positions only (drag by central differences in the 6 position unknowns of each
+    element, as :mod:`tetherdyn.statics` does in NumPy).
+:func:`free_banded`
+    The free nodes' blocks in the banded storage of the statics' Newton solve.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["tether_forces"]
+__all__ = ["tether_forces", "static_tether_forces", "free_banded"]
 
 
 @njit(cache=True, nogil=True)
@@ -232,3 +241,134 @@ def tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, ckv, bilateral, jac, drag, u,
                     target[0, e, i, j] -= dfa
                     target[2, e, i, j] -= dfb         # row e + 1, column e
     return F, T, Kq, Kv
+
+
+
+@njit(cache=True, nogil=True)
+def static_tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, jac, drag, u, rho, gs, gw,
+                         diam, cdn, cdt):
+    """Static tether forces and their position derivatives; returns ``(F, T, Kq)``.
+
+    Arguments as :func:`tether_forces` (no internal damping; compression is never
+    carried). ``rv`` (n + 1, 3) [m/s] is the frame velocity ``r_t`` of the nodes (zeros
+    in statics, ``Ldot R_L`` in a steady pay-out) and is held fixed in the derivatives;
+    ``u`` (5, nq, ne, 3) [m/s], ``rho`` (5, nq, ne) [kg/m^3] as for
+    :func:`tether_forces` (sets 1-4 read only with ``jac``).
+
+    ``F`` (n + 1, 3) [N]: elastic internal force minus drag loads; ``T`` (ne,) the
+    element tensions [N] (0 when slack); ``Kq`` (3, n + 1, 3, 3): ``dF/dq`` as blocks in
+    the layout of :func:`tether_forces`, the elastic part ``(EA/ell) t t + (T/|d|)(I - t
+    t)`` of taut elements and 0 of slack ones (the exact derivative), the drag part by
+    central differences with the step ``1e-6 ell``.
+    """
+    nn = r.shape[0]
+    ne = nn - 1
+    nq = gs.shape[0]
+    F = np.zeros((nn, 3))
+    T = np.zeros(ne)
+    Kq = np.zeros((3, nn, 3, 3))
+    tt = np.zeros(3)
+    for e in range(ne):
+        dist = 0.0
+        for c in range(3):
+            tt[c] = r[e + 1, c] - r[e, c]
+            dist += tt[c] * tt[c]
+        dist = math.sqrt(dist)
+        for c in range(3):
+            tt[c] /= dist
+        stretch = dist / ell[e]
+        if not stretch > 1.0:
+            continue                    # slack: no force, zero block
+        Te = ea * (stretch - 1.0)
+        T[e] = Te
+        for c in range(3):
+            F[e, c] -= Te * tt[c]
+            F[e + 1, c] += Te * tt[c]
+        if jac:
+            for i in range(3):
+                for j in range(3):
+                    p = tt[i] * tt[j]
+                    k = (ea / ell[e]) * p + (Te / dist) * ((1.0 if i == j else 0.0) - p)
+                    Kq[0, e + 1, i, j] += k
+                    Kq[0, e, i, j] += k
+                    Kq[1, e, i, j] -= k
+                    Kq[2, e, i, j] -= k
+    if not drag:
+        return F, T, Kq
+    fa = np.zeros(3)
+    fb = np.zeros(3)
+    fp = np.zeros((2, 3))
+    fm = np.zeros((2, 3))
+    xa = np.zeros(3)
+    xb = np.zeros(3)
+    ue = np.zeros((nq, 3))
+    re = np.zeros(nq)
+    for e in range(ne):
+        for k in range(nq):
+            for c in range(3):
+                ue[k, c] = u[0, k, e, c]
+            re[k] = rho[0, k, e]
+        _element_drag(r[e], r[e + 1], rv[e], rv[e + 1], ell[e], h[e], zeta0[e], L, Ld,
+                      ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+        for c in range(3):
+            F[e, c] -= fa[c]
+            F[e + 1, c] -= fb[c]
+        if not jac:
+            continue
+        # central differences in the 6 element positions (ra, rb), velocities fixed
+        step = 1e-6 * ell[e]
+        for kk in range(6):
+            for sgn in range(2):
+                for c in range(3):
+                    xa[c] = r[e, c]
+                    xb[c] = r[e + 1, c]
+                dx = step if sgn == 0 else -step
+                if kk < 3:
+                    xa[kk] += dx
+                else:
+                    xb[kk - 3] += dx
+                env = 0
+                if kk == 2:
+                    env = 1 + sgn
+                elif kk == 5:
+                    env = 3 + sgn
+                for k in range(nq):
+                    for c in range(3):
+                        ue[k, c] = u[env, k, e, c]
+                    re[k] = rho[env, k, e]
+                _element_drag(xa, xb, rv[e], rv[e + 1], ell[e], h[e], zeta0[e], L, Ld,
+                              ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+                out = fp if sgn == 0 else fm
+                for c in range(3):
+                    out[0, c] = fa[c]
+                    out[1, c] = fb[c]
+            j = kk % 3
+            for i in range(3):
+                dfa = (fp[0, i] - fm[0, i]) / (2.0 * step)
+                dfb = (fp[1, i] - fm[1, i]) / (2.0 * step)
+                if kk >= 3:                     # derivative w.r.t. node e + 1
+                    Kq[1, e, i, j] -= dfa       # row e, column e + 1
+                    Kq[0, e + 1, i, j] -= dfb
+                else:
+                    Kq[0, e, i, j] -= dfa
+                    Kq[2, e, i, j] -= dfb       # row e + 1, column e
+    return F, T, Kq
+
+
+@njit(cache=True, nogil=True)
+def free_banded(Kq):
+    """Banded storage (11, 3n) of the free nodes' blocks of ``Kq`` (3, n + 1, 3, 3).
+
+    ``Kq`` in the layout of :func:`static_tether_forces` (node 0, the winch, is dropped);
+    the storage of :func:`tetherdyn.statics.blocks_to_banded` (``kl = ku = 5``,
+    unknowns interleaved ``3 p + c`` for the free node ``p + 1``)."""
+    n = Kq.shape[1] - 1
+    ab = np.zeros((11, 3 * n))
+    for p in range(n):
+        for a in range(3):
+            for b in range(3):
+                ab[5 + a - b, 3 * p + b] = Kq[0, p + 1, a, b]
+                if p < n - 1:
+                    ab[2 + a - b, 3 * (p + 1) + b] = Kq[1, p + 1, a, b]
+                    ab[8 + a - b, 3 * p + b] = Kq[2, p + 1, a, b]
+    return ab

@@ -57,9 +57,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import lapack, solve_banded
+from scipy.linalg import solve_banded
 
-from . import fem
+from . import banded, fem
 from .aerodynamics import ConstantDrag, reynolds_number, sphere_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
@@ -127,25 +127,16 @@ def banded_to_dense(ab: np.ndarray, kl: int = KL, ku: int = KU) -> np.ndarray:
 
 
 def banded_lu_factor(ab: np.ndarray):
-    """Banded LU (LAPACK ``gbtrf``) of ``ab`` (kl + ku + 1, N), ``kl = ku = 5``.
+    """Banded LU (LAPACK ``gbtrf``) of ``ab`` (kl + ku + 1, N), ``kl = ku = 5``
+    (:func:`tetherdyn.banded.lu_factor`).
 
     Raises :class:`numpy.linalg.LinAlgError` on an exactly singular matrix."""
-    N = ab.shape[1]
-    work = np.zeros((2 * KL + KU + 1, N))
-    work[KL:] = ab
-    lu, piv, info = lapack.dgbtrf(work, KL, KU, overwrite_ab=True)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular banded matrix (gbtrf info {info})")
-    return lu, piv
+    return banded.lu_factor(ab, KL, KU)
 
 
 def banded_lu_solve(fac, b: np.ndarray) -> np.ndarray:
     """Solve with the factors of :func:`banded_lu_factor` (LAPACK ``gbtrs``)."""
-    lu, piv = fac
-    x, info = lapack.dgbtrs(lu, KL, KU, b, piv)
-    if info != 0:  # pragma: no cover - argument errors only
-        raise np.linalg.LinAlgError("gbtrs failed")
-    return x
+    return banded.lu_solve(fac, b)
 
 
 @dataclass(frozen=True, eq=False)

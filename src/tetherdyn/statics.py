@@ -16,9 +16,9 @@ with ``f_ext`` the weight, the tether drag (3-point Gauss quadrature with the lo
 and density) and, at node ``n``, the aerostat loads (lift ``B(z)``, weight
 ``(m + m_gas) g``, drag), and ``I`` the transport and acceleration terms of a pay-out
 (zero in statics). The Jacobian is block tridiagonal (3x3 blocks); with interleaved
-unknowns it is banded with ``kl = ku = 5`` and solved by ``scipy.linalg.solve_banded``
-(``O(n)``). Newton with a backtracking line search, and continuation from the vertical
-state (the wind ramped up) when a direct solve fails.
+unknowns it is banded with ``kl = ku = 5`` and solved by a banded LU (LAPACK
+``gbtrf``/``gbtrs``, ``O(n)``). Newton with a backtracking line search, and continuation
+from the vertical state (the wind ramped up) when a direct solve fails.
 
 The winch angle, winch tension and the touchdown test come from the consistent nodal
 REACTION at the winch, row 0 of the residual (section 4): with linear elements it equals
@@ -43,21 +43,31 @@ self-similar ``R / L`` (exact in zero wind) and may be refined by differences of
 family (:func:`payout_state`). The effective winch tension is
 ``T_b - rhoA v^2 (1 + eps_b)^2``.
 
+Kernels (``kernels=``): the element loop of the residual and its Jacobian (internal
+force, tether drag and its finite-difference blocks) runs compiled
+(:func:`tetherdyn.nlkernels.static_tether_forces`, ``"numba"``) or in NumPy
+(``"numpy"``); the default is :data:`tetherdyn.integrate.DEFAULT_KERNELS` (the
+environment variable ``TETHERDYN_KERNELS``). The compiled path evaluates the wind and
+the air density in one vectorised call each, at the quadrature points of the state and
+of the four altitude moves its differences need, and the aerostat load at its three
+altitudes in one call; the weight and the pay-out inertia are the same code. The two
+paths agree to round-off (``tests/test_statics_kernels.py``).
+
 The continuum reference (:func:`solve_continuum`) integrates down from the aerostat with
 ``solve_ivp`` and finds the aerostat position by a 3-unknown root find.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.linalg import solve_banded
 
-from . import exact, fem
+from . import banded, exact, fem
 from .aerodynamics import sphere_drag, tether_drag
 from .atmosphere import MIN_ALTITUDE_M, AtmosphereModel, ConstantAtmosphere
 from .errors import InputError, require_finite, require_positive
@@ -90,6 +100,18 @@ INEXTENSIBLE_STIFFNESS_FACTOR = 1e7
 _GS, _GW = fem.GAUSS_POINTS, fem.GAUSS_WEIGHTS   # 3-point Gauss on [0, 1]
 _EZ = np.array([0.0, 0.0, 1.0])
 _KL = _KU = 5
+_NO_ENV = (np.zeros((1, 1, 1, 3)), np.zeros((1, 1, 1)))   # kernel environment without drag
+
+
+def _kernel_module(kernels: str | None):
+    """The compiled kernels module for ``kernels="numba"`` (imported on first use), None
+    for ``"numpy"``; ``None`` means :data:`tetherdyn.integrate.DEFAULT_KERNELS`."""
+    from .integrate import DEFAULT_KERNELS, KERNELS  # noqa: PLC0415 - loaded when used
+
+    name = DEFAULT_KERNELS if kernels is None else kernels
+    if not isinstance(name, str) or name not in KERNELS:
+        raise InputError(f"unknown kernels {kernels!r}; choose from {', '.join(KERNELS)}")
+    return importlib.import_module(".nlkernels", __package__) if name == "numba" else None
 
 
 # =============================================================================== problem
@@ -327,10 +349,17 @@ class _FESystem:
     ea: float
     payout: _Payout | None
     disc: fem.Discretization | None
+    kern: object = None          # tetherdyn.nlkernels (compiled element loop) or None
 
     @property
     def n(self) -> int:
         return self.mesh.n
+
+    @property
+    def has_tether_drag(self) -> bool:
+        """True when the tether drag enters (a drag area and a wind or a pay-out)."""
+        return self.problem.tether.has_drag and (self.problem.wind is not None
+                                                 or self.payout is not None)
 
     def family(self, r: np.ndarray) -> np.ndarray:
         if self.payout is None:
@@ -362,6 +391,14 @@ class _FESystem:
 
     def residual(self, r: np.ndarray, scale: float, jacobian: bool = True):
         """Full residual (n+1, 3) (row 0: minus the winch reaction) and the banded J."""
+        if self.kern is not None:
+            try:
+                return self._residual_compiled(r, scale, jacobian)
+            except ZeroDivisionError:      # coincident nodes: NumPy's non-finite values
+                pass
+        return self._residual_numpy(r, scale, jacobian)
+
+    def _residual_numpy(self, r: np.ndarray, scale: float, jacobian: bool):
         nodes, L, n = self.mesh.nodes, self.length_m, self.n
         F, K, _ = internal_force(nodes, r, L, self.ea)
         fam = self.family(r)
@@ -385,8 +422,7 @@ class _FESystem:
         upper = -K[1:].copy()
         lower = -K[1:].copy()
         # drag blocks by central differences (each element's loads depend on its nodes)
-        if self.problem.tether.has_drag and (self.problem.wind is not None
-                                             or self.payout is not None):
+        if self.has_tether_drag:
             delta = 1e-6 * ell
             pert = np.zeros((12, 1, 6))
             for k in range(6):
@@ -405,19 +441,87 @@ class _FESystem:
             upper -= dfa_drb[1:]
             lower -= dfb_dra[1:]
         # aerostat: its loads depend on the altitude only
-        dz = 1e-4 * max(1.0, abs(float(r[-1, 2])) * 1e-3)
+        dz = self._aerostat_step(r)
         zp, zm = r[-1].copy(), r[-1].copy()
         zp[2] += dz
         zm[2] -= dz
         dtop = (_aerostat_load(self.problem, zp, scale, self.payout, fam[-1])
                 - _aerostat_load(self.problem, zm, scale, self.payout, fam[-1])) / (2 * dz)
+        self._add_point_blocks(dtop, coef, diag, upper, lower)
+        return R, blocks_to_banded(diag, upper, lower), top
+
+    @staticmethod
+    def _aerostat_step(r: np.ndarray) -> float:
+        """Altitude step [m] of the aerostat load's central difference."""
+        return 1e-4 * max(1.0, abs(float(r[-1, 2])) * 1e-3)
+
+    def _add_point_blocks(self, dtop, coef, diag, upper, lower) -> None:
+        """Adds the aerostat load's altitude derivative ``dtop`` (3,) and the pay-out
+        inertia's coefficients ``coef`` (3, n) (or None) to the free nodes' blocks."""
         diag[-1, :, 2] -= dtop
         if coef is not None:
             eye = np.eye(3)
             diag += coef[1][:, None, None] * eye
             upper += coef[0, 1:][:, None, None] * eye
             lower += coef[2, :-1][:, None, None] * eye
-        return R, blocks_to_banded(diag, upper, lower), top
+
+    def _environment(self, r: np.ndarray, scale: float, jacobian: bool):
+        """Wind (sets, nq, ne, 3) [m/s] times ``scale`` and air density (sets, nq, ne)
+        [kg/m^3] at the quadrature points, one vectorised call each, for
+        :func:`tetherdyn.nlkernels.static_tether_forces`: set 0 at the state and, with
+        the Jacobian, sets 1-4 with the element's first node moved by ``+-1e-6 ell`` in
+        z, then its second node (the altitudes of the NumPy path's differences)."""
+        za, zb = r[:-1, 2], r[1:, 2]
+        s = _GS[:, None]
+        sets = [(1.0 - s) * za + s * zb]
+        if jacobian:
+            dpos = 1e-6 * (self.length_m * self.mesh.h)
+            sets += [(1.0 - s) * (za + dpos) + s * zb, (1.0 - s) * (za - dpos) + s * zb,
+                     (1.0 - s) * za + s * (zb + dpos), (1.0 - s) * za + s * (zb - dpos)]
+        zq = np.stack(sets)
+        u = self.problem.wind_velocity(zq, scale)
+        rho = np.broadcast_to(self.problem.atmosphere.density(zq), zq.shape)
+        return (np.ascontiguousarray(u, dtype=float),
+                np.ascontiguousarray(rho, dtype=float))
+
+    def _residual_compiled(self, r: np.ndarray, scale: float, jacobian: bool):
+        """:meth:`residual` with the element loop by
+        :func:`tetherdyn.nlkernels.static_tether_forces`."""
+        problem, mesh, L, n = self.problem, self.mesh, self.length_m, self.n
+        tl = problem.tether
+        r = np.ascontiguousarray(r, dtype=float)
+        fam = self.family(r)
+        rate = 0.0 if self.payout is None else float(self.payout.rate)
+        drag = self.has_tether_drag
+        u, rho = self._environment(r, scale, jacobian) if drag else _NO_ENV
+        ell = L * mesh.h
+        F, _, Kq = self.kern.static_tether_forces(
+            r, np.ascontiguousarray(rate * fam, dtype=float), ell, mesh.h, mesh.nodes[:-1],
+            float(L), rate, float(self.ea), bool(jacobian), bool(drag), u, rho, _GS, _GW,
+            tl.diameter_m, tl.normal_drag_coefficient, tl.tangential_drag_coefficient)
+        half_weight = 0.5 * problem.weight_per_length_n_m * ell
+        F[:-1, 2] += half_weight
+        F[1:, 2] += half_weight
+        # the aerostat load at its altitude and, for the Jacobian, at +-dz: one call
+        if jacobian:
+            dz = self._aerostat_step(r)
+            tops = np.repeat(r[-1:], 3, axis=0)
+            tops[1, 2] += dz
+            tops[2, 2] -= dz
+            loads = _aerostat_load(problem, tops, scale, self.payout, fam[-1])
+            top = loads[0]
+        else:
+            top = _aerostat_load(problem, r[-1], scale, self.payout, fam[-1])
+        F[-1] -= top
+        I, coef = self.inertia(r)
+        R = F if I is None else F + I
+        if not jacobian:
+            return R, None, top
+        # free nodes' blocks, views into Kq: diagonal of node e (free index e - 1),
+        # upper (row node e, column e + 1) and lower (row e + 1, column e), e = 1..n-1
+        self._add_point_blocks((loads[1] - loads[2]) / (2 * dz), coef, Kq[0, 1:],
+                               Kq[1, 1:n], Kq[2, 1:n])
+        return R, self.kern.free_banded(Kq), top
 
 
 def fem_matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -438,7 +542,8 @@ def _newton(sys: _FESystem, r0: np.ndarray, scale: float, *, xtol: float, max_it
     A step ``alpha dq`` is accepted when the simplified Newton correction
     ``|J^-1 R(q + alpha dq)|`` is below ``(1 - alpha / 4) |dq|``: an affine-invariant test
     that, unlike ``|R|``, is not dominated by the stiff axial forces of a taut tether.
-    Returns (positions, iterations).
+    Returns (positions, iterations). ``J`` is factored once per iteration (LAPACK
+    ``gbtrf``) for the step and the trials' simplified corrections (``gbtrs``).
     """
     r = r0.copy()
     L = sys.length_m
@@ -450,7 +555,8 @@ def _newton(sys: _FESystem, r0: np.ndarray, scale: float, *, xtol: float, max_it
         raise _NewtonFailure("start far below the ground") from None
     for it in range(1, max_iter + 1):
         try:
-            dq = solve_banded((_KL, _KU), J, -R[1:].ravel(), check_finite=False)
+            lu = banded.lu_factor(J, _KL, _KU)
+            dq = banded.lu_solve(lu, -R[1:].ravel())
         except (np.linalg.LinAlgError, ValueError) as err:
             raise _NewtonFailure(f"singular Jacobian: {err}") from None
         if not np.all(np.isfinite(dq)):
@@ -477,7 +583,7 @@ def _newton(sys: _FESystem, r0: np.ndarray, scale: float, *, xtol: float, max_it
                 if alpha < 1.0 / 1024:
                     raise _NewtonFailure("damped Newton: no acceptable step") from None
                 continue
-            simplified = solve_banded((_KL, _KU), J, -Rt[1:].ravel(), check_finite=False)
+            simplified = banded.lu_solve(lu, -Rt[1:].ravel())
             ns = float(np.linalg.norm(simplified))
             if np.isfinite(ns) and (ns <= (1.0 - 0.25 * alpha) * norm
                                     or alpha * step <= 1e3 * xtol * L):
@@ -771,13 +877,14 @@ def _mesh(mesh: fem.Mesh | int) -> fem.Mesh:
     return mesh if isinstance(mesh, fem.Mesh) else fem.uniform_mesh(mesh)
 
 
-def _system(problem, mesh, length_m, payout) -> _FESystem:
+def _system(problem, mesh, length_m, payout, kernels=None) -> _FESystem:
     disc = fem.discretize(mesh) if payout is not None else None
-    return _FESystem(problem, mesh, length_m, problem.fe_stiffness(length_m), payout, disc)
+    return _FESystem(problem, mesh, length_m, problem.fe_stiffness(length_m), payout, disc,
+                     _kernel_module(kernels))
 
 
-def _solve_raw(problem, mesh, length_m, payout, guess, xtol, max_iter):
-    sys = _system(problem, mesh, length_m, payout)
+def _solve_raw(problem, mesh, length_m, payout, guess, xtol, max_iter, kernels=None):
+    sys = _system(problem, mesh, length_m, payout, kernels)
     r, it, steps = _solve_fixed_length(sys, guess, xtol=xtol, max_iter=max_iter)
     R, _, top = sys.residual(r, 1.0, jacobian=False)
     return sys, r, R[0], top, it, steps
@@ -792,7 +899,7 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
                       rate_m_s: float = 0.0, acceleration_m_s2: float = 0.0,
                       family_derivative: np.ndarray | None = None,
                       xtol: float = 1e-12, max_iter: int = 40,
-                      find_touchdown: bool = True) -> Equilibrium:
+                      find_touchdown: bool = True, kernels: str | None = None) -> Equilibrium:
     """Finite-element equilibrium at unstretched length ``length_m`` [m].
 
     ``mesh``: a :class:`~tetherdyn.fem.Mesh` or a number of uniform elements.
@@ -802,12 +909,16 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
     ``Lddot`` of the quasi-static state (0: statics); ``family_derivative``: ``dR/dL``
     (n+1, 3) at the nodes (default self-similar ``R / L``). ``xtol``: Newton stops when
     the step is below ``xtol * L``. On touchdown (``V_b <= 0``) the touchdown length is
-    found and the grounded state returned (module docstring).
+    found and the grounded state returned (module docstring). ``kernels``: ``"numba"``
+    (compiled element loop, :func:`tetherdyn.nlkernels.static_tether_forces`) or
+    ``"numpy"``; default :data:`tetherdyn.integrate.DEFAULT_KERNELS` (the environment
+    variable ``TETHERDYN_KERNELS``). Same results to round-off.
     """
     if not isinstance(problem, StaticsProblem):
         raise InputError(f"solve_equilibrium: problem must be a StaticsProblem, got "
                          f"{type(problem).__name__}")
     L = require_positive("tether length", length_m, "m")
+    _kernel_module(kernels)
     mesh = _mesh(mesh)
     check_statics("solve_equilibrium", n=mesh.n, solves=1, option="mesh (the elements)")
     require_positive("xtol", xtol)
@@ -825,7 +936,7 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
     guess = _initial_positions(initial, mesh, L)
     try:
         sys, r, R0, top, it, steps = _solve_raw(problem, mesh, L, payout, guess, xtol,
-                                                 max_iter)
+                                                 max_iter, kernels)
         res = _build_result(problem, sys, r, R0, top, it, steps)
         if not res.touchdown:
             return res
@@ -836,7 +947,7 @@ def solve_equilibrium(problem: StaticsProblem, length_m: float, *,
             raise InputError(f"no equilibrium found at L = {L:g} m (touchdown or no lift)")
         return res
     L_td, below = touchdown_length(problem, L, mesh=mesh, initial=res, payout=payout,
-                                   xtol=xtol, max_iter=max_iter)
+                                   xtol=xtol, max_iter=max_iter, kernels=kernels)
     return grounded_state(problem, below, L)
 
 
@@ -867,14 +978,17 @@ def _initial_positions(initial, mesh: fem.Mesh, length_m: float):
 
 def touchdown_length(problem: StaticsProblem, length_m: float, *, mesh: fem.Mesh | int = 50,
                      initial: Equilibrium | None = None, payout: _Payout | None = None,
-                     xtol: float = 1e-12, max_iter: int = 40) -> tuple[float, Equilibrium]:
+                     xtol: float = 1e-12, max_iter: int = 40,
+                     kernels: str | None = None) -> tuple[float, Equilibrium]:
     """Length [m] at which ``V_b`` vanishes, below ``length_m`` (``brentq`` on ``L``).
 
     Returns ``(L_td, state at L_td)``. ``V_b`` is taken from the winch reaction; where
     no equilibrium exists (zero wind beyond touchdown: a slack, vertical tether) it is
     taken from the global vertical balance of the loads of the rescaled last state,
-    which is exact for fixed lift without tether drag.
+    which is exact for fixed lift without tether drag. ``kernels`` as for
+    :func:`solve_equilibrium`.
     """
+    _kernel_module(kernels)
     mesh = _mesh(mesh)
     cache: dict[float, Equilibrium] = {}
     last = [initial if initial is not None and not initial.touchdown else None]
@@ -883,9 +997,9 @@ def touchdown_length(problem: StaticsProblem, length_m: float, *, mesh: fem.Mesh
         guess = _initial_positions(last[0], mesh, L)
         try:
             sys, r, R0, top, it, steps = _solve_raw(problem, mesh, L, payout, guess, xtol,
-                                                     max_iter)
+                                                     max_iter, kernels)
         except _NewtonFailure:
-            sys = _system(problem, mesh, L, payout)
+            sys = _system(problem, mesh, L, payout, kernels)
             g = guess if guess is not None else _vertical_guess(sys)
             return _global_vertical(sys, g)
         res = _build_result(problem, sys, r, R0, top, it, steps)
@@ -913,7 +1027,7 @@ def touchdown_length(problem: StaticsProblem, length_m: float, *, mesh: fem.Mesh
     if state is None:  # the root's own state (solved just below the root if needed)
         sys, r, R0, top, it, steps = _solve_raw(problem, mesh, L_td, payout,
                                                  _initial_positions(last[0], mesh, L_td),
-                                                 xtol, max_iter)
+                                                 xtol, max_iter, kernels)
         state = _build_result(problem, sys, r, R0, top, it, steps)
     return float(L_td), replace(state, touchdown_length_m=float(L_td))
 
@@ -972,15 +1086,18 @@ def grounded_state(problem: StaticsProblem, air: Equilibrium, length_m: float) -
 def payout_state(problem: StaticsProblem, length_m: float, rate_m_s: float,
                  acceleration_m_s2: float = 0.0, *, mesh: fem.Mesh | int = 50,
                  refine: int = 0, dlength_m: float | None = None,
-                 initial: Equilibrium | None = None) -> Equilibrium:
+                 initial: Equilibrium | None = None,
+                 kernels: str | None = None) -> Equilibrium:
     """Quasi-static state of a pay-out at ``L`` [m], ``Ldot`` [m/s], ``Lddot`` [m/s^2].
 
     The family derivative ``R_L`` starts self-similar (``R / L``, exact in zero wind);
     ``refine`` passes replace it by the central difference of the family at
     ``L +- dlength_m`` (default ``L / 100``), each solved with the current ``R_L``.
+    ``kernels`` as for :func:`solve_equilibrium`.
     """
     mesh = _mesh(mesh)
-    kw = dict(mesh=mesh, rate_m_s=rate_m_s, acceleration_m_s2=acceleration_m_s2)
+    kw = dict(mesh=mesh, rate_m_s=rate_m_s, acceleration_m_s2=acceleration_m_s2,
+              kernels=kernels)
     state = solve_equilibrium(problem, length_m, initial=initial, **kw)
     dL = length_m / 100.0 if dlength_m is None else float(dlength_m)
     for _ in range(refine):
