@@ -42,6 +42,7 @@ __all__ = [
     "MAX_ALTITUDE_M",
     "MOLAR_GAS_CONSTANT",
     "AIR_MOLAR_MASS",
+    "ISA_GAS_CONSTANT",
 ]
 
 MIN_ALTITUDE_M = -5000.0
