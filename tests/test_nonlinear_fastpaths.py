@@ -11,12 +11,16 @@
 from __future__ import annotations
 
 import itertools
+import os
+import subprocess
+import sys
 import warnings
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+import tetherdyn.integrate as integrate
 from tetherdyn.aerodynamics import ConstantDrag, MorrisonDrag
 from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
 from tetherdyn.deployment import constant_acceleration, constant_rate
@@ -85,3 +89,34 @@ def test_state_cache_returns_the_deployments_state():
     for t in times:
         assert copy.state_si(t) == tuple(float(x) for x in other.state_si(t))
         assert m.state_si(t) == tuple(float(x) for x in DEP.state_si(t))
+
+
+def test_the_kernel_default_is_read_when_a_model_is_built(monkeypatch):
+    """A model without ``kernels=`` takes :data:`tetherdyn.integrate.DEFAULT_KERNELS` as
+    it is when the model is built (a caller such as ``reproduce`` may switch it)."""
+    problem = _model(LIFTS[0], DRAGS[0], WINDS[1], ATMOSPHERES[0]).problem
+    for name in ("numpy", "numba"):
+        monkeypatch.setattr(integrate, "DEFAULT_KERNELS", name)
+        assert NonlinearTether(problem, DEP, mesh=4).kernels == name
+
+
+def test_a_numpy_model_keeps_its_statics_on_numpy():
+    """``kernels="numpy"``: the quasi-static start (a static solve, then Newton on the
+    model) runs without numba even when the environment's default is the compiled path."""
+    code = ("import sys\n"
+            "from tetherdyn.deployment import constant_rate\n"
+            "from tetherdyn.nonlinear import NonlinearTether\n"
+            "from tetherdyn.statics import StaticsProblem\n"
+            "from tetherdyn.system import table1\n"
+            "from tetherdyn.tethermodel import HorizontalWind\n"
+            "s = table1(reference_length=800.0)\n"
+            "p = StaticsProblem.from_system(s, axial_stiffness_n=5e7, diameter_m=0.03,\n"
+            "    wind=HorizontalWind.uniform(8.0))\n"
+            "m = NonlinearTether(p, constant_rate(s, 1.2, 100.0, initial_length_m=800.0),\n"
+            "    mesh=8, kernels='numpy')\n"
+            "m.quasi_static_state()\n"
+            "print('numba' in sys.modules)\n")
+    env = {**os.environ, "TETHERDYN_KERNELS": "numba"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=env)
+    assert out.stdout.strip().splitlines()[-1] == "False"

@@ -76,19 +76,19 @@ def _isa_problem():
     return _problem(wind, isa, aerostat)
 
 
-def _state(problem, L, n, slack_element=None):
+def _state(problem, L, mesh, slack_element=None):
     """A state near equilibrium, moved off it (the residual is not zero): the FE
     equilibrium stretched by 1e-3 and bent sideways; with ``slack_element`` that element's
     chord is shortened to 0.9 of its unstretched length (the nodes above it move down)."""
-    e = solve_equilibrium(problem, L, mesh=n, kernels="numpy", find_touchdown=False)
+    e = solve_equilibrium(problem, L, mesh=mesh, kernels="numpy", find_touchdown=False)
     r = e.position_m * 1.001
-    zeta = np.linspace(0.0, 1.0, n + 1)
+    zeta = mesh.nodes
     r[:, 1] += 0.01 * L * np.sin(math.pi * zeta)
     if slack_element is not None:
         k = slack_element
         d = r[k + 1] - r[k]
         dist = np.linalg.norm(d)
-        r[k + 1:] -= (dist - 0.9 * L / n) * d / dist
+        r[k + 1:] -= (dist - 0.9 * L * mesh.h[k]) * d / dist
     return r
 
 
@@ -108,23 +108,35 @@ CASES = {
                              scale=1.0),
     "slack element": dict(problem=lambda: _problem(HorizontalWind.uniform(10.0)),
                           L=6000.0, payout=None, scale=1.0, slack=7),
+    "graded mesh, profile, ISA, pay-out": dict(problem=_isa_problem, L=3000.0,
+                                               payout="self-similar", scale=1.0,
+                                               graded=True),
+    "inextensible, uniform wind": dict(
+        problem=lambda: _problem(HorizontalWind.uniform(10.0)), L=6000.0, payout=None,
+        scale=1.0, inextensible=True),
 }
 
 
 def _case(name, n=24):
     c = CASES[name]
     problem = c["problem"]()
+    if c.get("inextensible"):
+        problem = replace(problem, tether=replace(problem.tether,
+                                                  axial_stiffness_n=math.inf))
     L = c["L"]
-    r = _state(problem, L, n, slack_element=c.get("slack"))
+    # a graded mesh (elements growing 4x from the winch): a kernel reading one element's
+    # size for all would show
+    mesh = fem.graded_mesh(n, 4.0) if c.get("graded") else fem.uniform_mesh(n)
+    r = _state(problem, L, mesh, slack_element=c.get("slack"))
     payout = None
     if c["payout"] == "self-similar":
         payout = _Payout(1.2, 0.05, None)
     elif c["payout"] == "given":
-        zeta = np.linspace(0.0, 1.0, n + 1)[:, None]
+        zeta = mesh.nodes[:, None]
         fam = r / L + 0.02 * np.sin(math.pi * zeta) * np.array([1.0, -0.5, 0.3])
         payout = _Payout(-0.8, 0.02, fam)
-    mesh = fem.uniform_mesh(n)
     systems = {k: _system(problem, mesh, L, payout, k) for k in ("numpy", "numba")}
+    assert systems["numba"].kern is not None and systems["numpy"].kern is None
     return problem, systems, r, c["scale"], L
 
 
@@ -149,13 +161,14 @@ def test_residual_and_jacobian_agree_to_round_off(name):
     problem, systems, r, scale, L = _case(name)
     n = r.shape[0] - 1
     Rn, Jn, topn = systems["numpy"].residual(r, scale)
-    Rc, Jc, topc = systems["numba"].residual(r, scale)
+    # the compiled path itself, not residual() (which falls back to NumPy on a zero chord)
+    Rc, Jc, topc = systems["numba"]._residual_compiled(r, scale, True)
     Fint, _, T = internal_force(systems["numpy"].mesh.nodes, r, L, systems["numpy"].ea)
     big = float(np.max(np.abs(Fint)))
     assert big > 0.0
     np.testing.assert_allclose(Rc, Rn, rtol=0.0, atol=SUM_ULPS * EPS * big)
     np.testing.assert_array_equal(topc, topn)
-    Rc2, Jc2, _ = systems["numba"].residual(r, scale, jacobian=False)
+    Rc2, Jc2, _ = systems["numba"]._residual_compiled(r, scale, False)
     assert Jc2 is None
     np.testing.assert_allclose(Rc2, Rc, rtol=0.0, atol=SUM_ULPS * EPS * big)
     assert Jc.shape == Jn.shape == (11, 3 * n)
@@ -233,13 +246,20 @@ def test_whole_solves_agree(setup):
 
 
 def test_touchdown_agrees():
-    """A length past touchdown: the touchdown lengths (brentq to 1e-10 relative) agree."""
+    """A length past touchdown: both paths' touchdown lengths. Each is brentq's root of
+    its own ``V_b(L)`` to ``xtol = 1e-10 hi`` (``hi`` the length asked for), and the two
+    ``V_b`` differ by round-off, whose shift of the root (the round-off of forces of
+    order the lift over the slope ``rhoA g``, below 1e-9 m) is negligible: so they agree
+    to ``2 xtol``, with a 50 % margin for the root's bracketing. (With the inextensible
+    penalty stiffness the equilibrium solves' own convergence, not round-off, sets how
+    far ``V_b`` moves, so no such bound holds there; its residuals and Jacobians are
+    compared above.)"""
     problem = _problem(HorizontalWind.uniform(5.0))
     L = 1.2 * S.net_lift / problem.weight_per_length_n_m
     res = {k: solve_equilibrium(problem, L, mesh=16, kernels=k) for k in ("numpy", "numba")}
     assert res["numpy"].touchdown and res["numba"].touchdown
-    assert res["numba"].touchdown_length_m == pytest.approx(res["numpy"].touchdown_length_m,
-                                                            rel=1e-9)
+    tol = 1.5 * 2.0 * 1e-10 * L
+    assert abs(res["numba"].touchdown_length_m - res["numpy"].touchdown_length_m) <= tol
 
 
 def test_unknown_kernels_are_rejected():

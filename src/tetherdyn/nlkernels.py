@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["tether_forces", "static_tether_forces", "free_banded"]
+__all__ = ["tether_forces", "add_inertia_and_weight", "static_tether_forces", "free_banded"]
 
 
 @njit(cache=True, nogil=True)
@@ -372,3 +372,45 @@ def free_banded(Kq):
                     ab[2 + a - b, 3 * (p + 1) + b] = Kq[1, p + 1, a, b]
                     ab[8 + a - b, 3 * p + b] = Kq[2, p + 1, a, b]
     return ab
+
+
+@njit(cache=True, nogil=True)
+def add_inertia_and_weight(R, q, v, a, mb, tr, cf, rho_a, L, Ld, Ldd, m01, t01, c01, w,
+                           ell):
+    """Add to ``R`` (n + 1, 3) [N], in place, the inertia and transport rows and the
+    consistent tether weight of the nonlinear model's residual.
+
+    Free rows ``1..n``: ``rho_a (L M a + 2 Ld T v) + C q`` with ``C = rho_a (Ldd T -
+    (Ld^2 / L) Cf)``, for the tridiagonal banded (3, n) mass ``mb``, transport ``tr`` and
+    centrifugal ``cf`` matrices (the layout of :func:`tetherdyn.statics.fem_matvec`);
+    row 0 (the winch) ``rho_a (L m01 a_1 + 2 Ld t01 v_1 + Ldd t01 q_1 - (Ld^2 / L) c01
+    q_1)``; the weight ``w ell_e / 2`` [N] of each element (``w`` [N/m], ``ell`` (n,)
+    [m]) on the vertical of both its nodes. ``q, v, a`` (n, 3) free-node positions [m],
+    velocities [m/s] and accelerations [m/s^2]; ``L`` [m], ``Ld`` [m/s], ``Ldd`` [m/s^2].
+    The NumPy path's arithmetic in one pass (equal to round-off)."""
+    n = q.shape[0]
+    cen = Ld * Ld / L
+    for j in range(n):
+        for c in range(3):
+            ym = mb[1, j] * a[j, c]
+            yt = tr[1, j] * v[j, c]
+            cd = rho_a * (Ldd * tr[1, j] - cen * cf[1, j])
+            yc = cd * q[j, c]
+            if j < n - 1:
+                ym += mb[0, j + 1] * a[j + 1, c]
+                yt += tr[0, j + 1] * v[j + 1, c]
+                cu = rho_a * (Ldd * tr[0, j + 1] - cen * cf[0, j + 1])
+                yc += cu * q[j + 1, c]
+            if j > 0:
+                ym += mb[2, j - 1] * a[j - 1, c]
+                yt += tr[2, j - 1] * v[j - 1, c]
+                cl = rho_a * (Ldd * tr[2, j - 1] - cen * cf[2, j - 1])
+                yc += cl * q[j - 1, c]
+            R[j + 1, c] += rho_a * (L * ym + 2.0 * Ld * yt) + yc
+    for c in range(3):
+        R[0, c] += rho_a * (L * m01 * a[0, c] + 2.0 * Ld * t01 * v[0, c]
+                            + Ldd * t01 * q[0, c] - cen * c01 * q[0, c])
+    for e in range(ell.shape[0]):
+        half = 0.5 * w * ell[e]
+        R[e, 2] += half
+        R[e + 1, 2] += half

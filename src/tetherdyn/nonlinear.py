@@ -59,12 +59,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solve_banded
 
-from . import banded, fem
+from . import banded, fem, integrate
 from .aerodynamics import ConstantDrag, reynolds_number, sphere_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
-from .integrate import DEFAULT_KERNELS, KERNELS
+from .integrate import KERNELS
 from .statics import (
     Equilibrium,
     StaticsProblem,
@@ -230,7 +230,8 @@ class NonlinearTether:
             object.__setattr__(self, name, float(x))
         if self.ground_damping_n_s_m2 > 0.0 and self.ground_stiffness_n_m2 == 0.0:
             raise InputError("ground_damping_n_s_m2 needs a ground_stiffness_n_m2")
-        name = DEFAULT_KERNELS if self.kernels is None else self.kernels
+        # the default as it is now (a caller may have switched it since the import)
+        name = integrate.DEFAULT_KERNELS if self.kernels is None else self.kernels
         if name not in KERNELS:
             raise InputError(f"unknown kernels {self.kernels!r}; choose from "
                              f"{', '.join(KERNELS)}")
@@ -408,31 +409,37 @@ class NonlinearTether:
         r[1:] = q
         rv = np.zeros((n + 1, 3))
         rv[1:] = v
-        # inertia and transport: free rows, and row 0 (the winch)
+        # inertia and transport: free rows, and row 0 (the winch); the tether weight
         mb = self._mass_basis
-        coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
         m01, t01, c01 = self._row0
-        R = np.empty((n + 1, 3))
-        R[1:] = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
-                 + fem_matvec(coefq, q))
-        R[0] = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
-                        - (Ld * Ld / L) * c01 * q[0])
-        if self._kern is None:
-            F, T, Kq, Kv, env_top = self._elements_numpy(t, r, rv, L, Ld, jac, bilateral)
-        else:
-            F, T, Kq, Kv, env_top = self._elements_compiled(t, r, rv, L, Ld, jac,
-                                                            bilateral)
-        R += F
-        # tether weight (consistent), aerostat, ground
         w = p.weight_per_length_n_m
-        R[:-1, 2] += 0.5 * w * ell
-        R[1:, 2] += 0.5 * w * ell
+        coefq = None
+        if self._kern is None:
+            coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
+            R = np.empty((n + 1, 3))
+            R[1:] = (rho_a * (L * fem_matvec(mb, a) + 2.0 * Ld * fem_matvec(disc.transport, v))
+                     + fem_matvec(coefq, q))
+            R[0] = rho_a * (L * m01 * a[0] + 2.0 * Ld * t01 * v[0] + Ldd * t01 * q[0]
+                            - (Ld * Ld / L) * c01 * q[0])
+            F, T, Kq, Kv, env_top = self._elements_numpy(t, r, rv, L, Ld, jac, bilateral)
+            R += F
+            R[:-1, 2] += 0.5 * w * ell
+            R[1:, 2] += 0.5 * w * ell
+        else:   # the same rows added in place to the element forces, one compiled pass
+            R, T, Kq, Kv, env_top = self._elements_compiled(t, r, rv, L, Ld, jac,
+                                                            bilateral)
+            self._kern.add_inertia_and_weight(R, q, v, a, mb, disc.transport,
+                                              disc.centrifugal, rho_a, L, Ld, Ldd, m01,
+                                              t01, c01, w, ell)
+        # aerostat, ground
         Rtop, ftop = self._aerostat(t, q[-1], v[-1], a[-1], env_top)
         R[-1] += Rtop
         if self.has_ground_contact:
             R[1:, 2] -= self._ground_force(q, v, L)[0]
         if not jac:
             return R, T, None, ftop
+        if coefq is None:
+            coefq = rho_a * (Ldd * disc.transport - (Ld * Ld / L) * disc.centrifugal)
         A = _scalar_blocks(rho_a * L * mb)
         Bv = _scalar_blocks(2.0 * rho_a * Ld * disc.transport, Kv)
         Cq = _scalar_blocks(coefq, Kq)
@@ -793,7 +800,7 @@ class NonlinearTether:
         t = self.horizon_s[0] if t is None else float(t)
         L, Ld, Ldd = self.state_si(t)
         if guess is None:
-            eq = payout_state(self.problem, L, Ld, Ldd, mesh=self.mesh)
+            eq = payout_state(self.problem, L, Ld, Ldd, mesh=self.mesh, kernels=self.kernels)
             if eq.touchdown:
                 raise InputError(f"quasi-static state at L = {L:g} m is past touchdown")
             q = eq.position_m[1:].copy()

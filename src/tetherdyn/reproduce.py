@@ -31,7 +31,8 @@ workers, each with OpenBLAS's default of one thread per core, would oversubscrib
 CPUs on the small matrices of the figures. ``TETHERDYN_BLAS_THREADS`` sets another
 count per worker (``0``: the libraries' default).
 
-Memory: the figures' time integrations use the NumPy kernels (:data:`FIGURE_KERNELS`)
+Memory: the figures' computations (time integrations, static solves) use the NumPy
+kernels (:data:`FIGURE_KERNELS`)
 unless ``TETHERDYN_KERNELS`` names the compiled ones, which add about 110 MB to every
 process (numba's import and the first call of its cached kernels: a worker would peak
 near 390 MB instead of 270 MB) and save 10-20 % of the time (``docs/performance.md``).
@@ -645,7 +646,9 @@ def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: b
 
 # --------------------------------------------------------------------------- running
 FIGURE_KERNELS: str = integrate.ENVIRONMENT_KERNELS or "numpy"
-"""Kernels of the figures' time integrations: ``$TETHERDYN_KERNELS``, else ``"numpy"``
+"""Kernels of the figures' time integrations, static solves and nonlinear models built
+inside them (the default every one of them reads while a figure runs):
+``$TETHERDYN_KERNELS``, else ``"numpy"``
 (the compiled kernels cost about 110 MB per process and save 10-20 % of the time here).
 The two paths agree to round-off per step (``tests/test_kernels.py``); the adaptive step
 sequences, and so the results, then agree to the integration tolerance."""

@@ -394,8 +394,11 @@ class _FESystem:
         if self.kern is not None:
             try:
                 return self._residual_compiled(r, scale, jacobian)
-            except ZeroDivisionError:      # coincident nodes: NumPy's non-finite values
-                pass
+            except ZeroDivisionError:
+                # coincident nodes (a zero chord, e.g. a wild Newton trial): NumPy's
+                # non-finite values; any other division by zero is an error
+                if not np.any(np.linalg.norm(np.diff(r, axis=0), axis=1) == 0.0):
+                    raise
         return self._residual_numpy(r, scale, jacobian)
 
     def _residual_numpy(self, r: np.ndarray, scale: float, jacobian: bool):
