@@ -411,6 +411,7 @@ class Equil:
     wall: float                  # in-process time [s]
     note: str = ""
     process: float = math.nan
+    kernels: str = ""            # tetherdyn's kernel path
 
 
 def md_equilibrium(spec: dict, length_m: float, n: int, dtm: float,
@@ -446,21 +447,27 @@ def md_equilibrium(spec: dict, length_m: float, n: int, dtm: float,
     return Equil("MoorDyn", n, pos[-1], float(np.linalg.norm(pull)), t0, wall, note), pos
 
 
-def td_equilibrium(spec: dict, length_m: float, n: int) -> tuple[Equil, np.ndarray]:
-    """(a) in tetherdyn: the finite-element equilibrium (Newton) on ``n`` elements."""
+def td_equilibrium(spec: dict, length_m: float, n: int, kernels: str | None = None
+                   ) -> tuple[Equil, np.ndarray]:
+    """(a) in tetherdyn: the finite-element equilibrium (Newton) on ``n`` elements, its
+    element loop compiled or in NumPy (``kernels``; default the environment's). The
+    in-process time is the solve's: SciPy's linear algebra, which the first banded solve
+    would load, is imported before (the whole process's time counts it)."""
+    import scipy.linalg  # noqa: PLC0415, F401 - loaded here, not inside the timed solve
+
     from tetherdyn.statics import solve_equilibrium  # noqa: PLC0415 - heavy
 
     out = {}
 
     def go():
         out["eq"] = solve_equilibrium(tetherdyn_problem(spec, spec["wind"], False),
-                                      length_m, mesh=n)
+                                      length_m, mesh=n, kernels=kernels)
 
     wall, _, _ = best_of(go, 1)
     eq = out["eq"]
     return (Equil("tetherdyn", n, eq.position_m[-1], eq.winch_tension_n,
-                  float(eq.tension_n[0]), wall, f"{eq.iterations} Newton iterations"),
-            eq.position_m)
+                  float(eq.tension_n[0]), wall, f"{eq.iterations} Newton iterations",
+                  kernels=kernels or ""), eq.position_m)
 
 
 # ---------------------------------------------------------------- (b) and (c): runs
@@ -514,7 +521,7 @@ def td_track(spec: dict, case: str, n: int, rtol: float, kernels: str | None = N
     def go():
         if gust:
             p0 = tetherdyn_problem(spec, spec["wind"], False)
-            q0 = solve_equilibrium(p0, LENGTH_M, mesh=n).position_m[1:]
+            q0 = solve_equilibrium(p0, LENGTH_M, mesh=n, kernels=kernels).position_m[1:]
             model = NonlinearTether(tetherdyn_problem(spec, GUST_M_S, False),
                                     _deployment(duration, LENGTH_M, 0.0), n,
                                     lumped_mass=True, kernels=kernels)
@@ -667,7 +674,7 @@ def _worker(spec_path: str, out_path: str) -> None:
     if case == "a":
         fn = md_equilibrium if job["code"] == "MoorDyn" else td_equilibrium
         args = (spec, LENGTH_M, n, job["dtm"]) if job["code"] == "MoorDyn" else \
-            (spec, LENGTH_M, n)
+            (spec, LENGTH_M, n, job.get("kernels"))
         eq, _ = fn(*args)
         np.savez(out_path, top=eq.top, meta=json.dumps({
             "winch": eq.winch_tension, "first": eq.first_segment_tension, "wall": eq.wall,
@@ -702,7 +709,8 @@ def run_process(job: dict):
     meta = json.loads(str(data["meta"]))
     if job["case"] == "a":
         return Equil(job["code"], job["segments"], data["top"], meta["winch"],
-                     meta["first"], meta["wall"], meta["note"], process)
+                     meta["first"], meta["wall"], meta["note"], process,
+                     kernels=job.get("kernels") or "")
     return Track(job["code"], job["case"], job["segments"], meta["step"], meta["wall"],
                  data["t"], data["top"], data["winch"], meta["note"],
                  job.get("rtol", 0.0), kernels=job.get("kernels") or "", process=process)
@@ -784,7 +792,7 @@ def _ratio_lines(rows: list[tuple], floor_s: float
 
 
 def _equilibrium_table(runs: list[Equil], cf: dict) -> tuple[list[str], list[tuple]]:
-    head = (f"{'code':<10} {'segs':>4} {'process [s]':>11} {'run [s]':>8} "
+    head = (f"{'code':<16} {'segs':>4} {'process [s]':>11} {'run [s]':>8} "
             f"{'|dr|/L cf':>10} {'|dT|/T cf':>10} {'|dr|/L same':>11} {'|dT|/T same':>11} "
             f"{'|dT0|/T0':>9}  note")
     lines, rows = [head, "-" * len(head)], []
@@ -794,10 +802,12 @@ def _equilibrium_table(runs: list[Equil], cf: dict) -> tuple[list[str], list[tup
         same_r = float(np.linalg.norm(e.top - other.top)) / LENGTH_M
         same_t = abs(e.winch_tension / other.winch_tension - 1.0)
         same_0 = abs(e.first_segment_tension / other.first_segment_tension - 1.0)
-        lines.append(f"{e.code:<10} {e.segments:>4d} {e.process:>11.3f} {e.wall:>8.3f} "
+        code = f"{e.code} {e.kernels}".strip()
+        lines.append(f"{code:<16} {e.segments:>4d} {e.process:>11.3f} {e.wall:>8.3f} "
                      f"{er:>10.2e} {et:>10.2e} {same_r:>11.1e} {same_t:>11.1e} "
                      f"{same_0:>9.1e}  {e.note}")
-        rows.append((e.code, e.segments, f"n={e.segments}", max(er, et), e.process, e.wall))
+        rows.append((e.code, e.segments, f"n={e.segments} {e.kernels}".strip(), max(er, et),
+                     e.process, e.wall))
     return lines, rows
 
 
@@ -863,10 +873,12 @@ def main() -> None:
     for n in SEGMENTS:
         dtm = md_step_limit(spec, LENGTH_M, n)
         eqs.append(moordyn_job(spec, "a", n, dtm))
-        eqs.append(run_process({"code": "tetherdyn", "case": "a", "segments": n,
-                                "spec": spec}))
-        print(f"    N={n}: MoorDyn {eqs[-2].process:.2f} s, tetherdyn {eqs[-1].process:.2f} s",
-              flush=True)
+        msg = f"    N={n}: MoorDyn {eqs[-1].process:.2f} s"
+        for kernels in KERNEL_PATHS:
+            eqs.append(run_process({"code": "tetherdyn", "case": "a", "segments": n,
+                                    "spec": spec, "kernels": kernels}))
+            msg += f", tetherdyn {kernels} {eqs[-1].process:.2f} s"
+        print(msg, flush=True)
     lines, rows = _equilibrium_table(eqs, cf)
     print("error: against the closed form ('cf': aerostat position over L, winch "
           "tension) and between the codes on the same segments ('same');\n|dT0|/T0: "

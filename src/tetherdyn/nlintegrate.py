@@ -18,8 +18,8 @@ of the new combination is formed when the step changes) and re-evaluated at the 
 iterate when an increment shrinks by less than :data:`SLOW_CONTRACTION` or grows; the
 iteration stops when the increment, or its estimated remainder ``theta / (1 - theta)``
 times it, is below ``newton_tol`` on the error test's componentwise scales. On the
-ascent of ``benchmarks/bench_nonlinear.py`` this evaluates the tangent 119 times in 534
-accepted steps. Adaptive steps hold the
+ascent of ``benchmarks/bench_nonlinear.py`` this evaluates the tangent about 100 times in
+550-710 accepted steps. Adaptive steps hold the
 classic local error estimate ``|beta - 1/6| h^2 (a1 - a0)`` of the positions to
 ``atol + rtol |q|`` (componentwise, RMS norm); a Newton failure shortens the step, and a
 step below ``min_step_s`` or a non-finite state stops the run with the time, node and cause.
