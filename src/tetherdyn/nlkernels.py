@@ -86,6 +86,49 @@ def _element_drag(ra, rb, va, vb, ell, h, zeta0, L, Ld, u, rho, gs, gw, diam, cd
 
 
 @njit(cache=True, nogil=True)
+def _drag_of(e, env, xa, xb, va, vb, ell, h, zeta0, L, Ld, u, rho, gs, gw, diam, cdn, cdt,
+             ue, re, fa, fb):
+    """:func:`_element_drag` of element ``e`` at the end positions ``xa, xb`` and frame
+    velocities ``va, vb``, with wind and density set ``env`` of ``u``, ``rho`` (gathered
+    into the work arrays ``ue``, ``re``); loads into ``fa``, ``fb``."""
+    for k in range(gs.shape[0]):
+        for c in range(3):
+            ue[k, c] = u[env, k, e, c]
+        re[k] = rho[env, k, e]
+    _element_drag(xa, xb, va, vb, ell[e], h[e], zeta0[e], L, Ld, ue, re, gs, gw, diam, cdn,
+                  cdt, fa, fb)
+
+
+@njit(cache=True, nogil=True)
+def _perturbed_set(kk, sgn):
+    """Environment set of the difference in unknown ``kk`` (0-2 the first node's position,
+    3-5 the second's, 6-11 velocities) of sign ``sgn`` (0: +, 1: -): only a node's
+    altitude moves the quadrature points' altitudes (sets 1-4), else set 0."""
+    if kk == 2:
+        return 1 + sgn
+    if kk == 5:
+        return 3 + sgn
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def _add_difference(target, e, kk, step, fp, fm):
+    """Subtract from the blocks ``target`` (3, n + 1, 3, 3) the central difference of the
+    element's loads ``fp``, ``fm`` (2, 3) (at ``+step``, ``-step``) in unknown ``kk``
+    (column ``kk % 3`` of node ``e`` or, for ``kk % 6 >= 3``, of node ``e + 1``)."""
+    j = kk % 3
+    for i in range(3):
+        dfa = (fp[0, i] - fm[0, i]) / (2.0 * step)
+        dfb = (fp[1, i] - fm[1, i]) / (2.0 * step)
+        if (kk % 6) >= 3:                     # derivative w.r.t. node e + 1
+            target[1, e, i, j] -= dfa         # row e, column e + 1
+            target[0, e + 1, i, j] -= dfb
+        else:
+            target[0, e, i, j] -= dfa
+            target[2, e, i, j] -= dfb         # row e + 1, column e
+
+
+@njit(cache=True, nogil=True)
 def tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, ckv, bilateral, jac, drag, u, rho,
                   gs, gw, diam, cdn, cdt):
     """Tether forces and their derivatives; returns ``(F, T, Kq, Kv)``.
@@ -185,12 +228,8 @@ def tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, ckv, bilateral, jac, drag, u,
     ue = np.zeros((nq, 3))
     re = np.zeros(nq)
     for e in range(ne):
-        for k in range(nq):
-            for c in range(3):
-                ue[k, c] = u[0, k, e, c]
-            re[k] = rho[0, k, e]
-        _element_drag(r[e], r[e + 1], rv[e], rv[e + 1], ell[e], h[e], zeta0[e], L, Ld,
-                      ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+        _drag_of(e, 0, r[e], r[e + 1], rv[e], rv[e + 1], ell, h, zeta0, L, Ld, u, rho, gs,
+                 gw, diam, cdn, cdt, ue, re, fa, fb)
         for c in range(3):
             F[e, c] -= fa[c]
             F[e + 1, c] -= fb[c]
@@ -213,33 +252,13 @@ def tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, ckv, bilateral, jac, drag, u,
                     x[2, c] = rv[e, c]
                     x[3, c] = rv[e + 1, c]
                 x[kk // 3, kk % 3] += step if sgn == 0 else -step
-                env = 0
-                if kk == 2:
-                    env = 1 + sgn
-                elif kk == 5:
-                    env = 3 + sgn
-                for k in range(nq):
-                    for c in range(3):
-                        ue[k, c] = u[env, k, e, c]
-                    re[k] = rho[env, k, e]
-                _element_drag(x[0], x[1], x[2], x[3], ell[e], h[e], zeta0[e], L, Ld,
-                              ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+                _drag_of(e, _perturbed_set(kk, sgn), x[0], x[1], x[2], x[3], ell, h, zeta0,
+                         L, Ld, u, rho, gs, gw, diam, cdn, cdt, ue, re, fa, fb)
                 out = fp if sgn == 0 else fm
                 for c in range(3):
                     out[0, c] = fa[c]
                     out[1, c] = fb[c]
-            target = Kq if kk < 6 else Kv
-            j = kk % 3
-            col_b = (kk % 6) >= 3                     # derivative w.r.t. node e + 1
-            for i in range(3):
-                dfa = (fp[0, i] - fm[0, i]) / (2.0 * step)
-                dfb = (fp[1, i] - fm[1, i]) / (2.0 * step)
-                if col_b:
-                    target[1, e, i, j] -= dfa         # row e, column e + 1
-                    target[0, e + 1, i, j] -= dfb
-                else:
-                    target[0, e, i, j] -= dfa
-                    target[2, e, i, j] -= dfb         # row e + 1, column e
+            _add_difference(Kq if kk < 6 else Kv, e, kk, step, fp, fm)
     return F, T, Kq, Kv
 
 
@@ -304,12 +323,8 @@ def static_tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, jac, drag, u, rho, gs,
     ue = np.zeros((nq, 3))
     re = np.zeros(nq)
     for e in range(ne):
-        for k in range(nq):
-            for c in range(3):
-                ue[k, c] = u[0, k, e, c]
-            re[k] = rho[0, k, e]
-        _element_drag(r[e], r[e + 1], rv[e], rv[e + 1], ell[e], h[e], zeta0[e], L, Ld,
-                      ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+        _drag_of(e, 0, r[e], r[e + 1], rv[e], rv[e + 1], ell, h, zeta0, L, Ld, u, rho, gs,
+                 gw, diam, cdn, cdt, ue, re, fa, fb)
         for c in range(3):
             F[e, c] -= fa[c]
             F[e + 1, c] -= fb[c]
@@ -327,31 +342,13 @@ def static_tether_forces(r, rv, ell, h, zeta0, L, Ld, ea, jac, drag, u, rho, gs,
                     xa[kk] += dx
                 else:
                     xb[kk - 3] += dx
-                env = 0
-                if kk == 2:
-                    env = 1 + sgn
-                elif kk == 5:
-                    env = 3 + sgn
-                for k in range(nq):
-                    for c in range(3):
-                        ue[k, c] = u[env, k, e, c]
-                    re[k] = rho[env, k, e]
-                _element_drag(xa, xb, rv[e], rv[e + 1], ell[e], h[e], zeta0[e], L, Ld,
-                              ue, re, gs, gw, diam, cdn, cdt, fa, fb)
+                _drag_of(e, _perturbed_set(kk, sgn), xa, xb, rv[e], rv[e + 1], ell, h,
+                         zeta0, L, Ld, u, rho, gs, gw, diam, cdn, cdt, ue, re, fa, fb)
                 out = fp if sgn == 0 else fm
                 for c in range(3):
                     out[0, c] = fa[c]
                     out[1, c] = fb[c]
-            j = kk % 3
-            for i in range(3):
-                dfa = (fp[0, i] - fm[0, i]) / (2.0 * step)
-                dfb = (fp[1, i] - fm[1, i]) / (2.0 * step)
-                if kk >= 3:                     # derivative w.r.t. node e + 1
-                    Kq[1, e, i, j] -= dfa       # row e, column e + 1
-                    Kq[0, e + 1, i, j] -= dfb
-                else:
-                    Kq[0, e, i, j] -= dfa
-                    Kq[2, e, i, j] -= dfb       # row e + 1, column e
+            _add_difference(Kq, e, kk, step, fp, fm)
     return F, T, Kq
 
 
