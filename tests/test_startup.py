@@ -105,3 +105,12 @@ def test_statics_and_nonlinear_modules_load_only_what_they_use():
             *HEAVY)
     assert _loaded_after("import tetherdyn.statics, tetherdyn.nonlinear, "
                          "tetherdyn.nlintegrate", lazy) == []
+
+
+def test_equilibrium_command_does_not_load_numba(tmp_path):
+    """`tetherdyn equilibrium` makes a handful of solves: the NumPy kernels finish first,
+    so the compiled ones (numba, about 0.4 s and 100 MB) are not loaded unless
+    TETHERDYN_KERNELS asks for them."""
+    out = str(tmp_path)
+    assert _loaded_after(_cli(["equilibrium", "--length", "3000", "--wind-speed", "10",
+                               "-o", out, "-q"]), ("numba",)) == []

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..fem import Mesh, uniform_mesh
+from ..integrate import ENVIRONMENT_KERNELS
 from ..limits import MAX_TETHER_LENGTH_M, MAX_WIND_SPEED_M_S, check_statics
 from ..progress import progress_bar
 from ..results import write_netcdf
@@ -35,6 +36,11 @@ from ._common import (
 from .plan import add_system_options, system_from_args
 
 TOUCHDOWN_SEARCH = (1.25, 1.5, 2.0, 3.0, 4.0)
+
+SOLVE_KERNELS = ENVIRONMENT_KERNELS or "numpy"
+"""Kernels of the command's few solves: ``$TETHERDYN_KERNELS``, else ``"numpy"`` (a
+handful of solves do not repay the compiled kernels' start-up: about 0.4 s and 100 MB
+more for the command; the paths agree to round-off)."""
 """Length factors tried (in turn) to find where an airborne tether would touch down."""
 
 
@@ -125,7 +131,8 @@ def find_touchdown(problem: StaticsProblem, eq: Equilibrium, mesh) -> float | No
         return eq.touchdown_length_m
     for factor in TOUCHDOWN_SEARCH:
         try:
-            longer = solve_equilibrium(problem, factor * eq.length_m, mesh=mesh, initial=eq)
+            longer = solve_equilibrium(problem, factor * eq.length_m, mesh=mesh, initial=eq,
+                                       kernels=SOLVE_KERNELS)
         except InputError:
             return None
         if longer.touchdown:
@@ -199,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
                       detail=f"up to {solves} solves (the length and the touchdown search) "
                              f"x {mesh.n} elements", option="--mesh")
         with progress_bar(description="equilibrium", quiet=args.quiet) as cb:
-            eq = solve_equilibrium(problem, length, mesh=mesh)
+            eq = solve_equilibrium(problem, length, mesh=mesh, kernels=SOLVE_KERNELS)
             if cb is not None:
                 cb(0.0, 0.5)
             touchdown_at = find_touchdown(problem, eq, mesh)
