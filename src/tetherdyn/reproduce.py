@@ -228,11 +228,14 @@ def _tasks(numbers: Sequence[int]) -> list[tuple[int, ...]]:
     return sorted(tasks, key=cost, reverse=True)
 
 
-def run_figures(numbers: Sequence[int], out_dir: Path | str, **options) -> list[FigureRecord]:
-    """:func:`run_figure` for each of ``numbers`` in turn, sharing the runs they have in
-    common (:func:`tetherdyn.paper.figures.shared_runs`)."""
+def run_figures(numbers: Sequence[int], out_dir: Path | str, *, mesh: int | None = None,
+                reduced: bool = False, scenario_dir: Path | None = None) -> list[FigureRecord]:
+    """:func:`run_figure` (with its ``mesh``, ``reduced`` and ``scenario_dir``) for each of
+    ``numbers`` in turn, sharing the runs they have in common
+    (:func:`tetherdyn.paper.figures.shared_runs`)."""
     with figures.shared_runs():
-        return [run_figure(n, out_dir, **options) for n in numbers]
+        return [run_figure(n, out_dir, mesh=mesh, reduced=reduced, scenario_dir=scenario_dir)
+                for n in numbers]
 
 
 def figure_numbers() -> list[int]:
