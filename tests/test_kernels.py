@@ -26,7 +26,7 @@ from tetherdyn.system import table1
 
 pytest.importorskip("numba")
 
-from tetherdyn import kernels
+from tetherdyn import fem, kernels
 from tetherdyn.atmosphere import StandardAtmosphere
 from tetherdyn.deployment import constant_acceleration
 from tetherdyn.fem import energies
@@ -239,15 +239,42 @@ def test_vectorised_wind_force_equals_the_instants():
 
 
 # ------------------------------------------------ the nonlinear tether's kernels
-def _nonlinear_pair(ground: bool = False):
+def _nonlinear_pair(ground: bool = False, *, mesh=9, lumped_mass: bool = False,
+                    diameter_m: float = 0.03):
     s = table1(reference_length=800.0)
-    p = StaticsProblem.from_system(s, axial_stiffness_n=5e7, diameter_m=0.03,
+    p = StaticsProblem.from_system(s, axial_stiffness_n=5e7, diameter_m=diameter_m,
                                    wind=HorizontalWind(RepresentativeProfile(), 250.0),
                                    atmosphere=StandardAtmosphere())
     dep = constant_acceleration(s, 0.05, 60.0, 3000.0, 1.2)
     extra = {"ground_stiffness_n_m2": 4e3, "ground_damping_n_s_m2": 200.0} if ground else {}
-    m = NonlinearTether(p, dep, mesh=9, internal_damping_n_s=2e5, kernels="numpy", **extra)
+    m = NonlinearTether(p, dep, mesh=mesh, internal_damping_n_s=2e5, kernels="numpy",
+                        lumped_mass=lumped_mass, **extra)
     return m, replace(m, kernels="numba")
+
+
+@pytest.mark.parametrize(("mesh", "lumped_mass", "diameter_m"), [
+    (9, True, 0.03), ("graded", False, 0.03), ("graded", True, 0.0), (9, False, 0.0)])
+def test_nonlinear_rows_agree_with_every_mass_mesh_and_drag(mesh, lumped_mass, diameter_m):
+    """The whole residual, the winch row 0 included (the winch reaction), and the
+    tangent of both paths for lumped and consistent mass, a graded mesh (each element's
+    own length in the weight and the inertia) and no tether drag: the same sums in
+    another order (round-off of the largest entry; the drag's central differences in
+    the tangent: 1e-9, as above)."""
+    m = fem.graded_mesh(10, 4.0) if mesh == "graded" else mesh
+    mn, mb = _nonlinear_pair(mesh=m, lumped_mass=lumped_mass, diameter_m=diameter_m)
+    q, v = mn.quasi_static_state(10.0)
+    rng = np.random.default_rng(5)
+    q = q + 0.3 * rng.normal(size=q.shape)
+    v = v + 0.5 * rng.normal(size=q.shape)
+    a = 0.1 * rng.normal(size=q.shape)
+    Rn, Tn, Jn, _ = mn._evaluate(10.0, q, v, a, True)
+    Rb, Tb, Jb, _ = mb._evaluate(10.0, q, v, a, True)
+    assert _close(Rn, Rb, 1e-13) and _close(Tn, Tb, 1e-13)
+    for parts_n, parts_b in zip(Jn, Jb, strict=True):
+        for x, y in zip(parts_n, parts_b, strict=True):
+            assert _close(x, y, 1e-9)
+    dn, db = mn.diagnostics(10.0, q, v, a), mb.diagnostics(10.0, q, v, a)
+    assert _close(dn.reaction_n, db.reaction_n, 1e-13)
 
 
 @pytest.mark.parametrize("bilateral", [False, True])

@@ -27,6 +27,10 @@ Kernels
     velocity and the pay-out transport, and the derivatives with respect to the
     positions only (drag by central differences in the 6 position unknowns of each
     element, as :mod:`tetherdyn.statics` does in NumPy).
+:func:`add_inertia_and_weight`
+    The nonlinear model's inertia and transport rows (mass, Coriolis ``2 Ldot``,
+    ``Lddot`` and centripetal ``Ldot^2 / L`` terms) and its consistent tether weight,
+    added in place to the element forces of :func:`tether_forces`.
 :func:`free_banded`
     The free nodes' blocks in the banded storage of the statics' Newton solve.
 """

@@ -393,9 +393,11 @@ class NonlinearTether:
         [N], with ``jac`` the block-tridiagonal ``(dR/da, dR/dv, dR/dq)`` of the free rows
         (else None), and the aerostat's load ``f_top`` (3,) [N].
 
-        One assembly for both kernel paths: inertia, transport, weight, aerostat and
-        ground here; only the element loop (elastic, Kelvin-Voigt, tether drag and their
-        derivatives) is :meth:`_elements_numpy` or :meth:`_elements_compiled`."""
+        The element loop (elastic, Kelvin-Voigt, tether drag and their derivatives) is
+        :meth:`_elements_numpy` or :meth:`_elements_compiled`; the inertia, transport and
+        weight rows are NumPy products on the NumPy path and are added in the same
+        compiled pass on the other (:func:`tetherdyn.nlkernels.add_inertia_and_weight`);
+        the aerostat, the ground and the Jacobian's assembly are the same code for both."""
         n = self.n
         q = np.asarray(q, dtype=float).reshape(n, 3)
         v = np.asarray(v, dtype=float).reshape(n, 3)

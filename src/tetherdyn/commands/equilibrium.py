@@ -36,12 +36,12 @@ from ._common import (
 from .plan import add_system_options, system_from_args
 
 TOUCHDOWN_SEARCH = (1.25, 1.5, 2.0, 3.0, 4.0)
+"""Length factors tried (in turn) to find where an airborne tether would touch down."""
 
 SOLVE_KERNELS = ENVIRONMENT_KERNELS or "numpy"
 """Kernels of the command's few solves: ``$TETHERDYN_KERNELS``, else ``"numpy"`` (a
 handful of solves do not repay the compiled kernels' start-up: about 0.4 s and 100 MB
 more for the command; the paths agree to round-off)."""
-"""Length factors tried (in turn) to find where an airborne tether would touch down."""
 
 
 def register(sub) -> None:
