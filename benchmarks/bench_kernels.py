@@ -28,7 +28,7 @@ from tetherdyn import initial
 from tetherdyn import integrate as _integrate
 from tetherdyn.casestudy import case_study_path, run_case_study
 from tetherdyn.deployment import start_cruise_stop
-from tetherdyn.integrate import _GBSV, Gauss4, _kernel_module, simulate
+from tetherdyn.integrate import _GBSV, Gauss4, compiled_module, simulate
 from tetherdyn.model import Tether
 from tetherdyn.scenario import load_scenario, sweep_from_scenario
 from tetherdyn.sweep import frequency_sweep
@@ -64,7 +64,7 @@ def step_table(ns=(50, 200, 800)) -> list[tuple]:
         q = tether.system.length_to_nondim(q0)[:, None]
         v = np.zeros_like(q)
         t, h = 2.0, 1e-3
-        st = {k: Gauss4(tether, 1, kernels=_kernel_module(k)) for k in ("numba", "numpy")}
+        st = {k: Gauss4(tether, 1, kernels=compiled_module(k)) for k in ("numba", "numpy")}
         g = st["numpy"]
         ts = [t + 0.2 * h, t + 0.8 * h]
         out = tether.combine_nondim(ts, g._weights(h)).reshape(8, 3 * n)

@@ -73,7 +73,7 @@ def _child(workload: str) -> dict:
     model.Tether.tip_forces_nondim = timed(model.Tether.tip_forces_nondim)
     t_start = time.perf_counter()
     if integrate.DEFAULT_KERNELS == "numba":   # the compiled path's start-up
-        kernels = integrate._kernel_module("numba")
+        kernels = integrate.compiled_module("numba")
         kernels.finite_sum(np.zeros((2, 1)), np.zeros((2, 1)))
     startup = time.perf_counter() - t_start
     t0 = time.perf_counter()

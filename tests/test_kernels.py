@@ -20,7 +20,7 @@ import pytest
 
 from tetherdyn import initial
 from tetherdyn.deployment import start_cruise_stop
-from tetherdyn.integrate import STEPPERS, _kernel_module, simulate
+from tetherdyn.integrate import STEPPERS, compiled_module, simulate
 from tetherdyn.model import Tether, TipLoad
 from tetherdyn.system import table1
 
@@ -84,7 +84,7 @@ def test_one_adaptive_attempt_agrees_to_round_off(method, lumped):
     t, h = 3.0, 0.2
     att = []
     for k in ("numpy", "numba"):
-        st = STEPPERS[method](tether, 2, kernels=_kernel_module(k))
+        st = STEPPERS[method](tether, 2, kernels=compiled_module(k))
         a = st.start(t, q0, v0)
         att.append(st.attempt(t, h, q0, v0, a, True))
     a, b = att
@@ -174,7 +174,7 @@ def test_fused_attempt_equals_the_numpy_attempt(adaptive):
     growth constants of the elimination. Step doubling's error estimate is a difference
     of two such solutions: the same bound, relative to the state."""
     tether, q0, v0 = _tether()
-    fused_st = STEPPERS["gauss4"](tether, 2, kernels=_kernel_module("numba"))
+    fused_st = STEPPERS["gauss4"](tether, 2, kernels=compiled_module("numba"))
     numpy_st = STEPPERS["gauss4"](tether, 2, kernels=None)
     assert fused_st._kparts is not None
     t, h = 3.0, 0.2

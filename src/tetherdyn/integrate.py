@@ -72,7 +72,8 @@ from .model import AlongDeployment, Tether
 from .qep import lowest_frequencies
 
 __all__ = ["Solution", "simulate", "check_state", "Stepper", "Attempt", "STEPPERS", "METHODS",
-           "KERNELS", "DEFAULT_KERNELS", "ENVIRONMENT_KERNELS"]
+           "KERNELS", "DEFAULT_KERNELS", "ENVIRONMENT_KERNELS", "kernel_name",
+           "compiled_module"]
 
 KERNELS = ("numba", "numpy")
 """The implementations of the step arithmetic (``kernels=`` of :func:`simulate`)."""
@@ -92,12 +93,23 @@ DEFAULT_KERNELS: str = ENVIRONMENT_KERNELS or "numba"
 """Default of ``kernels=``: ``$TETHERDYN_KERNELS`` at import, else ``"numba"``."""
 
 
-def _kernel_module(kernels: str | None):
-    """The compiled kernels module for ``kernels="numba"`` (imported on first use), or None."""
+def kernel_name(kernels: str | None) -> str:
+    """The kernel path ``kernels`` names, checked; None: :data:`DEFAULT_KERNELS` as it is
+    when called (a caller such as :mod:`tetherdyn.reproduce` may switch it)."""
     name = DEFAULT_KERNELS if kernels is None else kernels
-    if name not in KERNELS:
+    if not isinstance(name, str) or name not in KERNELS:
         raise InputError(f"unknown kernels {kernels!r}; choose from {', '.join(KERNELS)}")
-    return importlib.import_module(".kernels", __package__) if name == "numba" else None
+    return name
+
+
+def compiled_module(kernels: str | None, module: str = ".kernels"):
+    """The compiled kernels ``module`` (imported on first use) when ``kernels`` names
+    the compiled path (:func:`kernel_name`), else None: :mod:`tetherdyn.kernels` for the
+    linear steppers, :mod:`tetherdyn.nlkernels` for the nonlinear model and statics."""
+    if kernel_name(kernels) != "numba":
+        return None
+    return importlib.import_module(module, __package__)
+
 
 _GBSV = get_lapack_funcs("gbsv", (np.zeros(1),))
 _GBMV = get_blas_funcs("gbmv", (np.zeros(1),))
@@ -793,7 +805,7 @@ def simulate(
     if record == "tip" and t_eval_s is None:
         raise InputError("record='tip' needs the output times t_eval_s")
     cls = STEPPERS[method]
-    kn = _kernel_module(kernels)
+    kn = compiled_module(kernels)
     hermite, slope, state_sum = _hermite, _slope, _state_sum
     if kn is not None:
         hermite, slope, state_sum = (_compiled_hermite(kn), kn.slope, kn.finite_sum)

@@ -52,7 +52,6 @@ the atmosphere are evaluated in one vectorised call per residual either way.
 
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, field
 
@@ -64,7 +63,6 @@ from .aerodynamics import ConstantDrag, reynolds_number, sphere_drag
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
-from .integrate import KERNELS
 from .statics import (
     Equilibrium,
     StaticsProblem,
@@ -74,6 +72,7 @@ from .statics import (
     fem_matvec,
     internal_force,
     payout_state,
+    quadrature_altitudes,
 )
 
 __all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "banded_lu_factor",
@@ -230,14 +229,9 @@ class NonlinearTether:
             object.__setattr__(self, name, float(x))
         if self.ground_damping_n_s_m2 > 0.0 and self.ground_stiffness_n_m2 == 0.0:
             raise InputError("ground_damping_n_s_m2 needs a ground_stiffness_n_m2")
-        # the default as it is now (a caller may have switched it since the import)
-        name = integrate.DEFAULT_KERNELS if self.kernels is None else self.kernels
-        if name not in KERNELS:
-            raise InputError(f"unknown kernels {self.kernels!r}; choose from "
-                             f"{', '.join(KERNELS)}")
+        name = integrate.kernel_name(self.kernels)   # the default as it is now
         object.__setattr__(self, "kernels", name)
-        object.__setattr__(self, "_kern", importlib.import_module(".nlkernels", __package__)
-                           if name == "numba" else None)
+        object.__setattr__(self, "_kern", integrate.compiled_module(name, ".nlkernels"))
         w = self.problem.wind
         object.__setattr__(self, "_steady", w is None or bool(getattr(w.field, "steady",
                                                                        False)))
@@ -523,14 +517,8 @@ class NonlinearTether:
         if not self._has_drag:
             return None, None, (self.problem.atmosphere.density(ztop)[0],
                                 self.wind(ztop, t)[0])
-        za, zb = r[:-1, 2], r[1:, 2]
-        s = _GS[:, None]
-        sets = [(1.0 - s) * za + s * zb]
-        if jac:
-            dpos = 1e-6 * self.mesh.h * self.state_si(t)[0]
-            sets += [(1.0 - s) * (za + dpos) + s * zb, (1.0 - s) * (za - dpos) + s * zb,
-                     (1.0 - s) * za + s * (zb + dpos), (1.0 - s) * za + s * (zb - dpos)]
-        zq = np.stack(sets)
+        zq = quadrature_altitudes(r, 1e-6 * self.mesh.h * self.state_si(t)[0] if jac
+                                  else None)
         zall = np.concatenate([zq.ravel(), ztop])
         u = self.wind(zall, t)
         rho = np.broadcast_to(self.problem.atmosphere.density(zall), zall.shape)

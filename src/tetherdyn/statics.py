@@ -59,7 +59,6 @@ The continuum reference (:func:`solve_continuum`) integrates down from the aeros
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -85,6 +84,7 @@ __all__ = [
     "element_geometry",
     "internal_force",
     "element_drag_loads",
+    "quadrature_altitudes",
     "blocks_to_banded",
     "solve_equilibrium",
     "solve_continuum",
@@ -104,14 +104,11 @@ _NO_ENV = (np.zeros((1, 1, 1, 3)), np.zeros((1, 1, 1)))   # kernel environment w
 
 
 def _kernel_module(kernels: str | None):
-    """The compiled kernels module for ``kernels="numba"`` (imported on first use), None
-    for ``"numpy"``; ``None`` means :data:`tetherdyn.integrate.DEFAULT_KERNELS`."""
-    from .integrate import DEFAULT_KERNELS, KERNELS  # noqa: PLC0415 - loaded when used
+    """:mod:`tetherdyn.nlkernels` for the compiled path, None for NumPy
+    (:func:`tetherdyn.integrate.compiled_module`)."""
+    from .integrate import compiled_module  # noqa: PLC0415 - loaded when used
 
-    name = DEFAULT_KERNELS if kernels is None else kernels
-    if not isinstance(name, str) or name not in KERNELS:
-        raise InputError(f"unknown kernels {kernels!r}; choose from {', '.join(KERNELS)}")
-    return importlib.import_module(".nlkernels", __package__) if name == "numba" else None
+    return compiled_module(kernels, ".nlkernels")
 
 
 # =============================================================================== problem
@@ -218,6 +215,20 @@ def internal_force(nodes: np.ndarray, r: np.ndarray, length_m: float,
     if not (bilateral or slack_stiffness):
         K = np.where(taut[:, None, None], K, 0.0)
     return F, K, T
+
+
+def quadrature_altitudes(r: np.ndarray, dpos: np.ndarray | None = None) -> np.ndarray:
+    """Altitudes [m] (sets, nq, ne) of the elements' Gauss points (3 per element) for
+    positions ``r`` (n+1, 3) [m]: set 0 at the state; with ``dpos`` (ne,) [m] also sets
+    1-4, each element's first node moved up then down by ``dpos``, then its second (the
+    altitude moves of the tether drag's central differences in the compiled kernels)."""
+    za, zb = r[:-1, 2], r[1:, 2]
+    s = _GS[:, None]
+    sets = [(1.0 - s) * za + s * zb]
+    if dpos is not None:
+        sets += [(1.0 - s) * (za + dpos) + s * zb, (1.0 - s) * (za - dpos) + s * zb,
+                 (1.0 - s) * za + s * (zb + dpos), (1.0 - s) * za + s * (zb - dpos)]
+    return np.stack(sets)
 
 
 def element_drag_loads(line: TetherLine, ra, rb, va, vb, zeta_a, h, length_m, rate_m_s,
@@ -474,14 +485,8 @@ class _FESystem:
         :func:`tetherdyn.nlkernels.static_tether_forces`: set 0 at the state and, with
         the Jacobian, sets 1-4 with the element's first node moved by ``+-1e-6 ell`` in
         z, then its second node (the altitudes of the NumPy path's differences)."""
-        za, zb = r[:-1, 2], r[1:, 2]
-        s = _GS[:, None]
-        sets = [(1.0 - s) * za + s * zb]
-        if jacobian:
-            dpos = 1e-6 * (self.length_m * self.mesh.h)
-            sets += [(1.0 - s) * (za + dpos) + s * zb, (1.0 - s) * (za - dpos) + s * zb,
-                     (1.0 - s) * za + s * (zb + dpos), (1.0 - s) * za + s * (zb - dpos)]
-        zq = np.stack(sets)
+        zq = quadrature_altitudes(r, 1e-6 * (self.length_m * self.mesh.h) if jacobian
+                                  else None)
         u = self.problem.wind_velocity(zq, scale)
         rho = np.broadcast_to(self.problem.atmosphere.density(zq), zq.shape)
         return (np.ascontiguousarray(u, dtype=float),
