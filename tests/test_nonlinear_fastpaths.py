@@ -1,9 +1,10 @@
 """The nonlinear model's per-evaluation shortcuts against its general code.
 
-* :meth:`NonlinearTether._aerostat_one` (the aerostat's loads of one state in scalar
-  arithmetic) against the batched :meth:`NonlinearTether._aerostat` for every lift model,
-  a constant and a Reynolds-dependent drag, steady, unsteady and summed winds with a
-  tabulated direction, two atmospheres, with and without the environment given;
+* :meth:`NonlinearTether._aerostat` (the aerostat's loads of one state in scalar
+  arithmetic) against the models it is made of and the static solver's aerostat load,
+  for every lift model, a constant and a Reynolds-dependent drag, steady, unsteady and
+  summed winds with a tabulated direction, two atmospheres, with and without the
+  environment given;
 * the deployment-state cache of :meth:`NonlinearTether.state_si` against the deployment
   itself, and a copy with another deployment not sharing it.
 """
@@ -21,12 +22,12 @@ import numpy as np
 import pytest
 
 import tetherdyn.integrate as integrate
-from tetherdyn.aerodynamics import ConstantDrag, MorrisonDrag
+from tetherdyn.aerodynamics import ConstantDrag, MorrisonDrag, sphere_drag
 from tetherdyn.atmosphere import ConstantAtmosphere, StandardAtmosphere
 from tetherdyn.deployment import constant_acceleration, constant_rate
 from tetherdyn.lift import ConstantVolumeLift, FixedLift, PressureHeightLift, VentedLift
 from tetherdyn.nonlinear import STATE_CACHE, NonlinearTether
-from tetherdyn.statics import StaticsProblem
+from tetherdyn.statics import StaticsProblem, _aerostat_load
 from tetherdyn.system import table1
 from tetherdyn.tethermodel import Aerostat, HorizontalWind, TetherLine
 from tetherdyn.wind import RepresentativeProfile, SumWind, UniformGust
@@ -53,27 +54,43 @@ def _model(lift, drag, wind, atmosphere, deployment=DEP):
 
 @pytest.mark.parametrize(("lift", "drag"), list(itertools.product(LIFTS, DRAGS)),
                          ids=lambda x: type(x).__name__)
-def test_scalar_aerostat_loads_equal_the_batched_ones(lift, drag):
+def test_aerostat_loads_are_the_sum_of_their_parts(lift, drag):
+    """The scalar aerostat loads against the models they are made of, each evaluated by
+    its own (vectorised) code: lift minus weight (the lift model), the sphere drag on
+    the relative wind (:func:`tetherdyn.aerodynamics.sphere_drag`), the unsteady-wind
+    force ``(1 + C_a) rho Vol du/dt`` and the inertia ``M_a a``
+    (:meth:`NonlinearTether.aerostat_mass_kg`); and, at rest in a steady wind, the
+    static solver's own aerostat load (``statics._aerostat_load``)."""
     rng = np.random.default_rng(1)
     for wind, atmosphere in itertools.product(WINDS, ATMOSPHERES):
         m = _model(lift, drag, wind, atmosphere)
+        p, ae = m.problem, m.problem.aerostat
         for _ in range(5):
             t = float(rng.uniform(0.0, 100.0))
             r = rng.normal(size=3) * 100.0 + np.array([0.0, 0.0, rng.uniform(50.0, 4000.0)])
             v = rng.normal(size=3) * 5.0
             a = rng.normal(size=3)
+            z = np.array(r[2])
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message="sphere drag: Reynolds")
-                one, f_one = m._aerostat_one(t, r, v, a)
-                many, f_many = m._aerostat(t, r[None], v[None], a[None])
-                env = (atmosphere.density(np.array([r[2]]))[0], m.wind(np.array([r[2]]), t)[0])
-                given, _ = m._aerostat_one(t, r, v, a, env)
-            assert one.shape == f_one.shape == (3,)
-            scale = 1.0 + float(np.max(np.abs(many)))
+                R, f = m._aerostat(t, r, v, a)
+                rho, u = atmosphere.density(z), m.wind(z, t)
+                given, _ = m._aerostat(t, r, v, a, (rho, u))
+                B, m_gas = p.aerostat_state(z)
+                want = sphere_drag(rho, atmosphere.viscosity(z), ae.radius_m, u - v, ae.drag)
+                want = want + (1.0 + ae.added_mass_coefficient) * rho * ae.volume_m3 \
+                    * m.wind_rate(z, t)
+                want[2] += B - (ae.mass_kg + m_gas) * p.gravity_m_s2
+                rest = _aerostat_load(p, r, 1.0, None, None)
+                f_rest = m._aerostat(t, r, np.zeros(3), np.zeros(3))[1]
+            assert R.shape == f.shape == (3,)
+            scale = 1.0 + float(np.max(np.abs(want)))
             # the same formulas, operations in another order: round-off of the largest load
-            assert np.max(np.abs(one - many[0])) <= 1e-14 * scale
-            assert np.max(np.abs(f_one - f_many[0])) <= 1e-14 * scale
-            assert np.max(np.abs(given - one)) <= 1e-14 * scale
+            assert np.max(np.abs(f - want)) <= 1e-14 * scale
+            assert np.max(np.abs(R - (m.aerostat_mass_kg(r[2]) * a - f))) <= 1e-14 * scale
+            assert np.max(np.abs(given - R)) <= 1e-14 * scale
+            if wind is None or wind.field.steady:      # statics has no unsteady force
+                assert np.max(np.abs(f_rest - rest)) <= 1e-14 * (1.0 + np.max(np.abs(rest)))
 
 
 def test_state_cache_returns_the_deployments_state():
@@ -106,7 +123,7 @@ def test_a_numpy_model_keeps_its_statics_on_numpy():
     code = ("import sys\n"
             "from tetherdyn.deployment import constant_rate\n"
             "from tetherdyn.nonlinear import NonlinearTether\n"
-            "from tetherdyn.statics import StaticsProblem\n"
+            "from tetherdyn.statics import StaticsProblem, _aerostat_load\n"
             "from tetherdyn.system import table1\n"
             "from tetherdyn.tethermodel import HorizontalWind\n"
             "s = table1(reference_length=800.0)\n"

@@ -59,7 +59,7 @@ import numpy as np
 from scipy.linalg import solve_banded
 
 from . import banded, fem, integrate
-from .aerodynamics import ConstantDrag, reynolds_number, sphere_drag
+from .aerodynamics import ConstantDrag, reynolds_number
 from .deployment import Deployment
 from .errors import InputError, require_finite
 from .fem import Matrices
@@ -319,32 +319,10 @@ class NonlinearTether:
 
     # ----------------------------------------------------------- aerostat loads
     def _aerostat(self, t: float, r, v, a, env=None):
-        """Aerostat residual contribution ``M_a a - f_top`` (..., 3) and ``f_top``;
-        ``env`` the air density and wind ``(rho, u)`` at its altitude when known."""
-        if np.ndim(r) == 1:
-            return self._aerostat_one(t, r, v, a, env)
-        p = self.problem
-        ae = p.aerostat
-        z = np.asarray(r[..., 2], dtype=float)
-        B, m_gas = p.aerostat_state(z)
-        if env is None:
-            rho, u = p.atmosphere.density(z), self.wind(z, t)
-        else:
-            rho, u = env
-        f = np.zeros(np.shape(r))
-        f[..., 2] = B - (ae.mass_kg + m_gas) * p.gravity_m_s2
-        rel = u - v
-        # a constant C_D does not depend on the Reynolds number: skip the viscosity
-        mu = 1.0 if isinstance(ae.drag, ConstantDrag) else p.atmosphere.viscosity(z)
-        f = f + sphere_drag(rho, mu, ae.radius_m, rel, ae.drag)
-        du = self.wind_rate(z, t)
-        f = f + ((1.0 + ae.added_mass_coefficient) * rho * ae.volume_m3)[..., None] * du
-        Ma = ae.mass_kg + m_gas + ae.added_mass_coefficient * rho * ae.volume_m3
-        return Ma[..., None] * a - f, f
-
-    def _aerostat_one(self, t: float, r, v, a, env=None):
-        """:meth:`_aerostat` for one state (3,): the same loads in scalar arithmetic
-        (the residual's per-call cost at small ``n``)."""
+        """Aerostat residual contribution ``M_a a - f_top`` (3,) and ``f_top`` (3,) [N] at
+        position ``r``, velocity ``v`` and acceleration ``a`` (3,) [m, m/s, m/s^2];
+        ``env`` the air density and wind ``(rho, u)`` at its altitude when known. Scalar
+        arithmetic: the residual's per-call cost at small ``n``."""
         p = self.problem
         ae = p.aerostat
         z = float(r[2])
@@ -590,7 +568,7 @@ class NonlinearTether:
     def _aerostat_blocks(self, t, q, v, a, A, Bv, Cq) -> None:
         """Add the aerostat's mass and load derivatives to the last diagonal blocks."""
         # aerostat: mass, and central differences in its altitude (its loads depend on
-        # the position only through it) and its velocity, in one vectorised call
+        # the position only through it) and its velocity
         z = float(q[-1, 2])
         A[0][-1] += self.aerostat_mass_kg(z) * _EYE
         dz = 1e-4 * max(1.0, 1e-3 * abs(z))
@@ -602,7 +580,7 @@ class NonlinearTether:
         for k in range(3):
             vs[2 + 2 * k, k] += dvv
             vs[3 + 2 * k, k] -= dvv
-        Rs, _ = self._aerostat(t, rs, vs, np.tile(a[-1], (8, 1)))
+        Rs = np.array([self._aerostat(t, rs[k], vs[k], a[-1])[0] for k in range(8)])
         Cq[0][-1][:, 2] += (Rs[0] - Rs[1]) / (2 * dz)
         Bv[0][-1] += ((Rs[2::2] - Rs[3::2]) / (2 * dvv)).T
 
