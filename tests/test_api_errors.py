@@ -222,8 +222,10 @@ BAD_CALLS = {
 
 def _ensemble(lengths, *, profiles=None, **kw):
     from tetherdyn.ensemble import run_ensemble  # noqa: PLC0415 - dask, loaded when used
+    # no scheduler: a call that slipped past the checks runs serially (under the test's
+    # work budget) instead of failing to connect, which would hide the missing check
     return run_ensemble(PROBLEM, _profiles() if profiles is None else profiles, lengths,
-                        scheduler="synchronous", **kw)
+                        **kw)
 
 
 @pytest.mark.parametrize("name", sorted(BAD_CALLS))

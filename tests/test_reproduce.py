@@ -257,5 +257,7 @@ print((held - start) / 1e6, (rss() - start) / 1e6)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     held, after = (float(x) for x in res.stdout.split())
+    if held < 40.0:     # this allocator returned the blocks at free: nothing to release
+        pytest.skip(f"the freed blocks were not kept resident ({held:.0f} MB held)")
     # the live 4 MB array, plus 12 MB for the allocator's and the interpreter's own pages
     assert after < 16.0, (held, after)

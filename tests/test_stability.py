@@ -223,15 +223,23 @@ def test_a_root_both_sparse_solves_find_is_one_candidate(monkeypatch):
         return got
 
     monkeypatch.setattr(st._Tracker, "_candidates", spy)
+    # stability calls shift_invert_eigenpairs by its own name only for the second solve
+    # near a diverging root (the main sparse solve goes through qep.qep_eigenvalues)
+    second = []
+    real_shift_invert = st.shift_invert_eigenpairs
+
+    def counted(*args, **kwargs):
+        second.append(args[4] if len(args) > 4 else kwargs.get("sigma"))
+        return real_shift_invert(*args, **kwargs)
+
+    monkeypatch.setattr(st, "shift_invert_eigenpairs", counted)
     hist = st.eigenvalues(tether, times, 3, method="sparse", continuation=False)
     assert "divergence" in hist.classification
-    shifted = 0
     for mats, lam, _ in seen:
         ref, _ = qep.mode_representatives(*qep.dense_eigenpairs(*mats))
         nearest = np.argmin(np.abs(lam[:, None] - ref[None, :]) / np.abs(ref[None, :]), axis=1)
         assert np.unique(nearest).size == lam.size
-        shifted += lam.size > 3 + 3
-    assert shifted > 0                                    # the second solve ran
+    assert second                                         # the second solve ran
     for t, lam in zip(hist.t_nondim, hist.lam_nondim, strict=True):
         ref, _ = qep.mode_representatives(*qep.dense_eigenpairs(*tether.matrices_nondim(t)))
         assert np.max(np.abs(lam[:, None] - ref[None, :]).min(axis=1) / np.abs(lam)) < 1e-8

@@ -499,8 +499,9 @@ def run_ensemble(problem: StaticsProblem, profiles: WindProfileSet, lengths_m, *
     if not isinstance(profiles, WindProfileSet) or len(profiles) == 0:
         raise InputError("ensemble: profiles must be a non-empty WindProfileSet")
     Ls = np.asarray(lengths_m, dtype=float)
-    if Ls.ndim != 1 or Ls.size == 0 or Ls[0] <= 0 or np.any(np.diff(Ls) <= 0):
-        raise InputError("ensemble: lengths must be 1-D, positive and increasing")
+    if (Ls.ndim != 1 or Ls.size == 0 or not np.all(np.isfinite(Ls)) or Ls[0] <= 0
+            or np.any(np.diff(Ls) <= 0)):
+        raise InputError("ensemble: lengths must be 1-D, finite, positive and increasing")
     if int(profiles_per_task) < 1:
         raise InputError("ensemble: profiles_per_task must be at least 1")
     if analysis not in ANALYSES:
