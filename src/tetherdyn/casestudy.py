@@ -201,19 +201,10 @@ class CaseStudy:
         cf = cf_attrs(f"tetherdyn {self.name}: forced response in wind, eigenvalue "
                       "history and verdict (linear model)",
                       created_by="tetherdyn.casestudy.run_case_study",
-                      scenario_text=_scenario_text(self.forced.scenario))
+                      scenario_text=self.forced.scenario.text)
         cf.pop("history")  # the run's own history line stays
         ds.attrs.update(cf)
         return ds
-
-
-def _scenario_text(scenario) -> str | None:
-    """The text of the scenario's file (None for a scenario not read from a file)."""
-    path = Path(str(scenario.source))
-    try:
-        return path.read_text() if path.is_file() else None
-    except OSError:
-        return None
 
 
 def _load_case(which) -> tuple[Scenario, str]:
@@ -1027,7 +1018,7 @@ def nonlinear_case_study(which, *, mesh: int | None = None, linear: CaseStudy | 
                              rtol=rtol, atol=atol_m, rho_infinity=m["rho_infinity"],
                              events=NONLINEAR_EVENTS, callback=callback)
     vd = deployment_limits(model, k=k, samples=samples, working_load_n=math.inf)
-    text = _scenario_text(sc)
+    text = sc.text
     return NonlinearCaseStudy(name, sol, vd, desc, linear,
                               info={"scenario": str(sc.source), "limit_samples": samples,
                                     "tracked_modes": k, "rtol": rtol, "atol_m": atol_m},

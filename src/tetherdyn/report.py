@@ -158,10 +158,10 @@ def _png(fig) -> bytes:
 
 def _scenario_text(sc: Scenario) -> str:
     """The scenario file's text, or its sections when it was not read from a file."""
-    try:
-        return Path(sc.source).read_text(encoding="utf-8")
-    except OSError:
-        return "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    text = sc.text
+    if text is None:
+        text = "\n".join(f"[{name}] {dict(vals)}" for name, vals in sc.raw.items())
+    return text
 
 
 def build_report(scenario, *, mesh: int | None = None, eigen_points: int = 120,

@@ -457,6 +457,16 @@ class Scenario:
     source: str = "<dict>"
     folder: Path = Path(".")
 
+    @property
+    def text(self) -> str | None:
+        """The text of the file the scenario was read from, kept in the datasets made
+        from it (None when it was not read from a file, or the file is gone)."""
+        path = Path(str(self.source))
+        try:
+            return path.read_text(encoding="utf-8") if path.is_file() else None
+        except OSError:
+            return None
+
     def __getitem__(self, name: str) -> Mapping[str, Any]:
         if name not in self.values:  # registered after this scenario was read
             return MappingProxyType(_defaults(section(name), self.folder))
@@ -1089,9 +1099,8 @@ class ForcedResponse:
 
     def to_dataset(self):
         """The run as a labelled dataset with the wind and inclination series."""
-        src = Path(str(self.scenario.source))
         ds = to_dataset(self.solution, attrs=self.scenario.as_attrs(),
-                        scenario_text=src.read_text(encoding="utf-8") if src.is_file() else None)
+                        scenario_text=self.scenario.text)
         series = ("time",) if self.inclination.max_deg.shape[1] == 1 else ("time", "case")
         squeeze = (lambda a: a[:, 0]) if series == ("time",) else (lambda a: a)
         ds["inclination_max_deg"] = (series, squeeze(self.inclination.max_deg),

@@ -215,9 +215,10 @@ def scenario_text(scenario) -> str | None:
     from, kept in the datasets a command writes (``scenario_text``); None without one."""
     if scenario is None:
         return None
-    from ..scenario import find_scenario  # noqa: PLC0415 - on demand
-    source = getattr(scenario, "source", scenario)
-    p = find_scenario(str(source))
+    from ..scenario import Scenario, find_scenario  # noqa: PLC0415 - on demand
+    if isinstance(scenario, Scenario):
+        return scenario.text
+    p = find_scenario(str(scenario))
     return p.read_text(encoding="utf-8") if p.is_file() else None
 
 
