@@ -73,7 +73,7 @@ from ._version import __version__
 from .deployment import constant_rate
 from .errors import InputError
 from .lift import LiftModel
-from .operating import LIMITS, _limit, _net_lift_n, length_sweep
+from .operating import LIMITS, sweep_limits
 from .profiles import WindProfile, WindProfileSet
 from .results import cf_attrs, netcdf_attrs, read_netcdf, write_netcdf
 from .statics import StaticsProblem
@@ -93,7 +93,6 @@ CAUSES = (*LIMITS, "effective_winch_tension", "divergence", "flutter", "no_state
 :func:`tetherdyn.nlstability.deployment_limits` not among them (effective winch tension,
 divergence, flutter, loss of the quasi-static state), then ``invalid_profile``
 (validation failed) and ``error`` (a solve raised)."""
-_LIFT = LIMITS.index("lift_exhausted")
 _INVALID, _ERROR = CAUSES.index("invalid_profile"), CAUSES.index("error")
 _FROM_STABILITY = {"touchdown": "touchdown", "working_load": "working_load",
                    "elevation_angle": "min_elevation",
@@ -161,32 +160,21 @@ def _sweep(spec: _Spec, prob: StaticsProblem, name: str):
     """Equilibria along the lengths: fields, limit codes, the index of the length whose
     solve failed (-1: none) and the reason of that failure."""
     Ls = spec.lengths_m
-    n = Ls.size
-    out = {k: np.full(n, np.nan) for k in _LENGTH_FIELDS}
-    code = np.zeros(n, dtype=np.int8)
-    j, why = 0, ""
-    try:
-        for e in length_sweep(prob, Ls, mesh=spec.mesh):
-            for k in out:
-                out[k][j] = getattr(e, k)
-            code[j] = _limit(prob, e, spec.min_elevation_deg)
-            j += 1
-        return out, code, -1, why
-    except InputError as err:
-        try:
-            net = _net_lift_n(prob, float(Ls[j]))
-        except Exception:   # the lift model itself fails there: not a lift verdict
-            net = math.nan
-        if net <= 0.0:
-            code[j:] = _LIFT
-            why = (f"profile {name!r}: lift exhausted at L = {Ls[j]:g} m (net lift "
-                   f"{net:.6g} N at {Ls[j]:g} m altitude): {err}")
-        else:
-            code[j:] = _ERROR
-            why = f"profile {name!r}, L = {Ls[j]:g} m: solve failed: {err}"
-    except Exception as err:
+    out, code, _, failure = sweep_limits(prob, Ls, mesh=spec.mesh,
+                                         min_elevation_deg=spec.min_elevation_deg,
+                                         fields=_LENGTH_FIELDS)
+    if failure is None:
+        return out, code, -1, ""
+    j, err, net = failure
+    if not isinstance(err, InputError):
         code[j:] = _ERROR
         why = f"profile {name!r}, L = {Ls[j]:g} m: {type(err).__name__}: {err}"
+    elif net <= 0.0:               # sweep_limits has set lift_exhausted from j on
+        why = (f"profile {name!r}: lift exhausted at L = {Ls[j]:g} m (net lift "
+               f"{net:.6g} N at {Ls[j]:g} m altitude): {err}")
+    else:
+        code[j:] = _ERROR
+        why = f"profile {name!r}, L = {Ls[j]:g} m: solve failed: {err}"
     return out, code, j, why
 
 

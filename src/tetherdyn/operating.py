@@ -18,6 +18,9 @@ touchdown state (no new solve).
 
 from __future__ import annotations
 
+import contextlib
+import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +28,7 @@ import xarray as xr
 
 from . import fem
 from .errors import InputError, require_finite
+from .lift import net_lift
 from .limits import check_statics
 from .results import atomic_path, cf_attrs, netcdf_attrs, write_netcdf
 from .statics import Equilibrium, StaticsProblem, grounded_state, solve_equilibrium
@@ -79,12 +83,6 @@ def _lengths(lengths_m, what: str) -> np.ndarray:
     return L
 
 
-def _net_lift_n(prob: StaticsProblem, altitude_m: float) -> float:
-    """The aerostat's lift less its weight and its gas's [N] at ``altitude_m`` [m]."""
-    buoy, gas = prob.aerostat_state(altitude_m)
-    return float(buoy) - (prob.aerostat.mass_kg + float(gas)) * prob.gravity_m_s2
-
-
 def length_sweep(problem: StaticsProblem, lengths_m, *, mesh: fem.Mesh | int,
                  initial: Equilibrium | None = None):
     """Equilibria along increasing ``lengths_m`` [m], one per length (a generator).
@@ -109,6 +107,44 @@ def length_sweep(problem: StaticsProblem, lengths_m, *, mesh: fem.Mesh | int,
         else:
             prev = e
         yield e
+
+
+def sweep_limits(prob: StaticsProblem, lengths_m, *, mesh: fem.Mesh, min_elevation_deg,
+                 fields: Sequence[str], initial: Equilibrium | None = None):
+    """Equilibria along increasing ``lengths_m`` [m] (:func:`length_sweep`) and the limit
+    each meets (:func:`_limit`, codes into :data:`LIMITS`).
+
+    Returns ``(values, codes, first, failure)``: ``values`` the equilibria's ``fields``
+    ((n,) each, NaN where not solved), ``codes`` (n,) int8, ``first`` the equilibrium at
+    the first length when airborne (a start for a neighbouring sweep; else None) and
+    ``failure`` None, or ``(j, err, net_lift_n)`` when the solve at length ``j`` raised
+    ``err``: for an :class:`InputError` the net lift [N] at that altitude (NaN if the
+    lift model itself fails there); ``codes[j:]`` are then ``lift_exhausted`` when it is
+    gone, and what else the failure means is the caller's to decide."""
+    Ls = np.asarray(lengths_m, dtype=float)
+    values = {k: np.full(Ls.size, np.nan) for k in fields}
+    codes = np.zeros(Ls.size, dtype=np.int8)
+    first, j = None, 0
+    try:
+        for e in length_sweep(prob, Ls, mesh=mesh, initial=initial):
+            for k in values:
+                values[k][j] = getattr(e, k)
+            codes[j] = _limit(prob, e, min_elevation_deg)
+            if j == 0 and not e.touchdown:
+                first = e
+            j += 1
+    except Exception as err:
+        net = math.nan
+        if isinstance(err, InputError):
+            # lift exhausted only when the net lift at an altitude of the failing length
+            # is gone; any other failure of the solve is the caller's error
+            with contextlib.suppress(Exception):
+                net = float(net_lift(prob.aerostat.lift, prob.aerostat.mass_kg,
+                                     np.array(Ls[j]), prob.atmosphere, prob.gravity_m_s2))
+            if net <= 0.0:
+                codes[j:] = LIMITS.index("lift_exhausted")
+        return values, codes, first, (j, err, net)
+    return values, codes, first, None
 
 
 def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
@@ -144,33 +180,27 @@ def operating_envelope(problem: StaticsProblem, wind_speeds_m_s, lengths_m, *,
                   detail=f"{U.size} wind speeds x {Ls.size} lengths x {mesh.n} elements",
                   option="the wind speeds, lengths or elements")
     shape = (U.size, Ls.size)
-    out = {k: np.full(shape, np.nan) for k in ("altitude_m", "blow_by_m", "winch_tension_n",
-                                               "winch_angle_deg", "max_tension_n")}
+    fields = ("altitude_m", "blow_by_m", "winch_tension_n", "winch_angle_deg",
+              "max_tension_n")
+    out = {k: np.full(shape, np.nan) for k in fields}
     limit = np.zeros(shape, dtype=np.int8)
     first_prev: Equilibrium | None = None
     for i, u in enumerate(U):
         prob = problem.with_wind(_wind_at(float(u), profile, reference_altitude_m,
                                           direction_deg))
-        j = 0
-        try:
-            for e in length_sweep(prob, Ls, mesh=mesh, initial=first_prev):
-                for k in out:
-                    out[k][i, j] = getattr(e, k)
-                limit[i, j] = _limit(prob, e, min_elevation_deg)
-                if j == 0 and not e.touchdown:
-                    first_prev = e
-                j += 1
-        except InputError as err:
-            # lift exhausted only when the net lift at an altitude of the failing
-            # length is gone; any other failure of the solve is an error of the run
-            try:
-                net = _net_lift_n(prob, float(Ls[j]))
-            except Exception:
-                net = np.nan
+        values, limit[i], first, failure = sweep_limits(
+            prob, Ls, mesh=mesh, min_elevation_deg=min_elevation_deg, fields=fields,
+            initial=first_prev)
+        for k in out:
+            out[k][i] = values[k]
+        first_prev = first if first is not None else first_prev
+        if failure is not None:
+            j, err, net = failure
+            if not isinstance(err, InputError):
+                raise err
             if not net <= 0.0:
                 raise InputError(f"operating envelope: wind speed {float(u):g} m/s, "
                                  f"L = {Ls[j]:g} m: the equilibrium failed: {err}") from err
-            limit[i, j:] = LIMITS.index("lift_exhausted")
         if callback is not None:
             callback(float(u), (i + 1) / U.size)
     ok = limit == 0

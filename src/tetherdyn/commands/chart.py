@@ -238,8 +238,6 @@ def run_nonlinear(args: argparse.Namespace, sc) -> int:
         speeds, where = parse_quantities(args.wind_speed, "m/s", "--wind-speed"), "--wind-speed"
     else:
         speeds, where = list(NONLINEAR_DEFAULTS["wind_speed"]), "default"
-    if any(u < 0 for u in speeds):
-        raise InputError("--wind-speed: wind speeds must be >= 0 m/s")
     check_range("--wind-speed", speeds, 0.0, MAX_WIND_SPEED_M_S, "m/s",
                 "the speed of sound at sea level (the drag models are incompressible)")
     if args.reference_altitude is not None:
