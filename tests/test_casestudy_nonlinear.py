@@ -188,3 +188,21 @@ def test_linear_case_study_dataset_carries_the_cf_attributes(both):
     assert ds.attrs["scenario_text"] == SHORT
     assert "linear model" in ds.attrs["title"]
     assert ds.attrs["history"].count("created by tetherdyn") == 1
+
+
+def test_a_nonlinear_scenario_runs_with_its_own_integrator_settings(tmp_path):
+    """A ``[model] kind = "nonlinear"`` scenario's case study runs with the scenario's
+    nonlinear settings (here its largest step and its tolerances), as `simulate` does
+    (Scenario.nonlinear_integrator_options), not with defaults of its own."""
+    text = (SHORT.replace("[mesh]\nelements = 6", "[mesh]\nelements = 4")
+            + '\n[model]\nkind = "nonlinear"\nrtol = 3e-5\natol_m = 3e-5\n'
+            + "\n[integrator]\nmax_step_s = 2.0\n").replace(
+                "[integrator]\nrtol = 1e-5\noutput_points = 101\n", "")
+    path = tmp_path / "nonlinear_case.toml"
+    path.write_text(text)
+    ncs = nonlinear_case_study(path, samples=4)
+    opts = ncs.solution.options
+    assert opts["max_step_s"] == 2.0
+    assert opts["rtol"] == 3e-5 and opts["atol"] == 3e-5
+    duration = ncs.solution.time_s[-1] - ncs.solution.time_s[0]
+    assert ncs.solution.nsteps >= duration / 2.0 - 1

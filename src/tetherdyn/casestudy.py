@@ -1009,14 +1009,18 @@ def nonlinear_case_study(which, *, mesh: int | None = None, linear: CaseStudy | 
                                      gas_fill_altitude_m=gas_fill_altitude_m)
         model = NonlinearTether(p, dep, sc2.build_discretization(),
                                 lumped_mass=sc2.lumped_mass)
-    opts = sc.integrator_options(model.deployment)
     m = sc["model"]
     own = m["kind"] == "nonlinear"
-    rtol = (m["rtol"] if own else 1e-4) if rtol is None else rtol
-    atol_m = (m["atol_m"] if own else 1e-4) if atol_m is None else atol_m
-    sol = simulate_nonlinear(model, t_span_s=opts["t_span_s"], t_eval_s=opts["t_eval_s"],
-                             rtol=rtol, atol=atol_m, rho_infinity=m["rho_infinity"],
-                             events=NONLINEAR_EVENTS, callback=callback)
+    if own:     # the scenario's own nonlinear settings: span, outputs, steps, tolerances
+        opts = sc.nonlinear_integrator_options(model)
+    else:       # a linear scenario: its span and outputs, the nonlinear defaults
+        lin = sc.integrator_options(model.deployment)
+        opts = {"t_span_s": lin["t_span_s"], "t_eval_s": lin["t_eval_s"], "rtol": 1e-4,
+                "atol": 1e-4, "rho_infinity": m["rho_infinity"]}
+    opts["rtol"] = opts["rtol"] if rtol is None else rtol
+    opts["atol"] = opts["atol"] if atol_m is None else atol_m
+    rtol, atol_m = opts["rtol"], opts["atol"]
+    sol = simulate_nonlinear(model, **opts, events=NONLINEAR_EVENTS, callback=callback)
     vd = deployment_limits(model, k=k, samples=samples, working_load_n=math.inf)
     text = sc.text
     return NonlinearCaseStudy(name, sol, vd, desc, linear,
