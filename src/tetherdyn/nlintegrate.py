@@ -45,7 +45,14 @@ from scipy.linalg import solve_banded
 
 from .errors import InputError, require_positive
 from .limits import check_nonlinear_run
-from .nonlinear import KL, KU, NonlinearTether, banded_lu_factor, banded_lu_solve
+from .nonlinear import (
+    KL,
+    KU,
+    NonlinearTether,
+    banded_lu_factor,
+    banded_lu_solve,
+    winch_state,
+)
 from .results import cf_attrs, netcdf_attrs
 from .statics import Equilibrium, element_drag_loads, element_geometry
 
@@ -510,13 +517,7 @@ def _diagnostics_of_states(model: NonlinearTether, time_s, lengths, q, v, a):
         R0 = R0 - fa[:, 0]
     R0[:, 2] += 0.5 * p.weight_per_length_n_m * ell[:, 0]
     # the winch reaction and the tension there, as NonlinearTether.diagnostics
-    pull = -R0
-    t0 = q[:, 0] / np.linalg.norm(q[:, 0], axis=-1)[:, None]
-    flux = np.sum(pull * t0, axis=-1)
-    Tb = np.where(Ld == 0.0, np.linalg.norm(pull, axis=-1),
-                  (flux + rho_a * Ld * Ld) / (1.0 - rho_a * Ld * Ld / ea))
-    own = pull + (rho_a * Ld * Ld * (1.0 + Tb / ea))[:, None] * t0
-    angle = np.degrees(np.arctan2(np.hypot(own[:, 0], own[:, 1]), own[:, 2]))
+    Tb, own, angle = winch_state(-R0, q[:, 0], Ld, rho_a, ea)
     return T, np.stack([Tb, own[:, 2], angle])
 
 

@@ -75,7 +75,7 @@ from .statics import (
     quadrature_altitudes,
 )
 
-__all__ = ["NonlinearTether", "Diagnostics", "banded_to_dense", "banded_lu_factor",
+__all__ = ["NonlinearTether", "Diagnostics", "winch_state", "banded_to_dense", "banded_lu_factor",
            "banded_lu_solve", "KL", "KU"]
 
 KL = KU = 5
@@ -136,6 +136,24 @@ def banded_lu_factor(ab: np.ndarray):
 def banded_lu_solve(fac, b: np.ndarray) -> np.ndarray:
     """Solve with the factors of :func:`banded_lu_factor` (LAPACK ``gbtrs``)."""
     return banded.lu_solve(fac, b)
+
+
+def winch_state(pull, r1, rate_m_s, mass_per_length_kg_m: float, axial_stiffness_n: float):
+    """The tension at the winch [N], the tether's own pull [N] (..., 3) and its angle from
+    the vertical [deg], from the force ``pull`` (..., 3) [N] of the tether on the winch
+    (the reaction: minus row 0 of the residual) and the first free node ``r1`` (..., 3)
+    [m]: the momentum flux ``rhoA v^2 (1 + eps_b)`` of the material entering along the
+    first element's direction is removed, as :mod:`tetherdyn.statics` does (``v`` the
+    pay-out rate ``rate_m_s`` [m/s], any shape broadcasting with ``...``)."""
+    pull = np.asarray(pull, dtype=float)
+    t0 = r1 / np.linalg.norm(r1, axis=-1, keepdims=True)
+    v2 = mass_per_length_kg_m * np.asarray(rate_m_s, dtype=float) ** 2
+    flux = np.sum(pull * t0, axis=-1)
+    Tb = np.where(v2 == 0.0, np.linalg.norm(pull, axis=-1),
+                  (flux + v2) / (1.0 - v2 / axial_stiffness_n))
+    own = pull + (v2 * (1.0 + Tb / axial_stiffness_n))[..., None] * t0
+    angle = np.degrees(np.arctan2(np.hypot(own[..., 0], own[..., 1]), own[..., 2]))
+    return Tb, own, angle
 
 
 @dataclass(frozen=True, eq=False)
@@ -635,22 +653,10 @@ class NonlinearTether:
         q = np.asarray(q, dtype=float).reshape(self.n, 3)
         v = np.asarray(v, dtype=float).reshape(self.n, 3)
         R, T, _, _ = self._evaluate(t, q, v, a, False)
-        L, Ld, _ = self.state_si(t)
-        p = self.problem
-        rho_a = p.tether.mass_per_length_kg_m
         pull = -R[0]
-        t0 = q[0] / np.linalg.norm(q[0])
-        ea = self._ea
-        flux_eff = float(pull @ t0)
-        if Ld == 0.0:
-            Tb = float(np.linalg.norm(pull))
-        else:   # remove the momentum flux, as statics does
-            Tb = (flux_eff + rho_a * Ld * Ld) / (1.0 - rho_a * Ld * Ld / ea)
-        eps_b = Tb / ea
-        own = pull + rho_a * Ld * Ld * (1.0 + eps_b) * t0
-        Vb = float(own[2])
-        angle = math.degrees(math.atan2(math.hypot(own[0], own[1]), own[2]))
-        return Diagnostics(T, pull, float(Tb), Vb, angle,
+        Tb, own, angle = winch_state(pull, q[0], self.state_si(t)[1],
+                                     self.problem.tether.mass_per_length_kg_m, self._ea)
+        return Diagnostics(T, pull, float(Tb), float(own[2]), float(angle),
                            self.energies(t, q, v) if with_energies else {})
 
     def energies(self, t: float, q, v) -> dict[str, float]:
