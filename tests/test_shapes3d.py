@@ -16,13 +16,9 @@ from PIL import Image
 from tetherdyn.cli import main
 from tetherdyn.errors import InputError
 from tetherdyn.nlintegrate import simulate_nonlinear
+from tetherdyn.plots import shape_instants
 from tetherdyn.scenario import load_scenario
-from tetherdyn.shapes3d import (
-    animation_formats,
-    shape_instants,
-    shapes_3d_figure,
-    write_animation,
-)
+from tetherdyn.shapes3d import animation_formats, shapes_3d_figure, write_animation
 
 NAME = "nonlinear_ascent"
 
@@ -35,10 +31,11 @@ def run_ds():
 
 
 def test_shape_instants_pick_first_and_last():
-    np.testing.assert_array_equal(shape_instants(11, 3), [0, 5, 10])
-    np.testing.assert_array_equal(shape_instants(4, 10), [0, 1, 2, 3])   # no repeats
-    with pytest.raises(InputError, match="positive integer"):
-        shape_instants(11, 0)
+    t = np.linspace(0.0, 100.0, 11)
+    np.testing.assert_array_equal(shape_instants(t, instants=3), [0, 5, 10])
+    np.testing.assert_array_equal(shape_instants(t[:4], instants=10), [0, 1, 2, 3])  # once
+    with pytest.raises(InputError, match=">= 1"):
+        shape_instants(t, instants=0)
 
 
 @pytest.mark.parametrize("instants", [1, 4, 6])
@@ -49,7 +46,8 @@ def test_picture_shows_the_requested_instants(run_ds, instants):
     labelled = [ln for ln in ax.get_lines() if ln.get_label().startswith("t = ")]
     assert len(labelled) == instants
     pos = run_ds["position_m"].values
-    for line, i in zip(labelled, shape_instants(pos.shape[0], instants), strict=True):
+    for line, i in zip(labelled, shape_instants(run_ds['time'].values, instants=instants),
+                       strict=True):
         x, y, z = line.get_data_3d()
         want = np.vstack([np.zeros(3), pos[i]])
         np.testing.assert_allclose(np.column_stack([x, y, z]), want, rtol=0, atol=1e-9)

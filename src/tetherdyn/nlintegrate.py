@@ -172,9 +172,9 @@ class NonlinearSolution:
 
 
 class _NewtonFailure(RuntimeError):
-    def __init__(self, cause: str, node: int | None):
+    def __init__(self, cause: str, node: int | None, iterations: int = 1):
         super().__init__(cause)
-        self.cause, self.node = cause, node
+        self.cause, self.node, self.iterations = cause, node, iterations
 
 
 def _initial(model: NonlinearTether, initial, t0: float):
@@ -372,7 +372,7 @@ def simulate_nonlinear(
                                     newton_tol, max_newton, jac)
             nnewton += its
         except _NewtonFailure as fail:
-            nnewton += max_newton
+            nnewton += fail.iterations
             nrej += 1
             jac.parts = None               # a fresh tangent for the retry
             rejected = True
@@ -535,13 +535,11 @@ class _Jacobian:
         self.coef = None
         self.lu = None
         self.fresh = False
-        self.evaluations = 0
 
     def set(self, parts) -> None:
         self.parts = parts
         self.coef = self.lu = None
         self.fresh = True
-        self.evaluations += 1
 
     def solve(self, cm: float, cg: float, ck: float, rhs: np.ndarray) -> np.ndarray:
         if self.coef != (cm, cg, ck):
@@ -597,20 +595,21 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
             else:
                 R, T = model.residual_and_tension(ta, qa, va, aa, bilateral)
         except (InputError, FloatingPointError) as err:
-            raise _NewtonFailure(f"residual not evaluable: {err}", None) from None
+            raise _NewtonFailure(f"residual not evaluable: {err}", None, it) from None
         if not np.isfinite(R).all():
             bad = np.where(~np.all(np.isfinite(R), axis=1))[0]
-            raise _NewtonFailure("non-finite residual", int(bad[0]))
+            raise _NewtonFailure("non-finite residual", int(bad[0]), it)
         try:
             da = jac.solve(cm, cg, ck, -R.ravel()).reshape(-1, 3)
         except (np.linalg.LinAlgError, ValueError) as err:
-            raise _NewtonFailure(f"singular Jacobian: {err}", None) from None
+            raise _NewtonFailure(f"singular Jacobian: {err}", None, it) from None
         if not np.isfinite(da).all():
             if not jac.fresh:
                 refresh = True
                 continue
             bad = np.where(~np.all(np.isfinite(da), axis=1))[0]
-            raise _NewtonFailure("non-finite Newton step", int(bad[0]) if bad.size else None)
+            raise _NewtonFailure("non-finite Newton step", int(bad[0]) if bad.size else None,
+                                 it)
         dq = (bt * h * h) * np.abs(da) / sc
         size = float(dq.max())
         stale = not jac.fresh
@@ -637,4 +636,4 @@ def _step(model, t, h, q, v, a, am, af, gm, bt, rtol, atol, newton_tol, max_newt
             budget, extended = budget + max_newton, True
     k = int(np.argmax(np.max(dq, axis=1)))
     raise _NewtonFailure(f"no convergence in {it} iterations "
-                         f"(largest increment at node {k})", k)
+                         f"(largest increment at node {k})", k, it)

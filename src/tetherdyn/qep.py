@@ -165,11 +165,10 @@ def newton_eigenpair(M: np.ndarray, G: np.ndarray, K: np.ndarray, lam0: complex,
     v = x0 / np.vdot(x0, x0)
     x = x0.copy()
     lam = complex(lam0)
-    Mc, Gc, Kc = M.astype(complex), G.astype(complex), K.astype(complex)
     tiny = np.finfo(float).tiny
-    for _ in range(maxit):
-        Q = (lam * lam) * Mc + lam * Gc + Kc
-        rhs = banded.matvec(2.0 * lam * Mc + Gc, x)
+    for _ in range(maxit):      # complex lam times the real bands: complex, no copies
+        Q = (lam * lam) * M + lam * G + K
+        rhs = banded.matvec(2.0 * lam * M + G, x)
         try:
             y = banded.solve(Q, rhs)
         except np.linalg.LinAlgError:      # exactly singular: lam is an eigenvalue

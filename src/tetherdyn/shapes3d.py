@@ -23,7 +23,7 @@ import numpy as np
 from .errors import InputError
 from .results import atomic_path
 
-__all__ = ["shape_instants", "shapes_3d_figure", "write_animation", "animation_formats",
+__all__ = ["shapes_3d_figure", "write_animation", "animation_formats",
            "check_animation_path"]
 
 
@@ -41,16 +41,6 @@ def _positions(ds) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
          else np.full(t.shape, np.nan))
     winch = np.zeros((pos.shape[0], 1, 3))
     return t, L, np.concatenate([winch, pos], axis=1)
-
-
-def shape_instants(count: int, instants: int) -> np.ndarray:
-    """Indices of ``instants`` equally spaced output times out of ``count`` (first and
-    last included; fewer when the run has fewer outputs)."""
-    if not isinstance(instants, int | np.integer) or instants < 1:
-        raise InputError(f"instants must be a positive integer, got {instants!r}")
-    if count < 1:
-        raise InputError("3D tether shapes: the run has no output times")
-    return np.unique(np.linspace(0, count - 1, min(int(instants), count)).round().astype(int))
 
 
 def _box(r: np.ndarray) -> tuple[np.ndarray, float]:
@@ -80,10 +70,10 @@ def shapes_3d_figure(ds, *, instants: int = 5, title: str = ""):
     """The tether in 3D at ``instants`` equally spaced output times of a nonlinear run
     (first and last included): each shape with its aerostat (a dot) and its shadow on
     the ground (grey); equal scales in metres. Returns the figure (one 3D axes)."""
-    from .plots import new_figure  # noqa: PLC0415 - matplotlib loaded when drawing
+    from .plots import new_figure, shape_instants  # noqa: PLC0415 - matplotlib, drawing
 
     t, L, r = _positions(ds)
-    picks = shape_instants(t.size, instants)
+    picks = shape_instants(t, instants=instants)
     fig, ax0 = new_figure(width=5.6, height=5.0)
     ax0.remove()
     centre, half = _box(r[picks])
@@ -129,13 +119,13 @@ def write_animation(ds, path: str | Path, *, frames: int = 40, fps: float = 8.0,
     """
     from matplotlib import animation  # noqa: PLC0415 - heavy, loaded when used
 
-    from .plots import new_figure  # noqa: PLC0415 - matplotlib loaded when drawing
+    from .plots import new_figure, shape_instants  # noqa: PLC0415 - matplotlib, drawing
 
     dest = check_animation_path(path)
     if not fps > 0:
         raise InputError(f"fps must be positive, got {fps!r}")
     t, L, r = _positions(ds)
-    picks = shape_instants(t.size, frames)
+    picks = shape_instants(t, instants=frames)
     fig, ax0 = new_figure(width=5.0, height=4.6)
     ax0.remove()
     fig.set_layout_engine("none")  # a constrained layout per frame costs most of the time
