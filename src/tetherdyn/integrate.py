@@ -93,9 +93,13 @@ DEFAULT_KERNELS: str = ENVIRONMENT_KERNELS or "numba"
 """Default of ``kernels=``: ``$TETHERDYN_KERNELS`` at import, else ``"numba"``."""
 
 
-def kernel_name(kernels: str | None) -> str:
+def kernel_name(kernels: str | None, *, fallback: str | None = None) -> str:
     """The kernel path ``kernels`` names, checked; None: :data:`DEFAULT_KERNELS` as it is
-    when called (a caller such as :mod:`tetherdyn.reproduce` may switch it)."""
+    when called (a caller such as :mod:`tetherdyn.reproduce` may switch it), or, with
+    ``fallback``, ``$TETHERDYN_KERNELS`` if set, else ``fallback`` (for work that knows it
+    is too small to repay the compiled path's start-up)."""
+    if kernels is None and fallback is not None:
+        kernels = ENVIRONMENT_KERNELS or fallback
     name = DEFAULT_KERNELS if kernels is None else kernels
     if not isinstance(name, str) or name not in KERNELS:
         raise InputError(f"unknown kernels {kernels!r}; choose from {', '.join(KERNELS)}")

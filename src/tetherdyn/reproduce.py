@@ -648,7 +648,7 @@ def _call(func: Callable, scenarios: list[Path], *, mesh: int | None, reduced: b
 
 
 # --------------------------------------------------------------------------- running
-FIGURE_KERNELS: str = integrate.ENVIRONMENT_KERNELS or "numpy"
+FIGURE_KERNELS: str = integrate.kernel_name(None, fallback="numpy")
 """Kernels of the figures' time integrations, static solves and nonlinear models built
 inside them (the default every one of them reads while a figure runs):
 ``$TETHERDYN_KERNELS``, else ``"numpy"``

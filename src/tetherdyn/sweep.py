@@ -29,7 +29,7 @@ from . import stability
 from .deployment import Deployment
 from .envelope import envelope as _envelope
 from .errors import InputError, IntegrationError, TetherdynError, require_finite
-from .integrate import ENVIRONMENT_KERNELS, Solution, simulate
+from .integrate import Solution, kernel_name, simulate
 from .model import Tether, TipLoad
 from .results import cf_attrs, netcdf_attrs, time_coords
 from .wind import AeroModel, UniformGust, WindField, inclination, tip_load
@@ -432,7 +432,7 @@ def frequency_sweep(
     v0 = np.zeros(n) if velocity_m_s is None else np.asarray(velocity_m_s, float).reshape(n)
     opts = dict(t_span_s=(float(s.time_to_si(t0)), float(s.time_to_si(t1))),
                 t_eval_s=s.time_to_si(t_eval), rtol=rtol, atol=atol, slope_limit_rad=None,
-                kernels=kernels or ENVIRONMENT_KERNELS or "numpy")
+                kernels=kernel_name(kernels, fallback="numpy"))
     if method is not None:
         opts["method"] = method
     if step_s is not None:

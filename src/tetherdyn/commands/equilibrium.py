@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..fem import Mesh, uniform_mesh
-from ..integrate import ENVIRONMENT_KERNELS
+from ..integrate import kernel_name
 from ..limits import MAX_TETHER_LENGTH_M, MAX_WIND_SPEED_M_S, check_statics
 from ..progress import progress_bar
 from ..results import write_netcdf
@@ -38,7 +38,7 @@ from .plan import add_system_options, system_from_args
 TOUCHDOWN_SEARCH = (1.25, 1.5, 2.0, 3.0, 4.0)
 """Length factors tried (in turn) to find where an airborne tether would touch down."""
 
-SOLVE_KERNELS = ENVIRONMENT_KERNELS or "numpy"
+SOLVE_KERNELS = kernel_name(None, fallback="numpy")
 """Kernels of the command's few solves: ``$TETHERDYN_KERNELS``, else ``"numpy"`` (a
 handful of solves do not repay the compiled kernels' start-up: about 0.4 s and 100 MB
 more for the command; the paths agree to round-off)."""
